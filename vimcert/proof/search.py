@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import random
 import zlib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -33,21 +33,19 @@ from vimcert.proof.kernel.evaluate import (
     scalar_value,
 )
 from vimcert.proof.kernel.symbols import n
-from vimcert.proof.results import Counterexample, Witness
+from vimcert.proof.results import Counterexample
 from vimcert.proof.scope import Scope
 
 __all__ = [
-    "Conflict",
     "Sampler",
     "SearchOutcome",
-    "Searcher",
     "declaration_holds",
-    "find_conflicts",
     "find_counterexample",
     "in_range",
     "is_pd",
     "is_psd",
     "is_symmetric",
+    "shown_value",
 ]
 
 _GRID = [Fraction(k, 2) for k in range(-4, 5)]
@@ -262,7 +260,7 @@ class SearchOutcome:
     dim: int = 0
 
 
-def _fmt(v: Any, vector: bool) -> Any:
+def shown_value(v: Any, vector: bool) -> Any:
     if isinstance(v, list):
         if vector:
             return [str(r[0]) for r in v]
@@ -334,7 +332,7 @@ def find_counterexample(
             return None
         objs = scope.derivation.objects
         shown = {
-            str(s): _fmt(values[s], s in objs and objs[s].kind == "vector")
+            str(s): shown_value(values[s], s in objs and objs[s].kind == "vector")
             for s in sorted(syms, key=str)
             if s in values and s not in scope.derivation.norms
         }
@@ -386,127 +384,3 @@ def find_counterexample(
         None,
         f"no violation in {tried} exact instances at n = {', '.join(map(str, dims))} (random + local descent){note}",
     )
-
-
-@dataclass(frozen=True)
-class Conflict:
-    """The dynamics give an object a value that breaks its declaration, at an exact witness."""
-
-    var: sp.MatrixSymbol
-    subjects: frozenset[sp.MatrixSymbol]
-    witness: Witness
-    instance: dict[sp.Basic, Any]
-    dim: int
-
-
-def _declaration_text(info: Any) -> str:
-    name = info.symbol.name
-    if info.kind == "vector":
-        return f"{name} != 0"
-    if info.definite:
-        return f"{name} {'>' if info.definite == 'pd' else '>='} 0 (symmetric)"
-    return f"{name} = {name}^T"
-
-
-def find_conflicts(scope: Scope, seed: str, samples: int = 20) -> list[Conflict]:
-    """Dynamics equations whose solved value contradicts its variable's declaration.
-
-    A conflict is reported only with an exact witness: an instance that satisfies every
-    other declaration, assumption and dynamics equation, at which the solved value breaks
-    the declaration (a declared-symmetric ``Kdot`` that comes out non-symmetric).
-    """
-    der = scope.derivation
-    out: list[Conflict] = []
-    for s in scope.solved:
-        info = der.objects[s.var]
-        declared = info.nonzero or info.symmetric or info.definite
-        if not declared:
-            continue
-        if (
-            info.symmetric
-            and not info.definite
-            and scope.matrix_equal(s.value, sp.Transpose(s.value).doit())
-        ):
-            continue  # symmetric for every value: no conflict possible
-        sampler = Sampler(scope, seed + "/consistency/" + s.var.name)
-        found = None
-        for dim in (1, 2, 3):
-            for _ in range(samples):
-                inst = sampler.instance(dim, tries=5, check=False)
-                if inst is None or not sampler.satisfies(inst, dim, skip=s.var):
-                    continue
-                if not declaration_holds(info, inst[s.var]):
-                    found = (dim, inst)
-                    break
-            if found:
-                break
-        if found is None:
-            continue
-        dim, inst = found
-        syms = {s.var} | s.value.free_symbols
-        shown = {
-            str(k): _fmt(inst[k], k in der.objects and der.objects[k].kind == "vector")
-            for k in sorted(syms, key=str)
-            if k in inst and k not in der.norms
-        }
-        witness = Witness(dim, shown, _declaration_text(info), s.text)
-        out.append(Conflict(s.var, s.subjects, witness, inst, dim))
-    return out
-
-
-class Searcher:
-    """The search the kernel's decision asks for candidates (it re-checks each one).
-
-    Parameters
-    ----------
-    scope
-        The theorem's scope.
-    """
-
-    def __init__(self, scope: Scope) -> None:
-        self.scope = scope
-        self._conflicts: list[Conflict] | None = None
-
-    def counterexample(
-        self,
-        lhs: MatrixExpr,
-        rhs: MatrixExpr,
-        violates: Callable[[Fraction], bool],
-        seed: str,
-        descent: int,
-        dims: tuple[int, ...],
-    ) -> tuple[tuple[dict[sp.Basic, Any], int, Counterexample] | None, str]:
-        """A candidate ``(instance, n, printed form)`` violating the claim, and what was tried."""
-        # a false identity fails at almost every random instance: fewer draws suffice
-        found = find_counterexample(
-            self.scope,
-            lhs,
-            rhs,
-            violates,
-            seed,
-            samples=40 if descent else 12,
-            descent=descent,
-            dims=dims,
-        )
-        if found.counterexample is None or found.instance is None:
-            return None, found.tried
-        return (found.instance, found.dim, found.counterexample), found.tried
-
-    def conflicts(
-        self,
-    ) -> list[tuple[sp.MatrixSymbol, frozenset[Any], dict[Any, Any], int, Witness]]:
-        """Dynamics/declaration conflicts with their witnesses (searched once)."""
-        if self._conflicts is None:
-            der, th = self.scope.derivation, self.scope.theorem
-            self._conflicts = find_conflicts(self.scope, f"{der.name}/{th.id}")
-        return [(c.var, c.subjects, c.instance, c.dim, c.witness) for c in self._conflicts]
-
-    def instances(self, seed: str, dims: Sequence[int]) -> list[tuple[int, dict[Any, Any]]]:
-        """Random exact instances (assumptions not imposed; dynamics solved)."""
-        sampler = Sampler(self.scope, seed)
-        out = []
-        for dim in dims:
-            inst = sampler.instance(dim, tries=3, check=False)
-            if inst is not None:
-                out.append((dim, inst))
-        return out

@@ -20,7 +20,8 @@ from vimcert.proof.kernel.decide import chain_status, decide_step, theorem_verdi
 from vimcert.proof.kernel.verdict import Counterexample, Decision, Verdict, Witness
 from vimcert.proof.results import AuditResult, StepResult, TheoremResult
 from vimcert.proof.scope import Scope
-from vimcert.proof.search import Sampler, Searcher
+from vimcert.proof.search import Sampler
+from vimcert.proof.searcher import Searcher
 
 __all__ = ["assumptions_consistency", "audit_derivation", "decide"]
 

@@ -11,6 +11,7 @@ from rich.table import Table
 
 from vimcert.cli._common import (
     budget_option,
+    chain_options,
     emit,
     json_option,
     number,
@@ -82,6 +83,9 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
         table = Table(title=f"vimcert design: {res.spec.condition} on {res.robot}")
         table.add_column("item")
         table.add_column("value")
+        if res.chain is not None:
+            locked = ", ".join(f"{n}={v:g}" for n, v in res.chain.locked)
+            table.add_row("chain", f"{', '.join(res.chain.joints)} (locked: {locked} [rad or m])")
         table.add_row("K0", _fmt_matrix(g.K0))
         table.add_row("D", _fmt_matrix(g.D))
         if g.alpha is not None:
@@ -189,6 +193,7 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
 
 @click.command()
 @robot_options
+@chain_options
 @click.option(
     "--condition",
     type=click.Choice(list(names(designable=True))),
@@ -335,6 +340,8 @@ def design(
     q_min: str | None,
     q_max: str | None,
     vmax: str | None,
+    lock: tuple[str, ...],
+    joints: str | None,
     condition: str,
     structure: str,
     objective: str,
@@ -393,8 +400,19 @@ def design(
         max_boxes=max_boxes,
         max_solves=max_solves,
     )
+    from vimcert.robot import JointSelection  # imports Pinocchio: only when designing
+
     try:
-        res = _run_design(spec, robot_name, urdf_path, q_min, q_max, vmax, as_json)
+        res = _run_design(
+            spec,
+            robot_name,
+            urdf_path,
+            q_min,
+            q_max,
+            vmax,
+            JointSelection.parse(lock, joints),
+            as_json,
+        )
     except InfeasibleDesign as exc:
         if not as_json:
             raise  # one line on stderr (binding constraint; best alternative), exit 1
@@ -422,18 +440,21 @@ def _run_design(
     q_min: str | None,
     q_max: str | None,
     vmax: str | None,
+    select: Any,
     as_json: bool,
 ) -> DesignResult:
+    from vimcert.design.context import load_context
+
+    ctx = load_context(
+        robot_name,
+        urdf_path,
+        q_min=parse_vector(q_min, "--q-min", rng=JOINT_POSITION),
+        q_max=parse_vector(q_max, "--q-max", rng=JOINT_POSITION),
+        vmax=parse_vector(vmax, "--vmax", positive=True, rng=JOINT_SPEED),
+        select=None if select.empty else select,
+    )
     with progress_bar(not as_json) as progress:
-        return design_gains(
-            spec,
-            robot=robot_name,
-            urdf=urdf_path,
-            q_min=parse_vector(q_min, "--q-min", rng=JOINT_POSITION),
-            q_max=parse_vector(q_max, "--q-max", rng=JOINT_POSITION),
-            vmax=parse_vector(vmax, "--vmax", positive=True, rng=JOINT_SPEED),
-            progress=progress,
-        )
+        return design_gains(spec, context=ctx, progress=progress)
 
 
 def _finish(

@@ -15,7 +15,7 @@ import click
 from rich.console import Console
 from rich.table import Table
 
-from vimcert.cli._common import emit, json_option, number, progress_bar
+from vimcert.cli._common import chain_options, emit, json_option, number, progress_bar
 from vimcert.errors import ScenarioError
 from vimcert.inputs.numeric import DURATION_S
 
@@ -61,6 +61,7 @@ def _fmt(value: Any) -> str:
     default="auto",
     help="Compiled CasADi loop or the Python loop over Pinocchio (auto: CasADi if supported).",
 )
+@chain_options
 @click.option(
     "--check-convergence", is_flag=True, help="Rerun at dt/2 and report every figure's change."
 )
@@ -78,6 +79,8 @@ def simulate(
     t_end: float | None,
     policy: str | None,
     backend: str,
+    lock: tuple[str, ...],
+    joints: str | None,
     check_convergence: bool,
     out_dir: Path | None,
     as_json: bool,
@@ -88,6 +91,9 @@ def simulate(
 
     if dt is not None and not dt > 0:
         raise ScenarioError(f"--dt must be > 0, got {dt}")
+    from vimcert.robot import JointSelection  # imports Pinocchio: only when simulating
+
+    selection = JointSelection.parse(lock, joints)
     with progress_bar(not as_json) as progress:
         result = run_scenario(
             scenario,
@@ -97,6 +103,7 @@ def simulate(
             check_convergence=check_convergence,
             backend=backend,
             progress=progress,
+            select=None if selection.empty else selection,
         )
     payload = result.to_dict()
     if out_dir is not None:

@@ -38,7 +38,7 @@ from vimcert.crosscheck.claim import (
 )
 from vimcert.crosscheck.divergence import DivergenceSearch, search_divergence
 from vimcert.crosscheck.families import RATE_SAFETY, build_batch, closed_loop_modes
-from vimcert.design.context import Context, load_context
+from vimcert.design.context import Context, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
 from vimcert.errors import GainsError
 from vimcert.io import to_jsonable
@@ -281,13 +281,7 @@ def falsify_gains(
     budget = budget or FalsifyBudget()
     gf = source if isinstance(source, GainsFile) else load_gains(source)
     name = _condition(gf, condition)
-    ctx = context or load_context(
-        gf.robot,
-        gf.urdf,
-        q_min=gf.workspace.get("q_min"),
-        q_max=gf.workspace.get("q_max"),
-        vmax=gf.workspace.get("vmax"),
-    )
+    ctx = context or gains_context(gf)
     ws, dyn, g = ctx.ws, ctx.dyn, gf.gains
     stiffness = stiffness_assumption(gf, name)
     q_d = set_point(gf, ws.q_min, ws.q_max)

@@ -11,7 +11,7 @@ from vimcert.conditions import condition_class
 from vimcert.conditions.enclosure import FamilyMember, certify_family, member_function
 from vimcert.errors import VimcertError
 
-__all__ = ["Context", "H_eig_max", "condition_for", "load_context"]
+__all__ = ["Context", "H_eig_max", "condition_for", "gains_context", "load_context"]
 
 
 @dataclass(frozen=True)
@@ -30,6 +30,7 @@ def load_context(
     q_min: Any = None,
     q_max: Any = None,
     vmax: Any = None,
+    select: Any = None,
 ) -> Context:
     """Load (or take) a robot, build its dynamics and validate the workspace.
 
@@ -42,13 +43,49 @@ def load_context(
         A URDF path.
     q_min, q_max, vmax
         Workspace overrides (scalars or per joint).
+    select
+        A :class:`vimcert.robot.JointSelection` (``--lock``, ``--joints``) applied to the
+        robot before anything is built, or None.
     """
     from vimcert.dynamics import build_dynamics
     from vimcert.robot import Workspace, load_robot
+    from vimcert.robot.selection import select_robot
 
-    model = robot if (robot is not None and not isinstance(robot, str)) else load_robot(robot, urdf)
+    if robot is not None and not isinstance(robot, str):
+        model = robot if select is None else select_robot(robot, select)
+    else:
+        model = load_robot(robot, urdf, select=select)
     ws = Workspace.from_robot(model, q_min=q_min, q_max=q_max, vmax=vmax)
     return Context(robot=model, dyn=build_dynamics(model), ws=ws)
+
+
+def gains_context(gains_file: Any) -> Context:
+    """The context a gains file was designed in: its robot, its chain, its workspace.
+
+    A file that records a reduced chain (``selection``) is loaded with every recorded
+    joint locked at its value, and the rebuilt chain must match the record.
+
+    Raises
+    ------
+    GainsError
+        The rebuilt chain differs from the file's record (one line naming the difference).
+    """
+    from vimcert.robot import load_robot
+
+    record = gains_file.selection
+    robot = load_robot(
+        gains_file.robot,
+        gains_file.urdf,
+        select=None if record is None else record.selection(),
+    )
+    if record is not None:  # before the workspace, whose vectors follow the chain's joints
+        record.check(robot)
+    return load_context(
+        robot,
+        q_min=gains_file.workspace.get("q_min"),
+        q_max=gains_file.workspace.get("q_max"),
+        vmax=gains_file.workspace.get("vmax"),
+    )
 
 
 def condition_for(name: str, ctx: Context, *, tol: float, budget_s: float, k_lo: Any = None) -> Any:

@@ -19,6 +19,11 @@ Schema (keys other than these are rejected; matrices are lists of rows)::
     D: [[20, 0], [0, 20]]
     K_lo: ...                 # optional stiffness envelope (K_lo <= K0 <= K_hi)
     K_hi: ...
+    selection:                # only for a reduced chain (--lock/--joints); see design/chain.py
+      robot: ur5
+      source: builtin:ur5
+      joints: [joint1, joint2, joint3, joint4, joint5]
+      locked: {joint6: 0.5}
 
 A design adds the report keys ``status``, ``certified``, ``iterations``, ``margins``,
 ``solvers``, ``iss``, ``alpha_table``, ``notes`` and ``vimcert_version``; they are kept but
@@ -37,6 +42,7 @@ import yaml
 
 from vimcert.conditions import CONDITION_NAMES, Gains
 from vimcert.conditions.linalg import exact_pd
+from vimcert.design.chain import ChainRecord
 from vimcert.errors import GainsError
 from vimcert.inputs import gain_matrix, load_document, number_vector
 from vimcert.inputs.numeric import (
@@ -68,6 +74,7 @@ _INPUT_KEYS = {
     "K_lo",
     "K_hi",
     "theta",
+    "selection",
 }
 _REPORT_KEYS = {
     "status",
@@ -112,6 +119,9 @@ class GainsFile:
         Set point for the iss region guarantees, or None (box centre).
     report
         The design's report keys, as read.
+    selection
+        The reduced chain the gains are for (``--lock``/``--joints``), or None for the
+        whole robot.
     """
 
     robot: str | None
@@ -121,6 +131,7 @@ class GainsFile:
     gains: Gains
     q_d: list[float] | None = None
     report: dict[str, Any] = field(default_factory=dict)
+    selection: ChainRecord | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The file's content (input keys first, then the report)."""
@@ -137,6 +148,8 @@ class GainsFile:
         out.update(self.gains.to_dict())
         if self.q_d is not None:
             out["q_d"] = self.q_d
+        if self.selection is not None:
+            out["selection"] = self.selection.to_dict()
         out.update(self.report)
         return to_jsonable(out)
 
@@ -197,6 +210,10 @@ def gains_from_dict(data: Any, *, n: int | None = None, base: Path | None = None
     for key in ("K0", "D"):
         if key not in data:
             raise GainsError(f"missing '{key}'")
+    selection = None
+    if data.get("selection") is not None:
+        selection = ChainRecord.from_dict(data["selection"])
+        n = len(selection.joints)  # the reduced chain: one row per free joint
     K0 = _matrix(data, "K0", n)
     n = K0.shape[0]
     D = _matrix(data, "D", n)
@@ -262,6 +279,7 @@ def gains_from_dict(data: Any, *, n: int | None = None, base: Path | None = None
         gains=gains,
         q_d=q_d,
         report=report,
+        selection=selection,
     )
 
 
@@ -285,6 +303,8 @@ def load_gains(path: str | os.PathLike[str], *, n: int | None = None) -> GainsFi
 def _builtin_dof(data: Any) -> int | None:
     """The joint count of the built-in robot a gains document names, else None (cheap)."""
     if not isinstance(data, dict) or data.get("urdf") is not None:
+        return None
+    if data.get("selection") is not None:  # a reduced chain: K0 has one row per free joint
         return None
     name = data.get("robot")
     from vimcert.robot.builtins import BUILTINS, make_builtin

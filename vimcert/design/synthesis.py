@@ -46,6 +46,7 @@ from vimcert.conditions.linalg import lambda_min
 from vimcert.conditions.paper_eq12 import alpha_cap
 from vimcert.design.budget import Budget
 from vimcert.design.cegis import CegisOutcome, run_cegis
+from vimcert.design.chain import ChainRecord
 from vimcert.design.context import Context, H_eig_max, condition_for, load_context
 from vimcert.design.diagnose import diagnose_infeasible
 from vimcert.design.sdp import DesignSDP
@@ -125,6 +126,9 @@ class DesignResult:
     findings
         Computed facts about the condition worth stating (e.g. the paper's conditions
         certify an undamped arm).
+    chain
+        The reduced chain (``--lock``/``--joints``) the gains are for, or None for the
+        whole robot; written to the gains file as ``selection``.
     """
 
     robot: str
@@ -148,6 +152,7 @@ class DesignResult:
     tradeoff: list[dict[str, Any]] = field(default_factory=list)
     work: dict[str, Any] = field(default_factory=dict)
     findings: list[str] = field(default_factory=list)
+    chain: ChainRecord | None = None
 
     def gains_document(
         self, *, robot_key: str = "robot", robot_value: str | None = None
@@ -158,6 +163,8 @@ class DesignResult:
         doc["workspace"]["vmax"] = doc["workspace"].pop("v_max")
         doc["condition"] = self.spec.condition
         doc.update(self.gains.to_dict())
+        if self.chain is not None:
+            doc["selection"] = self.chain.to_dict()
         margins = {self.spec.condition: self.certificate.to_dict()}
         if self.eq12 is not None:
             margins["paper-eq12"] = self.eq12.to_dict()
@@ -279,6 +286,11 @@ def _status(cert: Certificate, eq12: Certificate | None, outcome: CegisOutcome) 
     return f"not certified after {outcome.iterations} iterations (iteration cap)"
 
 
+def _chain(ctx: Context) -> ChainRecord | None:
+    """The gains file's record of a reduced chain; None when no joint is locked."""
+    return ChainRecord.from_robot(ctx.robot) if ctx.robot.locked else None
+
+
 def _iss_region(
     spec: DesignSpec, ctx: Context, condition: Any, gains: Any, parameter: float, budget: Budget
 ) -> tuple[IssGain, list[str]]:
@@ -352,7 +364,9 @@ def design_gains(
         from vimcert.design.weighted_design import design_weighted
 
         res = design_weighted(spec, ctx, budget, progress)
-        return replace(res, wall_s=time.perf_counter() - start, work=budget.summary())
+        return replace(
+            res, wall_s=time.perf_counter() - start, work=budget.summary(), chain=_chain(ctx)
+        )
     report_progress(progress, 0, 1, "preparing")
     condition, samples, slack0 = _prepare(spec, ctx, budget)
     grid, lo, hi = parameter_grid(spec, ctx.ws.n)
@@ -438,4 +452,5 @@ def design_gains(
         wall_s=time.perf_counter() - start,
         work=budget.summary(),
         findings=_damping_finding(condition, gains),
+        chain=_chain(ctx),
     )

@@ -23,7 +23,7 @@ import numpy as np
 from vimcert.conditions import CONDITION_NAMES, Certificate, Gains, condition_class
 from vimcert.conditions.enclosure import capped_allowance
 from vimcert.design.budget import Budget
-from vimcert.design.context import Context, condition_for, load_context
+from vimcert.design.context import Context, condition_for, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
 from vimcert.design.vmax import VmaxRange, largest_vmax, sampled_states
 from vimcert.errors import GainsError
@@ -203,13 +203,7 @@ def verify_gains(
     start = time.perf_counter()
     budget = Budget(budget_s)
     gf = source if isinstance(source, GainsFile) else load_gains(source)
-    ctx = context or load_context(
-        gf.robot,
-        gf.urdf,
-        q_min=gf.workspace.get("q_min"),
-        q_max=gf.workspace.get("q_max"),
-        vmax=gf.workspace.get("vmax"),
-    )
+    ctx = context or gains_context(gf)
     if gf.gains.n != ctx.ws.n:
         raise GainsError(
             f"K0 is {gf.gains.n}x{gf.gains.n} but robot {ctx.robot.name} has {ctx.ws.n} joints"

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from vimcert.progress import ProgressFn
+from vimcert.robot import JointSelection
 from vimcert.simulate.integrate import integrate
 from vimcert.simulate.log import SimulationLog, build_log
 from vimcert.simulate.scenarios import Scenario, build_scenario, scenario_spec
@@ -138,6 +139,7 @@ def simulate(
             ),
             "alpha": scenario.alpha,
             "iss_eps": scenario.iss_eps,
+            **_locked(scenario),
             "targets_q": scenario.targets_q,
             "notes": list(scenario.spec.get("notes") or []),
             "dt_rk4_limit_at_start": rk4_step_limit(scenario),
@@ -189,6 +191,12 @@ def convergence_report(
     }
 
 
+def _locked(scenario: Scenario) -> dict[str, Any]:
+    """The summary's ``locked`` entry, only when ``--lock``/``--joints`` reduced the robot."""
+    locked = getattr(scenario.robot, "locked", ())
+    return {"locked": dict(locked)} if locked else {}
+
+
 def run_scenario(
     name_or_spec: str | Path | dict[str, Any],
     *,
@@ -198,6 +206,7 @@ def run_scenario(
     check_convergence: bool = False,
     backend: str = "auto",
     progress: ProgressFn | None = None,
+    select: JointSelection | None = None,
 ) -> SimulationResult:
     """Run a named scenario, a YAML file or a scenario mapping.
 
@@ -213,6 +222,9 @@ def run_scenario(
         See :func:`simulate`.
     progress
         Progress callback.
+    select
+        Joints to lock or keep (``--lock``, ``--joints``) in the scenario's robot; the
+        scenario's vectors and matrices then follow the free joints.
 
     Examples
     --------
@@ -221,11 +233,11 @@ def run_scenario(
     (50, (51, 2, 2))
     """
     spec = dict(name_or_spec) if isinstance(name_or_spec, dict) else scenario_spec(name_or_spec)
-    scenario = build_scenario(spec, dt=dt, policy=policy, t_end=t_end)
+    scenario = build_scenario(spec, dt=dt, policy=policy, t_end=t_end, select=select)
     result = simulate(scenario, progress, backend)
     if not check_convergence:
         return result
-    half = build_scenario(spec, dt=scenario.dt / 2, policy=policy, t_end=t_end)
+    half = build_scenario(spec, dt=scenario.dt / 2, policy=policy, t_end=t_end, select=select)
     fine = simulate(half, progress, backend)
     return SimulationResult(
         summary=result.summary,

@@ -47,7 +47,7 @@ import numpy as np
 from vimcert.errors import ScenarioError, VimcertError
 from vimcert.inputs import MAX_LOG_BYTES, gain_matrix, load_document
 from vimcert.inputs.numeric import ALPHA, REAL, check_number
-from vimcert.robot import load_robot
+from vimcert.robot import JointSelection, load_robot
 from vimcert.simulate.closed_loop import ClosedLoop
 from vimcert.simulate.ik import solve_position_ik
 from vimcert.simulate.inputs import ExternalInput, PiecewiseConstant, square_wave
@@ -336,6 +336,7 @@ def build_scenario(
     dt: float | None = None,
     policy: str | None = None,
     t_end: float | None = None,
+    select: JointSelection | None = None,
 ) -> Scenario:
     """Validate a scenario mapping and assemble its closed loop.
 
@@ -345,6 +346,8 @@ def build_scenario(
         The scenario (see the module docstring for the schema).
     dt, policy, t_end
         Overrides of the scenario's step, policy kind and horizon.
+    select
+        Joints to lock or keep in the scenario's robot (``--lock``, ``--joints``).
 
     Examples
     --------
@@ -372,9 +375,9 @@ def build_scenario(
             raise ScenarioError(f"{key}: {spec[key]!r} is not a robot name or a URDF path")
     try:
         robot = (
-            load_robot(urdf=spec["urdf"])
+            load_robot(urdf=spec["urdf"], select=select)
             if "urdf" in spec
-            else load_robot(spec.get("robot", "planar2"))
+            else load_robot(spec.get("robot", "planar2"), select=select)
         )
     except ScenarioError:
         raise

@@ -32,6 +32,7 @@ __all__ = [
     "CheckFailed",
     "DerivationError",
     "FloatingBaseError",
+    "FrameNotFound",
     "GainsError",
     "InfeasibleDesign",
     "InputError",
@@ -275,3 +276,21 @@ class ModelTooLarge(InputError):
         self.source = source
         self.reason = reason
         super().__init__(f"{source}: {reason}")
+
+
+class FrameNotFound(InputError):
+    """A frame name (``--frame``) the robot model does not have.
+
+    Parameters
+    ----------
+    name
+        The name the user gave.
+    frames
+        The model's frame names (the list is shortened in the message when long).
+    """
+
+    def __init__(self, name: str, frames: Iterable[str]) -> None:
+        self.name = name
+        self.frames = [f for f in frames if f != "universe"]
+        shown = self.frames if len(self.frames) <= 40 else [*self.frames[:40], "..."]
+        super().__init__(f"no frame named {name!r}; the frames are: {', '.join(shown)}")

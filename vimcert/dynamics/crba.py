@@ -47,7 +47,7 @@ class RigidBodyExpressions:
     g: ca.SX
 
 
-def _joint_motion(kind: str, axis: np.ndarray, theta: ca.SX) -> tuple[spatial.Mat3, spatial.Vec3]:
+def joint_motion(kind: str, axis: np.ndarray, theta: ca.SX) -> tuple[spatial.Mat3, spatial.Vec3]:
     """``X_J(theta)`` as ``(R, p)``: a rotation for revolute/continuous, a shift otherwise."""
     if kind == "prismatic":
         eye = spatial.const_mat(np.eye(3))
@@ -85,7 +85,7 @@ def crba_expressions(robot: RobotModel, q: ca.SX | None = None) -> RigidBodyExpr
     r0: list[spatial.Mat3] = [spatial.const_mat(np.eye(3))]
     p0: list[spatial.Vec3] = [[0.0, 0.0, 0.0]]
     for k in range(1, nj):
-        r, t = _joint_motion(kinds[k], axes[k], qs[idx[k]])
+        r, t = joint_motion(kinds[k], axes[k], qs[idx[k]])
         rj.append(r)
         tj.append(t)
         placement = model.jointPlacements[k]

@@ -69,5 +69,5 @@ def test_wrong_jacobian_is_caught() -> None:
 
 
 def test_unknown_frame() -> None:
-    with pytest.raises(FrameNotFound, match="no frame named 'nope'; the frames are: .*tool0"):
+    with pytest.raises(FrameNotFound, match=r"no frame named 'nope'; the frames are: .*tool0"):
         frame_jacobian_expressions(load_robot("planar2"), "nope")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import click
@@ -19,7 +20,7 @@ from vimcert.cli._common import (
     progress_bar,
     robot_options,
 )
-from vimcert.conditions import CONDITION_NAMES, names
+from vimcert.conditions import CONDITION_NAMES, condition_class, names
 from vimcert.conditions.iss_weighted import UNITS
 from vimcert.design import (
     OBJECTIVES,
@@ -111,6 +112,18 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
                 "margins", f"P >= {r.c_p:g} W, Q >= {r.kappa:.4g} W + {r.theta:.4g} G^T G"
             )
             table.add_row("certified |d| bound [N m]", f"||d||_inf < {r.d_max:.4g}")
+            if res.wrench is not None:
+                w = res.wrench
+                table.add_row(
+                    f"wrench at {w.frame}",
+                    f"|f| <= {w.force_max:g} N, |m| <= {w.moment_max:g} N m -> |J^T w| <= "
+                    f"{w.torque_max:.4g} N m (required |d|)",
+                )
+                table.add_row(
+                    "Jacobian bound over the box",
+                    f"||J_v^T|| <= {w.jv_norm:.4g} m (sampled {w.jv_sampled:.4g}), "
+                    f"||J_w^T|| <= {w.jw_norm:.4g} (sampled {w.jw_sampled:.4g}); certified",
+                )
             table.add_row("certified |x(0)| bound [rad, rad/s]", f"|x(0)| <= {r.x0_max:.4g}")
             table.add_row(
                 "ISS gain gamma [(rad, rad/s)/(N m)]",
@@ -256,6 +269,21 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
     help="Requirement: certify joint-torque disturbances ||d||_inf < this [N m] (iss-weighted).",
 )
 @click.option(
+    "--wrench-max",
+    "wrench_max",
+    default=None,
+    metavar="F,TAU",
+    help="Requirement: a wrench at --frame with |f| <= F [N], |m| <= TAU [N m], mapped to a "
+    "certified joint-torque bound (added to --d-max) (iss-weighted).",
+)
+@click.option(
+    "--frame",
+    "frame",
+    default=None,
+    metavar="NAME",
+    help="Frame the --wrench-max wrench acts at (its origin, world axes); default the end effector.",
+)
+@click.option(
     "--x0-max",
     type=number(ERROR_RADIUS),
     default=None,
@@ -351,6 +379,8 @@ def design(
     d_min: float,
     damping_max: float | None,
     disturbance: float | None,
+    wrench_max: str | None,
+    frame: str | None,
     x0_max: float | None,
     gamma_max: float | None,
     decay_min: float | None,
@@ -373,6 +403,7 @@ def design(
 
     Exits 0 when the design is certified, 1 when it is not (or is infeasible).
     """
+    wrench = _wrench_request(wrench_max, frame, condition)
     k_lo = parse_vector(k_min, "--k-min", positive=True, rng=STIFFNESS)
     k_hi = parse_vector(k_max, "--k-max", positive=True, rng=STIFFNESS)
     assert k_lo is not None
@@ -402,17 +433,19 @@ def design(
     )
     from vimcert.robot import JointSelection  # imports Pinocchio: only when designing
 
+    ctx, spec, bound = _load(
+        spec,
+        robot_name,
+        urdf_path,
+        q_min,
+        q_max,
+        vmax,
+        JointSelection.parse(lock, joints),
+        wrench,
+    )
     try:
-        res = _run_design(
-            spec,
-            robot_name,
-            urdf_path,
-            q_min,
-            q_max,
-            vmax,
-            JointSelection.parse(lock, joints),
-            as_json,
-        )
+        with progress_bar(not as_json) as progress:
+            res = design_gains(spec, context=ctx, progress=progress)
     except InfeasibleDesign as exc:
         if not as_json:
             raise  # one line on stderr (binding constraint; best alternative), exit 1
@@ -424,16 +457,19 @@ def design(
             "binding": exc.binding,
             "suggestion": exc.suggestion,
             "requirement": spec.requirement.to_dict(),
+            **({"wrench": bound.to_dict()} if bound is not None else {}),
             # The same error document every command gives with --json, inside the richer one.
             "error": {"kind": "infeasible_design", "message": message},
         }
         click.echo(f"vimcert: error: {message}", err=True)
         emit(doc, False, as_json, lambda console: None)
         return
+    if bound is not None:
+        res = replace(res, wrench=bound)
     _finish(res, output, urdf_path, robot_name, as_json, simulate)
 
 
-def _run_design(
+def _load(
     spec: DesignSpec,
     robot_name: str | None,
     urdf_path: str | None,
@@ -441,8 +477,9 @@ def _run_design(
     q_max: str | None,
     vmax: str | None,
     select: Any,
-    as_json: bool,
-) -> DesignResult:
+    wrench: tuple[float, float, str | None] | None,
+) -> tuple[Any, DesignSpec, Any]:
+    """The design's context and spec, with a wrench bound mapped into the requirement."""
     from vimcert.design.context import load_context
 
     ctx = load_context(
@@ -453,8 +490,42 @@ def _run_design(
         vmax=parse_vector(vmax, "--vmax", positive=True, rng=JOINT_SPEED),
         select=None if select.empty else select,
     )
-    with progress_bar(not as_json) as progress:
-        return design_gains(spec, context=ctx, progress=progress)
+    if wrench is None:
+        return ctx, spec, None
+    from vimcert.design.wrench import wrench_torque_bound
+
+    force, moment, frame = wrench
+    bound = wrench_torque_bound(
+        ctx.robot,
+        ctx.ws.q_min,
+        ctx.ws.q_max,
+        frame or ctx.robot.ee_frame,
+        force,
+        moment,
+        tol=spec.tol,
+        budget_s=spec.budget_s,
+    )
+    # a joint-torque bound given with --d-max adds to the wrench's (triangle inequality)
+    d_max = bound.torque_max + (spec.requirement.d_max or 0.0)
+    return ctx, replace(spec, requirement=replace(spec.requirement, d_max=d_max)), bound
+
+
+def _wrench_request(
+    wrench_max: str | None, frame: str | None, condition: str
+) -> tuple[float, float, str | None] | None:
+    """``--wrench-max``/``--frame`` checked before any work: ``(F, TAU, frame)`` or None."""
+    if wrench_max is None:
+        if frame is not None:
+            raise InputError("--frame: give --wrench-max F,TAU too (the wrench that acts there)")
+        return None
+    if not condition_class(condition).requirement_driven:
+        raise InputError(
+            f"--wrench-max: {condition} is not designed to a requirement; use iss-weighted"
+        )
+    from vimcert.design.wrench import parse_wrench
+
+    force, moment = parse_wrench(wrench_max)
+    return force, moment, frame
 
 
 def _finish(

@@ -308,6 +308,9 @@ class Condition(Protocol):
         What ``gains.margin`` means for it (None: no margin).
     ``has_region``
         Whether a certified design states an ISS region and gain.
+    ``requirement_driven``
+        Whether a design is made to a stated requirement (``--d-max``, ``--x0-max``,
+        ``--wrench-max``) by :mod:`vimcert.design.weighted_design`.
     ``bisects_vmax``
         Whether its verdict depends on the speed bound (else no vmax bisection).
     ``companions``
@@ -325,6 +328,7 @@ class Condition(Protocol):
     margin_name: str | None
     margin_unit: str
     has_region: bool
+    requirement_driven: bool
     bisects_vmax: bool
     companions: tuple[str, ...]
     finding: str | None

@@ -208,6 +208,7 @@ class IssCertificate:
     margin_name: str | None = "c"
     margin_unit = "mixed (N m/rad, kg m^2, 1/s)"
     has_region = True
+    requirement_driven = False
     bisects_vmax = True
     companions: tuple[str, ...] = ()
     finding: str | None = None

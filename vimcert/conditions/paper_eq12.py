@@ -48,6 +48,7 @@ class PaperEq12:
     margin_name: str | None = None
     margin_unit = ""
     has_region = False
+    requirement_driven = False
     bisects_vmax = False  # does not involve the state: it holds at every speed or at none
     companions: tuple[str, ...] = ()
     finding: str | None = None

@@ -101,6 +101,7 @@ class PaperEq34:
     margin_name: str | None = None
     margin_unit = ""
     has_region = False
+    requirement_driven = False
     bisects_vmax = True
     companions: tuple[str, ...] = ("paper-eq12",)
     finding = (

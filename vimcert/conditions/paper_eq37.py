@@ -82,6 +82,7 @@ class PaperEq37:
     margin_name: str | None = None
     margin_unit = ""
     has_region = False
+    requirement_driven = False
     bisects_vmax = True
     companions: tuple[str, ...] = ("paper-eq12",)
     finding = (

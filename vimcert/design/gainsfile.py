@@ -94,6 +94,7 @@ _REPORT_KEYS = {
     "assumptions",
     "tradeoff",
     "requirement",
+    "wrench",
     "findings",
     "work",
     "history",

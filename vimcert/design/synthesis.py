@@ -129,6 +129,9 @@ class DesignResult:
     chain
         The reduced chain (``--lock``/``--joints``) the gains are for, or None for the
         whole robot; written to the gains file as ``selection``.
+    wrench
+        The wrench bound at a frame the requirement's ``|d|`` came from
+        (:class:`vimcert.design.wrench.WrenchBound`), or None.
     """
 
     robot: str
@@ -153,6 +156,7 @@ class DesignResult:
     work: dict[str, Any] = field(default_factory=dict)
     findings: list[str] = field(default_factory=list)
     chain: ChainRecord | None = None
+    wrench: Any = None
 
     def gains_document(
         self, *, robot_key: str = "robot", robot_value: str | None = None
@@ -193,6 +197,8 @@ class DesignResult:
             doc["tradeoff"] = self.tradeoff
         if self.spec.requirement.given:
             doc["requirement"] = self.spec.requirement.to_dict()
+        if self.wrench is not None:
+            doc["wrench"] = self.wrench.to_dict()
         if self.findings:
             doc["findings"] = self.findings
         doc["work"] = self.work
@@ -360,7 +366,7 @@ def design_gains(
     start = time.perf_counter()
     budget = Budget(spec.budget_s, boxes=spec.max_boxes, solves=spec.max_solves)
     ctx = context or load_context(robot, urdf, q_min=q_min, q_max=q_max, vmax=vmax)
-    if getattr(condition_class(spec.condition), "requirement_driven", False):
+    if condition_class(spec.condition).requirement_driven:
         from vimcert.design.weighted_design import design_weighted
 
         res = design_weighted(spec, ctx, budget, progress)

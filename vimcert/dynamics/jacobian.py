@@ -55,12 +55,16 @@ class FrameJacobian:
         Linear part (3 x n): ``d p_frame / d q`` [m/rad, or 1 for a prismatic joint].
     Jw
         Angular part (3 x n) [rad/rad, or rad/m = 0 for a prismatic joint].
+    rotating
+        The revolute and continuous joints on the path from the root to the frame: the
+        unit columns of ``Jw``, so ``||Jw||_2 <= ||Jw||_F = sqrt(rotating)``.
     """
 
     frame: str
     q: ca.SX
     Jv: ca.SX
     Jw: ca.SX
+    rotating: int = 0
 
 
 def _mat_mul(a: spatial.Mat3, b: spatial.Mat3) -> spatial.Mat3:
@@ -131,10 +135,11 @@ def frame_jacobian_expressions(
     p_sx = _as_sx(p_f)
     Jv = ca.jacobian(p_sx, qs) if n else ca.SX.zeros(3, 0)
     Jw = ca.SX.zeros(3, n)
-    k = joint
+    k, rotating = joint, 0
     while k > 0:
         if kinds[k] != "prismatic":
             a = [spatial.clean(float(x)) for x in axes[k]]
             Jw[:, idx[k]] = _as_sx(spatial.mat_vec(rot[k], a))
+            rotating += 1
         k = parents[k]
-    return FrameJacobian(frame=frame, q=qs, Jv=Jv, Jw=Jw)
+    return FrameJacobian(frame=frame, q=qs, Jv=Jv, Jw=Jw, rotating=rotating)

@@ -311,6 +311,14 @@ class Condition(Protocol):
     ``requirement_driven``
         Whether a design is made to a stated requirement (``--d-max``, ``--x0-max``,
         ``--wrench-max``) by :mod:`vimcert.design.weighted_design`.
+    ``needs_gains``
+        The optional :class:`Gains` fields it cannot be checked without (``alpha``,
+        ``theta``); a gains file lacking one is not checked against it.
+    ``region_block``
+        The gains-file block that states its certified region and ISS gain (``"iss"``,
+        ``"region"``), or None.
+    ``positive_margin``
+        Whether ``gains.margin`` must be > 0 (the plain margin ``c`` of ``P >= c I``).
     ``bisects_vmax``
         Whether its verdict depends on the speed bound (else no vmax bisection).
     ``companions``
@@ -329,6 +337,9 @@ class Condition(Protocol):
     margin_unit: str
     has_region: bool
     requirement_driven: bool
+    needs_gains: tuple[str, ...]
+    region_block: str | None
+    positive_margin: bool
     bisects_vmax: bool
     companions: tuple[str, ...]
     finding: str | None

@@ -27,6 +27,7 @@ __all__ = [
     "FRACTION",
     "NUMPY",
     "Backend",
+    "iss_eps_floor",
     "iss_eps_limit",
     "iss_matrices",
     "iss_q_matrix",
@@ -137,6 +138,20 @@ def iss_q_matrix(K: Any, Kdot: Any, D: Any, H: Any, Hdot: Any, eps: float, backe
     """
     _, Q = iss_matrices(eps * K - Kdot / 2, K, D, H, Hdot, eps, backend)
     return Q
+
+
+def iss_eps_floor(mu: float, margin: float, lambda_min_K_lo: float) -> float:
+    """The smallest eps for which Q's top block ``eps K - 1/2 Kdot`` can reach ``c I``.
+
+    With ``Kdot <= 2 mu K`` and ``K >= K_lo``, ``eps K - 1/2 Kdot >= (eps - mu) K_lo``, which
+    is ``>= c I`` only when ``eps > mu + c / lambda_min(K_lo)``.
+
+    Examples
+    --------
+    >>> iss_eps_floor(0.5, 1.0, 4.0)
+    0.75
+    """
+    return mu + margin / lambda_min_K_lo
 
 
 def iss_eps_limit(

@@ -209,6 +209,9 @@ class IssCertificate:
     margin_unit = "mixed (N m/rad, kg m^2, 1/s)"
     has_region = True
     requirement_driven = False
+    needs_gains: tuple[str, ...] = ()
+    region_block: str | None = "iss"
+    positive_margin = True
     bisects_vmax = True
     companions: tuple[str, ...] = ()
     finding: str | None = None

@@ -141,6 +141,9 @@ class WeightedIss:
     margin_unit = "1/s"
     has_region = True
     requirement_driven = True  # designed by vimcert.design.weighted, to a Requirement
+    needs_gains: tuple[str, ...] = ("theta",)
+    region_block: str | None = "region"
+    positive_margin = False
     bisects_vmax = True
     companions: tuple[str, ...] = ()
     finding: str | None = None

@@ -49,6 +49,9 @@ class PaperEq12:
     margin_unit = ""
     has_region = False
     requirement_driven = False
+    needs_gains: tuple[str, ...] = ("alpha",)
+    region_block: str | None = None
+    positive_margin = False
     bisects_vmax = False  # does not involve the state: it holds at every speed or at none
     companions: tuple[str, ...] = ()
     finding: str | None = None

@@ -102,6 +102,9 @@ class PaperEq34:
     margin_unit = ""
     has_region = False
     requirement_driven = False
+    needs_gains: tuple[str, ...] = ("alpha",)
+    region_block: str | None = None
+    positive_margin = False
     bisects_vmax = True
     companions: tuple[str, ...] = ("paper-eq12",)
     finding = (

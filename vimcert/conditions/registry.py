@@ -20,7 +20,14 @@ from typing import Any
 
 from vimcert.errors import InputError
 
-__all__ = ["REGISTRY", "condition_class", "get_condition", "names", "register"]
+__all__ = [
+    "REGISTRY",
+    "condition_class",
+    "get_condition",
+    "missing_gains",
+    "names",
+    "register",
+]
 
 #: Registered condition classes, in registration order (the order of CLI choices).
 REGISTRY: dict[str, Any] = {}
@@ -56,3 +63,18 @@ def condition_class(name: str) -> Any:
 def get_condition(name: str, **options: Any) -> Any:
     """A fresh condition object by name (``options`` go to its constructor)."""
     return condition_class(name)(**options)
+
+
+def missing_gains(name: str, gains: Any) -> list[str]:
+    """The :class:`~vimcert.conditions.base.Gains` fields ``name`` needs that ``gains`` lacks.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from vimcert.conditions import Gains
+    >>> missing_gains("paper-eq37", Gains(K0=np.eye(2), D=np.eye(2)))
+    ['alpha']
+    >>> missing_gains("iss", Gains(K0=np.eye(2), D=np.eye(2)))
+    []
+    """
+    return [f for f in condition_class(name).needs_gains if getattr(gains, f) is None]

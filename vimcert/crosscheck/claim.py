@@ -148,10 +148,16 @@ def stiffness_assumption(gf: GainsFile, condition: str) -> StiffnessAssumption:
 
 
 def iss_bound(gf: GainsFile, condition: str = "iss") -> IssBound | None:
-    """The ISS bound the file states for ``condition``, or None when it states none."""
-    if condition == "iss-weighted":
+    """The ISS bound the file states for ``condition``, or None when it states none.
+
+    The condition's ``region_block`` capability says which block of the file states it.
+    """
+    block = condition_class(condition).region_block
+    if block == "region":
         return _weighted_bound(gf)
-    iss = gf.report.get("iss")
+    if block is None:
+        return None
+    iss = gf.report.get(block)
     if not isinstance(iss, dict):
         return None
     if not all(k in iss for k in ("gamma", "d_max", "x0_max")):

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from vimcert.conditions.blocks import NUMPY, iss_matrices
-from vimcert.conditions.registry import condition_class
+from vimcert.conditions.registry import condition_class, missing_gains, names
 from vimcert.crosscheck.batch import BatchRun, integrate_batch
 from vimcert.crosscheck.claim import (
     D_SAFETY,
@@ -181,8 +181,11 @@ class FalsificationResult:
 def _condition(gf: GainsFile, condition: str | None) -> str:
     if condition is not None:
         return condition
-    if "iss" in gf.conditions or (not gf.conditions and gf.gains.alpha is None):
-        return "iss"
+    # the first condition that states a region (and whose constants the file gives)
+    listed = gf.conditions or (names(has_region=True) if gf.gains.alpha is None else ())
+    for name in listed:
+        if condition_class(name).has_region and not missing_gains(name, gf.gains):
+            return name
     if gf.conditions:
         return gf.conditions[0]
     raise GainsError("the gains file names no condition to falsify")

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from vimcert.conditions import StateBatch, active_joints, condition_class, velocity_vertices
+from vimcert.conditions.blocks import iss_eps_floor
 from vimcert.conditions.paper_eq12 import alpha_cap
 from vimcert.design.budget import Budget
 from vimcert.design.context import Context
@@ -26,8 +27,7 @@ def parameter_grid(spec: DesignSpec, n: int, n_grid: int = 9) -> tuple[list[floa
     if condition_class(spec.condition).parameter == "eps":
         if spec.eps is not None:
             return [spec.eps], spec.eps, spec.eps
-        k_min = float(np.linalg.eigvalsh(spec.k_lo(n))[0])
-        lo = spec.mu + spec.margin / k_min
+        lo = iss_eps_floor(spec.mu, spec.margin, float(np.linalg.eigvalsh(spec.k_lo(n))[0]))
         hi = lo * 1e3 + 1.0
         return list(np.geomspace(lo * 1.02, hi, n_grid)), lo, hi
     cap = alpha_cap(spec.mu)

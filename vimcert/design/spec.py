@@ -113,7 +113,10 @@ class DesignSpec:
             ),
             (self.d_min >= 0, f"d-min {self.d_min:g} must be >= 0"),
             (self.mu >= 0, f"kdot-max {self.mu:g} must be >= 0"),
-            (self.margin > 0 or self.condition != "iss", f"margin {self.margin:g} must be > 0"),
+            (
+                self.margin > 0 or not condition_class(self.condition).positive_margin,
+                f"margin {self.margin:g} must be > 0",
+            ),
             (self.tol > 0, "tol must be > 0"),
             (self.budget_s > 0, "budget must be > 0"),
             (self.max_iterations >= 1, "max-iterations must be >= 1"),

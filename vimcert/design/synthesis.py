@@ -41,6 +41,7 @@ from vimcert.conditions import (
     iss_gain,
     region_radius,
 )
+from vimcert.conditions.blocks import iss_eps_floor
 from vimcert.conditions.enclosure import certify_family
 from vimcert.conditions.linalg import lambda_min
 from vimcert.conditions.paper_eq12 import alpha_cap
@@ -214,14 +215,15 @@ class DesignResult:
 
 
 def _precheck(spec: DesignSpec, n: int) -> None:
-    if spec.condition != "iss" and spec.alpha is not None and spec.alpha > alpha_cap(spec.mu):
+    parameter = condition_class(spec.condition).parameter
+    if parameter == "alpha" and spec.alpha is not None and spec.alpha > alpha_cap(spec.mu):
         raise InfeasibleDesign(
             f"Eq. (12) binds: alpha = {spec.alpha:g} exceeds 1/(1 + 2 mu) = {alpha_cap(spec.mu):.6g} for the stiffness rate mu = {spec.mu:g}",
             f"use alpha <= {alpha_cap(spec.mu):.6g}, or a stiffness rate --kdot-max <= {(1 - spec.alpha) / (2 * spec.alpha):.6g}",
         )
-    if spec.condition == "iss":
+    if parameter == "eps":
         k_min = float(np.linalg.eigvalsh(spec.k_lo(n))[0])
-        eps_lo = spec.mu + spec.margin / k_min
+        eps_lo = iss_eps_floor(spec.mu, spec.margin, k_min)
         if spec.eps is not None and spec.eps <= eps_lo:
             raise InfeasibleDesign(
                 f"Q's stiffness block binds: (eps - mu) lambda_min(K_lo) = {(spec.eps - spec.mu) * k_min:.6g} is not above the margin c = {spec.margin:g}",

@@ -21,7 +21,9 @@ from typing import Any
 import numpy as np
 
 from vimcert.conditions import CONDITION_NAMES, Certificate, Gains, condition_class
+from vimcert.conditions.blocks import iss_eps_floor
 from vimcert.conditions.enclosure import capped_allowance
+from vimcert.conditions.registry import missing_gains
 from vimcert.design.budget import Budget
 from vimcert.design.context import Context, condition_for, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
@@ -144,8 +146,7 @@ def _iss_gains(condition: Any, gains: Gains, ctx: Context) -> tuple[Gains, list[
         gains = replace(gains, margin=DEFAULT_ISS_MARGIN)
         notes.append(f"no margin in the file: c = {DEFAULT_ISS_MARGIN:g}")
     if gains.eps is None:
-        k_min = float(np.linalg.eigvalsh(gains.k_lo)[0])
-        lo = gains.mu + gains.margin / k_min
+        lo = iss_eps_floor(gains.mu, gains.margin, float(np.linalg.eigvalsh(gains.k_lo)[0]))
         batch = sampled_states(ctx.dyn, ctx.ws, 16)
         grid = np.geomspace(lo * 1.02, lo * 1e3 + 1.0, 25)
         best = max(
@@ -214,21 +215,22 @@ def verify_gains(
             c
             for c in CONDITION_NAMES
             if (condition_class(c).parameter == "alpha") == (gf.gains.alpha is not None)
-            and (c != "iss-weighted" or gf.gains.theta is not None)
+            and not missing_gains(c, gf.gains)
         ]
     checks: list[ConditionCheck] = []
     for i, name in enumerate(names):
         report_progress(progress, i, len(names), f"verifying {name}")
         gains = gf.gains
-        if condition_class(name).parameter == "alpha" and gains.alpha is None:
-            raise GainsError(f"{name} needs alpha, which the gains file does not give")
+        missing = missing_gains(name, gains)
+        if missing:
+            raise GainsError(f"{name} needs {missing[0]}, which the gains file does not give")
         share = Budget(budget.share(1.0 / (len(names) - i)))
-        part = 0.5 if bisect and name != "paper-eq12" else 1.0
+        part = 0.5 if bisect and condition_class(name).bisects_vmax else 1.0
         condition = condition_for(
             name, ctx, tol=tol, budget_s=share.share(part / 4), k_lo=gf.gains.k_lo
         )
         notes: list[str] = []
-        if condition.margin_name == "c":
+        if condition.positive_margin:  # the plain margin c: default it, and eps
             gains, notes = _iss_gains(condition, gains, ctx)
         # The check's work is a box count (the same verdict on any machine); the time share
         # is only the guard.

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from vimcert.conditions.registry import condition_class
+from vimcert.conditions.registry import names as condition_names
 from vimcert.design import DesignSpec, design_gains, load_gains, verify_gains
 from vimcert.errors import InputError, VimcertError
 from vimcert.report.context import BuildContext
@@ -34,7 +35,8 @@ from vimcert.report.shipped import EXAMPLE_FILES, example_path
 
 __all__ = ["CONDITIONS", "build_design", "design_command", "verify_command"]
 
-CONDITIONS = ("paper-eq37", "paper-eq34", "iss")
+#: The conditions designed on their own floors (the requirement-driven ones need a requirement).
+CONDITIONS = condition_names(designable=True, requirement_driven=False)
 DEPENDS: list[str] = ["design", "conditions", "bounds", "dynamics", "robot"]
 #: The design searches that are not decided (the budget ran out) get this word, never "fails".
 NOT_DECIDED = "not decided"
@@ -161,7 +163,7 @@ def _design_word(d: dict[str, Any]) -> str:
 
 def _objective_text(condition: str, kind: str) -> str:
     """What the design minimised (the iss design keeps K(0) at its floor: only D is designed)."""
-    if condition == "iss" or kind == "damping-only":
+    if not condition_class(condition).designs_stiffness or kind == "damping-only":
         return "trace D (K(0) fixed at the floor)"
     return {"trace": "trace K(0) + trace D", "lambda-max": "lambda_max(K(0)) + lambda_max(D)"}.get(
         kind, kind
@@ -273,7 +275,7 @@ def _blocks(data: dict[str, Any]) -> tuple[tuple[Block, ...], dict[str, Any]]:
             d
             for d in run["designs"]
             if _design_word(d) == "certified"
-            and d["condition"].startswith("paper")
+            and condition_class(d["condition"]).finding is not None  # the paper conditions
             and max(abs(float(x)) for x in np.diag(np.asarray(d["D"]))) < 1e-3
         ]
         if tiny:

@@ -25,6 +25,7 @@ from vimcert.io import to_jsonable
 __all__ = [
     "Certificate",
     "Condition",
+    "ConditionDefaults",
     "DesignVariables",
     "Gains",
     "StateBatch",
@@ -368,3 +369,38 @@ class Condition(Protocol):
     ) -> Certificate:
         """Check the condition over the whole operating region."""
         ...
+
+
+class ConditionDefaults:
+    """The default capability values and steps of a :class:`Condition`.
+
+    A condition class derives from this and states only what differs, so a capability
+    added here reaches every condition with its default and each class shows what makes
+    it different.
+    """
+
+    needs_samples = True
+    parameter: str | None = None
+    designs_stiffness = False
+    designable = False
+    margin_name: str | None = None
+    margin_unit = ""
+    has_region = False
+    requirement_driven = False
+    needs_gains: tuple[str, ...] = ()
+    region_block: str | None = None
+    positive_margin = False
+    bisects_vmax = True
+    companions: tuple[str, ...] = ()
+    finding: str | None = None
+
+    @classmethod
+    def prepare(
+        cls, ctx: Any, *, k_lo: np.ndarray | None = None, tol: float, budget_s: float
+    ) -> Any:
+        """Nothing to prepare: a fresh condition."""
+        return cls()
+
+    def required_margin(self, gains: Gains) -> float:
+        """The eigenvalue margin the check asks for: 0."""
+        return 0.0

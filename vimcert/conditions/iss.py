@@ -64,6 +64,7 @@ import numpy as np
 
 from vimcert.conditions.base import (
     Certificate,
+    ConditionDefaults,
     DesignVariables,
     Gains,
     StateBatch,
@@ -186,7 +187,7 @@ def iss_gain(p1: float, p2: float, c: float, eps: float, radius: float, q_d: np.
     )
 
 
-class IssCertificate:
+class IssCertificate(ConditionDefaults):
     """The corrected certificate: LMIs in (K, D) for fixed eps, and its workspace check.
 
     Examples
@@ -201,27 +202,13 @@ class IssCertificate:
 
     name = "iss"
     summary = "the corrected certificate P >= c I, Q >= c I (plain margin, not scale invariant)"
-    needs_samples = True
     parameter = "eps"
-    designs_stiffness = False
     designable = True
     margin_name: str | None = "c"
     margin_unit = "mixed (N m/rad, kg m^2, 1/s)"
     has_region = True
-    requirement_driven = False
-    needs_gains: tuple[str, ...] = ()
     region_block: str | None = "iss"
     positive_margin = True
-    bisects_vmax = True
-    companions: tuple[str, ...] = ()
-    finding: str | None = None
-
-    @classmethod
-    def prepare(
-        cls, ctx: Any, *, k_lo: np.ndarray | None = None, tol: float, budget_s: float
-    ) -> IssCertificate:
-        """Nothing to prepare."""
-        return cls()
 
     def required_margin(self, gains: Gains) -> float:
         """The eigenvalue margin the check asks for: ``c = gains.margin``."""

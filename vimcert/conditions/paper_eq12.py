@@ -17,7 +17,13 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
-from vimcert.conditions.base import Certificate, DesignVariables, Gains, StateBatch
+from vimcert.conditions.base import (
+    Certificate,
+    ConditionDefaults,
+    DesignVariables,
+    Gains,
+    StateBatch,
+)
 
 __all__ = ["PaperEq12", "alpha_cap"]
 
@@ -27,7 +33,7 @@ def alpha_cap(mu: float) -> float:
     return 1.0 / (1.0 + 2.0 * mu)
 
 
-class PaperEq12:
+class PaperEq12(ConditionDefaults):
     """Paper Eq. (12) under ``Kdot <= 2 mu K``.
 
     Examples
@@ -43,29 +49,8 @@ class PaperEq12:
     summary = "Kdot <= (1-alpha)/alpha K under Kdot <= 2 mu K"
     needs_samples = False
     parameter = "alpha"
-    designs_stiffness = False
-    designable = False
-    margin_name: str | None = None
-    margin_unit = ""
-    has_region = False
-    requirement_driven = False
     needs_gains: tuple[str, ...] = ("alpha",)
-    region_block: str | None = None
-    positive_margin = False
     bisects_vmax = False  # does not involve the state: it holds at every speed or at none
-    companions: tuple[str, ...] = ()
-    finding: str | None = None
-
-    @classmethod
-    def prepare(
-        cls, ctx: Any, *, k_lo: np.ndarray | None = None, tol: float, budget_s: float
-    ) -> PaperEq12:
-        """Nothing to prepare."""
-        return cls()
-
-    def required_margin(self, gains: Gains) -> float:
-        """The margin the check asks for: 0."""
-        return 0.0
 
     def constraints(self, samples: StateBatch, variables: DesignVariables) -> list[cp.Constraint]:
         """None: for fixed ``alpha`` and ``mu`` the condition does not involve K or D."""

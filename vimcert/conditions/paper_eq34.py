@@ -20,6 +20,7 @@ import numpy as np
 
 from vimcert.conditions.base import (
     Certificate,
+    ConditionDefaults,
     DesignVariables,
     Gains,
     StateBatch,
@@ -31,7 +32,20 @@ from vimcert.conditions.enclosure import FamilyMember, FamilyResult, certify_fam
 from vimcert.conditions.linalg import lambda_min
 from vimcert.conditions.rounding import constant_error_bound, exact
 
-__all__ = ["PaperEq34", "eq34_constant_rounding", "family_certificate", "hdot_at"]
+__all__ = [
+    "PAPER_DAMPING_FINDING",
+    "PaperEq34",
+    "eq34_constant_rounding",
+    "family_certificate",
+    "hdot_at",
+]
+
+#: The computed caveat of the paper's conditions (34) and (37), printed with each design.
+PAPER_DAMPING_FINDING = (
+    "the paper's conditions do not require damping: D ~ 1e-6 satisfies them whenever K "
+    "is large enough, so they certify an (almost) undamped arm; Theorem 2 is false "
+    "(vimcert refute), so this is no stability guarantee (use iss-weighted)"
+)
 
 
 def hdot_at(dyn: Any, qd: np.ndarray) -> ca.SX:
@@ -79,7 +93,7 @@ def family_certificate(
     )
 
 
-class PaperEq34:
+class PaperEq34(ConditionDefaults):
     """Paper Eq. (34) as an LMI on sampled states and a certified workspace check.
 
     Examples
@@ -94,35 +108,12 @@ class PaperEq34:
 
     name = "paper-eq34"
     summary = "(1-alpha)/2 K + D - 1/2 Hdot(q, qdot) >= 0 (matrix form)"
-    needs_samples = True
     parameter = "alpha"
     designs_stiffness = True
     designable = True
-    margin_name: str | None = None
-    margin_unit = ""
-    has_region = False
-    requirement_driven = False
     needs_gains: tuple[str, ...] = ("alpha",)
-    region_block: str | None = None
-    positive_margin = False
-    bisects_vmax = True
     companions: tuple[str, ...] = ("paper-eq12",)
-    finding = (
-        "the paper's conditions do not require damping: D ~ 1e-6 satisfies them whenever K "
-        "is large enough, so they certify an (almost) undamped arm; Theorem 2 is false "
-        "(vimcert refute), so this is no stability guarantee (use iss-weighted)"
-    )
-
-    @classmethod
-    def prepare(
-        cls, ctx: Any, *, k_lo: np.ndarray | None = None, tol: float, budget_s: float
-    ) -> PaperEq34:
-        """Nothing to prepare."""
-        return cls()
-
-    def required_margin(self, gains: Gains) -> float:
-        """The eigenvalue margin the check asks for: 0."""
-        return 0.0
+    finding = PAPER_DAMPING_FINDING
 
     def constraints(self, samples: StateBatch, variables: DesignVariables) -> list[cp.Constraint]:
         """``(1-alpha)/2 K_lo + D - 1/2 Hdot_i >= margin I`` at every sampled state."""

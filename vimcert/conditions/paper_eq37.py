@@ -21,9 +21,15 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
-from vimcert.conditions.base import Certificate, DesignVariables, Gains, StateBatch
+from vimcert.conditions.base import (
+    Certificate,
+    ConditionDefaults,
+    DesignVariables,
+    Gains,
+    StateBatch,
+)
 from vimcert.conditions.linalg import exact_pd, lambda_min
-from vimcert.conditions.paper_eq34 import eq34_constant_rounding
+from vimcert.conditions.paper_eq34 import PAPER_DAMPING_FINDING, eq34_constant_rounding
 
 __all__ = ["C_H_MAX_BOXES", "C_H_MIN_GUARD_S", "PaperEq37", "certified_c_H"]
 
@@ -51,7 +57,7 @@ def certified_c_H(dyn: Any, ws: Any, *, tol: float, budget_s: float) -> tuple[fl
     return float(c_h.upper), bool(c_h.certified), getattr(c_h, "argmax", None)
 
 
-class PaperEq37:
+class PaperEq37(ConditionDefaults):
     """Paper Eq. (37) with a given ``c_H`` (certified upper bound, or None to compute it).
 
     Parameters
@@ -79,20 +85,9 @@ class PaperEq37:
     parameter = "alpha"
     designs_stiffness = True
     designable = True
-    margin_name: str | None = None
-    margin_unit = ""
-    has_region = False
-    requirement_driven = False
     needs_gains: tuple[str, ...] = ("alpha",)
-    region_block: str | None = None
-    positive_margin = False
-    bisects_vmax = True
     companions: tuple[str, ...] = ("paper-eq12",)
-    finding = (
-        "the paper's conditions do not require damping: D ~ 1e-6 satisfies them whenever K "
-        "is large enough, so they certify an (almost) undamped arm; Theorem 2 is false "
-        "(vimcert refute), so this is no stability guarantee (use iss-weighted)"
-    )
+    finding = PAPER_DAMPING_FINDING
 
     @classmethod
     def prepare(
@@ -101,10 +96,6 @@ class PaperEq37:
         """Certify ``c_H`` over the workspace once (the preparation step)."""
         c_h, certified, argmax = certified_c_H(ctx.dyn, ctx.ws, tol=tol, budget_s=budget_s)
         return cls(c_H=c_h, c_H_certified=certified, v_max=ctx.ws.v_max, c_H_argmax=argmax)
-
-    def required_margin(self, gains: Gains) -> float:
-        """The eigenvalue margin the check asks for: 0."""
-        return 0.0
 
     def __init__(
         self,

@@ -24,7 +24,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from vimcert.errors import InputError, WorkspaceError
-from vimcert.inputs.numeric import BUDGET_S, REAL, Range, parse_number
+from vimcert.inputs.numeric import BUDGET_S, REAL, TOLERANCE, Range, parse_number
 from vimcert.io import dumps_json
 from vimcert.progress import ProgressFn
 
@@ -38,8 +38,10 @@ __all__ = [
     "parse_vector",
     "progress_bar",
     "quiet_stdout",
+    "ranged_option",
     "result_stream",
     "robot_options",
+    "tol_option",
 ]
 
 #: Where results go while a command runs (see :func:`quiet_stdout`); a stack for nesting.
@@ -259,3 +261,18 @@ def chain_options(func: Callable[..., Any]) -> Callable[..., Any]:
         help="Lock a joint at VALUE (rad or m), e.g. a gripper; repeatable. Locking a "
         "mimic joint's leader locks the mimic joint too.",
     )(func)
+
+
+def ranged_option(
+    *decls: str, rng: Range, default: float | None = None, help: str
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """A numeric option in ``rng`` (:func:`number`), its default shown when it has one."""
+    return click.option(
+        *decls, type=number(rng), default=default, show_default=default is not None, help=help
+    )
+
+
+#: ``--tol``: the relative tolerance of the certified enclosures (design, verify).
+tol_option = ranged_option(
+    "--tol", rng=TOLERANCE, default=1e-3, help="Relative tolerance of the certified enclosures."
+)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -15,10 +16,11 @@ from vimcert.cli._common import (
     chain_options,
     emit,
     json_option,
-    number,
     parse_vector,
     progress_bar,
+    ranged_option,
     robot_options,
+    tol_option,
 )
 from vimcert.conditions import CONDITION_NAMES, condition_class, names
 from vimcert.conditions.iss_weighted import UNITS
@@ -52,8 +54,8 @@ from vimcert.inputs.numeric import (
     SEED,
     SOLVES,
     STIFFNESS,
-    TOLERANCE,
     WEIGHT,
+    Range,
 )
 
 __all__ = ["UNITS", "design", "verify"]
@@ -204,163 +206,128 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
     return human
 
 
+#: ``vimcert design``'s numeric options: (flags, range, default, help); one line each.
+_DESIGN_NUMBERS: tuple[tuple[tuple[str, ...], Range, float | None, str], ...] = (
+    (("--weight",), WEIGHT, 1.0, "Weight w of D in the objective."),
+    (("--damping-min", "d_min"), DAMPING_FLOOR, 0.0, "Damping floor: D >= d I [N m s/rad]."),
+    (("--damping-max", "damping_max"), DAMPING, None, "Damping cap [N m s/rad]."),
+    (
+        ("--d-max", "disturbance"),
+        DISTURBANCE,
+        None,
+        "Requirement: certify joint-torque disturbances ||d||_inf < this [N m] (iss-weighted).",
+    ),
+    (("--x0-max",), ERROR_RADIUS, None, "Requirement: initial error |x(0)| [rad, rad/s]."),
+    (("--gamma-max",), ISS_GAIN, None, "Requirement: largest ISS gain."),
+    (("--decay-min",), EPS, None, "Requirement: smallest decay rate [1/s]."),
+    (
+        ("--max-boxes",),
+        BOXES,
+        4_000_000,
+        "Work budget: boxes bounded by all certified checks together.",
+    ),
+    (("--max-solves",), SOLVES, 400, "Work budget: SDP solves."),
+    (
+        ("--kdot-max", "mu"),
+        RATE,
+        0.0,
+        "Stiffness growth rate mu: Kdot <= 2 mu K (caps alpha <= 1/(1+2mu)).",
+    ),
+    (("--alpha",), ALPHA, None, "Fix alpha (paper conditions); default: grid search."),
+    (("--eps",), EPS, None, "Fix eps (iss); default: line search."),
+    (("--margin",), MARGIN, 0.01, "iss margin c: P >= cI, Q >= cI."),
+    (("--max-iterations",), ITERATIONS, 12, "Counterexample-guided iterations."),
+    (("--samples",), SAMPLES, None, "Initial sampled configurations."),
+    (("--seed",), SEED, 0, "Sampling seed."),
+)
+
+
+def _design_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Every option of ``vimcert design`` but the robot, the chain and ``--json``."""
+    number_of = {
+        flags[0]: ranged_option(*flags, rng=rng, default=d, help=text)
+        for flags, rng, d, text in _DESIGN_NUMBERS
+    }
+    choice_of = {
+        flag: click.option(
+            flag, type=click.Choice(values), default=default, show_default=True, help=text
+        )
+        for flag, values, default, text in (
+            ("--condition", list(names(designable=True)), "iss-weighted", "Condition to certify."),
+            ("--structure", list(STRUCTURES), "diagonal", "Gain matrix structure."),
+            ("--objective", list(OBJECTIVES), "trace", "What 'minimal' means."),
+        )
+    }
+    stiffness = [
+        click.option(
+            "--k-min",
+            default="1.0",
+            show_default=True,
+            help="Stiffness floor (paper) / envelope lower end (iss): scalar or list.",
+        ),
+        click.option(
+            "--k-max",
+            default=None,
+            help="Stiffness cap (paper) / envelope upper end (iss): scalar or list.",
+        ),
+    ]
+    wrench = [
+        click.option(
+            "--wrench-max",
+            default=None,
+            metavar="F,TAU",
+            help="Requirement: a wrench at --frame with |f| <= F [N], |m| <= TAU [N m], mapped "
+            "to a certified joint-torque bound (added to --d-max) (iss-weighted).",
+        ),
+        click.option(
+            "--frame",
+            default=None,
+            metavar="NAME",
+            help="Frame the --wrench-max wrench acts at (its origin, world axes); default the "
+            "end effector.",
+        ),
+    ]
+    output = [
+        click.option(
+            "-o",
+            "--output",
+            default=None,
+            help="Write the gains file here (YAML; JSON if it ends in .json).",
+        ),
+        click.option(
+            "--simulate",
+            is_flag=True,
+            help="Cross-check a certified design by worst-case simulation (see verify --simulate).",
+        ),
+    ]
+    guard = budget_option(
+        "Wall-clock guard of the whole design [s] (the budget proper counts work)."
+    )
+    n = number_of
+    options: list[Callable[[Callable[..., Any]], Callable[..., Any]]] = [
+        *choice_of.values(),
+        n["--weight"],
+        *stiffness,
+        n["--damping-min"],
+        n["--damping-max"],
+        n["--d-max"],
+        *wrench,
+        *(n[f] for f in ("--x0-max", "--gamma-max", "--decay-min", "--max-boxes")),
+        *(n[f] for f in ("--max-solves", "--kdot-max", "--alpha", "--eps", "--margin")),
+        tol_option,
+        guard,
+        *(n[f] for f in ("--max-iterations", "--samples", "--seed")),
+        *output,
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
 @click.command()
 @robot_options
 @chain_options
-@click.option(
-    "--condition",
-    type=click.Choice(list(names(designable=True))),
-    default="iss-weighted",
-    show_default=True,
-    help="Condition to certify.",
-)
-@click.option(
-    "--structure",
-    type=click.Choice(list(STRUCTURES)),
-    default="diagonal",
-    show_default=True,
-    help="Gain matrix structure.",
-)
-@click.option(
-    "--objective",
-    type=click.Choice(list(OBJECTIVES)),
-    default="trace",
-    show_default=True,
-    help="What 'minimal' means.",
-)
-@click.option(
-    "--weight",
-    type=number(WEIGHT),
-    default=1.0,
-    show_default=True,
-    help="Weight w of D in the objective.",
-)
-@click.option(
-    "--k-min",
-    default="1.0",
-    show_default=True,
-    help="Stiffness floor (paper) / envelope lower end (iss): scalar or list.",
-)
-@click.option(
-    "--k-max",
-    default=None,
-    help="Stiffness cap (paper) / envelope upper end (iss): scalar or list.",
-)
-@click.option(
-    "--damping-min",
-    "d_min",
-    type=number(DAMPING_FLOOR),
-    default=0.0,
-    show_default=True,
-    help="Damping floor: D >= d I [N m s/rad].",
-)
-@click.option(
-    "--damping-max",
-    "damping_max",
-    type=number(DAMPING),
-    default=None,
-    help="Damping cap [N m s/rad].",
-)
-@click.option(
-    "--d-max",
-    "disturbance",
-    type=number(DISTURBANCE),
-    default=None,
-    help="Requirement: certify joint-torque disturbances ||d||_inf < this [N m] (iss-weighted).",
-)
-@click.option(
-    "--wrench-max",
-    "wrench_max",
-    default=None,
-    metavar="F,TAU",
-    help="Requirement: a wrench at --frame with |f| <= F [N], |m| <= TAU [N m], mapped to a "
-    "certified joint-torque bound (added to --d-max) (iss-weighted).",
-)
-@click.option(
-    "--frame",
-    "frame",
-    default=None,
-    metavar="NAME",
-    help="Frame the --wrench-max wrench acts at (its origin, world axes); default the end effector.",
-)
-@click.option(
-    "--x0-max",
-    type=number(ERROR_RADIUS),
-    default=None,
-    help="Requirement: initial error |x(0)| [rad, rad/s].",
-)
-@click.option(
-    "--gamma-max", type=number(ISS_GAIN), default=None, help="Requirement: largest ISS gain."
-)
-@click.option(
-    "--decay-min", type=number(EPS), default=None, help="Requirement: smallest decay rate [1/s]."
-)
-@click.option(
-    "--max-boxes",
-    type=number(BOXES),
-    default=4_000_000,
-    show_default=True,
-    help="Work budget: boxes bounded by all certified checks together.",
-)
-@click.option(
-    "--max-solves",
-    type=number(SOLVES),
-    default=400,
-    show_default=True,
-    help="Work budget: SDP solves.",
-)
-@click.option(
-    "--kdot-max",
-    "mu",
-    type=number(RATE),
-    default=0.0,
-    show_default=True,
-    help="Stiffness growth rate mu: Kdot <= 2 mu K (caps alpha <= 1/(1+2mu)).",
-)
-@click.option(
-    "--alpha",
-    type=number(ALPHA),
-    default=None,
-    help="Fix alpha (paper conditions); default: grid search.",
-)
-@click.option("--eps", type=number(EPS), default=None, help="Fix eps (iss); default: line search.")
-@click.option(
-    "--margin",
-    type=number(MARGIN),
-    default=0.01,
-    show_default=True,
-    help="iss margin c: P >= cI, Q >= cI.",
-)
-@click.option(
-    "--tol",
-    type=number(TOLERANCE),
-    default=1e-3,
-    show_default=True,
-    help="Relative tolerance of the certified enclosures.",
-)
-@budget_option("Wall-clock guard of the whole design [s] (the budget proper counts work).")
-@click.option(
-    "--max-iterations",
-    type=number(ITERATIONS),
-    default=12,
-    show_default=True,
-    help="Counterexample-guided iterations.",
-)
-@click.option(
-    "--samples", type=number(SAMPLES), default=None, help="Initial sampled configurations."
-)
-@click.option("--seed", type=number(SEED), default=0, show_default=True, help="Sampling seed.")
-@click.option(
-    "-o",
-    "--output",
-    default=None,
-    help="Write the gains file here (YAML; JSON if it ends in .json).",
-)
-@click.option(
-    "--simulate",
-    is_flag=True,
-    help="Cross-check a certified design by worst-case simulation (see verify --simulate).",
-)
+@_design_options
 @json_option
 def design(
     robot_name: str | None,
@@ -613,13 +580,7 @@ def _verify_human(res: VerifyResult) -> Any:
     type=click.Choice(list(CONDITION_NAMES)),
     help="Check these conditions (default: the file's).",
 )
-@click.option(
-    "--tol",
-    type=number(TOLERANCE),
-    default=1e-3,
-    show_default=True,
-    help="Relative tolerance of the certified enclosures.",
-)
+@tol_option
 @budget_option("Wall-clock budget of the whole check, all conditions and bisections [s].")
 @click.option("--no-bisect", is_flag=True, help="Skip the vmax-range bisection.")
 @click.option(

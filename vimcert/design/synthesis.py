@@ -205,6 +205,52 @@ class DesignResult:
         doc["work"] = self.work
         return to_jsonable(doc)
 
+    @classmethod
+    def from_outcome(
+        cls,
+        ctx: Context,
+        spec: DesignSpec,
+        outcome: CegisOutcome,
+        *,
+        status: str,
+        parameter: float,
+        table: list[dict[str, Any]],
+        solvers: dict[str, Any],
+        notes: list[str],
+        eq12: Certificate | None = None,
+        iss: IssGain | None = None,
+        **extra: Any,
+    ) -> DesignResult:
+        """The result of a finished design loop: the one assembly every design path uses.
+
+        ``outcome`` must hold gains and their certificate (the callers raise
+        :class:`~vimcert.errors.InfeasibleDesign` before otherwise); ``extra`` sets the
+        optional fields (``region``, ``tradeoff``, ``findings``, ``wall_s``, ``work``).
+        """
+        gains, cert = outcome.solution.gains, outcome.certificate
+        if gains is None or cert is None:  # a caller's bug, not an input error
+            raise CheckFailed("internal: a design result without certified gains")
+        return cls(
+            robot=ctx.robot.name,
+            workspace=ctx.ws.to_dict(),
+            spec=spec,
+            gains=gains,
+            certificate=cert,
+            certified=status == "certified",
+            status=status,
+            iterations=outcome.iterations,
+            parameter=parameter,
+            table=table,
+            solvers=solvers,
+            eq12=eq12,
+            iss=iss,
+            objective=outcome.solution.objective,
+            notes=notes,
+            history=outcome.history,
+            chain=_chain(ctx),
+            **extra,
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe form: the gains document plus the loop's history and wall time."""
         return {
@@ -372,9 +418,7 @@ def design_gains(
         from vimcert.design.weighted_design import design_weighted
 
         res = design_weighted(spec, ctx, budget, progress)
-        return replace(
-            res, wall_s=time.perf_counter() - start, work=budget.summary(), chain=_chain(ctx)
-        )
+        return replace(res, wall_s=time.perf_counter() - start, work=budget.summary())
     report_progress(progress, 0, 1, "preparing")
     condition, samples, slack0 = _prepare(spec, ctx, budget)
     grid, lo, hi = parameter_grid(spec, ctx.ws.n)
@@ -440,25 +484,18 @@ def design_gains(
             f"required {cert.required:.4g}); raise --max-boxes (or --budget if the clock "
             "guard fired)"
         )
-    return DesignResult(
-        robot=ctx.robot.name,
-        workspace=ctx.ws.to_dict(),
-        spec=spec,
-        gains=gains,
-        certificate=cert,
-        certified=status == "certified",
+    return DesignResult.from_outcome(
+        ctx,
+        spec,
+        outcome,
         status=status,
-        iterations=outcome.iterations,
         parameter=best.parameter,
         table=table,
         solvers=solvers,
+        notes=notes,
         eq12=eq12,
         iss=iss,
-        objective=outcome.solution.objective,
-        notes=notes,
-        history=outcome.history,
         wall_s=time.perf_counter() - start,
         work=budget.summary(),
         findings=_damping_finding(condition, gains),
-        chain=_chain(ctx),
     )

@@ -197,23 +197,15 @@ def design_weighted(
         }
         for s in tried
     ]
-    return DesignResult(
-        robot=ctx.robot.name,
-        workspace=ctx.ws.to_dict(),
-        spec=spec,
-        gains=gains,
-        certificate=cert,
-        certified=status == "certified",
+    return DesignResult.from_outcome(
+        ctx,
+        spec,
+        outcome,
         status=status,
-        iterations=outcome.iterations,
         parameter=float(best.parameter[0]),
         table=table,
         solvers=solvers,
-        eq12=None,
-        iss=None,
-        objective=outcome.solution.objective,
         notes=notes,
-        history=outcome.history,
         region=region,
         tradeoff=tradeoff,
     )

@@ -33,6 +33,7 @@ __all__ = [
     "iss_q_matrix",
     "paper_eq12_matrix",
     "paper_eq13_lower_matrix",
+    "paper_eq13_margin",
     "paper_eq34_matrix",
     "weighted_iss_matrices",
 ]
@@ -120,6 +121,22 @@ def paper_eq13_lower_matrix(K: Any, D: Any, alpha: float) -> Any:
     (13) asks ``lambda_min`` of it to be at least ``||1/2 Hdot||_2``.
     """
     return (1 - alpha) / 2 * K + D
+
+
+def paper_eq13_margin(K: Any, D: Any, Hdot: Any, alpha: float) -> Any:
+    """Paper Eq. (13)'s margin at each sample: ``lambda_min((1-alpha)/2 K + D) - ||1/2 Hdot||_2``.
+
+    ``K``, ``D``, ``Hdot`` are numpy stacks ``(..., n, n)``; (13) holds where it is >= 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> I = np.eye(2)[None]
+    >>> paper_eq13_margin(4 * I, I, 2 * I, 0.5).tolist()
+    [1.0]
+    """
+    lower = np.linalg.eigvalsh(paper_eq13_lower_matrix(K, D, alpha))[..., 0]
+    return lower - np.linalg.norm(0.5 * Hdot, ord=2, axis=(-2, -1))
 
 
 def iss_q_matrix(K: Any, Kdot: Any, D: Any, H: Any, Hdot: Any, eps: float, backend: Backend) -> Any:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vimcert.conditions.blocks import paper_eq12_matrix, paper_eq13_lower_matrix
+from vimcert.conditions.blocks import paper_eq12_matrix, paper_eq13_margin
 from vimcert.errors import InputError
 
 __all__ = ["THEOREMS", "HypothesisSamples", "Theorem", "get_theorem", "theorem2_margins"]
@@ -63,14 +63,13 @@ def theorem2_margins(s: HypothesisSamples) -> dict[str, float]:
     """
     Ks = _sym(s.K)
     m12 = -np.linalg.eigvalsh(paper_eq12_matrix(Ks, _sym(s.Kdot), s.alpha))[:, -1]
-    lower = np.linalg.eigvalsh(paper_eq13_lower_matrix(Ks, s.D[None], s.alpha))[:, 0]
-    hnorm = np.linalg.norm(0.5 * s.Hdot, ord=2, axis=(1, 2))
+    m13 = paper_eq13_margin(Ks, s.D[None], s.Hdot, s.alpha)
     asym = float(np.max(np.abs(s.K - np.swapaxes(s.K, 1, 2)))) if s.K.size else 0.0
     kmin = float(np.linalg.eigvalsh(Ks)[:, 0].min())
     d_asym = float(np.max(np.abs(s.D - s.D.T)))
     return {
         "cond12": float(m12.min()),
-        "cond13": float((lower - hnorm).min()),
+        "cond13": float(m13.min()),
         "K_symmetric_pd": kmin if asym == 0.0 else -asym,
         "D_constant_pd": float(np.linalg.eigvalsh(_sym(s.D))[0]) if d_asym == 0.0 else -d_asym,
         "H_spd": float(np.linalg.eigvalsh(_sym(s.H))[:, 0].min()),

@@ -30,7 +30,7 @@ from vimcert.conditions.blocks import (
     NUMPY,
     iss_q_matrix,
     paper_eq12_matrix,
-    paper_eq13_lower_matrix,
+    paper_eq13_margin,
     paper_eq34_matrix,
 )
 from vimcert.io import atomic_write_bytes
@@ -210,7 +210,6 @@ def _build_log(
         + np.einsum("ni,ni->n", edot, d)
     )
     dVdt = np.gradient(V, times) if N > 2 else np.zeros(N)
-    lower = np.linalg.eigvalsh(paper_eq13_lower_matrix(Ks, D[None], alpha))[:, 0]
     return SimulationLog(
         t=times,
         q=cols["q"],
@@ -231,7 +230,7 @@ def _build_log(
         Vdot_eq17=Vdot17,
         dVdt_num=dVdt,
         cond12=np.linalg.eigvalsh(paper_eq12_matrix(Ks, _sym(Kdot), alpha))[:, -1],
-        cond13=lower - np.linalg.norm(0.5 * Hdot, ord=2, axis=(1, 2)),
+        cond13=paper_eq13_margin(Ks, D[None], Hdot, alpha),
         cond34=np.linalg.eigvalsh(paper_eq34_matrix(Ks, D[None], Hdot, alpha))[:, 0],
         iss_Q_min_eig=iss_q_min_eig(iss_eps, K, Kdot, D, H, Hdot),
         K_asymmetry=np.linalg.norm(K - np.swapaxes(K, 1, 2), ord=2, axis=(1, 2)),

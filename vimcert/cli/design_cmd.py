@@ -373,7 +373,8 @@ def design(
     wrench = _wrench_request(wrench_max, frame, condition)
     k_lo = parse_vector(k_min, "--k-min", positive=True, rng=STIFFNESS)
     k_hi = parse_vector(k_max, "--k-max", positive=True, rng=STIFFNESS)
-    assert k_lo is not None
+    if k_lo is None:  # --k-min has a default; None only from a programmatic call
+        raise InputError("--k-min: give the stiffness floor")
     spec = DesignSpec(
         condition=condition,
         structure=structure,

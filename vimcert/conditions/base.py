@@ -20,6 +20,7 @@ from typing import Any, Protocol
 import cvxpy as cp
 import numpy as np
 
+from vimcert.errors import GainsError
 from vimcert.io import to_jsonable
 
 __all__ = [
@@ -28,11 +29,34 @@ __all__ = [
     "ConditionDefaults",
     "DesignVariables",
     "Gains",
+    "MissingValue",
     "StateBatch",
     "active_joints",
     "sym",
     "velocity_vertices",
 ]
+
+
+class MissingValue(GainsError):
+    """A condition was given gains (or design variables, states) without a value it needs.
+
+    Parameters
+    ----------
+    owner
+        The condition (or function) that needs it.
+    what
+        The missing value, e.g. ``gains.alpha``.
+
+    Examples
+    --------
+    >>> MissingValue("paper-eq34", "gains.alpha").message
+    'paper-eq34 needs gains.alpha, which is not given'
+    """
+
+    def __init__(self, owner: str, what: str) -> None:
+        self.owner = owner
+        self.what = what
+        super().__init__(f"{owner} needs {what}, which is not given")
 
 
 def sym(matrix: np.ndarray) -> np.ndarray:

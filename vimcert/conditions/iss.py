@@ -67,6 +67,7 @@ from vimcert.conditions.base import (
     ConditionDefaults,
     DesignVariables,
     Gains,
+    MissingValue,
     StateBatch,
     active_joints,
     velocity_vertices,
@@ -100,7 +101,8 @@ def iss_constant_rounding(gains: Gains) -> tuple[float, float]:
     (``K_lo + eps D`` in DM arithmetic, the worst top block in numpy); the exact side runs
     the same formula on rationals. H and Hdot enter symbolically and are not rounded here.
     """
-    assert gains.eps is not None
+    if gains.eps is None:
+        raise MissingValue("iss_constant_rounding", "gains.eps")
     e: float = gains.eps
     n = gains.n
 
@@ -216,7 +218,8 @@ class IssCertificate(ConditionDefaults):
 
     def constraints(self, samples: StateBatch, variables: DesignVariables) -> list[cp.Constraint]:
         """``P_i >= m I`` and ``Q_i >= m I`` at every sampled state (``m`` = margin + slack)."""
-        assert variables.eps is not None
+        if variables.eps is None:
+            raise MissingValue(self.name, "variables.eps")
         eps, m = variables.eps, variables.margin
         if isinstance(eps, cp.Parameter):
             # a searched eps is kept above mu (else Q's top-left block is not positive)
@@ -239,7 +242,8 @@ class IssCertificate(ConditionDefaults):
 
     def matrices(self, state: StateBatch, gains: Gains) -> tuple[np.ndarray, np.ndarray]:
         """``P`` and ``Q`` (worst case of the envelope) at each state, ``(N, 2n, 2n)``."""
-        assert gains.eps is not None
+        if gains.eps is None:
+            raise MissingValue(self.name, "gains.eps")
         top = worst_top_block(gains.k_lo, gains.k_hi, gains.eps, gains.mu)
         return iss_matrices(top, gains.k_lo, gains.D, state.H, state.Hdot, gains.eps, NUMPY)
 
@@ -250,7 +254,8 @@ class IssCertificate(ConditionDefaults):
 
     def members(self, gains: Gains, dyn: Any, ws: Any) -> list[FamilyMember]:
         """The matrix family to certify: P once, Q at each velocity vertex."""
-        assert gains.eps is not None
+        if gains.eps is None:
+            raise MissingValue(self.name, "gains.eps")
         top = ca.DM(worst_top_block(gains.k_lo, gains.k_hi, gains.eps, gains.mu))
         K_lo, D = ca.DM(gains.k_lo), ca.DM(gains.D)
         zero = np.zeros(gains.n)
@@ -290,6 +295,7 @@ class IssCertificate(ConditionDefaults):
         largest eigenvalue is ``(1 + sqrt(1 + 4 eps^2)) / 2`` (H > 0), so by Weyl
         ``lambda_max P <= lambda_max(K_hi + eps D) + (1 + sqrt(1 + 4 eps^2)) / 2 H_eig_max``.
         """
-        assert gains.eps is not None
+        if gains.eps is None:
+            raise MissingValue("iss", "gains.eps")
         top = float(np.linalg.eigvalsh(gains.k_hi + gains.eps * gains.D)[-1])
         return top * (1 + 1e-12) + 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * gains.eps**2)) * H_eig_max

@@ -58,6 +58,7 @@ from vimcert.conditions.base import (
     Certificate,
     DesignVariables,
     Gains,
+    MissingValue,
     StateBatch,
     active_joints,
     velocity_vertices,
@@ -241,7 +242,9 @@ class WeightedIss:
         ``K_hi + eps D <= (beta - eps b) K_lo`` (so ``P <= beta W`` holds by construction),
         with ``variables.p_cap`` the cap ``K_hi + eps D <= p_cap I`` (so ``p2`` is known).
         """
-        assert variables.eps is not None and variables.theta is not None
+        if variables.eps is None or variables.theta is None:
+            missing = "variables.eps" if variables.eps is None else "variables.theta"
+            raise MissingValue(self.name, missing)
         eps, m = variables.eps, variables.margin
         n = samples.q.shape[1]
         se, sv = self._scales(n)
@@ -280,7 +283,9 @@ class WeightedIss:
         return out
 
     def _build(self, gains: Gains, H: Any, Hdot: Any, backend: Any, exact_: bool = False) -> Any:
-        assert gains.eps is not None and gains.theta is not None
+        if gains.eps is None or gains.theta is None:
+            missing = "gains.eps" if gains.eps is None else "gains.theta"
+            raise MissingValue(self.name, missing)
         se, sv = self._scales(gains.n)
         if exact_:
             K_lo, K_hi, D = exact(gains.k_lo), exact(gains.k_hi), exact(gains.D)

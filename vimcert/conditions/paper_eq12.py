@@ -22,6 +22,7 @@ from vimcert.conditions.base import (
     ConditionDefaults,
     DesignVariables,
     Gains,
+    MissingValue,
     StateBatch,
 )
 
@@ -58,7 +59,8 @@ class PaperEq12(ConditionDefaults):
 
     def margin(self, state: StateBatch, gains: Gains) -> np.ndarray:
         """``(1-alpha)/alpha - 2 mu`` (the same at every state; >= 0: holds)."""
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue(self.name, "gains.alpha")
         value = (1.0 - gains.alpha) / gains.alpha - 2.0 * gains.mu
         return np.full(len(state), value)
 
@@ -66,7 +68,8 @@ class PaperEq12(ConditionDefaults):
         self, gains: Gains, dyn: Any, ws: Any, *, tol: float = 0.0, budget_s: float = 0.0
     ) -> Certificate:
         """Decide ``1 - alpha >= 2 mu alpha`` exactly (the floats as rationals)."""
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue(self.name, "gains.alpha")
         a, mu = Fraction(gains.alpha), Fraction(gains.mu)
         holds = 1 - a >= 2 * mu * a
         value = float((1 - a) / a - 2 * mu)

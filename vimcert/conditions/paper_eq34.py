@@ -23,6 +23,7 @@ from vimcert.conditions.base import (
     ConditionDefaults,
     DesignVariables,
     Gains,
+    MissingValue,
     StateBatch,
     active_joints,
     velocity_vertices,
@@ -59,7 +60,8 @@ def eq34_constant_rounding(gains: Gains) -> float:
     The float side is folded by CasADi as :meth:`PaperEq34.certify` folds it; the exact side
     evaluates the same formula on rationals.
     """
-    assert gains.alpha is not None
+    if gains.alpha is None:
+        raise MissingValue("eq34_constant_rounding", "gains.alpha")
     alpha = gains.alpha
     n = gains.n
 
@@ -117,7 +119,8 @@ class PaperEq34(ConditionDefaults):
 
     def constraints(self, samples: StateBatch, variables: DesignVariables) -> list[cp.Constraint]:
         """``(1-alpha)/2 K_lo + D - 1/2 Hdot_i >= margin I`` at every sampled state."""
-        assert variables.alpha is not None
+        if variables.alpha is None:
+            raise MissingValue(self.name, "variables.alpha")
         n = samples.q.shape[1]
         out = []
         for hdot in samples.Hdot:
@@ -127,7 +130,8 @@ class PaperEq34(ConditionDefaults):
 
     def margin(self, state: StateBatch, gains: Gains) -> np.ndarray:
         """``lambda_min`` of the Eq. (34) matrix at each state (>= 0: holds)."""
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue(self.name, "gains.alpha")
         return np.atleast_1d(
             lambda_min(paper_eq34_matrix(gains.k_lo, gains.D, state.Hdot, gains.alpha))
         )
@@ -136,7 +140,8 @@ class PaperEq34(ConditionDefaults):
         self, gains: Gains, dyn: Any, ws: Any, *, tol: float = 1e-3, budget_s: float = 60.0
     ) -> Certificate:
         """Certify Eq. (34) over the joint box and the velocity box's vertices."""
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue(self.name, "gains.alpha")
         rounding = eq34_constant_rounding(gains)
         members = [
             FamilyMember(

@@ -26,6 +26,7 @@ from vimcert.conditions.base import (
     ConditionDefaults,
     DesignVariables,
     Gains,
+    MissingValue,
     StateBatch,
 )
 from vimcert.conditions.linalg import exact_pd, lambda_min
@@ -111,7 +112,8 @@ class PaperEq37(ConditionDefaults):
 
     def required(self, v_max: np.ndarray) -> float:
         """The right side ``1/2 c_H ||v_max||_2``."""
-        assert self.c_H is not None
+        if self.c_H is None:
+            raise MissingValue(self.name, "self.c_H")
         return 0.5 * self.c_H * float(np.linalg.norm(np.asarray(v_max, dtype=float)))
 
     def constraints(
@@ -119,7 +121,9 @@ class PaperEq37(ConditionDefaults):
     ) -> list[cp.Constraint]:
         """``(1-alpha)/2 K_lo + D >= (1/2 c_H vbar + margin) I`` (state independent)."""
         v_max = self.v_max if v_max is None else v_max
-        assert variables.alpha is not None and v_max is not None
+        if variables.alpha is None or v_max is None:
+            missing = "variables.alpha" if variables.alpha is None else "v_max"
+            raise MissingValue(self.name, missing)
         n = np.asarray(v_max).size
         g = (1.0 - variables.alpha) / 2.0 * variables.K_lo + variables.D
         rhs = self.required(v_max) + variables.margin
@@ -127,7 +131,9 @@ class PaperEq37(ConditionDefaults):
 
     def margin(self, state: StateBatch, gains: Gains) -> np.ndarray:
         """Pointwise (37): ``lambda_min(G) - 1/2 sum_i ||dH/dq_i(q)|| ||qdot||`` per state."""
-        assert gains.alpha is not None and state.dH is not None
+        if gains.alpha is None or state.dH is None:
+            missing = "gains.alpha" if gains.alpha is None else "state.dH"
+            raise MissingValue(self.name, missing)
         g = (1.0 - gains.alpha) / 2.0 * gains.k_lo + gains.D
         norms = np.linalg.norm(state.dH, ord=2, axis=(-2, -1)).sum(axis=1)
         return lambda_min(g) - 0.5 * norms * np.linalg.norm(state.qd, axis=1)
@@ -136,7 +142,8 @@ class PaperEq37(ConditionDefaults):
         self, gains: Gains, dyn: Any, ws: Any, *, tol: float = 1e-3, budget_s: float = 60.0
     ) -> Certificate:
         """Exact check of ``lambda_min(G) > 1/2 c_H vbar`` with the certified ``c_H``."""
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue(self.name, "gains.alpha")
         argmax = None
         if self.c_H is None:
             self.c_H, self.c_H_certified, argmax = certified_c_H(

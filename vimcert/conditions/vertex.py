@@ -38,7 +38,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from vimcert.conditions.base import Certificate, Gains, StateBatch
+from vimcert.conditions.base import Certificate, Gains, MissingValue, StateBatch
 from vimcert.conditions.linalg import exact_pd, lambda_min
 from vimcert.errors import InputError
 
@@ -200,7 +200,8 @@ def vertex_certify(
     if matrices is None:
         from vimcert.conditions.blocks import paper_eq34_matrix
 
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue("vertex_certify", "gains.alpha")
         stacks = [paper_eq34_matrix(gains.k_lo, gains.D, batch.Hdot, gains.alpha)]
     else:
         stacks = list(matrices)

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from vimcert.conditions.base import Gains
+from vimcert.conditions.base import Gains, MissingValue
 from vimcert.io import to_jsonable
 
 if TYPE_CHECKING:  # the prepared condition carries sigma, h_max and the scaling
@@ -132,7 +132,8 @@ UNITS = {
 
 def beta_bound(gains: Gains, h_max: float) -> float:
     """``P <= beta W`` over the envelope (module docstring, step 2)."""
-    assert gains.eps is not None
+    if gains.eps is None:
+        raise MissingValue("beta_bound", "gains.eps")
     eps = gains.eps
     Li = np.linalg.inv(np.linalg.cholesky(gains.k_lo))
     a = float(np.linalg.eigvalsh(Li @ (gains.k_hi + eps * gains.D) @ Li.T)[-1]) * _UP
@@ -162,7 +163,8 @@ def facet_radius(
 
 def p2_bound(gains: Gains, h_max: float) -> float:
     """``lambda_max P <= p2`` (Weyl, as :meth:`vimcert.conditions.IssCertificate.p_upper`)."""
-    assert gains.eps is not None
+    if gains.eps is None:
+        raise MissingValue("p2_bound", "gains.eps")
     top = float(np.linalg.eigvalsh(gains.k_hi + gains.eps * gains.D)[-1])
     return (top + 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * gains.eps**2)) * h_max) * _UP
 
@@ -179,7 +181,9 @@ def weighted_region(
 
     ``beta`` overrides the bound of ``P <= beta W`` (a cap the design SDP imposed).
     """
-    assert gains.eps is not None and gains.theta is not None
+    if gains.eps is None or gains.theta is None:
+        missing = "gains.eps" if gains.eps is None else "gains.theta"
+        raise MissingValue("weighted_region", missing)
     assert prep.sigma is not None and prep.h_max is not None and prep.scale_v is not None
     q_d = 0.5 * (ws.q_min + ws.q_max) if q_d is None else np.asarray(q_d, dtype=float)
     kappa, theta = gains.margin, gains.theta

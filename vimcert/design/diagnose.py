@@ -24,7 +24,7 @@ from vimcert.design.sdp import DesignSDP
 from vimcert.design.search import parameter_grid
 from vimcert.design.spec import DesignSpec
 from vimcert.design.vmax import largest_vmax
-from vimcert.errors import InfeasibleDesign
+from vimcert.errors import InfeasibleDesign, InputError
 
 __all__ = ["diagnose_infeasible", "max_gains"]
 
@@ -43,8 +43,10 @@ def max_gains(
     """The largest admissible gains under the caps, at the best alpha / eps on the samples."""
     K_lo = spec.k_lo(n)
     design_k = condition.designs_stiffness and spec.objective != "damping-only"
-    K0 = spec.k_hi(n) if design_k and spec.k_max is not None else K_lo
-    assert K0 is not None and spec.d_max is not None
+    K_hi = spec.k_hi(n)
+    K0 = K_hi if design_k and K_hi is not None else K_lo
+    if spec.d_max is None:
+        raise InputError("max_gains: the spec has no damping cap (--damping-max) to design up to")
     D = spec.d_max * np.eye(n)
     if condition.parameter == "alpha":
         return Gains(K0=K0, D=D, alpha=min(parameters), mu=spec.mu)
@@ -85,7 +87,7 @@ def diagnose_infeasible(
             return InfeasibleDesign(
                 f"{caps} binds ({spec.condition} at vmax = {float(np.max(ctx.ws.v_max)):g} rad/s)",
                 f"under these caps the largest certifiable speed bound is vmax = {vr.certified_vmax:.4g} rad/s "
-                f"(bisection on the certified check); lower --vmax to it or raise --d-max",
+                f"(bisection on the certified check); lower --vmax to it or raise --damping-max",
             )
     if not paper:
         h_min = float(np.min(lambda_min(samples.H)))

@@ -230,12 +230,10 @@ def gains_from_dict(data: Any, *, n: int | None = None, base: Path | None = None
     eps = _scalar(data, "eps", None)
     if eps is not None and eps <= 0.0:
         raise GainsError(f"eps: {eps:g} must be > 0")
-    mu = _scalar(data, "mu", 0.0)
-    assert mu is not None
+    mu = _scalar(data, "mu", None) or 0.0
     if mu < 0.0:
         raise GainsError(f"mu: {mu:g} must be >= 0 (Kdot <= 2 mu K)")
-    margin = _scalar(data, "margin", 0.0)
-    assert margin is not None
+    margin = _scalar(data, "margin", None) or 0.0
     if margin < 0.0:
         raise GainsError(f"margin: {margin:g} must be >= 0")
     # the same ranges as the command-line options (no denormal margins, no alpha of 1e-300)

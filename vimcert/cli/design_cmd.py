@@ -88,7 +88,7 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
         table.add_column("value")
         if res.chain is not None:
             locked = ", ".join(f"{n}={v:g}" for n, v in res.chain.locked)
-            table.add_row("chain", f"{', '.join(res.chain.joints)} (locked: {locked} [rad or m])")
+            table.add_row("chain", f"{', '.join(res.chain.joints)} (locked, rad or m: {locked})")
         table.add_row("K0", _fmt_matrix(g.K0))
         table.add_row("D", _fmt_matrix(g.D))
         if g.alpha is not None:
@@ -556,6 +556,11 @@ def _verify_human(res: VerifyResult) -> Any:
                 vr,
             )
         console.print(table)
+        if res.selection is not None:
+            locked = ", ".join(f"{n}={v:g}" for n, v in res.selection["locked"].items())
+            console.print(
+                f"chain: {', '.join(res.selection['joints'])} (locked, rad or m: {locked})"
+            )
         for c in res.checks:
             if c.region is not None:
                 r = c.region

@@ -108,6 +108,8 @@ class VerifyResult:
         The gains file, when read from one.
     wall_s
         Wall time.
+    selection
+        The reduced chain checked (the file's ``selection``), or None for the whole robot.
     """
 
     robot: str
@@ -115,6 +117,7 @@ class VerifyResult:
     checks: list[ConditionCheck]
     source: str | None = None
     wall_s: float = 0.0
+    selection: dict[str, Any] | None = None
 
     @property
     def ok(self) -> bool:
@@ -136,6 +139,7 @@ class VerifyResult:
                 "workspace": self.workspace,
                 "checks": [c.to_dict() for c in self.checks],
                 "wall_s": self.wall_s,
+                **({"selection": self.selection} if self.selection is not None else {}),
             }
         )
 
@@ -260,4 +264,5 @@ def verify_gains(
         checks=checks,
         source=None if isinstance(source, GainsFile) else str(Path(source)),
         wall_s=time.perf_counter() - start,
+        selection=None if gf.selection is None else gf.selection.to_dict(),
     )

@@ -26,9 +26,22 @@ def _pinocchio_jacobian(robot: RobotModel, frame: str, q: np.ndarray) -> np.ndar
     return np.asarray(J).reshape(6, robot.n)  # a one-joint model's Jacobian comes back 1-D
 
 
-def _ours(robot: RobotModel, frame: str) -> ca.Function:
-    jac = frame_jacobian_expressions(robot, frame)
+def _ours(robot: RobotModel, frame: str, axes: str = "world") -> ca.Function:
+    jac = frame_jacobian_expressions(robot, frame, axes=axes)
     return ca.Function("J", [jac.q], [ca.vertcat(jac.Jv, jac.Jw)])
+
+
+def _in_root_axes(robot: RobotModel, frame: str, q: np.ndarray) -> np.ndarray:
+    """Pinocchio's Jacobian with its rows rotated into the first path joint's axes."""
+    model = robot.model
+    k = model.frames[model.getFrameId(frame)].parentJoint
+    while k > 0 and model.parents[k] > 0:
+        k = model.parents[k]
+    data = model.createData()
+    pin.forwardKinematics(model, data, robot.to_pinocchio_q(q))
+    R = data.oMi[k].rotation if k > 0 else np.eye(3)
+    J = _pinocchio_jacobian(robot, frame, q)
+    return np.vstack([R.T @ J[:3], R.T @ J[3:]])
 
 
 @settings(max_examples=30, deadline=None)
@@ -43,10 +56,12 @@ def test_random_trees_match_pinocchio(seed: int, n: int) -> None:
         names.append(f"f{k}")
     robot = RobotModel.from_pinocchio(model, name="random", source=f"random:{seed}")
     for frame in names:
-        fn = _ours(robot, frame)
+        fn, fn_root = _ours(robot, frame), _ours(robot, frame, "root")
         for q in rng.uniform(-3, 3, (2, n)):
             ref = _pinocchio_jacobian(robot, frame, q)
             assert np.abs(fn(q).full() - ref).max() <= TOL * max(np.abs(ref).max(), 1.0)
+            ref = _in_root_axes(robot, frame, q)
+            assert np.abs(fn_root(q).full() - ref).max() <= TOL * max(np.abs(ref).max(), 1.0)
 
 
 @pytest.mark.parametrize("name", ["planar2", "planar2-rods", "ur5"])
@@ -71,3 +86,11 @@ def test_wrong_jacobian_is_caught() -> None:
 def test_unknown_frame() -> None:
     with pytest.raises(FrameNotFound, match=r"no frame named 'nope'; the frames are: .*tool0"):
         frame_jacobian_expressions(load_robot("planar2"), "nope")
+
+
+def test_root_axes_drop_the_root_coordinate() -> None:
+    jac = frame_jacobian_expressions(load_robot("ur5"), "tool0", axes="root")
+    both = ca.vertcat(jac.Jv, jac.Jw)
+    assert not ca.depends_on(both, jac.q[0]) and ca.depends_on(both, jac.q[1])
+    with pytest.raises(ValueError, match="axes"):
+        frame_jacobian_expressions(load_robot("ur5"), "tool0", axes="local")

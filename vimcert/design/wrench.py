@@ -200,7 +200,8 @@ def wrench_torque_bound(
     """
     from vimcert.dynamics.jacobian import frame_jacobian_expressions
 
-    jac = frame_jacobian_expressions(robot, frame)
+    # rows in the first path joint's axes: the same norms, one coordinate fewer to enclose
+    jac = frame_jacobian_expressions(robot, frame, axes="root")
     lo, hi = np.asarray(q_min, dtype=float), np.asarray(q_max, dtype=float)
     jv, jv_s, b1 = _norm_bound(jac.Jv, jac.q, lo, hi, tol=tol, budget_s=budget_s)
     jw, jw_s, b2 = _norm_bound(jac.Jw, jac.q, lo, hi, tol=tol, budget_s=budget_s)

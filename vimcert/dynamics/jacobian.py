@@ -77,7 +77,7 @@ def _as_sx(v: spatial.Vec3) -> ca.SX:
 
 
 def frame_jacobian_expressions(
-    robot: RobotModel, frame: str, q: ca.SX | None = None
+    robot: RobotModel, frame: str, q: ca.SX | None = None, *, axes: str = "world"
 ) -> FrameJacobian:
     """Build the geometric Jacobian of ``frame`` as SX expressions.
 
@@ -89,6 +89,12 @@ def frame_jacobian_expressions(
         The name of a frame of ``robot.model`` (a link, joint or fixed frame).
     q
         Symbols to use (n x 1); fresh ``q`` symbols by default.
+    axes
+        ``"world"``: rows in world axes (Pinocchio's ``LOCAL_WORLD_ALIGNED``). ``"root"``:
+        rows in the axes of the first joint on the frame's path, after its motion, i.e.
+        ``R_root(q)^T J``. Both blocks' norms are the same, but the root-axes expressions
+        do not contain that joint's coordinate at all, which makes their enclosures over a
+        joint box tighter (one dimension less).
 
     Returns
     -------
@@ -102,19 +108,33 @@ def frame_jacobian_expressions(
     model = robot.model
     if not model.existFrame(frame):
         raise FrameNotFound(frame, [f.name for f in model.frames])
+    if axes not in ("world", "root"):
+        raise ValueError(f"axes must be 'world' or 'root', got {axes!r}")
     n = robot.n
     qs = ca.SX.sym("q", n) if q is None else q
     parents = [int(p) for p in model.parents]
     idx = [-1] + [int(model.joints[j].idx_v) for j in range(1, model.njoints)]
     kinds = ("", *robot.joint_kinds)
-    axes = [np.zeros(3), *list(robot.joint_axes)]
+    joint_axes = [np.zeros(3), *list(robot.joint_axes)]
+    fr = model.frames[model.getFrameId(frame)]
+    joint = int(fr.parentJoint)
+    path = []  # the joints from the frame's joint up to the root
+    k = joint
+    while k > 0:
+        path.append(k)
+        k = parents[k]
+    root = path[-1] if (axes == "root" and path) else -1
     rot: list[spatial.Mat3] = [spatial.const_mat(np.eye(3))]
     pos: list[spatial.Vec3] = [[0.0, 0.0, 0.0]]
     for k in range(1, model.njoints):
+        if k == root:  # the origin: the root joint's frame after its motion
+            rot.append(spatial.const_mat(np.eye(3)))
+            pos.append([0.0, 0.0, 0.0])
+            continue
         placement = model.jointPlacements[k]
         r0 = spatial.const_mat(np.asarray(placement.rotation))
         p0 = spatial.const_vec(np.asarray(placement.translation))
-        rj, tj = joint_motion(kinds[k], axes[k], qs[idx[k]])
+        rj, tj = joint_motion(kinds[k], joint_axes[k], qs[idx[k]])
         r_par, p_par = rot[parents[k]], pos[parents[k]]
         r_fixed = _mat_mul(r_par, r0)
         rot.append(_mat_mul(r_fixed, rj))
@@ -122,8 +142,6 @@ def frame_jacobian_expressions(
         pos.append(
             [spatial.add(a, b) for a, b in zip(p_par, spatial.mat_vec(r_par, offset), strict=True)]
         )
-    fr = model.frames[model.getFrameId(frame)]
-    joint = int(fr.parentJoint)
     p_f = [
         spatial.add(a, b)
         for a, b in zip(
@@ -135,11 +153,12 @@ def frame_jacobian_expressions(
     p_sx = _as_sx(p_f)
     Jv = ca.jacobian(p_sx, qs) if n else ca.SX.zeros(3, 0)
     Jw = ca.SX.zeros(3, n)
-    k, rotating = joint, 0
-    while k > 0:
+    rotating = 0
+    for k in path:
+        a: spatial.Vec3 = [spatial.clean(float(x)) for x in joint_axes[k]]
+        if k == root:  # p_f no longer depends on it: its column by hand, in its own axes
+            Jv[:, idx[k]] = _as_sx(a if kinds[k] == "prismatic" else spatial.cross(a, p_f))
         if kinds[k] != "prismatic":
-            a = [spatial.clean(float(x)) for x in axes[k]]
             Jw[:, idx[k]] = _as_sx(spatial.mat_vec(rot[k], a))
             rotating += 1
-        k = parents[k]
     return FrameJacobian(frame=frame, q=qs, Jv=Jv, Jw=Jw, rotating=rotating)

@@ -154,3 +154,23 @@ def test_design_and_simulate_refuse_bad_selections(capsys: pytest.CaptureFixture
     ):
         res = run_inproc(capsys, *args)
         assert_one_line_error(res, 2, message)
+
+
+def test_urdf_chain_round_trips_from_another_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A URDF design saved in a sub-folder records a path verify can follow, and the chain."""
+    monkeypatch.chdir(ROOT / "tests" / "data")
+    out = tmp_path / "sub" / "g.yaml"
+    out.parent.mkdir()
+    args = ["design", "--urdf", "tree_mixed.urdf", "--lock", "side=0.2", "--lock", "slide=0.1"]
+    args += ["--vmax", "2", "--condition", "paper-eq34", "--alpha", "0.5", "--k-min", "10"]
+    res = run_inproc(capsys, *args, "--budget", "30", "--json", "-o", str(out))
+    assert res.code == 0, res.stderr
+    doc = yaml.safe_load(out.read_text())
+    assert doc["selection"]["source"] == "tree_mixed.urdf"
+    assert doc["selection"]["joints"] == ["yaw", "elbow"]
+    monkeypatch.chdir(tmp_path)
+    res = run_inproc(capsys, "verify", str(out), "--no-bisect", "--json")
+    assert res.code == 0, res.stderr
+    assert res.json()["selection"]["locked"] == {"side": 0.2, "slide": 0.1}

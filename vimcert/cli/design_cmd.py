@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
@@ -504,6 +505,10 @@ def _finish(
     as_json: bool,
     simulate: bool,
 ) -> None:
+    if urdf_path and output:  # a gains file reads its URDF path relative to its own folder
+        urdf_path = os.path.relpath(
+            os.path.abspath(urdf_path), os.path.dirname(os.path.abspath(output))
+        )
     doc = res.gains_document(
         robot_key="urdf" if urdf_path else "robot", robot_value=urdf_path or robot_name or res.robot
     )

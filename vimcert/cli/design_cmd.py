@@ -505,7 +505,8 @@ def _finish(
     as_json: bool,
     simulate: bool,
 ) -> None:
-    if urdf_path and output:  # a gains file reads its URDF path relative to its own folder
+    if urdf_path and output and not os.path.isabs(urdf_path):
+        # a gains file reads a relative URDF path from its own folder, not from the cwd
         urdf_path = os.path.relpath(
             os.path.abspath(urdf_path), os.path.dirname(os.path.abspath(output))
         )

@@ -130,3 +130,14 @@ def test_design_to_a_wrench(capsys: pytest.CaptureFixture[str], tmp_path) -> Non
     assert "wrench" in out.read_text()
     res = run_inproc(capsys, "verify", str(out), "--no-bisect", "--json")
     assert res.code == 0, res.stderr
+    again = res.json()["wrench"]  # re-proved by verify, not read back
+    assert again["covered"] is True and again["torque_max"] == w["torque_max"]
+    text = out.read_text()
+    bigger = tmp_path / "bigger.yaml"  # a wrench the certified region does not cover
+    bigger.write_text(text.replace("force_max: 2.0", "force_max: 20.0"))
+    res = run_inproc(capsys, "verify", str(bigger), "--no-bisect", "--json")
+    assert res.json()["wrench"]["covered"] is False
+    assert res.json()["wrench"]["torque_max"] > 10 * w["jv_norm"]
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("force_max: 2.0", "force_max: .nan"))
+    assert_one_line_error(run_inproc(capsys, "verify", str(bad), "--no-bisect"), 2, "wrench")

@@ -579,6 +579,14 @@ def _verify_human(res: VerifyResult) -> Any:
                 console.print(f"note ({c.condition}): {note}")
         for c in res.failed:
             console.print(f"{c.condition} fails; worst state {_state(c.certificate.worst_state)}")
+        if res.wrench is not None:
+            w = res.wrench
+            console.print(
+                f"wrench at {w['frame']}: |f| <= {w['force_max']:g} N, |m| <= "
+                f"{w['moment_max']:g} N m -> |J^T w| <= {w['torque_max']:.4g} N m (re-proved: "
+                f"||J_v^T|| <= {w['jv_norm']:.4g} m, ||J_w^T|| <= {w['jw_norm']:.4g}); "
+                + ("covered by the certified |d| bound" if w["covered"] else "NOT covered")
+            )
 
     return human
 

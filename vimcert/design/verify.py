@@ -28,7 +28,7 @@ from vimcert.design.budget import Budget
 from vimcert.design.context import Context, condition_for, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
 from vimcert.design.vmax import VmaxRange, largest_vmax, sampled_states
-from vimcert.errors import GainsError
+from vimcert.errors import GainsError, InputError
 from vimcert.io import to_jsonable
 from vimcert.progress import ProgressFn, report_progress
 
@@ -110,6 +110,10 @@ class VerifyResult:
         Wall time.
     selection
         The reduced chain checked (the file's ``selection``), or None for the whole robot.
+    wrench
+        The file's wrench bound re-proved (:func:`vimcert.design.wrench.wrench_torque_bound`
+        on this robot and box) with ``covered``: whether a certified ``|d|`` bound of a
+        check covers its joint-torque bound; None when the file states no wrench.
     """
 
     robot: str
@@ -118,6 +122,7 @@ class VerifyResult:
     source: str | None = None
     wall_s: float = 0.0
     selection: dict[str, Any] | None = None
+    wrench: dict[str, Any] | None = None
 
     @property
     def ok(self) -> bool:
@@ -140,6 +145,7 @@ class VerifyResult:
                 "checks": [c.to_dict() for c in self.checks],
                 "wall_s": self.wall_s,
                 **({"selection": self.selection} if self.selection is not None else {}),
+                **({"wrench": self.wrench} if self.wrench is not None else {}),
             }
         )
 
@@ -258,6 +264,7 @@ def verify_gains(
             region = condition.region(gains, ctx.ws, gf.q_d).to_dict()
         checks.append(ConditionCheck(name, cert, vr, gains, tuple(notes), region))
     report_progress(progress, len(names), len(names), "verified")
+    wrench = _wrench_check(gf, ctx, checks, tol=tol, budget_s=budget.share())
     return VerifyResult(
         robot=ctx.robot.name,
         workspace=ctx.ws.to_dict(),
@@ -265,4 +272,42 @@ def verify_gains(
         source=None if isinstance(source, GainsFile) else str(Path(source)),
         wall_s=time.perf_counter() - start,
         selection=None if gf.selection is None else gf.selection.to_dict(),
+        wrench=wrench,
     )
+
+
+def _wrench_check(
+    gf: GainsFile, ctx: Context, checks: list[ConditionCheck], *, tol: float, budget_s: float
+) -> dict[str, Any] | None:
+    """Re-prove the file's wrench bound (never trusted as read) and say if a region covers it."""
+    stated = gf.report.get("wrench")
+    if stated is None:
+        return None
+    if not isinstance(stated, dict) or not isinstance(stated.get("frame"), str):
+        raise GainsError("wrench: give a mapping with frame, force_max and moment_max")
+    values = []
+    for key in ("force_max", "moment_max"):
+        value = stated.get(key)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise GainsError(f"wrench.{key}: {value!r} is not a number")
+        values.append(float(value))
+    from vimcert.design.wrench import parse_wrench, wrench_torque_bound
+
+    try:  # the same ranges as --wrench-max
+        force, moment = parse_wrench(f"{values[0]!r},{values[1]!r}")
+    except InputError as exc:
+        raise GainsError(f"wrench: {exc.message.split(': ', 1)[-1]}") from exc
+    bound = wrench_torque_bound(
+        ctx.robot,
+        ctx.ws.q_min,
+        ctx.ws.q_max,
+        stated["frame"],
+        force,
+        moment,
+        tol=tol,
+        budget_s=budget_s,
+    )
+    covered = any(
+        c.region is not None and c.ok and c.region["d_max"] >= bound.torque_max for c in checks
+    )
+    return {**bound.to_dict(), "covered": covered}

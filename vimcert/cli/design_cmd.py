@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import click
@@ -11,14 +14,16 @@ from rich.table import Table
 
 from vimcert.cli._common import (
     budget_option,
+    chain_options,
     emit,
     json_option,
-    number,
     parse_vector,
     progress_bar,
+    ranged_option,
     robot_options,
+    tol_option,
 )
-from vimcert.conditions import CONDITION_NAMES, names
+from vimcert.conditions import CONDITION_NAMES, condition_class, names
 from vimcert.conditions.iss_weighted import UNITS
 from vimcert.design import (
     OBJECTIVES,
@@ -50,8 +55,8 @@ from vimcert.inputs.numeric import (
     SEED,
     SOLVES,
     STIFFNESS,
-    TOLERANCE,
     WEIGHT,
+    Range,
 )
 
 __all__ = ["UNITS", "design", "verify"]
@@ -82,6 +87,9 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
         table = Table(title=f"vimcert design: {res.spec.condition} on {res.robot}")
         table.add_column("item")
         table.add_column("value")
+        if res.chain is not None:
+            locked = ", ".join(f"{n}={v:g}" for n, v in res.chain.locked)
+            table.add_row("chain", f"{', '.join(res.chain.joints)} (locked, rad or m: {locked})")
         table.add_row("K0", _fmt_matrix(g.K0))
         table.add_row("D", _fmt_matrix(g.D))
         if g.alpha is not None:
@@ -107,6 +115,18 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
                 "margins", f"P >= {r.c_p:g} W, Q >= {r.kappa:.4g} W + {r.theta:.4g} G^T G"
             )
             table.add_row("certified |d| bound [N m]", f"||d||_inf < {r.d_max:.4g}")
+            if res.wrench is not None:
+                w = res.wrench
+                table.add_row(
+                    f"wrench at {w.frame}",
+                    f"|f| <= {w.force_max:g} N, |m| <= {w.moment_max:g} N m -> |J^T w| <= "
+                    f"{w.torque_max:.4g} N m (required |d|)",
+                )
+                table.add_row(
+                    "Jacobian bound over the box",
+                    f"||J_v^T|| <= {w.jv_norm:.4g} m (sampled {w.jv_sampled:.4g}), "
+                    f"||J_w^T|| <= {w.jw_norm:.4g} (sampled {w.jw_sampled:.4g}); certified",
+                )
             table.add_row("certified |x(0)| bound [rad, rad/s]", f"|x(0)| <= {r.x0_max:.4g}")
             table.add_row(
                 "ISS gain gamma [(rad, rad/s)/(N m)]",
@@ -187,147 +207,128 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
     return human
 
 
+#: ``vimcert design``'s numeric options: (flags, range, default, help); one line each.
+_DESIGN_NUMBERS: tuple[tuple[tuple[str, ...], Range, float | None, str], ...] = (
+    (("--weight",), WEIGHT, 1.0, "Weight w of D in the objective."),
+    (("--damping-min", "d_min"), DAMPING_FLOOR, 0.0, "Damping floor: D >= d I [N m s/rad]."),
+    (("--damping-max", "damping_max"), DAMPING, None, "Damping cap [N m s/rad]."),
+    (
+        ("--d-max", "disturbance"),
+        DISTURBANCE,
+        None,
+        "Requirement: certify joint-torque disturbances ||d||_inf < this [N m] (iss-weighted).",
+    ),
+    (("--x0-max",), ERROR_RADIUS, None, "Requirement: initial error |x(0)| [rad, rad/s]."),
+    (("--gamma-max",), ISS_GAIN, None, "Requirement: largest ISS gain."),
+    (("--decay-min",), EPS, None, "Requirement: smallest decay rate [1/s]."),
+    (
+        ("--max-boxes",),
+        BOXES,
+        4_000_000,
+        "Work budget: boxes bounded by all certified checks together.",
+    ),
+    (("--max-solves",), SOLVES, 400, "Work budget: SDP solves."),
+    (
+        ("--kdot-max", "mu"),
+        RATE,
+        0.0,
+        "Stiffness growth rate mu: Kdot <= 2 mu K (caps alpha <= 1/(1+2mu)).",
+    ),
+    (("--alpha",), ALPHA, None, "Fix alpha (paper conditions); default: grid search."),
+    (("--eps",), EPS, None, "Fix eps (iss); default: line search."),
+    (("--margin",), MARGIN, 0.01, "iss margin c: P >= cI, Q >= cI."),
+    (("--max-iterations",), ITERATIONS, 12, "Counterexample-guided iterations."),
+    (("--samples",), SAMPLES, None, "Initial sampled configurations."),
+    (("--seed",), SEED, 0, "Sampling seed."),
+)
+
+
+def _design_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Every option of ``vimcert design`` but the robot, the chain and ``--json``."""
+    number_of = {
+        flags[0]: ranged_option(*flags, rng=rng, default=d, help=text)
+        for flags, rng, d, text in _DESIGN_NUMBERS
+    }
+    choice_of = {
+        flag: click.option(
+            flag, type=click.Choice(values), default=default, show_default=True, help=text
+        )
+        for flag, values, default, text in (
+            ("--condition", list(names(designable=True)), "iss-weighted", "Condition to certify."),
+            ("--structure", list(STRUCTURES), "diagonal", "Gain matrix structure."),
+            ("--objective", list(OBJECTIVES), "trace", "What 'minimal' means."),
+        )
+    }
+    stiffness = [
+        click.option(
+            "--k-min",
+            default="1.0",
+            show_default=True,
+            help="Stiffness floor (paper) / envelope lower end (iss): scalar or list.",
+        ),
+        click.option(
+            "--k-max",
+            default=None,
+            help="Stiffness cap (paper) / envelope upper end (iss): scalar or list.",
+        ),
+    ]
+    wrench = [
+        click.option(
+            "--wrench-max",
+            default=None,
+            metavar="F,TAU",
+            help="Requirement: a wrench at --frame with |f| <= F [N], |m| <= TAU [N m], mapped "
+            "to a certified joint-torque bound (added to --d-max) (iss-weighted).",
+        ),
+        click.option(
+            "--frame",
+            default=None,
+            metavar="NAME",
+            help="Frame the --wrench-max wrench acts at (its origin, world axes); default the "
+            "end effector.",
+        ),
+    ]
+    output = [
+        click.option(
+            "-o",
+            "--output",
+            default=None,
+            help="Write the gains file here (YAML; JSON if it ends in .json).",
+        ),
+        click.option(
+            "--simulate",
+            is_flag=True,
+            help="Cross-check a certified design by worst-case simulation (see verify --simulate).",
+        ),
+    ]
+    guard = budget_option(
+        "Wall-clock guard of the whole design [s] (the budget proper counts work)."
+    )
+    n = number_of
+    options: list[Callable[[Callable[..., Any]], Callable[..., Any]]] = [
+        *choice_of.values(),
+        n["--weight"],
+        *stiffness,
+        n["--damping-min"],
+        n["--damping-max"],
+        n["--d-max"],
+        *wrench,
+        *(n[f] for f in ("--x0-max", "--gamma-max", "--decay-min", "--max-boxes")),
+        *(n[f] for f in ("--max-solves", "--kdot-max", "--alpha", "--eps", "--margin")),
+        tol_option,
+        guard,
+        *(n[f] for f in ("--max-iterations", "--samples", "--seed")),
+        *output,
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
 @click.command()
 @robot_options
-@click.option(
-    "--condition",
-    type=click.Choice(list(names(designable=True))),
-    default="iss-weighted",
-    show_default=True,
-    help="Condition to certify.",
-)
-@click.option(
-    "--structure",
-    type=click.Choice(list(STRUCTURES)),
-    default="diagonal",
-    show_default=True,
-    help="Gain matrix structure.",
-)
-@click.option(
-    "--objective",
-    type=click.Choice(list(OBJECTIVES)),
-    default="trace",
-    show_default=True,
-    help="What 'minimal' means.",
-)
-@click.option(
-    "--weight",
-    type=number(WEIGHT),
-    default=1.0,
-    show_default=True,
-    help="Weight w of D in the objective.",
-)
-@click.option(
-    "--k-min",
-    default="1.0",
-    show_default=True,
-    help="Stiffness floor (paper) / envelope lower end (iss): scalar or list.",
-)
-@click.option(
-    "--k-max",
-    default=None,
-    help="Stiffness cap (paper) / envelope upper end (iss): scalar or list.",
-)
-@click.option(
-    "--damping-min",
-    "d_min",
-    type=number(DAMPING_FLOOR),
-    default=0.0,
-    show_default=True,
-    help="Damping floor: D >= d I [N m s/rad].",
-)
-@click.option(
-    "--damping-max",
-    "damping_max",
-    type=number(DAMPING),
-    default=None,
-    help="Damping cap [N m s/rad].",
-)
-@click.option(
-    "--d-max",
-    "disturbance",
-    type=number(DISTURBANCE),
-    default=None,
-    help="Requirement: certify joint-torque disturbances ||d||_inf < this [N m] (iss-weighted).",
-)
-@click.option(
-    "--x0-max",
-    type=number(ERROR_RADIUS),
-    default=None,
-    help="Requirement: initial error |x(0)| [rad, rad/s].",
-)
-@click.option(
-    "--gamma-max", type=number(ISS_GAIN), default=None, help="Requirement: largest ISS gain."
-)
-@click.option(
-    "--decay-min", type=number(EPS), default=None, help="Requirement: smallest decay rate [1/s]."
-)
-@click.option(
-    "--max-boxes",
-    type=number(BOXES),
-    default=4_000_000,
-    show_default=True,
-    help="Work budget: boxes bounded by all certified checks together.",
-)
-@click.option(
-    "--max-solves",
-    type=number(SOLVES),
-    default=400,
-    show_default=True,
-    help="Work budget: SDP solves.",
-)
-@click.option(
-    "--kdot-max",
-    "mu",
-    type=number(RATE),
-    default=0.0,
-    show_default=True,
-    help="Stiffness growth rate mu: Kdot <= 2 mu K (caps alpha <= 1/(1+2mu)).",
-)
-@click.option(
-    "--alpha",
-    type=number(ALPHA),
-    default=None,
-    help="Fix alpha (paper conditions); default: grid search.",
-)
-@click.option("--eps", type=number(EPS), default=None, help="Fix eps (iss); default: line search.")
-@click.option(
-    "--margin",
-    type=number(MARGIN),
-    default=0.01,
-    show_default=True,
-    help="iss margin c: P >= cI, Q >= cI.",
-)
-@click.option(
-    "--tol",
-    type=number(TOLERANCE),
-    default=1e-3,
-    show_default=True,
-    help="Relative tolerance of the certified enclosures.",
-)
-@budget_option("Wall-clock guard of the whole design [s] (the budget proper counts work).")
-@click.option(
-    "--max-iterations",
-    type=number(ITERATIONS),
-    default=12,
-    show_default=True,
-    help="Counterexample-guided iterations.",
-)
-@click.option(
-    "--samples", type=number(SAMPLES), default=None, help="Initial sampled configurations."
-)
-@click.option("--seed", type=number(SEED), default=0, show_default=True, help="Sampling seed.")
-@click.option(
-    "-o",
-    "--output",
-    default=None,
-    help="Write the gains file here (YAML; JSON if it ends in .json).",
-)
-@click.option(
-    "--simulate",
-    is_flag=True,
-    help="Cross-check a certified design by worst-case simulation (see verify --simulate).",
-)
+@chain_options
+@_design_options
 @json_option
 def design(
     robot_name: str | None,
@@ -335,6 +336,8 @@ def design(
     q_min: str | None,
     q_max: str | None,
     vmax: str | None,
+    lock: tuple[str, ...],
+    joints: str | None,
     condition: str,
     structure: str,
     objective: str,
@@ -344,6 +347,8 @@ def design(
     d_min: float,
     damping_max: float | None,
     disturbance: float | None,
+    wrench_max: str | None,
+    frame: str | None,
     x0_max: float | None,
     gamma_max: float | None,
     decay_min: float | None,
@@ -366,9 +371,11 @@ def design(
 
     Exits 0 when the design is certified, 1 when it is not (or is infeasible).
     """
+    wrench = _wrench_request(wrench_max, frame, condition)
     k_lo = parse_vector(k_min, "--k-min", positive=True, rng=STIFFNESS)
     k_hi = parse_vector(k_max, "--k-max", positive=True, rng=STIFFNESS)
-    assert k_lo is not None
+    if k_lo is None:  # --k-min has a default; None only from a programmatic call
+        raise InputError("--k-min: give the stiffness floor")
     spec = DesignSpec(
         condition=condition,
         structure=structure,
@@ -393,8 +400,21 @@ def design(
         max_boxes=max_boxes,
         max_solves=max_solves,
     )
+    from vimcert.robot import JointSelection  # imports Pinocchio: only when designing
+
+    ctx, spec, bound = _load(
+        spec,
+        robot_name,
+        urdf_path,
+        q_min,
+        q_max,
+        vmax,
+        JointSelection.parse(lock, joints),
+        wrench,
+    )
     try:
-        res = _run_design(spec, robot_name, urdf_path, q_min, q_max, vmax, as_json)
+        with progress_bar(not as_json) as progress:
+            res = design_gains(spec, context=ctx, progress=progress)
     except InfeasibleDesign as exc:
         if not as_json:
             raise  # one line on stderr (binding constraint; best alternative), exit 1
@@ -406,34 +426,75 @@ def design(
             "binding": exc.binding,
             "suggestion": exc.suggestion,
             "requirement": spec.requirement.to_dict(),
+            **({"wrench": bound.to_dict()} if bound is not None else {}),
             # The same error document every command gives with --json, inside the richer one.
             "error": {"kind": "infeasible_design", "message": message},
         }
         click.echo(f"vimcert: error: {message}", err=True)
         emit(doc, False, as_json, lambda console: None)
         return
+    if bound is not None:
+        res = replace(res, wrench=bound)
     _finish(res, output, urdf_path, robot_name, as_json, simulate)
 
 
-def _run_design(
+def _load(
     spec: DesignSpec,
     robot_name: str | None,
     urdf_path: str | None,
     q_min: str | None,
     q_max: str | None,
     vmax: str | None,
-    as_json: bool,
-) -> DesignResult:
-    with progress_bar(not as_json) as progress:
-        return design_gains(
-            spec,
-            robot=robot_name,
-            urdf=urdf_path,
-            q_min=parse_vector(q_min, "--q-min", rng=JOINT_POSITION),
-            q_max=parse_vector(q_max, "--q-max", rng=JOINT_POSITION),
-            vmax=parse_vector(vmax, "--vmax", positive=True, rng=JOINT_SPEED),
-            progress=progress,
+    select: Any,
+    wrench: tuple[float, float, str | None] | None,
+) -> tuple[Any, DesignSpec, Any]:
+    """The design's context and spec, with a wrench bound mapped into the requirement."""
+    from vimcert.design.context import load_context
+
+    ctx = load_context(
+        robot_name,
+        urdf_path,
+        q_min=parse_vector(q_min, "--q-min", rng=JOINT_POSITION),
+        q_max=parse_vector(q_max, "--q-max", rng=JOINT_POSITION),
+        vmax=parse_vector(vmax, "--vmax", positive=True, rng=JOINT_SPEED),
+        select=None if select.empty else select,
+    )
+    if wrench is None:
+        return ctx, spec, None
+    from vimcert.design.wrench import wrench_torque_bound
+
+    force, moment, frame = wrench
+    bound = wrench_torque_bound(
+        ctx.robot,
+        ctx.ws.q_min,
+        ctx.ws.q_max,
+        frame or ctx.robot.ee_frame,
+        force,
+        moment,
+        tol=spec.tol,
+        budget_s=spec.budget_s,
+    )
+    # a joint-torque bound given with --d-max adds to the wrench's (triangle inequality)
+    d_max = bound.torque_max + (spec.requirement.d_max or 0.0)
+    return ctx, replace(spec, requirement=replace(spec.requirement, d_max=d_max)), bound
+
+
+def _wrench_request(
+    wrench_max: str | None, frame: str | None, condition: str
+) -> tuple[float, float, str | None] | None:
+    """``--wrench-max``/``--frame`` checked before any work: ``(F, TAU, frame)`` or None."""
+    if wrench_max is None:
+        if frame is not None:
+            raise InputError("--frame: give --wrench-max F,TAU too (the wrench that acts there)")
+        return None
+    if not condition_class(condition).requirement_driven:
+        raise InputError(
+            f"--wrench-max: {condition} is not designed to a requirement; use iss-weighted"
         )
+    from vimcert.design.wrench import parse_wrench
+
+    force, moment = parse_wrench(wrench_max)
+    return force, moment, frame
 
 
 def _finish(
@@ -444,6 +505,11 @@ def _finish(
     as_json: bool,
     simulate: bool,
 ) -> None:
+    if urdf_path and output and not os.path.isabs(urdf_path):
+        # a gains file reads a relative URDF path from its own folder, not from the cwd
+        urdf_path = os.path.relpath(
+            os.path.abspath(urdf_path), os.path.dirname(os.path.abspath(output))
+        )
     doc = res.gains_document(
         robot_key="urdf" if urdf_path else "robot", robot_value=urdf_path or robot_name or res.robot
     )
@@ -496,6 +562,11 @@ def _verify_human(res: VerifyResult) -> Any:
                 vr,
             )
         console.print(table)
+        if res.selection is not None:
+            locked = ", ".join(f"{n}={v:g}" for n, v in res.selection["locked"].items())
+            console.print(
+                f"chain: {', '.join(res.selection['joints'])} (locked, rad or m: {locked})"
+            )
         for c in res.checks:
             if c.region is not None:
                 r = c.region
@@ -508,6 +579,14 @@ def _verify_human(res: VerifyResult) -> Any:
                 console.print(f"note ({c.condition}): {note}")
         for c in res.failed:
             console.print(f"{c.condition} fails; worst state {_state(c.certificate.worst_state)}")
+        if res.wrench is not None:
+            w = res.wrench
+            console.print(
+                f"wrench at {w['frame']}: |f| <= {w['force_max']:g} N, |m| <= "
+                f"{w['moment_max']:g} N m -> |J^T w| <= {w['torque_max']:.4g} N m (re-proved: "
+                f"||J_v^T|| <= {w['jv_norm']:.4g} m, ||J_w^T|| <= {w['jw_norm']:.4g}); "
+                + ("covered by the certified |d| bound" if w["covered"] else "NOT covered")
+            )
 
     return human
 
@@ -521,13 +600,7 @@ def _verify_human(res: VerifyResult) -> Any:
     type=click.Choice(list(CONDITION_NAMES)),
     help="Check these conditions (default: the file's).",
 )
-@click.option(
-    "--tol",
-    type=number(TOLERANCE),
-    default=1e-3,
-    show_default=True,
-    help="Relative tolerance of the certified enclosures.",
-)
+@tol_option
 @budget_option("Wall-clock budget of the whole check, all conditions and bisections [s].")
 @click.option("--no-bisect", is_flag=True, help="Skip the vmax-range bisection.")
 @click.option(

@@ -20,18 +20,43 @@ from typing import Any, Protocol
 import cvxpy as cp
 import numpy as np
 
+from vimcert.errors import GainsError
 from vimcert.io import to_jsonable
 
 __all__ = [
     "Certificate",
     "Condition",
+    "ConditionDefaults",
     "DesignVariables",
     "Gains",
+    "MissingValue",
     "StateBatch",
     "active_joints",
     "sym",
     "velocity_vertices",
 ]
+
+
+class MissingValue(GainsError):
+    """A condition was given gains (or design variables, states) without a value it needs.
+
+    Parameters
+    ----------
+    owner
+        The condition (or function) that needs it.
+    what
+        The missing value, e.g. ``gains.alpha``.
+
+    Examples
+    --------
+    >>> MissingValue("paper-eq34", "gains.alpha").message
+    'paper-eq34 needs gains.alpha, which is not given'
+    """
+
+    def __init__(self, owner: str, what: str) -> None:
+        self.owner = owner
+        self.what = what
+        super().__init__(f"{owner} needs {what}, which is not given")
 
 
 def sym(matrix: np.ndarray) -> np.ndarray:
@@ -308,6 +333,17 @@ class Condition(Protocol):
         What ``gains.margin`` means for it (None: no margin).
     ``has_region``
         Whether a certified design states an ISS region and gain.
+    ``requirement_driven``
+        Whether a design is made to a stated requirement (``--d-max``, ``--x0-max``,
+        ``--wrench-max``) by :mod:`vimcert.design.weighted_design`.
+    ``needs_gains``
+        The optional :class:`Gains` fields it cannot be checked without (``alpha``,
+        ``theta``); a gains file lacking one is not checked against it.
+    ``region_block``
+        The gains-file block that states its certified region and ISS gain (``"iss"``,
+        ``"region"``), or None.
+    ``positive_margin``
+        Whether ``gains.margin`` must be > 0 (the plain margin ``c`` of ``P >= c I``).
     ``bisects_vmax``
         Whether its verdict depends on the speed bound (else no vmax bisection).
     ``companions``
@@ -325,6 +361,10 @@ class Condition(Protocol):
     margin_name: str | None
     margin_unit: str
     has_region: bool
+    requirement_driven: bool
+    needs_gains: tuple[str, ...]
+    region_block: str | None
+    positive_margin: bool
     bisects_vmax: bool
     companions: tuple[str, ...]
     finding: str | None
@@ -353,3 +393,38 @@ class Condition(Protocol):
     ) -> Certificate:
         """Check the condition over the whole operating region."""
         ...
+
+
+class ConditionDefaults:
+    """The default capability values and steps of a :class:`Condition`.
+
+    A condition class derives from this and states only what differs, so a capability
+    added here reaches every condition with its default and each class shows what makes
+    it different.
+    """
+
+    needs_samples = True
+    parameter: str | None = None
+    designs_stiffness = False
+    designable = False
+    margin_name: str | None = None
+    margin_unit = ""
+    has_region = False
+    requirement_driven = False
+    needs_gains: tuple[str, ...] = ()
+    region_block: str | None = None
+    positive_margin = False
+    bisects_vmax = True
+    companions: tuple[str, ...] = ()
+    finding: str | None = None
+
+    @classmethod
+    def prepare(
+        cls, ctx: Any, *, k_lo: np.ndarray | None = None, tol: float, budget_s: float
+    ) -> Any:
+        """Nothing to prepare: a fresh condition."""
+        return cls()
+
+    def required_margin(self, gains: Gains) -> float:
+        """The eigenvalue margin the check asks for: 0."""
+        return 0.0

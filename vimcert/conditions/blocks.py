@@ -27,11 +27,13 @@ __all__ = [
     "FRACTION",
     "NUMPY",
     "Backend",
+    "iss_eps_floor",
     "iss_eps_limit",
     "iss_matrices",
     "iss_q_matrix",
     "paper_eq12_matrix",
     "paper_eq13_lower_matrix",
+    "paper_eq13_margin",
     "paper_eq34_matrix",
     "weighted_iss_matrices",
 ]
@@ -121,6 +123,22 @@ def paper_eq13_lower_matrix(K: Any, D: Any, alpha: float) -> Any:
     return (1 - alpha) / 2 * K + D
 
 
+def paper_eq13_margin(K: Any, D: Any, Hdot: Any, alpha: float) -> Any:
+    """Paper Eq. (13)'s margin at each sample: ``lambda_min((1-alpha)/2 K + D) - ||1/2 Hdot||_2``.
+
+    ``K``, ``D``, ``Hdot`` are numpy stacks ``(..., n, n)``; (13) holds where it is >= 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> I = np.eye(2)[None]
+    >>> paper_eq13_margin(4 * I, I, 2 * I, 0.5).tolist()
+    [1.0]
+    """
+    lower = np.linalg.eigvalsh(paper_eq13_lower_matrix(K, D, alpha))[..., 0]
+    return lower - np.linalg.norm(0.5 * Hdot, ord=2, axis=(-2, -1))
+
+
 def iss_q_matrix(K: Any, Kdot: Any, D: Any, H: Any, Hdot: Any, eps: float, backend: Backend) -> Any:
     """``Q`` of the corrected certificate at the actual ``(K, Kdot)`` (not the envelope's worst).
 
@@ -137,6 +155,20 @@ def iss_q_matrix(K: Any, Kdot: Any, D: Any, H: Any, Hdot: Any, eps: float, backe
     """
     _, Q = iss_matrices(eps * K - Kdot / 2, K, D, H, Hdot, eps, backend)
     return Q
+
+
+def iss_eps_floor(mu: float, margin: float, lambda_min_K_lo: float) -> float:
+    """The smallest eps for which Q's top block ``eps K - 1/2 Kdot`` can reach ``c I``.
+
+    With ``Kdot <= 2 mu K`` and ``K >= K_lo``, ``eps K - 1/2 Kdot >= (eps - mu) K_lo``, which
+    is ``>= c I`` only when ``eps > mu + c / lambda_min(K_lo)``.
+
+    Examples
+    --------
+    >>> iss_eps_floor(0.5, 1.0, 4.0)
+    0.75
+    """
+    return mu + margin / lambda_min_K_lo
 
 
 def iss_eps_limit(

@@ -64,8 +64,10 @@ import numpy as np
 
 from vimcert.conditions.base import (
     Certificate,
+    ConditionDefaults,
     DesignVariables,
     Gains,
+    MissingValue,
     StateBatch,
     active_joints,
     velocity_vertices,
@@ -99,7 +101,8 @@ def iss_constant_rounding(gains: Gains) -> tuple[float, float]:
     (``K_lo + eps D`` in DM arithmetic, the worst top block in numpy); the exact side runs
     the same formula on rationals. H and Hdot enter symbolically and are not rounded here.
     """
-    assert gains.eps is not None
+    if gains.eps is None:
+        raise MissingValue("iss_constant_rounding", "gains.eps")
     e: float = gains.eps
     n = gains.n
 
@@ -186,7 +189,7 @@ def iss_gain(p1: float, p2: float, c: float, eps: float, radius: float, q_d: np.
     )
 
 
-class IssCertificate:
+class IssCertificate(ConditionDefaults):
     """The corrected certificate: LMIs in (K, D) for fixed eps, and its workspace check.
 
     Examples
@@ -201,23 +204,13 @@ class IssCertificate:
 
     name = "iss"
     summary = "the corrected certificate P >= c I, Q >= c I (plain margin, not scale invariant)"
-    needs_samples = True
     parameter = "eps"
-    designs_stiffness = False
     designable = True
     margin_name: str | None = "c"
     margin_unit = "mixed (N m/rad, kg m^2, 1/s)"
     has_region = True
-    bisects_vmax = True
-    companions: tuple[str, ...] = ()
-    finding: str | None = None
-
-    @classmethod
-    def prepare(
-        cls, ctx: Any, *, k_lo: np.ndarray | None = None, tol: float, budget_s: float
-    ) -> IssCertificate:
-        """Nothing to prepare."""
-        return cls()
+    region_block: str | None = "iss"
+    positive_margin = True
 
     def required_margin(self, gains: Gains) -> float:
         """The eigenvalue margin the check asks for: ``c = gains.margin``."""
@@ -225,7 +218,8 @@ class IssCertificate:
 
     def constraints(self, samples: StateBatch, variables: DesignVariables) -> list[cp.Constraint]:
         """``P_i >= m I`` and ``Q_i >= m I`` at every sampled state (``m`` = margin + slack)."""
-        assert variables.eps is not None
+        if variables.eps is None:
+            raise MissingValue(self.name, "variables.eps")
         eps, m = variables.eps, variables.margin
         if isinstance(eps, cp.Parameter):
             # a searched eps is kept above mu (else Q's top-left block is not positive)
@@ -248,7 +242,8 @@ class IssCertificate:
 
     def matrices(self, state: StateBatch, gains: Gains) -> tuple[np.ndarray, np.ndarray]:
         """``P`` and ``Q`` (worst case of the envelope) at each state, ``(N, 2n, 2n)``."""
-        assert gains.eps is not None
+        if gains.eps is None:
+            raise MissingValue(self.name, "gains.eps")
         top = worst_top_block(gains.k_lo, gains.k_hi, gains.eps, gains.mu)
         return iss_matrices(top, gains.k_lo, gains.D, state.H, state.Hdot, gains.eps, NUMPY)
 
@@ -259,7 +254,8 @@ class IssCertificate:
 
     def members(self, gains: Gains, dyn: Any, ws: Any) -> list[FamilyMember]:
         """The matrix family to certify: P once, Q at each velocity vertex."""
-        assert gains.eps is not None
+        if gains.eps is None:
+            raise MissingValue(self.name, "gains.eps")
         top = ca.DM(worst_top_block(gains.k_lo, gains.k_hi, gains.eps, gains.mu))
         K_lo, D = ca.DM(gains.k_lo), ca.DM(gains.D)
         zero = np.zeros(gains.n)
@@ -299,6 +295,7 @@ class IssCertificate:
         largest eigenvalue is ``(1 + sqrt(1 + 4 eps^2)) / 2`` (H > 0), so by Weyl
         ``lambda_max P <= lambda_max(K_hi + eps D) + (1 + sqrt(1 + 4 eps^2)) / 2 H_eig_max``.
         """
-        assert gains.eps is not None
+        if gains.eps is None:
+            raise MissingValue("iss", "gains.eps")
         top = float(np.linalg.eigvalsh(gains.k_hi + gains.eps * gains.D)[-1])
         return top * (1 + 1e-12) + 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * gains.eps**2)) * H_eig_max

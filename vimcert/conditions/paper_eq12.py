@@ -17,7 +17,14 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
-from vimcert.conditions.base import Certificate, DesignVariables, Gains, StateBatch
+from vimcert.conditions.base import (
+    Certificate,
+    ConditionDefaults,
+    DesignVariables,
+    Gains,
+    MissingValue,
+    StateBatch,
+)
 
 __all__ = ["PaperEq12", "alpha_cap"]
 
@@ -27,7 +34,7 @@ def alpha_cap(mu: float) -> float:
     return 1.0 / (1.0 + 2.0 * mu)
 
 
-class PaperEq12:
+class PaperEq12(ConditionDefaults):
     """Paper Eq. (12) under ``Kdot <= 2 mu K``.
 
     Examples
@@ -43,25 +50,8 @@ class PaperEq12:
     summary = "Kdot <= (1-alpha)/alpha K under Kdot <= 2 mu K"
     needs_samples = False
     parameter = "alpha"
-    designs_stiffness = False
-    designable = False
-    margin_name: str | None = None
-    margin_unit = ""
-    has_region = False
+    needs_gains: tuple[str, ...] = ("alpha",)
     bisects_vmax = False  # does not involve the state: it holds at every speed or at none
-    companions: tuple[str, ...] = ()
-    finding: str | None = None
-
-    @classmethod
-    def prepare(
-        cls, ctx: Any, *, k_lo: np.ndarray | None = None, tol: float, budget_s: float
-    ) -> PaperEq12:
-        """Nothing to prepare."""
-        return cls()
-
-    def required_margin(self, gains: Gains) -> float:
-        """The margin the check asks for: 0."""
-        return 0.0
 
     def constraints(self, samples: StateBatch, variables: DesignVariables) -> list[cp.Constraint]:
         """None: for fixed ``alpha`` and ``mu`` the condition does not involve K or D."""
@@ -69,7 +59,8 @@ class PaperEq12:
 
     def margin(self, state: StateBatch, gains: Gains) -> np.ndarray:
         """``(1-alpha)/alpha - 2 mu`` (the same at every state; >= 0: holds)."""
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue(self.name, "gains.alpha")
         value = (1.0 - gains.alpha) / gains.alpha - 2.0 * gains.mu
         return np.full(len(state), value)
 
@@ -77,7 +68,8 @@ class PaperEq12:
         self, gains: Gains, dyn: Any, ws: Any, *, tol: float = 0.0, budget_s: float = 0.0
     ) -> Certificate:
         """Decide ``1 - alpha >= 2 mu alpha`` exactly (the floats as rationals)."""
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue(self.name, "gains.alpha")
         a, mu = Fraction(gains.alpha), Fraction(gains.mu)
         holds = 1 - a >= 2 * mu * a
         value = float((1 - a) / a - 2 * mu)

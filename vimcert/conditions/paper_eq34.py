@@ -20,8 +20,10 @@ import numpy as np
 
 from vimcert.conditions.base import (
     Certificate,
+    ConditionDefaults,
     DesignVariables,
     Gains,
+    MissingValue,
     StateBatch,
     active_joints,
     velocity_vertices,
@@ -31,7 +33,20 @@ from vimcert.conditions.enclosure import FamilyMember, FamilyResult, certify_fam
 from vimcert.conditions.linalg import lambda_min
 from vimcert.conditions.rounding import constant_error_bound, exact
 
-__all__ = ["PaperEq34", "eq34_constant_rounding", "family_certificate", "hdot_at"]
+__all__ = [
+    "PAPER_DAMPING_FINDING",
+    "PaperEq34",
+    "eq34_constant_rounding",
+    "family_certificate",
+    "hdot_at",
+]
+
+#: The computed caveat of the paper's conditions (34) and (37), printed with each design.
+PAPER_DAMPING_FINDING = (
+    "the paper's conditions do not require damping: D ~ 1e-6 satisfies them whenever K "
+    "is large enough, so they certify an (almost) undamped arm; Theorem 2 is false "
+    "(vimcert refute), so this is no stability guarantee (use iss-weighted)"
+)
 
 
 def hdot_at(dyn: Any, qd: np.ndarray) -> ca.SX:
@@ -45,7 +60,8 @@ def eq34_constant_rounding(gains: Gains) -> float:
     The float side is folded by CasADi as :meth:`PaperEq34.certify` folds it; the exact side
     evaluates the same formula on rationals.
     """
-    assert gains.alpha is not None
+    if gains.alpha is None:
+        raise MissingValue("eq34_constant_rounding", "gains.alpha")
     alpha = gains.alpha
     n = gains.n
 
@@ -79,7 +95,7 @@ def family_certificate(
     )
 
 
-class PaperEq34:
+class PaperEq34(ConditionDefaults):
     """Paper Eq. (34) as an LMI on sampled states and a certified workspace check.
 
     Examples
@@ -94,35 +110,17 @@ class PaperEq34:
 
     name = "paper-eq34"
     summary = "(1-alpha)/2 K + D - 1/2 Hdot(q, qdot) >= 0 (matrix form)"
-    needs_samples = True
     parameter = "alpha"
     designs_stiffness = True
     designable = True
-    margin_name: str | None = None
-    margin_unit = ""
-    has_region = False
-    bisects_vmax = True
+    needs_gains: tuple[str, ...] = ("alpha",)
     companions: tuple[str, ...] = ("paper-eq12",)
-    finding = (
-        "the paper's conditions do not require damping: D ~ 1e-6 satisfies them whenever K "
-        "is large enough, so they certify an (almost) undamped arm; Theorem 2 is false "
-        "(vimcert refute), so this is no stability guarantee (use iss-weighted)"
-    )
-
-    @classmethod
-    def prepare(
-        cls, ctx: Any, *, k_lo: np.ndarray | None = None, tol: float, budget_s: float
-    ) -> PaperEq34:
-        """Nothing to prepare."""
-        return cls()
-
-    def required_margin(self, gains: Gains) -> float:
-        """The eigenvalue margin the check asks for: 0."""
-        return 0.0
+    finding = PAPER_DAMPING_FINDING
 
     def constraints(self, samples: StateBatch, variables: DesignVariables) -> list[cp.Constraint]:
         """``(1-alpha)/2 K_lo + D - 1/2 Hdot_i >= margin I`` at every sampled state."""
-        assert variables.alpha is not None
+        if variables.alpha is None:
+            raise MissingValue(self.name, "variables.alpha")
         n = samples.q.shape[1]
         out = []
         for hdot in samples.Hdot:
@@ -132,7 +130,8 @@ class PaperEq34:
 
     def margin(self, state: StateBatch, gains: Gains) -> np.ndarray:
         """``lambda_min`` of the Eq. (34) matrix at each state (>= 0: holds)."""
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue(self.name, "gains.alpha")
         return np.atleast_1d(
             lambda_min(paper_eq34_matrix(gains.k_lo, gains.D, state.Hdot, gains.alpha))
         )
@@ -141,7 +140,8 @@ class PaperEq34:
         self, gains: Gains, dyn: Any, ws: Any, *, tol: float = 1e-3, budget_s: float = 60.0
     ) -> Certificate:
         """Certify Eq. (34) over the joint box and the velocity box's vertices."""
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue(self.name, "gains.alpha")
         rounding = eq34_constant_rounding(gains)
         members = [
             FamilyMember(

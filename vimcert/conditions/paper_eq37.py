@@ -21,9 +21,16 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
-from vimcert.conditions.base import Certificate, DesignVariables, Gains, StateBatch
+from vimcert.conditions.base import (
+    Certificate,
+    ConditionDefaults,
+    DesignVariables,
+    Gains,
+    MissingValue,
+    StateBatch,
+)
 from vimcert.conditions.linalg import exact_pd, lambda_min
-from vimcert.conditions.paper_eq34 import eq34_constant_rounding
+from vimcert.conditions.paper_eq34 import PAPER_DAMPING_FINDING, eq34_constant_rounding
 
 __all__ = ["C_H_MAX_BOXES", "C_H_MIN_GUARD_S", "PaperEq37", "certified_c_H"]
 
@@ -51,7 +58,7 @@ def certified_c_H(dyn: Any, ws: Any, *, tol: float, budget_s: float) -> tuple[fl
     return float(c_h.upper), bool(c_h.certified), getattr(c_h, "argmax", None)
 
 
-class PaperEq37:
+class PaperEq37(ConditionDefaults):
     """Paper Eq. (37) with a given ``c_H`` (certified upper bound, or None to compute it).
 
     Parameters
@@ -79,16 +86,9 @@ class PaperEq37:
     parameter = "alpha"
     designs_stiffness = True
     designable = True
-    margin_name: str | None = None
-    margin_unit = ""
-    has_region = False
-    bisects_vmax = True
+    needs_gains: tuple[str, ...] = ("alpha",)
     companions: tuple[str, ...] = ("paper-eq12",)
-    finding = (
-        "the paper's conditions do not require damping: D ~ 1e-6 satisfies them whenever K "
-        "is large enough, so they certify an (almost) undamped arm; Theorem 2 is false "
-        "(vimcert refute), so this is no stability guarantee (use iss-weighted)"
-    )
+    finding = PAPER_DAMPING_FINDING
 
     @classmethod
     def prepare(
@@ -97,10 +97,6 @@ class PaperEq37:
         """Certify ``c_H`` over the workspace once (the preparation step)."""
         c_h, certified, argmax = certified_c_H(ctx.dyn, ctx.ws, tol=tol, budget_s=budget_s)
         return cls(c_H=c_h, c_H_certified=certified, v_max=ctx.ws.v_max, c_H_argmax=argmax)
-
-    def required_margin(self, gains: Gains) -> float:
-        """The eigenvalue margin the check asks for: 0."""
-        return 0.0
 
     def __init__(
         self,
@@ -116,7 +112,8 @@ class PaperEq37:
 
     def required(self, v_max: np.ndarray) -> float:
         """The right side ``1/2 c_H ||v_max||_2``."""
-        assert self.c_H is not None
+        if self.c_H is None:
+            raise MissingValue(self.name, "self.c_H")
         return 0.5 * self.c_H * float(np.linalg.norm(np.asarray(v_max, dtype=float)))
 
     def constraints(
@@ -124,7 +121,9 @@ class PaperEq37:
     ) -> list[cp.Constraint]:
         """``(1-alpha)/2 K_lo + D >= (1/2 c_H vbar + margin) I`` (state independent)."""
         v_max = self.v_max if v_max is None else v_max
-        assert variables.alpha is not None and v_max is not None
+        if variables.alpha is None or v_max is None:
+            missing = "variables.alpha" if variables.alpha is None else "v_max"
+            raise MissingValue(self.name, missing)
         n = np.asarray(v_max).size
         g = (1.0 - variables.alpha) / 2.0 * variables.K_lo + variables.D
         rhs = self.required(v_max) + variables.margin
@@ -132,7 +131,9 @@ class PaperEq37:
 
     def margin(self, state: StateBatch, gains: Gains) -> np.ndarray:
         """Pointwise (37): ``lambda_min(G) - 1/2 sum_i ||dH/dq_i(q)|| ||qdot||`` per state."""
-        assert gains.alpha is not None and state.dH is not None
+        if gains.alpha is None or state.dH is None:
+            missing = "gains.alpha" if gains.alpha is None else "state.dH"
+            raise MissingValue(self.name, missing)
         g = (1.0 - gains.alpha) / 2.0 * gains.k_lo + gains.D
         norms = np.linalg.norm(state.dH, ord=2, axis=(-2, -1)).sum(axis=1)
         return lambda_min(g) - 0.5 * norms * np.linalg.norm(state.qd, axis=1)
@@ -141,7 +142,8 @@ class PaperEq37:
         self, gains: Gains, dyn: Any, ws: Any, *, tol: float = 1e-3, budget_s: float = 60.0
     ) -> Certificate:
         """Exact check of ``lambda_min(G) > 1/2 c_H vbar`` with the certified ``c_H``."""
-        assert gains.alpha is not None
+        if gains.alpha is None:
+            raise MissingValue(self.name, "gains.alpha")
         argmax = None
         if self.c_H is None:
             self.c_H, self.c_H_certified, argmax = certified_c_H(

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from vimcert.conditions.blocks import NUMPY, iss_matrices
-from vimcert.conditions.registry import condition_class
+from vimcert.conditions.registry import condition_class, missing_gains, names
 from vimcert.crosscheck.batch import BatchRun, integrate_batch
 from vimcert.crosscheck.claim import (
     D_SAFETY,
@@ -38,7 +38,7 @@ from vimcert.crosscheck.claim import (
 )
 from vimcert.crosscheck.divergence import DivergenceSearch, search_divergence
 from vimcert.crosscheck.families import RATE_SAFETY, build_batch, closed_loop_modes
-from vimcert.design.context import Context, load_context
+from vimcert.design.context import Context, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
 from vimcert.errors import GainsError
 from vimcert.io import to_jsonable
@@ -181,8 +181,11 @@ class FalsificationResult:
 def _condition(gf: GainsFile, condition: str | None) -> str:
     if condition is not None:
         return condition
-    if "iss" in gf.conditions or (not gf.conditions and gf.gains.alpha is None):
-        return "iss"
+    # the first condition that states a region (and whose constants the file gives)
+    listed = gf.conditions or (names(has_region=True) if gf.gains.alpha is None else ())
+    for name in listed:
+        if condition_class(name).has_region and not missing_gains(name, gf.gains):
+            return name
     if gf.conditions:
         return gf.conditions[0]
     raise GainsError("the gains file names no condition to falsify")
@@ -281,13 +284,7 @@ def falsify_gains(
     budget = budget or FalsifyBudget()
     gf = source if isinstance(source, GainsFile) else load_gains(source)
     name = _condition(gf, condition)
-    ctx = context or load_context(
-        gf.robot,
-        gf.urdf,
-        q_min=gf.workspace.get("q_min"),
-        q_max=gf.workspace.get("q_max"),
-        vmax=gf.workspace.get("vmax"),
-    )
+    ctx = context or gains_context(gf)
     ws, dyn, g = ctx.ws, ctx.dyn, gf.gains
     stiffness = stiffness_assumption(gf, name)
     q_d = set_point(gf, ws.q_min, ws.q_max)

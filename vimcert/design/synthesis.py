@@ -41,11 +41,13 @@ from vimcert.conditions import (
     iss_gain,
     region_radius,
 )
+from vimcert.conditions.blocks import iss_eps_floor
 from vimcert.conditions.enclosure import certify_family
 from vimcert.conditions.linalg import lambda_min
 from vimcert.conditions.paper_eq12 import alpha_cap
 from vimcert.design.budget import Budget
 from vimcert.design.cegis import CegisOutcome, run_cegis
+from vimcert.design.chain import ChainRecord
 from vimcert.design.context import Context, H_eig_max, condition_for, load_context
 from vimcert.design.diagnose import diagnose_infeasible
 from vimcert.design.sdp import DesignSDP
@@ -125,6 +127,12 @@ class DesignResult:
     findings
         Computed facts about the condition worth stating (e.g. the paper's conditions
         certify an undamped arm).
+    chain
+        The reduced chain (``--lock``/``--joints``) the gains are for, or None for the
+        whole robot; written to the gains file as ``selection``.
+    wrench
+        The wrench bound at a frame the requirement's ``|d|`` came from
+        (:class:`vimcert.design.wrench.WrenchBound`), or None.
     """
 
     robot: str
@@ -148,6 +156,8 @@ class DesignResult:
     tradeoff: list[dict[str, Any]] = field(default_factory=list)
     work: dict[str, Any] = field(default_factory=dict)
     findings: list[str] = field(default_factory=list)
+    chain: ChainRecord | None = None
+    wrench: Any = None
 
     def gains_document(
         self, *, robot_key: str = "robot", robot_value: str | None = None
@@ -158,6 +168,8 @@ class DesignResult:
         doc["workspace"]["vmax"] = doc["workspace"].pop("v_max")
         doc["condition"] = self.spec.condition
         doc.update(self.gains.to_dict())
+        if self.chain is not None:
+            doc["selection"] = self.chain.to_dict()
         margins = {self.spec.condition: self.certificate.to_dict()}
         if self.eq12 is not None:
             margins["paper-eq12"] = self.eq12.to_dict()
@@ -186,10 +198,58 @@ class DesignResult:
             doc["tradeoff"] = self.tradeoff
         if self.spec.requirement.given:
             doc["requirement"] = self.spec.requirement.to_dict()
+        if self.wrench is not None:
+            doc["wrench"] = self.wrench.to_dict()
         if self.findings:
             doc["findings"] = self.findings
         doc["work"] = self.work
         return to_jsonable(doc)
+
+    @classmethod
+    def from_outcome(
+        cls,
+        ctx: Context,
+        spec: DesignSpec,
+        outcome: CegisOutcome,
+        *,
+        status: str,
+        parameter: float,
+        table: list[dict[str, Any]],
+        solvers: dict[str, Any],
+        notes: list[str],
+        eq12: Certificate | None = None,
+        iss: IssGain | None = None,
+        **extra: Any,
+    ) -> DesignResult:
+        """The result of a finished design loop: the one assembly every design path uses.
+
+        ``outcome`` must hold gains and their certificate (the callers raise
+        :class:`~vimcert.errors.InfeasibleDesign` before otherwise); ``extra`` sets the
+        optional fields (``region``, ``tradeoff``, ``findings``, ``wall_s``, ``work``).
+        """
+        gains, cert = outcome.solution.gains, outcome.certificate
+        if gains is None or cert is None:  # a caller's bug, not an input error
+            raise CheckFailed("internal: a design result without certified gains")
+        return cls(
+            robot=ctx.robot.name,
+            workspace=ctx.ws.to_dict(),
+            spec=spec,
+            gains=gains,
+            certificate=cert,
+            certified=status == "certified",
+            status=status,
+            iterations=outcome.iterations,
+            parameter=parameter,
+            table=table,
+            solvers=solvers,
+            eq12=eq12,
+            iss=iss,
+            objective=outcome.solution.objective,
+            notes=notes,
+            history=outcome.history,
+            chain=_chain(ctx),
+            **extra,
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe form: the gains document plus the loop's history and wall time."""
@@ -201,14 +261,15 @@ class DesignResult:
 
 
 def _precheck(spec: DesignSpec, n: int) -> None:
-    if spec.condition != "iss" and spec.alpha is not None and spec.alpha > alpha_cap(spec.mu):
+    parameter = condition_class(spec.condition).parameter
+    if parameter == "alpha" and spec.alpha is not None and spec.alpha > alpha_cap(spec.mu):
         raise InfeasibleDesign(
             f"Eq. (12) binds: alpha = {spec.alpha:g} exceeds 1/(1 + 2 mu) = {alpha_cap(spec.mu):.6g} for the stiffness rate mu = {spec.mu:g}",
             f"use alpha <= {alpha_cap(spec.mu):.6g}, or a stiffness rate --kdot-max <= {(1 - spec.alpha) / (2 * spec.alpha):.6g}",
         )
-    if spec.condition == "iss":
+    if parameter == "eps":
         k_min = float(np.linalg.eigvalsh(spec.k_lo(n))[0])
-        eps_lo = spec.mu + spec.margin / k_min
+        eps_lo = iss_eps_floor(spec.mu, spec.margin, k_min)
         if spec.eps is not None and spec.eps <= eps_lo:
             raise InfeasibleDesign(
                 f"Q's stiffness block binds: (eps - mu) lambda_min(K_lo) = {(spec.eps - spec.mu) * k_min:.6g} is not above the margin c = {spec.margin:g}",
@@ -277,6 +338,11 @@ def _status(cert: Certificate, eq12: Certificate | None, outcome: CegisOutcome) 
     if outcome.budget_spent:
         return "budget"
     return f"not certified after {outcome.iterations} iterations (iteration cap)"
+
+
+def _chain(ctx: Context) -> ChainRecord | None:
+    """The gains file's record of a reduced chain; None when no joint is locked."""
+    return ChainRecord.from_robot(ctx.robot) if ctx.robot.locked else None
 
 
 def _iss_region(
@@ -348,7 +414,7 @@ def design_gains(
     start = time.perf_counter()
     budget = Budget(spec.budget_s, boxes=spec.max_boxes, solves=spec.max_solves)
     ctx = context or load_context(robot, urdf, q_min=q_min, q_max=q_max, vmax=vmax)
-    if getattr(condition_class(spec.condition), "requirement_driven", False):
+    if condition_class(spec.condition).requirement_driven:
         from vimcert.design.weighted_design import design_weighted
 
         res = design_weighted(spec, ctx, budget, progress)
@@ -418,23 +484,17 @@ def design_gains(
             f"required {cert.required:.4g}); raise --max-boxes (or --budget if the clock "
             "guard fired)"
         )
-    return DesignResult(
-        robot=ctx.robot.name,
-        workspace=ctx.ws.to_dict(),
-        spec=spec,
-        gains=gains,
-        certificate=cert,
-        certified=status == "certified",
+    return DesignResult.from_outcome(
+        ctx,
+        spec,
+        outcome,
         status=status,
-        iterations=outcome.iterations,
         parameter=best.parameter,
         table=table,
         solvers=solvers,
+        notes=notes,
         eq12=eq12,
         iss=iss,
-        objective=outcome.solution.objective,
-        notes=notes,
-        history=outcome.history,
         wall_s=time.perf_counter() - start,
         work=budget.summary(),
         findings=_damping_finding(condition, gains),

@@ -21,12 +21,14 @@ from typing import Any
 import numpy as np
 
 from vimcert.conditions import CONDITION_NAMES, Certificate, Gains, condition_class
+from vimcert.conditions.blocks import iss_eps_floor
 from vimcert.conditions.enclosure import capped_allowance
+from vimcert.conditions.registry import missing_gains
 from vimcert.design.budget import Budget
-from vimcert.design.context import Context, condition_for, load_context
+from vimcert.design.context import Context, condition_for, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
 from vimcert.design.vmax import VmaxRange, largest_vmax, sampled_states
-from vimcert.errors import GainsError
+from vimcert.errors import GainsError, InputError
 from vimcert.io import to_jsonable
 from vimcert.progress import ProgressFn, report_progress
 
@@ -106,6 +108,12 @@ class VerifyResult:
         The gains file, when read from one.
     wall_s
         Wall time.
+    selection
+        The reduced chain checked (the file's ``selection``), or None for the whole robot.
+    wrench
+        The file's wrench bound re-proved (:func:`vimcert.design.wrench.wrench_torque_bound`
+        on this robot and box) with ``covered``: whether a certified ``|d|`` bound of a
+        check covers its joint-torque bound; None when the file states no wrench.
     """
 
     robot: str
@@ -113,6 +121,8 @@ class VerifyResult:
     checks: list[ConditionCheck]
     source: str | None = None
     wall_s: float = 0.0
+    selection: dict[str, Any] | None = None
+    wrench: dict[str, Any] | None = None
 
     @property
     def ok(self) -> bool:
@@ -134,6 +144,8 @@ class VerifyResult:
                 "workspace": self.workspace,
                 "checks": [c.to_dict() for c in self.checks],
                 "wall_s": self.wall_s,
+                **({"selection": self.selection} if self.selection is not None else {}),
+                **({"wrench": self.wrench} if self.wrench is not None else {}),
             }
         )
 
@@ -144,8 +156,7 @@ def _iss_gains(condition: Any, gains: Gains, ctx: Context) -> tuple[Gains, list[
         gains = replace(gains, margin=DEFAULT_ISS_MARGIN)
         notes.append(f"no margin in the file: c = {DEFAULT_ISS_MARGIN:g}")
     if gains.eps is None:
-        k_min = float(np.linalg.eigvalsh(gains.k_lo)[0])
-        lo = gains.mu + gains.margin / k_min
+        lo = iss_eps_floor(gains.mu, gains.margin, float(np.linalg.eigvalsh(gains.k_lo)[0]))
         batch = sampled_states(ctx.dyn, ctx.ws, 16)
         grid = np.geomspace(lo * 1.02, lo * 1e3 + 1.0, 25)
         best = max(
@@ -203,13 +214,7 @@ def verify_gains(
     start = time.perf_counter()
     budget = Budget(budget_s)
     gf = source if isinstance(source, GainsFile) else load_gains(source)
-    ctx = context or load_context(
-        gf.robot,
-        gf.urdf,
-        q_min=gf.workspace.get("q_min"),
-        q_max=gf.workspace.get("q_max"),
-        vmax=gf.workspace.get("vmax"),
-    )
+    ctx = context or gains_context(gf)
     if gf.gains.n != ctx.ws.n:
         raise GainsError(
             f"K0 is {gf.gains.n}x{gf.gains.n} but robot {ctx.robot.name} has {ctx.ws.n} joints"
@@ -220,21 +225,22 @@ def verify_gains(
             c
             for c in CONDITION_NAMES
             if (condition_class(c).parameter == "alpha") == (gf.gains.alpha is not None)
-            and (c != "iss-weighted" or gf.gains.theta is not None)
+            and not missing_gains(c, gf.gains)
         ]
     checks: list[ConditionCheck] = []
     for i, name in enumerate(names):
         report_progress(progress, i, len(names), f"verifying {name}")
         gains = gf.gains
-        if condition_class(name).parameter == "alpha" and gains.alpha is None:
-            raise GainsError(f"{name} needs alpha, which the gains file does not give")
+        missing = missing_gains(name, gains)
+        if missing:
+            raise GainsError(f"{name} needs {missing[0]}, which the gains file does not give")
         share = Budget(budget.share(1.0 / (len(names) - i)))
-        part = 0.5 if bisect and name != "paper-eq12" else 1.0
+        part = 0.5 if bisect and condition_class(name).bisects_vmax else 1.0
         condition = condition_for(
             name, ctx, tol=tol, budget_s=share.share(part / 4), k_lo=gf.gains.k_lo
         )
         notes: list[str] = []
-        if condition.margin_name == "c":
+        if condition.positive_margin:  # the plain margin c: default it, and eps
             gains, notes = _iss_gains(condition, gains, ctx)
         # The check's work is a box count (the same verdict on any machine); the time share
         # is only the guard.
@@ -258,10 +264,50 @@ def verify_gains(
             region = condition.region(gains, ctx.ws, gf.q_d).to_dict()
         checks.append(ConditionCheck(name, cert, vr, gains, tuple(notes), region))
     report_progress(progress, len(names), len(names), "verified")
+    wrench = _wrench_check(gf, ctx, checks, tol=tol, budget_s=budget.share())
     return VerifyResult(
         robot=ctx.robot.name,
         workspace=ctx.ws.to_dict(),
         checks=checks,
         source=None if isinstance(source, GainsFile) else str(Path(source)),
         wall_s=time.perf_counter() - start,
+        selection=None if gf.selection is None else gf.selection.to_dict(),
+        wrench=wrench,
     )
+
+
+def _wrench_check(
+    gf: GainsFile, ctx: Context, checks: list[ConditionCheck], *, tol: float, budget_s: float
+) -> dict[str, Any] | None:
+    """Re-prove the file's wrench bound (never trusted as read) and say if a region covers it."""
+    stated = gf.report.get("wrench")
+    if stated is None:
+        return None
+    if not isinstance(stated, dict) or not isinstance(stated.get("frame"), str):
+        raise GainsError("wrench: give a mapping with frame, force_max and moment_max")
+    values = []
+    for key in ("force_max", "moment_max"):
+        value = stated.get(key)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise GainsError(f"wrench.{key}: {value!r} is not a number")
+        values.append(float(value))
+    from vimcert.design.wrench import parse_wrench, wrench_torque_bound
+
+    try:  # the same ranges as --wrench-max
+        force, moment = parse_wrench(f"{values[0]!r},{values[1]!r}")
+    except InputError as exc:
+        raise GainsError(f"wrench: {exc.message.split(': ', 1)[-1]}") from exc
+    bound = wrench_torque_bound(
+        ctx.robot,
+        ctx.ws.q_min,
+        ctx.ws.q_max,
+        stated["frame"],
+        force,
+        moment,
+        tol=tol,
+        budget_s=budget_s,
+    )
+    covered = any(
+        c.region is not None and c.ok and c.region["d_max"] >= bound.torque_max for c in checks
+    )
+    return {**bound.to_dict(), "covered": covered}

@@ -31,6 +31,7 @@ from vimcert.design import (
 from vimcert.design.requirement import Requirement
 from vimcert.design.synthesis import ASSUMPTIONS, DesignResult
 from vimcert.design.verify import VerifyResult
+from vimcert.design.vmax import VMAX_PROBES
 from vimcert.errors import InfeasibleDesign, InputError
 from vimcert.inputs.numeric import (
     ALPHA,
@@ -535,6 +536,13 @@ def _verify_human(res: VerifyResult) -> Any:
     is_flag=True,
     help="Also falsify the certificate by worst-case simulation inside its assumptions.",
 )
+@click.option(
+    "--vmax-probes",
+    type=click.IntRange(1, 1000),
+    default=VMAX_PROBES,
+    show_default=True,
+    help="Work budget of each vmax bisection: certified probes (the range stops on this count).",
+)
 @json_option
 def verify(
     gains_file: str,
@@ -544,6 +552,7 @@ def verify(
     no_bisect: bool,
     as_json: bool,
     simulate: bool = False,
+    vmax_probes: int = VMAX_PROBES,
 ) -> None:
     """Re-check a gains file over its workspace; exit 1 if a certificate fails.
 
@@ -557,6 +566,7 @@ def verify(
             budget_s=budget_s,
             bisect=not no_bisect,
             progress=progress,
+            vmax_probes=vmax_probes,
         )
         doc, ok, human = res.to_dict(), res.ok, _verify_human(res)
         if simulate:

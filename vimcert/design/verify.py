@@ -4,9 +4,13 @@ Nothing a gains file says about itself is trusted: every condition is re-certifi
 gains, the robot and the workspace, and for each one the largest uniform speed bound it
 certifies is found by bisection on the certified check (:func:`vimcert.design.vmax.largest_vmax`).
 
-``budget_s`` bounds the whole call: each remaining condition gets an equal share of what is
-left, half of it for the certificate and half for the bisection. A check whose share ran out
-before it was proved reports ``certified`` False (never a verdict it could not prove).
+Work decides every verdict: each condition's certified check may bound
+:func:`check_boxes` boxes (a fixed amount of work per velocity vertex, so a 6-DoF arm's 64
+vertices do not multiply the time by 16), and each bisection its probes' boxes
+(:func:`vimcert.design.vmax.largest_vmax`). ``budget_s`` is only the outer wall-clock guard of
+the whole call: every step may use what is left of it, and a step it interrupted says so (a
+note, ``guard_hit`` in the vmax range) and reports ``certified`` False, never a verdict it
+could not prove.
 """
 
 from __future__ import annotations
@@ -20,21 +24,43 @@ from typing import Any
 
 import numpy as np
 
-from vimcert.conditions import CONDITION_NAMES, Certificate, Gains, condition_class
+from vimcert.conditions import (
+    CONDITION_NAMES,
+    Certificate,
+    Gains,
+    active_joints,
+    condition_class,
+    velocity_vertices,
+)
 from vimcert.conditions.enclosure import capped_allowance
 from vimcert.design.budget import Budget
 from vimcert.design.context import Context, condition_for, load_context
 from vimcert.design.gainsfile import GainsFile, load_gains
-from vimcert.design.vmax import VmaxRange, largest_vmax, sampled_states
+from vimcert.design.vmax import VMAX_PROBES, VmaxRange, largest_vmax, sampled_states
 from vimcert.errors import GainsError
 from vimcert.io import to_jsonable
 from vimcert.progress import ProgressFn, report_progress
 
-__all__ = ["DEFAULT_ISS_MARGIN", "ConditionCheck", "VerifyResult", "verify_gains"]
+__all__ = [
+    "CHECK_VERTEX_BOXES",
+    "DEFAULT_ISS_MARGIN",
+    "ConditionCheck",
+    "VerifyResult",
+    "check_boxes",
+    "verify_gains",
+]
 
-#: Work budget of each condition's certified check in boxes (a check that needs more is
-#: "not certified", the same on every machine; the call's wall-clock budget is only a guard).
-CHECK_BOXES = 100_000
+#: Work budget of each condition's certified check, in boxes times velocity vertices (a
+#: check that needs more is "not certified", the same on every machine; the call's
+#: wall-clock budget is only a guard). Each box encloses one matrix per vertex, so this keeps
+#: the work per check about constant: 32000 boxes for a 2-link arm, 2000 for a 6-DoF one.
+CHECK_VERTEX_BOXES = 128_000
+
+#: Note added to a check the wall-clock guard interrupted.
+GUARD_NOTE = (
+    "the wall-clock guard (--budget) fired before this check finished: it is not decided "
+    "and the numbers depend on the machine; raise --budget"
+)
 
 #: Margin c used for ``iss`` when the file gives none (the certificate needs c > 0).
 DEFAULT_ISS_MARGIN = 1e-3
@@ -138,6 +164,17 @@ class VerifyResult:
         )
 
 
+def check_boxes(vertices: int) -> int:
+    """Box allowance of one certified check over ``vertices`` velocity-box vertices.
+
+    Examples
+    --------
+    >>> check_boxes(4), check_boxes(64)
+    (32000, 2000)
+    """
+    return max(CHECK_VERTEX_BOXES // max(int(vertices), 1), 1)
+
+
 def _iss_gains(condition: Any, gains: Gains, ctx: Context) -> tuple[Gains, list[str]]:
     notes: list[str] = []
     if gains.margin <= 0:
@@ -165,6 +202,7 @@ def verify_gains(
     bisect: bool = True,
     context: Context | None = None,
     progress: ProgressFn | None = None,
+    vmax_probes: int = VMAX_PROBES,
 ) -> VerifyResult:
     """Certify saved gains over their workspace, with the vmax range of each condition.
 
@@ -175,14 +213,16 @@ def verify_gains(
     conditions
         Conditions to check; default the file's, else every condition its constants allow.
     tol, budget_s
-        Enclosure tolerance and the wall-clock budget of the whole call (all conditions and
-        bisections; see the module docstring).
+        Enclosure tolerance and the wall-clock guard of the whole call (all conditions and
+        bisections; see the module docstring: work, not this, decides the verdicts).
     bisect
         Whether to compute the vmax ranges.
     context
         A preloaded robot/dynamics/workspace.
     progress
         Progress callback.
+    vmax_probes
+        Work budget of each vmax bisection: certified probes.
 
     Returns
     -------
@@ -228,18 +268,18 @@ def verify_gains(
         gains = gf.gains
         if condition_class(name).parameter == "alpha" and gains.alpha is None:
             raise GainsError(f"{name} needs alpha, which the gains file does not give")
-        share = Budget(budget.share(1.0 / (len(names) - i)))
-        part = 0.5 if bisect and name != "paper-eq12" else 1.0
-        condition = condition_for(
-            name, ctx, tol=tol, budget_s=share.share(part / 4), k_lo=gf.gains.k_lo
-        )
+        condition = condition_for(name, ctx, tol=tol, budget_s=budget.share(), k_lo=gf.gains.k_lo)
         notes: list[str] = []
         if condition.margin_name == "c":
             gains, notes = _iss_gains(condition, gains, ctx)
-        # The check's work is a box count (the same verdict on any machine); the time share
-        # is only the guard.
-        with capped_allowance(CHECK_BOXES):
-            cert = condition.certify(gains, ctx.dyn, ctx.ws, tol=tol, budget_s=share.share(part))
+        # The check's work is a box count (the same verdict on any machine); what is left of
+        # the call's clock is handed down only as the guard.
+        vertices = len(velocity_vertices(ctx.ws.v_max, active_joints(ctx.dyn)))
+        with capped_allowance(check_boxes(vertices)):
+            cert = condition.certify(gains, ctx.dyn, ctx.ws, tol=tol, budget_s=budget.share())
+        if budget.guard_hit:
+            cert = replace(cert, certified=False, holds=False)
+            notes.append(GUARD_NOTE)
         vr = None
         if bisect and not condition.bisects_vmax:
             # (12) does not involve the state: it holds at every speed or at none
@@ -252,7 +292,17 @@ def verify_gains(
                 0.0,
             )
         elif bisect:
-            vr = largest_vmax(condition, gains, ctx.dyn, ctx.ws, tol=tol, budget_s=share.share())
+            vr = largest_vmax(
+                condition,
+                gains,
+                ctx.dyn,
+                ctx.ws,
+                tol=tol,
+                budget_s=budget.share(),
+                max_probes=vmax_probes,
+            )
+            if vr.guard_hit and GUARD_NOTE not in notes:
+                notes.append(GUARD_NOTE)
         region = None
         if cert.certified and getattr(condition, "region", None) is not None:
             region = condition.region(gains, ctx.ws, gf.q_d).to_dict()

@@ -6,6 +6,13 @@ if ``M0 - s N >= t I`` then ``M0 - s' N >= t I`` for ``0 <= s' <= s`` (the set o
 is an interval containing 0 whenever ``M0 >= t I``). So bisection over a uniform bound
 ``|qdot_i| <= v`` is sound: ``lo`` is always certified, ``hi`` always refuted at a sampled
 state (re-evaluated with numpy) or uncertifiable within the budget.
+
+Every decision of the bisection is work-counted: how many certified probes it makes
+(``max_probes``), how many boxes each may bound (``probe_boxes``), and whether a probe's
+verdict is "certified", "counterexample" or "not certified within its boxes". The wall clock
+(``budget_s``) is only an outer guard: when it fires the bisection stops where it is, the
+probe it interrupted is discarded (its verdict would depend on the machine's speed), and the
+range says so (``guard_hit``).
 """
 
 from __future__ import annotations
@@ -22,7 +29,10 @@ from vimcert.conditions.enclosure import capped_allowance
 from vimcert.design.budget import Budget
 from vimcert.io import to_jsonable
 
-__all__ = ["VmaxRange", "largest_vmax", "sampled_states", "with_vmax"]
+__all__ = ["VMAX_PROBES", "VmaxRange", "largest_vmax", "sampled_states", "with_vmax"]
+
+#: Default work budget of a bisection: certified probes.
+VMAX_PROBES = 12
 
 
 @dataclass(frozen=True)
@@ -38,11 +48,15 @@ class VmaxRange:
     refuted_vmax
         Smallest bound found to fail (a sampled counterexample, or the budget), or inf.
     refuted_by
-        ``"counterexample"`` (a sampled state violates it) or ``"budget"``.
+        ``"counterexample"`` (a state violates it), ``"budget"`` (not certified within the
+        probe's box allowance) or ``"exact"``.
     steps
         Certified checks made.
     elapsed_s
-        Wall time.
+        Wall time (informative only: no number above depends on it unless ``guard_hit``).
+    guard_hit
+        Whether the wall-clock guard stopped the bisection (the range is then valid but
+        machine dependent; raise ``budget_s``).
     """
 
     condition: str
@@ -51,6 +65,7 @@ class VmaxRange:
     refuted_by: str
     steps: int
     elapsed_s: float
+    guard_hit: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe form."""
@@ -85,6 +100,18 @@ def _refuted(
     return bool(np.min(condition.margin(batch, gains)) < required)
 
 
+def _violated_at(
+    condition: Any, gains: Gains, dyn: Any, state: dict[str, Any] | None, required: float
+) -> bool:
+    """Whether the check's worst state violates the condition (re-evaluated with numpy)."""
+    if state is None:
+        return False
+    q = np.atleast_2d(np.asarray(state["q"], dtype=float))
+    qd = np.atleast_2d(np.asarray(state["qd"], dtype=float))
+    batch = StateBatch.from_dynamics(dyn, q, qd, with_dH=True)
+    return bool(np.min(condition.margin(batch, gains)) < required)
+
+
 def largest_vmax(
     condition: Any,
     gains: Gains,
@@ -96,7 +123,7 @@ def largest_vmax(
     rel_precision: float = 0.02,
     samples: int = 32,
     v_cap: float = 1e4,
-    max_probes: int = 12,
+    max_probes: int = VMAX_PROBES,
     probe_boxes: int = 2_000,
 ) -> VmaxRange:
     """Bisect on the certified check for the largest uniform speed bound.
@@ -120,7 +147,8 @@ def largest_vmax(
     max_probes
         Work budget: at most this many certified checks. The bisection stops on this count,
         not on time, so the same inputs give the same range on any machine; ``budget_s`` is
-        the outer wall-clock guard (each check may use what is left of it).
+        the outer wall-clock guard (each check may use what is left of it; when it fires
+        the interrupted probe is discarded and ``guard_hit`` is set).
     probe_boxes
         Work budget of each certified check, in boxes (a check that needs more is "not
         certified", the same on every machine).
@@ -130,23 +158,37 @@ def largest_vmax(
     VmaxRange
     """
     start = time.perf_counter()
-    budget = Budget(budget_s)
+    guard = Budget(budget_s)
     required = condition.required_margin(gains)
     steps = 0
+    guard_hit = False
 
-    def left() -> float:
-        return budget.left()
-
-    def certified(v: float) -> bool:
-        nonlocal steps
+    def probe(v: float) -> str | None:
+        """``"certified"``, ``"counterexample"``, ``"budget"``, or None when the guard fired."""
+        nonlocal steps, guard_hit
+        if steps >= max_probes or guard_hit:
+            return None
+        if guard.guard_hit:
+            guard_hit = True
+            return None
         steps += 1
-        # Each check's own work is bounded (boxes); what is left of the guard is only a guard.
+        # The probe's work is its box allowance; the clock is handed down only as the guard.
         with capped_allowance(probe_boxes):
-            cert = condition.certify(gains, dyn, with_vmax(ws, v), tol=tol, budget_s=budget.left())
-        return bool(cert.certified)
+            cert = condition.certify(gains, dyn, with_vmax(ws, v), tol=tol, budget_s=guard.share())
+        if guard.guard_hit:
+            # interrupted by the clock: its verdict is machine dependent, so it is not used
+            guard_hit = True
+            return None
+        if cert.certified:
+            return "certified"
+        if _violated_at(condition, gains, dyn, cert.worst_state, required):
+            return "counterexample"
+        if _refuted(condition, gains, dyn, with_vmax(ws, v), required, samples):
+            return "counterexample"
+        return "budget"
 
-    def can_probe() -> bool:
-        return steps < max_probes and left() > 0
+    def result(lo: float, hi: float, by: str) -> VmaxRange:
+        return VmaxRange(condition.name, lo, hi, by, steps, time.perf_counter() - start, guard_hit)
 
     # a bracket: hi refuted by a sampled state (growing geometrically from the given bound)
     v0 = float(np.max(ws.v_max))
@@ -154,15 +196,8 @@ def largest_vmax(
     while not _refuted(condition, gains, dyn, with_vmax(ws, hi), required, samples):
         hi *= 2.0
         if hi > v_cap:
-            ok = certified(v_cap)
-            return VmaxRange(
-                condition.name,
-                v_cap if ok else 0.0,
-                float("inf"),
-                "budget",
-                steps,
-                time.perf_counter() - start,
-            )
+            ok = probe(v_cap) == "certified"
+            return result(v_cap if ok else 0.0, float("inf"), "budget")
     # the sampled crossing (cheap, numpy) is an upper end; certified probes start just below
     # it, so a good lower end usually costs one or two certified checks
     s_lo, s_hi = 0.0, hi
@@ -176,23 +211,20 @@ def largest_vmax(
     lo = 0.0
     refuted_by = "counterexample"
     for frac in (0.97, 0.9, 0.75, 0.5, 0.25, 0.1, 0.01):
-        if not can_probe():
+        verdict = probe(frac * s_lo)
+        if verdict is None:
             break
-        probe = frac * s_lo
-        if certified(probe):
-            lo = probe
+        if verdict == "certified":
+            lo = frac * s_lo
             break
-        hi = probe
-        refuted_by = "budget"
-    while lo > 0 and (hi - lo) / hi > rel_precision and can_probe():
+        hi, refuted_by = frac * s_lo, verdict
+    while lo > 0 and (hi - lo) / hi > rel_precision:
         mid = 0.5 * (lo + hi)
-        if certified(mid):
+        verdict = probe(mid)
+        if verdict is None:
+            break
+        if verdict == "certified":
             lo = mid
         else:
-            hi = mid
-            refuted_by = (
-                "counterexample"
-                if _refuted(condition, gains, dyn, with_vmax(ws, mid), required, samples)
-                else "budget"
-            )
-    return VmaxRange(condition.name, lo, hi, refuted_by, steps, time.perf_counter() - start)
+            hi, refuted_by = mid, verdict
+    return result(lo, hi, refuted_by)

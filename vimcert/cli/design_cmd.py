@@ -543,6 +543,13 @@ def _verify_human(res: VerifyResult) -> Any:
     show_default=True,
     help="Work budget of each vmax bisection: certified probes (the range stops on this count).",
 )
+@click.option(
+    "--vmax-boxes",
+    type=click.IntRange(1, 10**9),
+    default=None,
+    help="Work budget of each vmax bisection in boxes, over all its probes [default: 2000 "
+    "per probe].",
+)
 @json_option
 def verify(
     gains_file: str,
@@ -553,6 +560,7 @@ def verify(
     as_json: bool,
     simulate: bool = False,
     vmax_probes: int = VMAX_PROBES,
+    vmax_boxes: int | None = None,
 ) -> None:
     """Re-check a gains file over its workspace; exit 1 if a certificate fails.
 
@@ -567,6 +575,7 @@ def verify(
             bisect=not no_bisect,
             progress=progress,
             vmax_probes=vmax_probes,
+            vmax_boxes=vmax_boxes,
         )
         doc, ok, human = res.to_dict(), res.ok, _verify_human(res)
         if simulate:

@@ -36,7 +36,13 @@ from vimcert.conditions.enclosure import capped_allowance
 from vimcert.design.budget import Budget
 from vimcert.design.context import Context, condition_for, load_context
 from vimcert.design.gainsfile import GainsFile, load_gains
-from vimcert.design.vmax import VMAX_PROBES, VmaxRange, largest_vmax, sampled_states
+from vimcert.design.vmax import (
+    VMAX_PROBES,
+    VmaxRange,
+    largest_vmax,
+    sampled_states,
+    violated_at,
+)
 from vimcert.errors import GainsError
 from vimcert.io import to_jsonable
 from vimcert.progress import ProgressFn, report_progress
@@ -53,8 +59,8 @@ __all__ = [
 #: Work budget of each condition's certified check, in boxes times velocity vertices (a
 #: check that needs more is "not certified", the same on every machine; the call's
 #: wall-clock budget is only a guard). Each box encloses one matrix per vertex, so this keeps
-#: the work per check about constant: 32000 boxes for a 2-link arm, 2000 for a 6-DoF one.
-CHECK_VERTEX_BOXES = 128_000
+#: the work per check about constant: 16000 boxes for a 2-link arm, 1000 for a 6-DoF one.
+CHECK_VERTEX_BOXES = 64_000
 
 #: Note added to a check the wall-clock guard interrupted.
 GUARD_NOTE = (
@@ -164,13 +170,22 @@ class VerifyResult:
         )
 
 
+def _verdict(condition: Any, gains: Gains, ctx: Context, cert: Certificate) -> str | None:
+    """The check's verdict, reused by the bisection: certified, counterexample or budget."""
+    if cert.certified:
+        return "certified"
+    if violated_at(condition, gains, ctx.dyn, cert.worst_state, condition.required_margin(gains)):
+        return "counterexample"
+    return "budget"
+
+
 def check_boxes(vertices: int) -> int:
     """Box allowance of one certified check over ``vertices`` velocity-box vertices.
 
     Examples
     --------
     >>> check_boxes(4), check_boxes(64)
-    (32000, 2000)
+    (16000, 1000)
     """
     return max(CHECK_VERTEX_BOXES // max(int(vertices), 1), 1)
 
@@ -203,6 +218,7 @@ def verify_gains(
     context: Context | None = None,
     progress: ProgressFn | None = None,
     vmax_probes: int = VMAX_PROBES,
+    vmax_boxes: int | None = None,
 ) -> VerifyResult:
     """Certify saved gains over their workspace, with the vmax range of each condition.
 
@@ -221,8 +237,9 @@ def verify_gains(
         A preloaded robot/dynamics/workspace.
     progress
         Progress callback.
-    vmax_probes
-        Work budget of each vmax bisection: certified probes.
+    vmax_probes, vmax_boxes
+        Work budget of each vmax bisection: certified probes, and boxes over all its probes
+        (None: 2000 per probe).
 
     Returns
     -------
@@ -277,7 +294,8 @@ def verify_gains(
         vertices = len(velocity_vertices(ctx.ws.v_max, active_joints(ctx.dyn)))
         with capped_allowance(check_boxes(vertices)):
             cert = condition.certify(gains, ctx.dyn, ctx.ws, tol=tol, budget_s=budget.share())
-        if budget.guard_hit:
+        interrupted = budget.guard_hit
+        if interrupted:
             cert = replace(cert, certified=False, holds=False)
             notes.append(GUARD_NOTE)
         vr = None
@@ -300,6 +318,8 @@ def verify_gains(
                 tol=tol,
                 budget_s=budget.share(),
                 max_probes=vmax_probes,
+                max_boxes=vmax_boxes,
+                known=None if interrupted else _verdict(condition, gains, ctx, cert),
             )
             if vr.guard_hit and GUARD_NOTE not in notes:
                 notes.append(GUARD_NOTE)

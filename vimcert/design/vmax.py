@@ -29,7 +29,14 @@ from vimcert.conditions.enclosure import capped_allowance
 from vimcert.design.budget import Budget
 from vimcert.io import to_jsonable
 
-__all__ = ["VMAX_PROBES", "VmaxRange", "largest_vmax", "sampled_states", "with_vmax"]
+__all__ = [
+    "VMAX_PROBES",
+    "VmaxRange",
+    "largest_vmax",
+    "sampled_states",
+    "violated_at",
+    "with_vmax",
+]
 
 #: Default work budget of a bisection: certified probes.
 VMAX_PROBES = 12
@@ -100,7 +107,7 @@ def _refuted(
     return bool(np.min(condition.margin(batch, gains)) < required)
 
 
-def _violated_at(
+def violated_at(
     condition: Any, gains: Gains, dyn: Any, state: dict[str, Any] | None, required: float
 ) -> bool:
     """Whether the check's worst state violates the condition (re-evaluated with numpy)."""
@@ -125,6 +132,8 @@ def largest_vmax(
     v_cap: float = 1e4,
     max_probes: int = VMAX_PROBES,
     probe_boxes: int = 2_000,
+    known: str | None = None,
+    max_boxes: int | None = None,
 ) -> VmaxRange:
     """Bisect on the certified check for the largest uniform speed bound.
 
@@ -152,6 +161,15 @@ def largest_vmax(
     probe_boxes
         Work budget of each certified check, in boxes (a check that needs more is "not
         certified", the same on every machine).
+    known
+        The verdict already obtained at the workspace's own (uniform) speed bound by the
+        caller's check (``"certified"``, ``"counterexample"`` or ``"budget"``), reused
+        instead of probed again: a floor or a ceiling of the bracket.
+    max_boxes
+        Work budget of the whole bisection in boxes (None: ``max_probes * probe_boxes``):
+        each probe may bound ``min(probe_boxes, what is left)``, and the bisection stops
+        when none is left. Cheap probes (a counterexample at the first box) cost little,
+        so the probes go where the work is needed.
 
     Returns
     -------
@@ -162,26 +180,28 @@ def largest_vmax(
     required = condition.required_margin(gains)
     steps = 0
     guard_hit = False
+    boxes_left = max_probes * probe_boxes if max_boxes is None else int(max_boxes)
 
     def probe(v: float) -> str | None:
         """``"certified"``, ``"counterexample"``, ``"budget"``, or None when the guard fired."""
-        nonlocal steps, guard_hit
-        if steps >= max_probes or guard_hit:
+        nonlocal steps, guard_hit, boxes_left
+        if steps >= max_probes or guard_hit or boxes_left <= 0:
             return None
         if guard.guard_hit:
             guard_hit = True
             return None
         steps += 1
         # The probe's work is its box allowance; the clock is handed down only as the guard.
-        with capped_allowance(probe_boxes):
+        with capped_allowance(min(probe_boxes, boxes_left)) as counter:
             cert = condition.certify(gains, dyn, with_vmax(ws, v), tol=tol, budget_s=guard.share())
+        boxes_left -= max(counter.used, 1)
         if guard.guard_hit:
             # interrupted by the clock: its verdict is machine dependent, so it is not used
             guard_hit = True
             return None
         if cert.certified:
             return "certified"
-        if _violated_at(condition, gains, dyn, cert.worst_state, required):
+        if violated_at(condition, gains, dyn, cert.worst_state, required):
             return "counterexample"
         if _refuted(condition, gains, dyn, with_vmax(ws, v), required, samples):
             return "counterexample"
@@ -210,14 +230,25 @@ def largest_vmax(
     hi = s_hi
     lo = 0.0
     refuted_by = "counterexample"
+    uniform = bool(np.all(ws.v_max == v0))
+    if known is not None and uniform and v0 < hi:
+        if known == "certified":
+            lo = v0
+        else:
+            hi, refuted_by = v0, known
     for frac in (0.97, 0.9, 0.75, 0.5, 0.25, 0.1, 0.01):
-        verdict = probe(frac * s_lo)
+        v = frac * s_lo
+        if v >= hi:
+            continue  # already refuted there
+        if v <= lo:
+            break  # already certified there
+        verdict = probe(v)
         if verdict is None:
             break
         if verdict == "certified":
-            lo = frac * s_lo
+            lo = v
             break
-        hi, refuted_by = frac * s_lo, verdict
+        hi, refuted_by = v, verdict
     while lo > 0 and (hi - lo) / hi > rel_precision:
         mid = 0.5 * (lo + hi)
         verdict = probe(mid)

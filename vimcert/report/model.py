@@ -38,7 +38,16 @@ Tone = Literal["good", "bad", "neutral"]
 def verdict_tone(verdict: str) -> Tone:
     """Colour class of a verdict word: good (holds), bad (fails) or neutral."""
     word = verdict.lower().strip()
-    if word in {"verified", "proven", "certified", "holds", "intact", "feasible", "symmetric"}:
+    if word in {
+        "verified",
+        "proven",
+        "certified",
+        "holds",
+        "intact",
+        "feasible",
+        "symmetric",
+        "inside the bound",
+    }:
         return "good"
     if word in {
         "refuted",

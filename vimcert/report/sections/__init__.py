@@ -16,6 +16,7 @@ from vimcert.report.model import Section
 from vimcert.report.sections.conclusions import build_conclusions
 from vimcert.report.sections.corrected import build_corrected
 from vimcert.report.sections.design import build_design
+from vimcert.report.sections.engineer import build_engineer
 from vimcert.report.sections.simulation import build_simulation
 from vimcert.report.sections.steps import build_steps
 from vimcert.report.sections.summary import build_summary
@@ -29,6 +30,7 @@ SECTION_BUILDERS: tuple[tuple[str, str, Callable[[BuildContext], Section]], ...]
     ("corrected", "The corrected certificate", build_corrected),
     ("design", "Gain design", build_design),
     ("simulation", "Simulation", build_simulation),
+    ("engineer", "Certified gains an engineer can use", build_engineer),
     ("conclusions", "Claims against evidence", build_conclusions),
 )
 

@@ -50,7 +50,8 @@ def physical_requirements(ctx: BuildContext) -> dict[str, Any]:
         vmax=workspace.get("v_max", workspace.get("vmax")),
     )
     dyn = build_dynamics(robot)
-    wb = workspace_bounds(dyn, ws, tol=0.01, budget_s=ctx.profile.bounds_budget_s)
+    boxes = ctx.profile.boxes_for(ROBOT)
+    wb = workspace_bounds(dyn, ws, tol=0.01, budget_s=ctx.profile.bounds_budget_s, max_boxes=boxes)
     zeta, h_max = float(wb.zeta.upper), float(wb.H_eig_max.upper)
     method = (
         "certified" if (wb.zeta.certified and wb.H_eig_max.certified) else "bounded (not certified)"
@@ -76,7 +77,7 @@ def physical_requirements(ctx: BuildContext) -> dict[str, Any]:
         "bounds_command": (
             f"vimcert bounds --robot {robot.name} --q-min {_csv(ws.q_min)} --q-max "
             f"{_csv(ws.q_max)} --vmax {_csv(ws.v_max)} --tol 0.01 --budget "
-            f"{ctx.profile.bounds_budget_s:g}"
+            f"{ctx.profile.bounds_budget_s:g} --max-boxes {boxes}"
         ),
         "feasible": bool(damping_margin > 0 and math.isfinite(eps_max)),
     }

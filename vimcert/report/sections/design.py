@@ -54,16 +54,18 @@ def design_command(robot: str, spec: Any, vmax: list[float]) -> str:
         parts.append(f"--alpha {fmt(spec.alpha, 6)}")
     parts.append(f"--kdot-max {fmt(spec.mu, 6)} --objective {spec.objective}")
     parts.append(f"--tol {fmt(spec.tol, 6)} --budget {fmt(spec.budget_s, 6)}")
+    parts.append(f"--max-boxes {spec.max_boxes}")
     return " ".join(parts)
 
 
-def verify_command(robot: str, budget: float) -> str:
+def verify_command(robot: str, budget: float, boxes: int | None) -> str:
     """The ``vimcert verify`` command of a robot's shipped gains file."""
-    return f"vimcert verify examples/{EXAMPLE_FILES[robot]} --budget {fmt(budget, 6)}"
+    work = "" if boxes is None else f" --vmax-boxes {boxes}"
+    return f"vimcert verify examples/{EXAMPLE_FILES[robot]} --budget {fmt(budget, 6)}{work}"
 
 
 def _design_row(
-    robot: str, condition: str, gains: Any, vmax: list[float], budget: float
+    robot: str, condition: str, gains: Any, vmax: list[float], budget: float, boxes: int
 ) -> dict[str, Any]:
     """The minimal design for ``condition`` with the paper's stiffness as the floor."""
     k0 = np.asarray(gains.K0, dtype=float)
@@ -76,6 +78,7 @@ def _design_row(
         mu=float(gains.mu or 0.0),
         tol=1e-3,
         budget_s=budget,
+        max_boxes=boxes,
     )
     command = design_command(robot, spec, vmax)
     try:
@@ -111,9 +114,10 @@ def _compute(ctx: BuildContext) -> dict[str, Any]:
     for robot in ctx.profile.design_robots:
         path = example_path(robot)
         gains_file = load_gains(str(path))
-        # verify_gains' budget bounds the whole call: one profile budget per condition.
-        verify_budget = budget * max(1, len(gains_file.conditions))
-        verified = verify_gains(str(path), budget_s=verify_budget)
+        # Work (boxes per check, probes per bisection) decides; the budget is the guard.
+        verify_budget = budget
+        vmax_boxes = ctx.profile.vmax_boxes_for(robot)
+        verified = verify_gains(str(path), budget_s=verify_budget, vmax_boxes=vmax_boxes)
         checks = [c.to_dict() for c in verified.checks]
         vmax = [float(v) for v in np.atleast_1d(verified.workspace["v_max"])]
         designs = [
@@ -125,14 +129,16 @@ def _compute(ctx: BuildContext) -> dict[str, Any]:
                 "command": f"vimcert design --robot {robot} --condition {cond}",
             }
             if f"{robot}:{cond}" in ctx.profile.design_skip
-            else _design_row(robot, cond, gains_file.gains, vmax, budget)
+            else _design_row(
+                robot, cond, gains_file.gains, vmax, budget, ctx.profile.boxes_for(robot)
+            )
             for cond in CONDITIONS
         ]
         out[robot] = {
             "file": f"examples/{path.name}",
             "file_has_vmax": "v_max" in gains_file.workspace or "vmax" in gains_file.workspace,
             "workspace": verified.workspace,
-            "verify_command": verify_command(robot, verify_budget),
+            "verify_command": verify_command(robot, verify_budget, vmax_boxes),
             "checks": checks,
             "designs": designs,
         }
@@ -142,7 +148,9 @@ def _compute(ctx: BuildContext) -> dict[str, Any]:
 def _check_word(check: dict[str, Any]) -> str:
     if check.get("ok"):
         return "certified"
-    if check.get("holds") is False or check.get("worst_margin", 0.0) < 0:
+    # "fails" needs a state that violates it; a check that ran out of work is not decided
+    worst, required = check.get("worst_margin"), check.get("required") or 0.0
+    if worst is not None and float(worst) < float(required):
         return "fails"
     return NOT_DECIDED
 
@@ -212,7 +220,8 @@ def _blocks(data: dict[str, Any]) -> tuple[tuple[Block, ...], dict[str, Any]]:
                     Code(check["condition"]),
                     Verdict(_check_word(check)),
                     fmt(vr.get("certified_vmax")),
-                    f"{fmt(vr.get('refuted_vmax'))} ({vr.get('refuted_by', '-')})",
+                    f"{fmt(vr.get('refuted_vmax'))} ({vr.get('refuted_by', '-')}"
+                    + (", wall-clock guard fired)" if vr.get("guard_hit") else ")"),
                 )
             )
         blocks.append(

@@ -394,8 +394,9 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
                 Verdict("diverges" if div["found"] else "no divergence found"),
                 f": {div['reason']}. Best Floquet multiplier {fmt(div['multiplier'])} "
                 f"(above 1: the loop grows every period), schedule {div['schedule'].get('formula')}"
-                f", growth {fmt(div['growth_factor'])} over {fmt(div['horizon_s'])} s, inside the "
-                f"joint and speed box: {div['inside_region']}. Regenerate: ",
+                f", growth {fmt(div['growth_factor'])} over {fmt(div['horizon_s'])} s, "
+                + ("inside" if div["inside_region"] else "leaving")
+                + " the joint and speed box. Regenerate: ",
                 Code("vimcert verify paper-eq37.yaml --simulate"),
                 ". The iss-weighted designs above stay inside their certified bounds.",
             )
@@ -415,7 +416,7 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
                 f"{fmt_matrix(fig3['K_lo'])} <= K <= {fmt_matrix(fig3['K_hi'])} N m/rad and the "
                 f"rate Kdot <= 2 mu K (mu = {fmt(fig3['mu'])} 1/s), against rule (26) itself. "
                 f"The requirement (eps = {fmt(fig3['eps'])} 1/s, D = {fmt_matrix(fig3['D'])} "
-                f"N m s/rad, speeds up to {fig3['vmax']} rad/s) is ",
+                f"N m s/rad, speeds up to ({', '.join(fmt(v) for v in fig3['vmax'])}) rad/s) is ",
                 Verdict("certified" if s["certified"] else "not certified"),
                 " over the workspace (iss). Regenerate: ",
                 Code(FIG3_COMMAND),

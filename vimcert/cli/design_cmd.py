@@ -36,6 +36,7 @@ from vimcert.design import (
 from vimcert.design.requirement import Requirement
 from vimcert.design.synthesis import ASSUMPTIONS, DesignResult
 from vimcert.design.verify import VerifyResult
+from vimcert.design.vmax import VMAX_PROBES
 from vimcert.errors import InfeasibleDesign, InputError
 from vimcert.inputs.numeric import (
     ALPHA,
@@ -608,6 +609,20 @@ def _verify_human(res: VerifyResult) -> Any:
     is_flag=True,
     help="Also falsify the certificate by worst-case simulation inside its assumptions.",
 )
+@click.option(
+    "--vmax-probes",
+    type=click.IntRange(1, 1000),
+    default=VMAX_PROBES,
+    show_default=True,
+    help="Work budget of each vmax bisection: certified probes (the range stops on this count).",
+)
+@click.option(
+    "--vmax-boxes",
+    type=click.IntRange(1, 10**9),
+    default=None,
+    help="Work budget of each vmax bisection in boxes, over all its probes [default: 2000 "
+    "per probe].",
+)
 @json_option
 def verify(
     gains_file: str,
@@ -617,6 +632,8 @@ def verify(
     no_bisect: bool,
     as_json: bool,
     simulate: bool = False,
+    vmax_probes: int = VMAX_PROBES,
+    vmax_boxes: int | None = None,
 ) -> None:
     """Re-check a gains file over its workspace; exit 1 if a certificate fails.
 
@@ -630,6 +647,8 @@ def verify(
             budget_s=budget_s,
             bisect=not no_bisect,
             progress=progress,
+            vmax_probes=vmax_probes,
+            vmax_boxes=vmax_boxes,
         )
         doc, ok, human = res.to_dict(), res.ok, _verify_human(res)
         if simulate:

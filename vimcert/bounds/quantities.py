@@ -48,6 +48,7 @@ from vimcert.bounds.linalg import (
     ostrowski_high,
     radius_norm,
 )
+from vimcert.bounds.quadratic import lmax_upper_quadratic
 from vimcert.bounds.stack import StackEnclosure
 from vimcert.bounds.symmetric import SymLinearisation
 from vimcert.bounds.taylor import LmaxParts, lmax_upper, parts_from, rotate, row_sum_norm
@@ -105,6 +106,14 @@ def signed_parts(lin: SymLinearisation) -> tuple[LmaxParts, LmaxParts, Arr]:
 #: is the larger. Measured on the UR5: c_H to 1 % on a +-0.5 rad box takes 3.8 s with
 #: 0.6, 13 s with 0.3 and 20 s with 0.15; on the +-pi box 0.15 to 1.0 end within 2 %.
 WIDE = 0.6
+
+
+#: Half-width below which zeta uses the second-order model when the enclosure has one
+#: (:func:`zeta_bound_quadratic`). Measured on the UR5 (full box, 1 %): 0.5 needs 35327
+#: boxes, 0.8 and 1.2 need 27631; taking the smaller of both bounds between 0.1 and 0.8
+#: saves 3 % of the boxes at twice the cost per box. A box can stay wide in weak
+#: variables the split scores never pick, where the model is still good.
+QUAD_WIDE = 0.8
 
 
 def by_width(
@@ -209,13 +218,14 @@ def c_h_value(enc: StackEnclosure, x: Arr) -> Arr:
 
 def zeta_bound(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     """Certified upper bounds of ``sup_u ||sum_i u_i A_i(q)|| / ||u||`` over boxes."""
+    quad = hasattr(enc, "quadratise")
     return by_width(
         lo,
         hi,
         lambda a, b: zeta_bound_first(enc, a, b),
-        lambda a, b: zeta_bound_second(enc, a, b),
+        lambda a, b: (zeta_bound_quadratic if quad else zeta_bound_second)(enc, a, b),
         enc.relevant,
-        getattr(enc, "wide", None),
+        QUAD_WIDE if quad else getattr(enc, "wide", None),
     )
 
 
@@ -271,6 +281,67 @@ def zeta_bound_second(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     parts = parts_from(rotate(s_c, deriv), half, phi)
     s_max = lmax_upper(parts, half)
     return rup(np.sqrt(np.maximum(s_max, 0.0))), lin.score
+
+
+def zeta_bound_quadratic(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
+    """Third-order-remainder bound of ``||[A_1 ... A_m]||_2 = sqrt(lambda_max(S))``.
+
+    With the second-order models ``A_i = C_i + L_i(d) + W_i(d) + E_i``
+    (:meth:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure.quadratise`;
+    ``W_i(d) = 1/2 sum_jl d_j d_l H_ijl``), ``S = sum_i A_i^2`` is
+    ``S_0 + sum_j d_j S_j + sum_jl d_j d_l S_jl + R`` with ``S_0 = sum_i C_i^2``,
+    ``S_j = sum_i (C_i G_ij + G_ij C_i)``, ``S_jl = 1/2 sum_i (Z + Z^T)``,
+    ``Z = C_i H_ijl + G_ij G_il``, and ``R = sum_i (C_i E_i + E_i C_i + L_i (W_i + E_i) +
+    (W_i + E_i) L_i + (W_i + E_i)^2)``, so ``||R|| <= sum_i 2 c_i e_i + 2 l_i (w_i + e_i) +
+    (w_i + e_i)^2`` (each letter an upper bound of the norm of its matrix over the box):
+    third order. :func:`~vimcert.bounds.quadratic.lmax_upper_quadratic` bounds
+    ``lambda_max(S)``.
+    """
+    qm = enc.quadratise(lo, hi)  # type: ignore[attr-defined]
+    c, g, hs, half = qm.value, qm.jac, qm.hess, qm.half
+    n_box, m, p = c.shape[0], c.shape[1], half.shape[1]
+    e = radius_norm(_flat(qm.rem, 2)).reshape(n_box, m)
+    ell = inflate(np.sum(half[:, None, :] * row_sum_norm(np.abs(g)), axis=2), 2 * p + 2)
+    hh = rup(half[:, :, None] * half[:, None, :])
+    w = inflate(0.5 * np.sum(hh[:, None] * row_sum_norm(np.abs(hs)), axis=(2, 3)), 2 * p * p + 2)
+    c_norm = row_sum_norm(np.abs(c))
+    flat = np.concatenate([c[:, i] for i in range(m)], axis=-1)
+    sm, sr = matmul_ball(flat, None, np.swapaxes(flat, -1, -2), None)
+    s_c, s_r = _sym_ball(sm, sr)
+    pm, pr = matmul_ball(c[:, :, None], None, g, None)  # C_i G_ij
+    s1, s1r = _sym_sum(pm, pr)
+    ja, la = np.triu_indices(p)  # S_jl = S_lj: only j <= l is computed
+    zm, zr = matmul_ball(c[:, :, None], None, hs[:, :, ja, la], None)
+    gm_, gr_ = matmul_ball(g[:, :, ja], None, g[:, :, la], None)
+    z = zm + gm_
+    zr = rup(rup(zr + gr_) + inflate(np.abs(z), 1) * 2.0**-52)
+    pair, pair_r = _sym_sum(z, zr)
+    s2 = np.empty((n_box, p, p, *pair.shape[2:]))
+    s2r = np.empty_like(s2)
+    for a, b in ((ja, la), (la, ja)):
+        s2[:, a, b] = 0.5 * pair  # exact
+        s2r[:, a, b] = 0.5 * pair_r
+    rem = (
+        radius_norm(s_r)
+        + np.sum(half * radius_norm(s1r), axis=1)
+        + np.sum(hh * radius_norm(s2r), axis=(1, 2))
+        + np.sum(2.0 * c_norm * e + 2.0 * ell * (w + e) + (w + e) ** 2, axis=1)
+    )
+    phi = inflate(rem, 6 * m + 2 * p * p + 12)
+    s_max = lmax_upper_quadratic(s_c, s1, s2, half, phi)
+    return rup(np.sqrt(np.maximum(s_max, 0.0))), qm.score
+
+
+def _sym_sum(pm: Arr, pr: Arr) -> tuple[Arr, Arr]:
+    """``sum_i (P_i + P_i^T)`` over axis 1 of ball matrices, exactly symmetric, with radii."""
+    m = pm.shape[1]
+    both = pm + np.swapaxes(pm, -1, -2)
+    both_r = rup(pr + np.swapaxes(pr, -1, -2)) + inflate(np.abs(both), 1) * 2.0**-52
+    out = np.sum(both, axis=1)
+    out_r = inflate(np.sum(both_r, axis=1), m + 1) + inflate(
+        np.sum(np.abs(both), axis=1), m + 1
+    ) * (m * 2.0**-52)
+    return out, out_r
 
 
 def zeta_point(mats: Arr, iterations: int = 8) -> tuple[Arr, Arr]:

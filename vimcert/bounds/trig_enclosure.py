@@ -35,8 +35,10 @@ from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
 from vimcert.bounds.linalg import sym_from_upper
+from vimcert.bounds.quadratic import SymQuadratisation
 from vimcert.bounds.symmetric import SymLinearisation, SymStackEnclosure
-from vimcert.bounds.trig_poly import TrigPoly, fit_trig_poly
+from vimcert.bounds.trig_poly import TrigPoly, _float_error, fit_trig_poly
+from vimcert.bounds.trig_third import ThirdRemainder
 
 __all__ = ["HybridStackEnclosure", "TrigStackEnclosure", "stack_polys"]
 
@@ -92,6 +94,10 @@ class TrigStackEnclosure:
         self._all = stack_polys([poly] + [poly.derivative(j) for j in self._vars])
         self._e = poly.n_out
         self._hess = _hessian_sup(poly, self.n)
+        nonzero = (np.any(poly.coef != 0.0, axis=0) | (poly.eps > 0)).reshape(m, self._t)
+        #: The matrices that are not identically zero (what :meth:`quadratise` returns).
+        self.live = [int(i) for i in np.nonzero(np.any(nonzero, axis=1))[0]]
+        self._quad: _QuadPolys | None = None
 
     @staticmethod
     def fit_upper(H: ca.SX, q: ca.SX, max_monomials: int = 200_000) -> TrigPoly | None:
@@ -220,6 +226,106 @@ class TrigStackEnclosure:
             score=score,
         )
 
+    def quadratise(self, lo: Arr, hi: Arr) -> SymQuadratisation:
+        """Second-order Taylor models at the box centres with third-order remainders.
+
+        Only the matrices in :attr:`live` are returned (the others are identically zero).
+
+        Value, Jacobian and Hessian at the centre are enclosed as points (their radii go
+        into the remainder); the third-order term bounds ``|d^3 f|`` over the box from
+        the monomials (:class:`~vimcert.bounds.trig_third.ThirdRemainder`).
+        """
+        if self._quad is None:  # built on first use: only :mod:`quantities` zeta needs it
+            self._quad = _QuadPolys(self.poly, self.live, self._t, self._vars)
+        qp = self._quad
+        lo = np.asarray(lo, dtype=np.float64)
+        hi = np.asarray(hi, dtype=np.float64)
+        n_box, e, p, t, m = lo.shape[0], qp.e, len(self._vars), self._t, len(self.live)
+        c = np.clip(lo + 0.5 * (hi - lo), lo, hi)
+        half_all = np.maximum(iv.rup(hi - c), iv.rup(c - lo))
+        half = half_all[:, self._vars]
+        mid, rad = _point_ball(qp.first, c)
+        smid, srad = _point_ball(qp.second, c)
+        # (N, E, p, p) from the (N, pairs * E) stack: pair (a, b) and (b, a) share a column
+        hess = smid.reshape(n_box, -1, e)[:, qp.pair_of].transpose(0, 3, 1, 2)
+        hrad = srad.reshape(-1, srad.shape[1] // e, e)[:, qp.pair_of].transpose(0, 3, 1, 2)
+        jac = mid[:, e:].reshape(n_box, p, e).transpose(0, 2, 1)  # (N, E, p)
+        jrad = rad[:, e:].reshape(-1, p, e).transpose(0, 2, 1)
+        hh = iv.rup(half[:, :, None] * half[:, None, :])
+        quad_rad = (
+            np.einsum("nejl,njl->ne", hrad, hh)
+            if hrad.shape[0] == n_box
+            else (np.einsum("ejl,njl->ne", hrad[0], hh))
+        )
+        terms = np.stack(
+            [
+                np.broadcast_to(rad[:, :e], (n_box, e)),
+                np.einsum("nej,nj->ne", np.broadcast_to(jrad, jac.shape), half),
+                0.5 * quad_rad,
+                qp.third.bound(lo, hi, half),
+            ],
+            axis=2,
+        )
+        rem = _upper_sum(terms, extra=2 * p * p * p + 8)
+        mag = np.abs(jac) + np.einsum("nejl,nl->nej", np.abs(hess), half)
+        score = np.zeros((n_box, self.n))
+        score[:, self._vars] = np.sum(mag, axis=1) * (2.0 * half)
+        jac_s = sym_from_upper(jac.reshape(n_box, m, t, p).transpose(0, 1, 3, 2), self.k)
+        hess_s = sym_from_upper(hess.reshape(n_box, m, t, p, p).transpose(0, 1, 3, 4, 2), self.k)
+        return SymQuadratisation(
+            value=sym_from_upper(mid[:, :e].reshape(n_box, m, t), self.k),
+            jac=jac_s,
+            hess=hess_s,
+            rem=sym_from_upper(rem.reshape(n_box, m, t), self.k),
+            half=half,
+            score=score,
+        )
+
+
+class _QuadPolys:
+    """The polynomials :meth:`TrigStackEnclosure.quadratise` evaluates (live matrices only):
+    values and first derivatives, second derivatives per pair ``a <= b``, and the
+    third-order remainder."""
+
+    def __init__(self, poly: TrigPoly, live: list[int], t: int, vars_: list[int]) -> None:
+        cols = np.concatenate([np.arange(i * t, (i + 1) * t) for i in live]).astype(np.int64)
+        sub = TrigPoly(
+            poly.n, poly.dims, poly.degree, poly.index, poly.coef[:, cols], poly.eps[cols]
+        )
+        self.e = int(cols.size)
+        p = len(vars_)
+        pairs = [(a, b) for a in range(p) for b in range(a, p)]
+        self.pair_of = np.zeros((p, p), dtype=np.int64)
+        for q, (a, b) in enumerate(pairs):
+            self.pair_of[a, b] = self.pair_of[b, a] = q
+        d1 = [sub.derivative(j) for j in vars_]
+        self.first = stack_polys([sub, *d1])
+        self.second = stack_polys([d1[a].derivative(vars_[b]) for a, b in pairs] or [sub])
+        self.third = ThirdRemainder(sub, vars_)
+
+
+#: Float evaluation (:meth:`TrigPoly.values`) is used for point enclosures while every
+#: ``j q`` stays below this, so that ``cos``/``sin`` of the rounded product are within the
+#: a-priori basis error of the fit's residual check; beyond, interval evaluation.
+_FLOAT_ARG_MAX = 64.0
+
+
+_POINT_ERR: dict[int, tuple[TrigPoly, Arr]] = {}
+
+
+def _point_ball(poly: TrigPoly, x: Arr) -> tuple[Arr, Arr]:
+    """Midpoints and radii ``(N, E)`` enclosing ``f`` (not only ``P``) at the rows of ``x``."""
+    top = float(np.max(poly.degree)) if poly.degree.size else 0.0
+    if x.size and float(np.max(np.abs(x))) * top <= _FLOAT_ARG_MAX:
+        err = _POINT_ERR.get(id(poly))
+        if err is None or err[0] is not poly:
+            err = (poly, iv.rup(_float_error(poly) + poly.eps))
+            _POINT_ERR[id(poly)] = err
+        return poly.values(x), np.broadcast_to(err[1], (x.shape[0], poly.n_out))
+    lo, hi = poly.enclose(x, x)
+    mid = lo + 0.5 * (hi - lo)
+    return mid, np.maximum(iv.rup(hi - mid), iv.rup(mid - lo))
+
 
 def _upper_sum(terms: Arr, extra: int = 0) -> Arr:
     """Upper bound of the exact sum of nonnegative terms over the last axis."""
@@ -293,3 +399,7 @@ class HybridStackEnclosure:
     def linearise(self, lo: Arr, hi: Arr) -> SymLinearisation:
         """Taylor forms over narrow boxes (graph affine arithmetic)."""
         return self.graph.linearise(lo, hi)
+
+    def quadratise(self, lo: Arr, hi: Arr) -> SymQuadratisation:
+        """Second-order Taylor models (trig, :meth:`TrigStackEnclosure.quadratise`)."""
+        return self.trig.quadratise(lo, hi)

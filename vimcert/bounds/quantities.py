@@ -108,12 +108,15 @@ def signed_parts(lin: SymLinearisation) -> tuple[LmaxParts, LmaxParts, Arr]:
 WIDE = 0.6
 
 
-#: Half-width below which zeta uses the second-order model when the enclosure has one
-#: (:func:`zeta_bound_quadratic`). Measured on the UR5 (full box, 1 %): 0.5 needs 35327
-#: boxes, 0.8 and 1.2 need 27631; taking the smaller of both bounds between 0.1 and 0.8
-#: saves 3 % of the boxes at twice the cost per box. A box can stay wide in weak
-#: variables the split scores never pick, where the model is still good.
-QUAD_WIDE = 0.8
+#: zeta with a second-order model (enclosures with ``quadratise``): boxes with every
+#: relevant half-width below :data:`QUAD_ONLY` get :func:`zeta_bound_quadratic`, wider
+#: ones the smaller of it and the first-order bound, the model then holding variables
+#: wider than :data:`QUAD_HOLD` as intervals. Measured with 30000 boxes on
+#: ur5_robot.urdf's full box: upper 5.391 before (graph Taylor forms below 0.3), 5.849
+#: with the model alone below 0.8, 5.293 with (0.2, 0.8), 5.116 with (0.2, 0.4). On the
+#: built-in UR5 the model alone below 0.8 reaches 1 % in 27631 boxes.
+QUAD_ONLY = 0.2
+QUAD_HOLD = 0.4
 
 
 def by_width(
@@ -218,14 +221,27 @@ def c_h_value(enc: StackEnclosure, x: Arr) -> Arr:
 
 def zeta_bound(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     """Certified upper bounds of ``sup_u ||sum_i u_i A_i(q)|| / ||u||`` over boxes."""
-    quad = hasattr(enc, "quadratise")
+    if not hasattr(enc, "quadratise"):
+        return by_width(
+            lo,
+            hi,
+            lambda a, b: zeta_bound_first(enc, a, b),
+            lambda a, b: zeta_bound_second(enc, a, b),
+            enc.relevant,
+            getattr(enc, "wide", None),
+        )
+
+    def both(a: Arr, b: Arr) -> tuple[Arr, Arr]:
+        first, f_score = zeta_bound_first(enc, a, b)
+        quad, q_score = zeta_bound_quadratic(enc, a, b, QUAD_HOLD)
+        # split by the scores of the bound that is used; the variables the model holds as
+        # intervals keep the first-order scores
+        held = (b - a) > 2.0 * QUAD_HOLD
+        q_score = np.where(held, f_score, q_score)
+        return np.minimum(first, quad), np.where((quad < first)[:, None], q_score, f_score)
+
     return by_width(
-        lo,
-        hi,
-        lambda a, b: zeta_bound_first(enc, a, b),
-        lambda a, b: (zeta_bound_quadratic if quad else zeta_bound_second)(enc, a, b),
-        enc.relevant,
-        QUAD_WIDE if quad else getattr(enc, "wide", None),
+        lo, hi, both, lambda a, b: zeta_bound_quadratic(enc, a, b), enc.relevant, QUAD_ONLY
     )
 
 
@@ -283,7 +299,9 @@ def zeta_bound_second(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     return rup(np.sqrt(np.maximum(s_max, 0.0))), lin.score
 
 
-def zeta_bound_quadratic(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
+def zeta_bound_quadratic(
+    enc: StackEnclosure, lo: Arr, hi: Arr, expand_max: float = float("inf")
+) -> tuple[Arr, Arr]:
     """Third-order-remainder bound of ``||[A_1 ... A_m]||_2 = sqrt(lambda_max(S))``.
 
     With the second-order models ``A_i = C_i + L_i(d) + W_i(d) + E_i``
@@ -295,9 +313,9 @@ def zeta_bound_quadratic(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Ar
     (W_i + E_i) L_i + (W_i + E_i)^2)``, so ``||R|| <= sum_i 2 c_i e_i + 2 l_i (w_i + e_i) +
     (w_i + e_i)^2`` (each letter an upper bound of the norm of its matrix over the box):
     third order. :func:`~vimcert.bounds.quadratic.lmax_upper_quadratic` bounds
-    ``lambda_max(S)``.
+    ``lambda_max(S)``. Variables wider than ``expand_max`` are held as intervals.
     """
-    qm = enc.quadratise(lo, hi)  # type: ignore[attr-defined]
+    qm = enc.quadratise(lo, hi, expand_max)  # type: ignore[attr-defined]
     c, g, hs, half = qm.value, qm.jac, qm.hess, qm.half
     n_box, m, p = c.shape[0], c.shape[1], half.shape[1]
     e = radius_norm(_flat(qm.rem, 2)).reshape(n_box, m)

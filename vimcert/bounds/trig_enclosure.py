@@ -226,7 +226,7 @@ class TrigStackEnclosure:
             score=score,
         )
 
-    def quadratise(self, lo: Arr, hi: Arr) -> SymQuadratisation:
+    def quadratise(self, lo: Arr, hi: Arr, expand_max: float = float("inf")) -> SymQuadratisation:
         """Second-order Taylor models at the box centres with third-order remainders.
 
         Only the matrices in :attr:`live` are returned (the others are identically zero).
@@ -234,6 +234,11 @@ class TrigStackEnclosure:
         Value, Jacobian and Hessian at the centre are enclosed as points (their radii go
         into the remainder); the third-order term bounds ``|d^3 f|`` over the box from
         the monomials (:class:`~vimcert.bounds.trig_third.ThirdRemainder`).
+
+        Variables with a half-width above ``expand_max`` are not expanded: the model is
+        Taylor's in the others at every value of these, so value, Jacobian and Hessian
+        are enclosed over their whole range (the radii again join the remainder) and
+        their ``half`` is reported as 0.
         """
         if self._quad is None:  # built on first use: only :mod:`quantities` zeta needs it
             self._quad = _QuadPolys(self.poly, self.live, self._t, self._vars)
@@ -243,9 +248,21 @@ class TrigStackEnclosure:
         n_box, e, p, t, m = lo.shape[0], qp.e, len(self._vars), self._t, len(self.live)
         c = np.clip(lo + 0.5 * (hi - lo), lo, hi)
         half_all = np.maximum(iv.rup(hi - c), iv.rup(c - lo))
-        half = half_all[:, self._vars]
+        held = (half_all > expand_max) & self.relevant[None, :]
+        half = np.where(held, 0.0, half_all)[:, self._vars]
         mid, rad = _point_ball(qp.first, c)
         smid, srad = _point_ball(qp.second, c)
+        rows = np.nonzero(np.any(held, axis=1))[0]
+        if rows.size:
+            lo_c = np.where(held, lo, c)[rows]
+            hi_c = np.where(held, hi, c)[rows]
+            rad = np.array(np.broadcast_to(rad, mid.shape))
+            srad = np.array(np.broadcast_to(srad, smid.shape))
+            for poly, mid_, rad_ in ((qp.first, mid, rad), (qp.second, smid, srad)):
+                blo, bhi = poly.enclose(lo_c, hi_c)
+                bmid = blo + 0.5 * (bhi - blo)
+                mid_[rows] = bmid
+                rad_[rows] = np.maximum(iv.rup(bhi - bmid), iv.rup(bmid - blo))
         # (N, E, p, p) from the (N, pairs * E) stack: pair (a, b) and (b, a) share a column
         hess = smid.reshape(n_box, -1, e)[:, qp.pair_of].transpose(0, 3, 1, 2)
         hrad = srad.reshape(-1, srad.shape[1] // e, e)[:, qp.pair_of].transpose(0, 3, 1, 2)
@@ -257,19 +274,22 @@ class TrigStackEnclosure:
             if hrad.shape[0] == n_box
             else (np.einsum("ejl,njl->ne", hrad[0], hh))
         )
+        third = qp.third.bound(lo, hi, half)
         terms = np.stack(
             [
                 np.broadcast_to(rad[:, :e], (n_box, e)),
                 np.einsum("nej,nj->ne", np.broadcast_to(jrad, jac.shape), half),
                 0.5 * quad_rad,
-                qp.third.bound(lo, hi, half),
+                third,
             ],
             axis=2,
         )
         rem = _upper_sum(terms, extra=2 * p * p * p + 8)
         mag = np.abs(jac) + np.einsum("nejl,nl->nej", np.abs(hess), half)
         score = np.zeros((n_box, self.n))
-        score[:, self._vars] = np.sum(mag, axis=1) * (2.0 * half)
+        # first and second order per unit width, and the third-order remainder's share, so
+        # that a variable wide enough for its h^3 term to matter gets split
+        score[:, self._vars] = np.sum(mag, axis=1) * (2.0 * half) + qp.third.last_share
         jac_s = sym_from_upper(jac.reshape(n_box, m, t, p).transpose(0, 1, 3, 2), self.k)
         hess_s = sym_from_upper(hess.reshape(n_box, m, t, p, p).transpose(0, 1, 3, 4, 2), self.k)
         return SymQuadratisation(
@@ -400,6 +420,6 @@ class HybridStackEnclosure:
         """Taylor forms over narrow boxes (graph affine arithmetic)."""
         return self.graph.linearise(lo, hi)
 
-    def quadratise(self, lo: Arr, hi: Arr) -> SymQuadratisation:
+    def quadratise(self, lo: Arr, hi: Arr, expand_max: float = float("inf")) -> SymQuadratisation:
         """Second-order Taylor models (trig, :meth:`TrigStackEnclosure.quadratise`)."""
-        return self.trig.quadratise(lo, hi)
+        return self.trig.quadratise(lo, hi, expand_max)

@@ -76,6 +76,12 @@ class ThirdRemainder:
             self._triples.append((tri, weight, odd, perms, eps))
         # swapped basis index: cos(j) (2j - 1) <-> sin(j) (2j); the constant stays (its
         # derivative is zero, and then so is the frequency weight)
+        self._mult = np.zeros((len(self._triples), len(self.vars)))
+        for q, (tri, *_rest) in enumerate(self._triples):
+            for a in tri:
+                self._mult[q, a] += 1.0
+        #: :meth:`bound`'s per-variable shares of its last call (split heuristic).
+        self.last_share = np.zeros((0, len(self.vars)))
         b = poly.index
         self._swap = np.where(b == 0, 0, np.where(b % 2 == 1, b + 1, b - 1))
 
@@ -126,4 +132,11 @@ class ThirdRemainder:
         eps_w = np.array([t[4] for t in self._triples])
         total = total + (coef @ eps_w)[:, None] * poly.eps[None, :]
         d = max(int(poly.dims.size), 1)
+        self.last_share = self._share(coef, stack)
         return inflate(total, d + poly.size + 3 * len(self._triples) + 12)
+
+    def _share(self, coef: Arr, stack: Arr) -> Arr:
+        """``(N, p)``: each variable's part of the remainder summed over the outputs (a
+        split heuristic, not a bound): a triple's term counted once per occurrence."""
+        per = coef * (stack @ np.sum(self._abs, axis=1))  # (N, T)
+        return per @ self._mult

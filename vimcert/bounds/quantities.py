@@ -318,6 +318,8 @@ def zeta_bound_quadratic(
     qm = enc.quadratise(lo, hi, expand_max)  # type: ignore[attr-defined]
     c, g, hs, half = qm.value, qm.jac, qm.hess, qm.half
     n_box, m, p = c.shape[0], c.shape[1], half.shape[1]
+    if m == 0:  # no matrix that is not identically zero
+        return np.zeros(n_box), qm.score
     e = radius_norm(_flat(qm.rem, 2)).reshape(n_box, m)
     ell = inflate(np.sum(half[:, None, :] * row_sum_norm(np.abs(g)), axis=2), 2 * p + 2)
     hh = rup(half[:, :, None] * half[:, None, :])

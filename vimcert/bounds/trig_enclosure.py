@@ -240,6 +240,16 @@ class TrigStackEnclosure:
         are enclosed over their whole range (the radii again join the remainder) and
         their ``half`` is reported as 0.
         """
+        if not self.live or not self._vars:  # every matrix is identically zero
+            n_box, k, p = np.shape(lo)[0], self.k, len(self._vars)
+            return SymQuadratisation(
+                value=np.zeros((n_box, 0, k, k)),
+                jac=np.zeros((n_box, 0, p, k, k)),
+                hess=np.zeros((n_box, 0, p, p, k, k)),
+                rem=np.zeros((n_box, 0, k, k)),
+                half=np.zeros((n_box, p)),
+                score=np.zeros((n_box, self.n)),
+            )
         if self._quad is None:  # built on first use: only :mod:`quantities` zeta needs it
             self._quad = _QuadPolys(self.poly, self.live, self._t, self._vars)
         qp = self._quad

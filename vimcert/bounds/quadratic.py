@@ -42,10 +42,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds.interval import rdown, rup
-from vimcert.bounds.linalg import float_sym_eig_bounds, inflate, ostrowski_high, radius_norm
+from vimcert.bounds.linalg import (
+    float_sym_eig_bounds,
+    inflate,
+    ostrowski_high,
+    ostrowski_low,
+    radius_norm,
+)
 from vimcert.bounds.taylor import rotate, row_sum_norm
 
-__all__ = ["SymQuadratisation", "box_quadratic_sup", "lmax_upper_quadratic"]
+__all__ = [
+    "QuadParts",
+    "SymQuadratisation",
+    "box_quadratic_sup",
+    "lmax_upper_quadratic",
+    "quadratic_parts",
+]
 
 Arr = NDArray[np.float64]
 _REL = 1e-12
@@ -177,8 +189,28 @@ def _shifted_sup(lin: Arr, lin_rad: Arr, w: Arr, w_rad: Arr, r: Arr) -> Arr:
     return np.where(finite, inflate(np.maximum(total, 0.0), 6), np.inf)
 
 
-def lmax_upper_quadratic(c: Arr, g: Arr, w: Arr, r: Arr, phi: Arr) -> Arr:
-    """Upper bound of ``sup_box lambda_max(C + sum d_j G_j + sum d_j d_l W_jl + R)``.
+@dataclass(frozen=True)
+class QuadParts:
+    """``lambda_max(V^T A(d) V) <= base + a(d) - a_0`` with the quadratic top entry ``a``.
+
+    ``a(d) - a_0 = sum_j lin_j d_j + sum_jl quad_jl d_j d_l`` up to the radii
+    ``lin_rad`` and ``quad_rad`` (times ``|d_j|`` and ``|d_j d_l|``); so sums over several
+    matrices can take one supremum (:func:`box_quadratic_sup`). ``f`` is the
+    orthogonality defect of ``V`` (Ostrowski), ``floor`` a lower bound of
+    ``inf_box lambda_max(A)``.
+    """
+
+    base: Arr
+    lin: Arr
+    lin_rad: Arr
+    quad: Arr
+    quad_rad: Arr
+    f: Arr
+    floor: Arr
+
+
+def quadratic_parts(c: Arr, g: Arr, w: Arr, r: Arr, phi: Arr) -> QuadParts:
+    """The pieces of the ``lambda_max`` bound of ``C + sum d_j G_j + sum d_j d_l W_jl + R``.
 
     Parameters
     ----------
@@ -195,8 +227,7 @@ def lmax_upper_quadratic(c: Arr, g: Arr, w: Arr, r: Arr, phi: Arr) -> Arr:
 
     Returns
     -------
-    numpy.ndarray
-        ``(N,)`` (inf where an input is not finite).
+    QuadParts
     """
     n_box, p, k = g.shape[0], g.shape[1], c.shape[-1]
     ja, la = np.triu_indices(p)  # w is symmetric in (j, l): rotate each pair once
@@ -248,7 +279,23 @@ def lmax_upper_quadratic(c: Arr, g: Arr, w: Arr, r: Arr, phi: Arr) -> Arr:
         h = rup(h * (1.0 + _REL) + np.finfo(np.float64).tiny)
     else:
         h = np.zeros(n_box)
-    sup_q = box_quadratic_sup(lin, lin_rad, quad, quad_rad, r)
     psi = rup(rup(1.0 + f) * phi)
-    top = rup(rup(rup(a0 + h) + sup_q) + psi)
-    return np.where(finite & np.isfinite(top), ostrowski_high(top, f), np.inf)
+    base = np.where(finite, rup(rup(a0 + h) + psi), np.inf)
+    floor = np.where(finite, ostrowski_low(rdown(rdown(a0_lo - dev) - psi), f), -np.inf)
+    return QuadParts(base, lin, lin_rad, quad, quad_rad, f, floor)
+
+
+def lmax_upper_quadratic(c: Arr, g: Arr, w: Arr, r: Arr, phi: Arr) -> Arr:
+    """Upper bound of ``sup_box lambda_max(C + sum d_j G_j + sum d_j d_l W_jl + R)``.
+
+    Parameters are those of :func:`quadratic_parts`.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(N,)`` (inf where an input is not finite).
+    """
+    parts = quadratic_parts(c, g, w, r, phi)
+    sup_q = box_quadratic_sup(parts.lin, parts.lin_rad, parts.quad, parts.quad_rad, r)
+    top = rup(parts.base + sup_q)
+    return np.where(np.isfinite(top), ostrowski_high(top, parts.f), np.inf)

@@ -48,7 +48,7 @@ from vimcert.bounds.linalg import (
     ostrowski_high,
     radius_norm,
 )
-from vimcert.bounds.quadratic import lmax_upper_quadratic
+from vimcert.bounds.quadratic import box_quadratic_sup, lmax_upper_quadratic, quadratic_parts
 from vimcert.bounds.stack import StackEnclosure
 from vimcert.bounds.symmetric import SymLinearisation
 from vimcert.bounds.taylor import LmaxParts, lmax_upper, parts_from, rotate, row_sum_norm
@@ -153,6 +153,8 @@ def by_width(
 
 def c_h_bound(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     """Certified upper bounds of ``sum_i ||A_i(q)||_2`` over boxes, and split scores."""
+    if hasattr(enc, "quadratise"):
+        return _with_quadratic(enc, lo, hi, c_h_bound_first, c_h_bound_quadratic)
     return by_width(
         lo,
         hi,
@@ -214,6 +216,72 @@ def c_h_bound_second(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     return np.minimum(total, separate), lin.score
 
 
+def c_h_bound_quadratic(
+    enc: StackEnclosure, lo: Arr, hi: Arr, expand_max: float = float("inf")
+) -> tuple[Arr, Arr]:
+    """:func:`c_h_bound_second` on second-order models (third-order remainders).
+
+    Per matrix ``+-A_i = +-(C_i + L_i(d) + W_i(d)) + E_i`` with ``W_i = 1/2 sum d_j d_l
+    H_ijl`` (:meth:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure.quadratise`) and
+    :func:`~vimcert.bounds.quadratic.quadratic_parts`; where a side is proven dominant over
+    the box, the quadratic top entries of the dominant sides are summed before one
+    supremum over the box (:func:`~vimcert.bounds.quadratic.box_quadratic_sup`), the rest
+    adds its own bounds. Variables wider than ``expand_max`` are held as intervals.
+    """
+    qm = enc.quadratise(lo, hi, expand_max)  # type: ignore[attr-defined]
+    c, g, w, half = qm.value, qm.jac, 0.5 * qm.hess, qm.half  # 0.5: exact
+    n_box, m = c.shape[0], c.shape[1]
+    if m == 0:
+        return np.zeros(n_box), qm.score
+    r_rep = np.repeat(half, m, axis=0)
+    phi = radius_norm(_flat(qm.rem, 2))
+    sides = [
+        quadratic_parts(sign * _flat(c, 2), sign * _flat(g, 2), sign * _flat(w, 2), r_rep, phi)
+        for sign in (1.0, -1.0)
+    ]
+    ups = [
+        np.where(
+            np.isfinite(
+                t := rup(s.base + box_quadratic_sup(s.lin, s.lin_rad, s.quad, s.quad_rad, r_rep))
+            ),
+            ostrowski_high(t, s.f),
+            np.inf,
+        ).reshape(n_box, m)
+        for s in sides
+    ]
+    plus, minus = sides
+    each = np.maximum(ups[0], ups[1])
+    dom_p = plus.floor.reshape(n_box, m) >= ups[1]
+    dom_m = ~dom_p & (minus.floor.reshape(n_box, m) >= ups[0])
+    dom = dom_p | dom_m
+
+    def pick(name: str) -> Arr:
+        a_p, a_m = getattr(plus, name), getattr(minus, name)
+        shape = (n_box, m, *a_p.shape[1:])
+        sel = dom_p.reshape(n_box, m, *([1] * (a_p.ndim - 1)))
+        keep = dom.reshape(n_box, m, *([1] * (a_p.ndim - 1)))
+        return np.where(keep, np.where(sel, a_p.reshape(shape), a_m.reshape(shape)), 0.0)
+
+    base, lin, lin_rad = pick("base"), pick("lin"), pick("lin_rad")
+    quad, quad_rad = pick("quad"), pick("quad_rad")
+    lin_sum = np.sum(lin, axis=1)
+    quad_sum = np.sum(quad, axis=1)
+    # float sums: their rounding joins the radii
+    lin_rad_sum = inflate(
+        np.sum(lin_rad, axis=1) + np.sum(np.abs(lin), axis=1) * (2.0 * (m + 2) * 2.0**-53), m + 2
+    )
+    quad_rad_sum = inflate(
+        np.sum(quad_rad, axis=1) + np.sum(np.abs(quad), axis=1) * (2.0 * (m + 2) * 2.0**-53), m + 2
+    )
+    sup_q = box_quadratic_sup(lin_sum, lin_rad_sum, quad_sum, quad_rad_sum, half)
+    f = np.max(np.maximum(plus.f, minus.f).reshape(n_box, m), axis=1)
+    joint = ostrowski_high(rup(inflate(np.sum(base, axis=1), m + 1) + sup_q), f)
+    rest = inflate(np.sum(np.where(dom, 0.0, each), axis=1), m + 1)
+    total = rup(joint + rest)
+    separate = inflate(np.sum(each, axis=1), m + 1)
+    return np.minimum(total, separate), qm.score
+
+
 def c_h_value(enc: StackEnclosure, x: Arr) -> Arr:
     """``sum_i ||A_i(q)||_2`` at the rows of ``x``."""
     return np.sum(_sym_norms(enc.points(x)), axis=-1)
@@ -231,18 +299,28 @@ def zeta_bound(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
             getattr(enc, "wide", None),
         )
 
+    return _with_quadratic(enc, lo, hi, zeta_bound_first, zeta_bound_quadratic)
+
+
+def _with_quadratic(
+    enc: StackEnclosure,
+    lo: Arr,
+    hi: Arr,
+    first: Callable[[StackEnclosure, Arr, Arr], tuple[Arr, Arr]],
+    quadratic: Callable[..., tuple[Arr, Arr]],
+) -> tuple[Arr, Arr]:
+    """``quadratic`` below :data:`QUAD_ONLY`, else the smaller of it and ``first``."""
+
     def both(a: Arr, b: Arr) -> tuple[Arr, Arr]:
-        first, f_score = zeta_bound_first(enc, a, b)
-        quad, q_score = zeta_bound_quadratic(enc, a, b, QUAD_HOLD)
+        f_val, f_score = first(enc, a, b)
+        q_val, q_score = quadratic(enc, a, b, QUAD_HOLD)
         # split by the scores of the bound that is used; the variables the model holds as
         # intervals keep the first-order scores
         held = (b - a) > 2.0 * QUAD_HOLD
         q_score = np.where(held, f_score, q_score)
-        return np.minimum(first, quad), np.where((quad < first)[:, None], q_score, f_score)
+        return np.minimum(f_val, q_val), np.where((q_val < f_val)[:, None], q_score, f_score)
 
-    return by_width(
-        lo, hi, both, lambda a, b: zeta_bound_quadratic(enc, a, b), enc.relevant, QUAD_ONLY
-    )
+    return by_width(lo, hi, both, lambda a, b: quadratic(enc, a, b), enc.relevant, QUAD_ONLY)
 
 
 def zeta_bound_first(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:

@@ -16,7 +16,13 @@ from hypothesis import strategies as st
 
 from tests.test_bounds_trig import _robot
 from vimcert.bounds.quadratic import box_quadratic_sup, lmax_upper_quadratic
-from vimcert.bounds.quantities import zeta_bound, zeta_bound_quadratic, zeta_point
+from vimcert.bounds.quantities import (
+    c_h_bound,
+    c_h_bound_quadratic,
+    zeta_bound,
+    zeta_bound_quadratic,
+    zeta_point,
+)
 from vimcert.bounds.trig_enclosure import TrigStackEnclosure
 from vimcert.bounds.workspace import dH_enclosure
 from vimcert.dynamics import build_dynamics
@@ -111,8 +117,9 @@ def test_dropping_the_remainder_is_caught() -> None:
     half=st.one_of(st.floats(0.005, 0.05), st.floats(0.05, 1.5)),
     hold=st.sampled_from([float("inf"), 0.4, 0.05]),
 )
-def test_zeta_bounds_above_pinocchio(seed: int, n: int, half: float, hold: float) -> None:
-    """zeta_bound_quadratic (any variables held) and zeta_bound >= attained values."""
+def test_zeta_and_c_H_bounds_above_pinocchio(seed: int, n: int, half: float, hold: float) -> None:
+    """The quadratic zeta and c_H bounds (any variables held) and the dispatching
+    zeta_bound / c_h_bound >= values attained with Pinocchio's matrices."""
     robot = _robot(seed, n)
     enc = _trig(robot)
     rng = np.random.default_rng(seed + 1)
@@ -122,7 +129,10 @@ def test_zeta_bounds_above_pinocchio(seed: int, n: int, half: float, hold: float
         (c + half * rng.uniform(0.2, 1.0, n))[None],
     )
     quad = zeta_bound_quadratic(enc, lo, hi, hold)[0][0]
-    full = zeta_bound(dH_enclosure(build_dynamics(robot)), lo, hi)[0][0]
+    hybrid = dH_enclosure(build_dynamics(robot))
+    full = zeta_bound(hybrid, lo, hi)[0][0]
+    c_quad = c_h_bound_quadratic(enc, lo, hi, hold)[0][0]
+    c_full = c_h_bound(hybrid, lo, hi)[0][0]
     pts = _box_points(rng, lo[0], hi[0], 10)
     mats = np.array([_dH_pinocchio(robot, x) for x in pts])
     attained = float(np.max(zeta_point(mats)[0]))
@@ -135,8 +145,11 @@ def test_zeta_bounds_above_pinocchio(seed: int, n: int, half: float, hold: float
     tol = 1e-12 * (1.0 + float(np.max(np.abs(mats))))  # Pinocchio's own rounding
     assert quad >= attained - tol and quad >= single - tol
     assert full >= attained - tol
+    c_h = float(np.max(np.sum(np.max(np.abs(np.linalg.eigvalsh(mats)), axis=-1), axis=-1)))
+    assert c_quad >= c_h - n * tol and c_full >= c_h - n * tol
     if half <= 0.05 and hold == float("inf"):  # and not vacuous: narrow boxes are tight
         assert quad <= attained * 1.2 + 1e-6
+        assert c_quad <= c_h * 1.2 + 1e-6
 
 
 @settings(max_examples=40, deadline=None)

@@ -16,6 +16,11 @@ Targets (issue: bounds that converge): 6 DoF within the tolerance in <= 60 s, 7 
 are); quick mode runs only the UR5 with a work budget of 3000 boxes per quantity (the same
 numbers on any machine; only the times vary).
 
+Narrow-box bounds: on 512 (full: 4096) random UR5 boxes of half-width 0.02-0.12 rad,
+boxes per second of the second-order trig model bound of c_H and zeta against the
+graph's first-order Taylor form it replaced on narrow boxes, and the median ratio of the
+two bounds.
+
 Dask speed-up: c_H of the UR5 with a fixed box budget, serially and on a LocalCluster of
 1 and 2 worker processes (identical results, checked); value = serial time over 2-worker
 time.
@@ -34,7 +39,15 @@ from vimcert.bench import Figure
 from vimcert.bounds import Sandwich
 from vimcert.bounds.bnb import maximise
 from vimcert.bounds.executor import DaskExecutor
-from vimcert.bounds.quantities import c_h_bound, c_h_value, zeta_value
+from vimcert.bounds.quantities import (
+    c_h_bound,
+    c_h_bound_quadratic,
+    c_h_bound_second,
+    c_h_value,
+    zeta_bound_quadratic,
+    zeta_bound_second,
+    zeta_value,
+)
 from vimcert.bounds.search import local_ascent
 from vimcert.bounds.stack import StackEnclosure
 from vimcert.bounds.workspace import (
@@ -187,6 +200,42 @@ def _dask_figure(boxes: int) -> Figure:
     )
 
 
+def _model_figures(n_boxes: int) -> list[Figure]:
+    """Narrow-box bounds of c_H and zeta on the UR5: the second-order trig model against
+    the graph's first-order Taylor form (the bound it replaced), on the same boxes."""
+    dyn = build_dynamics(load_robot("ur5"))
+    enc = dH_enclosure(dyn)
+    rng = np.random.default_rng(0)
+    centre = rng.uniform(-np.pi, np.pi, (n_boxes, dyn.n))
+    half = rng.uniform(0.02, 0.12, (n_boxes, dyn.n))
+    lo, hi = centre - half, centre + half
+    out = []
+    for name, quad, graph in (
+        ("c_H", c_h_bound_quadratic, c_h_bound_second),
+        ("zeta", zeta_bound_quadratic, zeta_bound_second),
+    ):
+        rates, bounds = [], []
+        for fn in (quad, graph):
+            t0 = time.perf_counter()
+            b = fn(enc, lo, hi)[0]
+            rates.append(n_boxes / (time.perf_counter() - t0))
+            bounds.append(b)
+        ratio = float(np.median(bounds[0] / bounds[1]))
+        out.append(
+            Figure(
+                name=f"{name} bound, UR5, {n_boxes} boxes of half-width 0.02-0.12 rad",
+                value=rates[0],
+                unit="boxes/s",
+                peer="graph Taylor form (first order, affine arithmetic)",
+                peer_value=rates[1],
+                target="tighter than the peer",
+                meets_target=bool(ratio < 1.0),
+                detail=f"median bound ratio second-order model / peer {ratio:.4f}",
+            )
+        )
+    return out
+
+
 def figures(quick: bool) -> list[Figure]:
     """The bounds figures (quick: UR5 only, 3000 boxes per quantity, small Dask run)."""
     if quick:
@@ -199,5 +248,6 @@ def figures(quick: bool) -> list[Figure]:
                 continue
             budget = 60.0 if "ur5" in label else 600.0
             out += _robot_figures(label, partial(load_robot, None, str(path)), budget, None)
+    out += _model_figures(512 if quick else 4096)
     out.append(_dask_figure(2000 if quick else 20000))
     return out

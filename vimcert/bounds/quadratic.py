@@ -49,14 +49,16 @@ from vimcert.bounds.linalg import (
     ostrowski_low,
     radius_norm,
 )
-from vimcert.bounds.taylor import rotate, row_sum_norm
+from vimcert.bounds.taylor import Rotated, rotate, row_sum_norm
 
 __all__ = [
     "QuadParts",
     "SymQuadratisation",
     "box_quadratic_sup",
     "lmax_upper_quadratic",
+    "parts_from_rotated",
     "quadratic_parts",
+    "rotate_quadratic",
 ]
 
 Arr = NDArray[np.float64]
@@ -229,10 +231,20 @@ def quadratic_parts(c: Arr, g: Arr, w: Arr, r: Arr, phi: Arr) -> QuadParts:
     -------
     QuadParts
     """
-    n_box, p, k = g.shape[0], g.shape[1], c.shape[-1]
-    ja, la = np.triu_indices(p)  # w is symmetric in (j, l): rotate each pair once
-    both = np.concatenate([g, w[:, ja, la]], axis=1)
-    rot = rotate(c, both)
+    return parts_from_rotated(rotate_quadratic(c, g, w), r, phi)
+
+
+def rotate_quadratic(c: Arr, g: Arr, w: Arr) -> Rotated:
+    """:func:`~vimcert.bounds.taylor.rotate` of ``C``, the ``G_j`` and the pairs ``j <= l``
+    of ``W`` (stacked after the ``G_j``); :meth:`Rotated.negated` gives ``-A``'s."""
+    ja, la = np.triu_indices(g.shape[1])  # w is symmetric in (j, l): rotate each pair once
+    return rotate(c, np.concatenate([g, w[:, ja, la]], axis=1))
+
+
+def parts_from_rotated(rot: Rotated, r: Arr, phi: Arr) -> QuadParts:
+    """:func:`quadratic_parts` from :func:`rotate_quadratic` (or its negation)."""
+    n_box, p, k = rot.bm.shape[0], r.shape[1], rot.bm.shape[-1]
+    ja, la = np.triu_indices(p)
     bm, br, f, finite = rot.bm, rot.br, rot.f, rot.finite
     gm, gr = rot.gm[:, :p], rot.gr[:, :p]
     wm = np.empty((n_box, p, p, k, k))

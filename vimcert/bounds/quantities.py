@@ -48,7 +48,12 @@ from vimcert.bounds.linalg import (
     ostrowski_high,
     radius_norm,
 )
-from vimcert.bounds.quadratic import box_quadratic_sup, lmax_upper_quadratic, quadratic_parts
+from vimcert.bounds.quadratic import (
+    box_quadratic_sup,
+    lmax_upper_quadratic,
+    parts_from_rotated,
+    rotate_quadratic,
+)
 from vimcert.bounds.stack import StackEnclosure
 from vimcert.bounds.symmetric import SymLinearisation
 from vimcert.bounds.taylor import LmaxParts, lmax_upper, parts_from, rotate, row_sum_norm
@@ -235,10 +240,8 @@ def c_h_bound_quadratic(
         return np.zeros(n_box), qm.score
     r_rep = np.repeat(half, m, axis=0)
     phi = radius_norm(_flat(qm.rem, 2))
-    sides = [
-        quadratic_parts(sign * _flat(c, 2), sign * _flat(g, 2), sign * _flat(w, 2), r_rep, phi)
-        for sign in (1.0, -1.0)
-    ]
+    rot = rotate_quadratic(_flat(c, 2), _flat(g, 2), _flat(w, 2))  # -A_i: reversed
+    sides = [parts_from_rotated(x, r_rep, phi) for x in (rot, rot.negated())]
     ups = [
         np.where(
             np.isfinite(

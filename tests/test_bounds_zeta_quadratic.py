@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.test_bounds_trig import _robot
+from vimcert.bounds import quantities
 from vimcert.bounds.quadratic import box_quadratic_sup, lmax_upper_quadratic
 from vimcert.bounds.quantities import (
     c_h_bound,
@@ -130,9 +131,14 @@ def test_zeta_and_c_H_bounds_above_pinocchio(seed: int, n: int, half: float, hol
     )
     quad = zeta_bound_quadratic(enc, lo, hi, hold)[0][0]
     hybrid = dH_enclosure(build_dynamics(robot))
-    full = zeta_bound(hybrid, lo, hi)[0][0]
+    switch = quantities.QUADRATIC
+    try:  # the dispatch with the models switched on (band of both bounds, held variables)
+        quantities.QUADRATIC = True
+        full = zeta_bound(hybrid, lo, hi)[0][0]
+        c_full = c_h_bound(hybrid, lo, hi)[0][0]
+    finally:
+        quantities.QUADRATIC = switch
     c_quad = c_h_bound_quadratic(enc, lo, hi, hold)[0][0]
-    c_full = c_h_bound(hybrid, lo, hi)[0][0]
     pts = _box_points(rng, lo[0], hi[0], 10)
     mats = np.array([_dH_pinocchio(robot, x) for x in pts])
     attained = float(np.max(zeta_point(mats)[0]))

@@ -113,15 +113,24 @@ def signed_parts(lin: SymLinearisation) -> tuple[LmaxParts, LmaxParts, Arr]:
 WIDE = 0.6
 
 
-#: zeta with a second-order model (enclosures with ``quadratise``): boxes with every
-#: relevant half-width below :data:`QUAD_ONLY` get :func:`zeta_bound_quadratic`, wider
-#: ones the smaller of it and the first-order bound, the model then holding variables
-#: wider than :data:`QUAD_HOLD` as intervals. Measured with 30000 boxes on
-#: ur5_robot.urdf's full box: upper 5.391 before (graph Taylor forms below 0.3), 5.849
-#: with the model alone below 0.8, 5.293 with (0.2, 0.8), 5.116 with (0.2, 0.4). On the
-#: built-in UR5 the model alone below 0.8 reaches 1 % in 27631 boxes.
+#: Use the second-order trig models (:func:`zeta_bound_quadratic`,
+#: :func:`c_h_bound_quadratic`) in :func:`zeta_bound` and :func:`c_h_bound` when the
+#: enclosure has ``quadratise``. Off by default: per box they are tighter (same box
+#: budgets: UR5 zeta 1 % in 27631 boxes against 3.15 % after 60000; UR5 c_H 5.5 % against
+#: 10.5 % after 38335; ur5_robot.urdf zeta 16.4 % against 20.7 % after 30000), but in
+#: NumPy a box costs 2-3 times more, so with the 60 s wall-clock budget at load 8-12 they
+#: lost on ur5_robot.urdf and z1. See the zeta helper's note for the figures.
+QUADRATIC = False
+#: With :data:`QUADRATIC`: boxes with every relevant half-width below :data:`QUAD_ONLY`
+#: get the quadratic bound alone; wider ones the smaller of it and the first-order
+#: bound (:data:`QUAD_BOTH`), the model then holding variables wider than
+#: :data:`QUAD_HOLD` as intervals. Measured with 30000 boxes on ur5_robot.urdf's full
+#: box: upper 5.391 before (graph Taylor forms below 0.3), 5.849 with the model alone
+#: below 0.8, 5.293 with (0.2, 0.8), 5.116 with (0.2, 0.4). On the built-in UR5 the
+#: model alone below 0.8 reaches 1 % in 27631 boxes.
 QUAD_ONLY = 0.2
 QUAD_HOLD = 0.4
+QUAD_BOTH = True
 
 
 def by_width(
@@ -158,7 +167,7 @@ def by_width(
 
 def c_h_bound(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     """Certified upper bounds of ``sum_i ||A_i(q)||_2`` over boxes, and split scores."""
-    if hasattr(enc, "quadratise"):
+    if QUADRATIC and hasattr(enc, "quadratise"):
         return _with_quadratic(enc, lo, hi, c_h_bound_first, c_h_bound_quadratic)
     return by_width(
         lo,
@@ -292,7 +301,7 @@ def c_h_value(enc: StackEnclosure, x: Arr) -> Arr:
 
 def zeta_bound(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     """Certified upper bounds of ``sup_u ||sum_i u_i A_i(q)|| / ||u||`` over boxes."""
-    if not hasattr(enc, "quadratise"):
+    if not (QUADRATIC and hasattr(enc, "quadratise")):
         return by_width(
             lo,
             hi,
@@ -323,7 +332,8 @@ def _with_quadratic(
         q_score = np.where(held, f_score, q_score)
         return np.minimum(f_val, q_val), np.where((q_val < f_val)[:, None], q_score, f_score)
 
-    return by_width(lo, hi, both, lambda a, b: quadratic(enc, a, b), enc.relevant, QUAD_ONLY)
+    wide = both if QUAD_BOTH else (lambda a, b: first(enc, a, b))
+    return by_width(lo, hi, wide, lambda a, b: quadratic(enc, a, b), enc.relevant, QUAD_ONLY)
 
 
 def zeta_bound_first(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:

@@ -48,6 +48,12 @@ from vimcert.bounds.linalg import (
     ostrowski_high,
     radius_norm,
 )
+from vimcert.bounds.quadratic import (
+    box_quadratic_sup,
+    lmax_upper_quadratic,
+    parts_from_rotated,
+    rotate_quadratic,
+)
 from vimcert.bounds.stack import StackEnclosure
 from vimcert.bounds.symmetric import SymLinearisation
 from vimcert.bounds.taylor import LmaxParts, lmax_upper, parts_from, rotate, row_sum_norm
@@ -107,6 +113,26 @@ def signed_parts(lin: SymLinearisation) -> tuple[LmaxParts, LmaxParts, Arr]:
 WIDE = 0.6
 
 
+#: Use the second-order trig models (:func:`zeta_bound_quadratic`,
+#: :func:`c_h_bound_quadratic`) in :func:`zeta_bound` and :func:`c_h_bound` when the
+#: enclosure has ``quadratise``. Off by default: per box they are tighter (same box
+#: budgets: UR5 zeta 1 % in 27631 boxes against 3.15 % after 60000; UR5 c_H 5.5 % against
+#: 10.5 % after 38335; ur5_robot.urdf zeta 16.4 % against 20.7 % after 30000), but in
+#: NumPy a box costs 2-3 times more, so with the 60 s wall-clock budget at load 8-12 they
+#: lost on ur5_robot.urdf and z1. See the zeta helper's note for the figures.
+QUADRATIC = False
+#: With :data:`QUADRATIC`: boxes with every relevant half-width below :data:`QUAD_ONLY`
+#: get the quadratic bound alone; wider ones the smaller of it and the first-order
+#: bound (:data:`QUAD_BOTH`), the model then holding variables wider than
+#: :data:`QUAD_HOLD` as intervals. Measured with 30000 boxes on ur5_robot.urdf's full
+#: box: upper 5.391 before (graph Taylor forms below 0.3), 5.849 with the model alone
+#: below 0.8, 5.293 with (0.2, 0.8), 5.116 with (0.2, 0.4). On the built-in UR5 the
+#: model alone below 0.8 reaches 1 % in 27631 boxes.
+QUAD_ONLY = 0.2
+QUAD_HOLD = 0.4
+QUAD_BOTH = True
+
+
 def by_width(
     lo: Arr,
     hi: Arr,
@@ -141,6 +167,8 @@ def by_width(
 
 def c_h_bound(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     """Certified upper bounds of ``sum_i ||A_i(q)||_2`` over boxes, and split scores."""
+    if QUADRATIC and hasattr(enc, "quadratise"):
+        return _with_quadratic(enc, lo, hi, c_h_bound_first, c_h_bound_quadratic)
     return by_width(
         lo,
         hi,
@@ -202,6 +230,70 @@ def c_h_bound_second(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     return np.minimum(total, separate), lin.score
 
 
+def c_h_bound_quadratic(
+    enc: StackEnclosure, lo: Arr, hi: Arr, expand_max: float = float("inf")
+) -> tuple[Arr, Arr]:
+    """:func:`c_h_bound_second` on second-order models (third-order remainders).
+
+    Per matrix ``+-A_i = +-(C_i + L_i(d) + W_i(d)) + E_i`` with ``W_i = 1/2 sum d_j d_l
+    H_ijl`` (:meth:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure.quadratise`) and
+    :func:`~vimcert.bounds.quadratic.quadratic_parts`; where a side is proven dominant over
+    the box, the quadratic top entries of the dominant sides are summed before one
+    supremum over the box (:func:`~vimcert.bounds.quadratic.box_quadratic_sup`), the rest
+    adds its own bounds. Variables wider than ``expand_max`` are held as intervals.
+    """
+    qm = enc.quadratise(lo, hi, expand_max)  # type: ignore[attr-defined]
+    c, g, w, half = qm.value, qm.jac, 0.5 * qm.hess, qm.half  # 0.5: exact
+    n_box, m = c.shape[0], c.shape[1]
+    if m == 0:
+        return np.zeros(n_box), qm.score
+    r_rep = np.repeat(half, m, axis=0)
+    phi = radius_norm(_flat(qm.rem, 2))
+    rot = rotate_quadratic(_flat(c, 2), _flat(g, 2), _flat(w, 2))  # -A_i: reversed
+    sides = [parts_from_rotated(x, r_rep, phi) for x in (rot, rot.negated())]
+    ups = [
+        np.where(
+            np.isfinite(
+                t := rup(s.base + box_quadratic_sup(s.lin, s.lin_rad, s.quad, s.quad_rad, r_rep))
+            ),
+            ostrowski_high(t, s.f),
+            np.inf,
+        ).reshape(n_box, m)
+        for s in sides
+    ]
+    plus, minus = sides
+    each = np.maximum(ups[0], ups[1])
+    dom_p = plus.floor.reshape(n_box, m) >= ups[1]
+    dom_m = ~dom_p & (minus.floor.reshape(n_box, m) >= ups[0])
+    dom = dom_p | dom_m
+
+    def pick(name: str) -> Arr:
+        a_p, a_m = getattr(plus, name), getattr(minus, name)
+        shape = (n_box, m, *a_p.shape[1:])
+        sel = dom_p.reshape(n_box, m, *([1] * (a_p.ndim - 1)))
+        keep = dom.reshape(n_box, m, *([1] * (a_p.ndim - 1)))
+        return np.where(keep, np.where(sel, a_p.reshape(shape), a_m.reshape(shape)), 0.0)
+
+    base, lin, lin_rad = pick("base"), pick("lin"), pick("lin_rad")
+    quad, quad_rad = pick("quad"), pick("quad_rad")
+    lin_sum = np.sum(lin, axis=1)
+    quad_sum = np.sum(quad, axis=1)
+    # float sums: their rounding joins the radii
+    lin_rad_sum = inflate(
+        np.sum(lin_rad, axis=1) + np.sum(np.abs(lin), axis=1) * (2.0 * (m + 2) * 2.0**-53), m + 2
+    )
+    quad_rad_sum = inflate(
+        np.sum(quad_rad, axis=1) + np.sum(np.abs(quad), axis=1) * (2.0 * (m + 2) * 2.0**-53), m + 2
+    )
+    sup_q = box_quadratic_sup(lin_sum, lin_rad_sum, quad_sum, quad_rad_sum, half)
+    f = np.max(np.maximum(plus.f, minus.f).reshape(n_box, m), axis=1)
+    joint = ostrowski_high(rup(inflate(np.sum(base, axis=1), m + 1) + sup_q), f)
+    rest = inflate(np.sum(np.where(dom, 0.0, each), axis=1), m + 1)
+    total = rup(joint + rest)
+    separate = inflate(np.sum(each, axis=1), m + 1)
+    return np.minimum(total, separate), qm.score
+
+
 def c_h_value(enc: StackEnclosure, x: Arr) -> Arr:
     """``sum_i ||A_i(q)||_2`` at the rows of ``x``."""
     return np.sum(_sym_norms(enc.points(x)), axis=-1)
@@ -209,14 +301,39 @@ def c_h_value(enc: StackEnclosure, x: Arr) -> Arr:
 
 def zeta_bound(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     """Certified upper bounds of ``sup_u ||sum_i u_i A_i(q)|| / ||u||`` over boxes."""
-    return by_width(
-        lo,
-        hi,
-        lambda a, b: zeta_bound_first(enc, a, b),
-        lambda a, b: zeta_bound_second(enc, a, b),
-        enc.relevant,
-        getattr(enc, "wide", None),
-    )
+    if not (QUADRATIC and hasattr(enc, "quadratise")):
+        return by_width(
+            lo,
+            hi,
+            lambda a, b: zeta_bound_first(enc, a, b),
+            lambda a, b: zeta_bound_second(enc, a, b),
+            enc.relevant,
+            getattr(enc, "wide", None),
+        )
+
+    return _with_quadratic(enc, lo, hi, zeta_bound_first, zeta_bound_quadratic)
+
+
+def _with_quadratic(
+    enc: StackEnclosure,
+    lo: Arr,
+    hi: Arr,
+    first: Callable[[StackEnclosure, Arr, Arr], tuple[Arr, Arr]],
+    quadratic: Callable[..., tuple[Arr, Arr]],
+) -> tuple[Arr, Arr]:
+    """``quadratic`` below :data:`QUAD_ONLY`, else the smaller of it and ``first``."""
+
+    def both(a: Arr, b: Arr) -> tuple[Arr, Arr]:
+        f_val, f_score = first(enc, a, b)
+        q_val, q_score = quadratic(enc, a, b, QUAD_HOLD)
+        # split by the scores of the bound that is used; the variables the model holds as
+        # intervals keep the first-order scores
+        held = (b - a) > 2.0 * QUAD_HOLD
+        q_score = np.where(held, f_score, q_score)
+        return np.minimum(f_val, q_val), np.where((q_val < f_val)[:, None], q_score, f_score)
+
+    wide = both if QUAD_BOTH else (lambda a, b: first(enc, a, b))
+    return by_width(lo, hi, wide, lambda a, b: quadratic(enc, a, b), enc.relevant, QUAD_ONLY)
 
 
 def zeta_bound_first(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
@@ -271,6 +388,71 @@ def zeta_bound_second(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     parts = parts_from(rotate(s_c, deriv), half, phi)
     s_max = lmax_upper(parts, half)
     return rup(np.sqrt(np.maximum(s_max, 0.0))), lin.score
+
+
+def zeta_bound_quadratic(
+    enc: StackEnclosure, lo: Arr, hi: Arr, expand_max: float = float("inf")
+) -> tuple[Arr, Arr]:
+    """Third-order-remainder bound of ``||[A_1 ... A_m]||_2 = sqrt(lambda_max(S))``.
+
+    With the second-order models ``A_i = C_i + L_i(d) + W_i(d) + E_i``
+    (:meth:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure.quadratise`;
+    ``W_i(d) = 1/2 sum_jl d_j d_l H_ijl``), ``S = sum_i A_i^2`` is
+    ``S_0 + sum_j d_j S_j + sum_jl d_j d_l S_jl + R`` with ``S_0 = sum_i C_i^2``,
+    ``S_j = sum_i (C_i G_ij + G_ij C_i)``, ``S_jl = 1/2 sum_i (Z + Z^T)``,
+    ``Z = C_i H_ijl + G_ij G_il``, and ``R = sum_i (C_i E_i + E_i C_i + L_i (W_i + E_i) +
+    (W_i + E_i) L_i + (W_i + E_i)^2)``, so ``||R|| <= sum_i 2 c_i e_i + 2 l_i (w_i + e_i) +
+    (w_i + e_i)^2`` (each letter an upper bound of the norm of its matrix over the box):
+    third order. :func:`~vimcert.bounds.quadratic.lmax_upper_quadratic` bounds
+    ``lambda_max(S)``. Variables wider than ``expand_max`` are held as intervals.
+    """
+    qm = enc.quadratise(lo, hi, expand_max)  # type: ignore[attr-defined]
+    c, g, hs, half = qm.value, qm.jac, qm.hess, qm.half
+    n_box, m, p = c.shape[0], c.shape[1], half.shape[1]
+    if m == 0:  # no matrix that is not identically zero
+        return np.zeros(n_box), qm.score
+    e = radius_norm(_flat(qm.rem, 2)).reshape(n_box, m)
+    ell = inflate(np.sum(half[:, None, :] * row_sum_norm(np.abs(g)), axis=2), 2 * p + 2)
+    hh = rup(half[:, :, None] * half[:, None, :])
+    w = inflate(0.5 * np.sum(hh[:, None] * row_sum_norm(np.abs(hs)), axis=(2, 3)), 2 * p * p + 2)
+    c_norm = row_sum_norm(np.abs(c))
+    flat = np.concatenate([c[:, i] for i in range(m)], axis=-1)
+    sm, sr = matmul_ball(flat, None, np.swapaxes(flat, -1, -2), None)
+    s_c, s_r = _sym_ball(sm, sr)
+    pm, pr = matmul_ball(c[:, :, None], None, g, None)  # C_i G_ij
+    s1, s1r = _sym_sum(pm, pr)
+    ja, la = np.triu_indices(p)  # S_jl = S_lj: only j <= l is computed
+    zm, zr = matmul_ball(c[:, :, None], None, hs[:, :, ja, la], None)
+    gm_, gr_ = matmul_ball(g[:, :, ja], None, g[:, :, la], None)
+    z = zm + gm_
+    zr = rup(rup(zr + gr_) + inflate(np.abs(z), 1) * 2.0**-52)
+    pair, pair_r = _sym_sum(z, zr)
+    s2 = np.empty((n_box, p, p, *pair.shape[2:]))
+    s2r = np.empty_like(s2)
+    for a, b in ((ja, la), (la, ja)):
+        s2[:, a, b] = 0.5 * pair  # exact
+        s2r[:, a, b] = 0.5 * pair_r
+    rem = (
+        radius_norm(s_r)
+        + np.sum(half * radius_norm(s1r), axis=1)
+        + np.sum(hh * radius_norm(s2r), axis=(1, 2))
+        + np.sum(2.0 * c_norm * e + 2.0 * ell * (w + e) + (w + e) ** 2, axis=1)
+    )
+    phi = inflate(rem, 6 * m + 2 * p * p + 12)
+    s_max = lmax_upper_quadratic(s_c, s1, s2, half, phi)
+    return rup(np.sqrt(np.maximum(s_max, 0.0))), qm.score
+
+
+def _sym_sum(pm: Arr, pr: Arr) -> tuple[Arr, Arr]:
+    """``sum_i (P_i + P_i^T)`` over axis 1 of ball matrices, exactly symmetric, with radii."""
+    m = pm.shape[1]
+    both = pm + np.swapaxes(pm, -1, -2)
+    both_r = rup(pr + np.swapaxes(pr, -1, -2)) + inflate(np.abs(both), 1) * 2.0**-52
+    out = np.sum(both, axis=1)
+    out_r = inflate(np.sum(both_r, axis=1), m + 1) + inflate(
+        np.sum(np.abs(both), axis=1), m + 1
+    ) * (m * 2.0**-52)
+    return out, out_r
 
 
 def zeta_point(mats: Arr, iterations: int = 8) -> tuple[Arr, Arr]:

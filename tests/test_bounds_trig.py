@@ -90,7 +90,7 @@ def test_prismatic_joint_refuses_trig_and_auto_falls_back() -> None:
 def test_enclosures_contain_pinocchio_and_graph_values(seed: int, n: int, width: float) -> None:
     robot = _robot(seed, n)
     dyn = build_dynamics(robot)
-    h_enc = H_enclosure(dyn)
+    h_enc = H_enclosure(dyn, congruence=False)
     d_enc = dH_enclosure(dyn)
     assert isinstance(h_enc, HybridStackEnclosure) and isinstance(d_enc, HybridStackEnclosure)
     rng = np.random.default_rng(seed)

@@ -162,7 +162,10 @@ def stack_lambda_min_lower(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, 
 
     Wide boxes: centred interval matrices with Weyl and verified float eigenvalues; narrow
     boxes: the second-order bound of ``lambda_max(-A_i)`` (:mod:`vimcert.bounds.taylor`);
-    on both, the interval Cholesky bound (:mod:`vimcert.bounds.cholesky`) when larger.
+    on both, the interval Cholesky bound (:mod:`vimcert.bounds.cholesky`) when larger. An
+    enclosure with its own ``lambda_min_lower(lo, hi, fallback)`` (the congruence bound of
+    :class:`~vimcert.bounds.congruence.CongruenceEnclosure`) is asked instead, with these
+    interval bounds as its fallback.
 
     Parameters
     ----------
@@ -190,7 +193,14 @@ def stack_lambda_min_lower(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, 
         mlo, mhi, _ = enc.enclose(blo, bhi)
         return _with_cholesky(mlo, mhi, lmin), lin.score
 
-    return by_width(lo, hi, first, second, enc.relevant, getattr(enc, "wide", None))
+    def interval(blo: Arr, bhi: Arr) -> tuple[Arr, Arr]:
+        return by_width(blo, bhi, first, second, enc.relevant, getattr(enc, "wide", None))
+
+    own = getattr(enc, "lambda_min_lower", None)
+    if own is not None:  # e.g. the congruence bound (vimcert.bounds.congruence)
+        lower, score = own(lo, hi, interval)
+        return np.asarray(lower), np.asarray(score)
+    return interval(lo, hi)
 
 
 def certified_lambda_min(

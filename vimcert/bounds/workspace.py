@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds.bnb import BnBResult, maximise
+from vimcert.bounds.congruence import CongruenceBound, CongruenceEnclosure
 from vimcert.bounds.executor import BoxExecutor
 from vimcert.bounds.lambda_min import certified_lambda_min
 from vimcert.bounds.quantities import c_h_bound, c_h_value, zeta_bound, zeta_point, zeta_value
@@ -73,6 +74,9 @@ AUTO_TRIG_COST = 1_000_000
 #: this (7-DoF arms: 5^6 = 15625; their polynomials then exceed :data:`AUTO_TRIG_COST`
 #: anyway, and the fit took 10 s on the Panda and 37-60 s on the xArm7).
 AUTO_TRIG_GRID = 5000
+
+#: Signs of H whose ``lambda_min`` uses the congruence bound by default (+1: min eig H).
+CONGRUENCE_SIGNS = (1.0,)
 
 Arr = NDArray[np.float64]
 
@@ -218,8 +222,15 @@ def dH_enclosure(dyn: Dynamics, engine: str = "auto") -> StackEnclosure:
     return HybridStackEnclosure(trig, graph)
 
 
-def H_enclosure(dyn: Dynamics, sign: float = 1.0, engine: str = "auto") -> StackEnclosure:
-    """The enclosure of ``sign * H`` (``sign`` = +-1) that ``engine`` selects."""
+def H_enclosure(
+    dyn: Dynamics, sign: float = 1.0, engine: str = "auto", congruence: bool | None = None
+) -> StackEnclosure:
+    """The enclosure of ``sign * H`` (``sign`` = +-1) that ``engine`` selects.
+
+    With the trig engine, ``lambda_min`` bounds come from the congruence primitive
+    (:class:`~vimcert.bounds.congruence.CongruenceEnclosure`) when ``congruence`` is true;
+    None chooses by :data:`CONGRUENCE_SIGNS` (measured: see there).
+    """
     graph = SymStackEnclosure([sign * dyn.H_expr], dyn.q)
     poly = _trig_or_none(dyn, engine)
     if poly is None:
@@ -228,7 +239,12 @@ def H_enclosure(dyn: Dynamics, sign: float = 1.0, engine: str = "auto") -> Stack
     assert trig is not None
     if engine == "auto" and trig.cost > AUTO_TRIG_COST:
         return graph
-    return HybridStackEnclosure(trig, graph)
+    hybrid = HybridStackEnclosure(trig, graph)
+    if congruence is None:
+        congruence = sign in CONGRUENCE_SIGNS
+    if not congruence:
+        return hybrid
+    return CongruenceEnclosure(hybrid, CongruenceBound(trig.poly, 1, dyn.n))
 
 
 def _reduced(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:

@@ -1,0 +1,187 @@
+"""The congruence lambda_min primitive: soundness against Pinocchio, barely-PD and indefinite cases.
+
+Oracles: Pinocchio's crba at points sampled in each box (random revolute trees, random
+boxes), and closed-form eigenvalues of small matrix families. A family that is indefinite
+somewhere in the box must never be certified positive semidefinite; a family that is
+positive definite only barely (a near-singular 2x2, the coupling of a wrist rotor) must be
+certified positive, which the interval-hull bounds cannot do.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vimcert.bounds.congruence import CongruenceBound, CongruenceEnclosure
+from vimcert.bounds.lambda_min import certified_lambda_min, stack_lambda_min_lower
+from vimcert.bounds.trig_enclosure import TrigStackEnclosure
+from vimcert.bounds.workspace import H_enclosure
+from vimcert.dynamics import build_dynamics
+from vimcert.errors import SolverError
+from vimcert.robot import RobotModel
+
+
+def _tree(seed: int, n: int) -> RobotModel:
+    """A random revolute tree (axes along x, y, z or unaligned; random inertias)."""
+    rng = np.random.default_rng(seed)
+    model = pin.Model()
+    parent = 0
+    for k in range(1, n + 1):
+        axis = rng.normal(size=3)
+        kinds = [
+            pin.JointModelRX(),
+            pin.JointModelRY(),
+            pin.JointModelRZ(),
+            pin.JointModelRevoluteUnaligned(axis / np.linalg.norm(axis)),
+        ]
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 0.3)
+        jid = model.addJoint(parent, kinds[int(rng.integers(4))], placement, f"j{k}")
+        a = rng.normal(size=(3, 3))
+        inertia = pin.Inertia(
+            float(rng.uniform(0.1, 3.0)), rng.normal(size=3) * 0.2, a @ a.T * 0.05
+        )
+        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+        parent = jid if rng.uniform() < 0.8 else int(rng.integers(0, jid + 1))
+    return RobotModel.from_pinocchio(model, name="random", source=f"random:{seed}")
+
+
+def _crba_eigs(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    data = robot.model.createData()
+    upper = np.array(pin.crba(robot.model, data, robot.to_pinocchio_q(q)))
+    return np.linalg.eigvalsh(np.triu(upper) + np.triu(upper, 1).T)
+
+
+def _crba_lmin(robot: RobotModel, q: np.ndarray) -> float:
+    return float(_crba_eigs(robot, q)[0])
+
+
+@settings(max_examples=10, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n=st.integers(1, 4),
+    width=st.floats(0.001, 1.5),
+    order=st.sampled_from([1, 2, 4]),
+    mode=st.sampled_from(["eig", "chol"]),
+)
+def test_lower_bound_below_pinocchio_lambda_min(
+    seed: int, n: int, width: float, order: int, mode: str
+) -> None:
+    robot = _tree(seed, n)
+    dyn = build_dynamics(robot)
+    poly = TrigStackEnclosure.fit_upper(dyn.H_expr, dyn.q)
+    assert poly is not None
+    cb = CongruenceBound(poly, 1, n, order=order, mode=mode)
+    rng = np.random.default_rng(seed)
+    centre = rng.uniform(-4, 4, (5, n))
+    lo, hi = centre - width / 2, centre + width / 2
+    lower, _ = cb.lambda_min_lower(lo, hi)
+    upper, _ = cb.lambda_max_upper(lo, hi)
+    proven = 0
+    for b in range(lo.shape[0]):
+        pts = np.vstack([lo[b] + (hi[b] - lo[b]) * rng.uniform(size=(30, n)), lo[b], hi[b]])
+        eigs = np.array([_crba_eigs(robot, x) for x in pts])
+        slack = 1e-11 * max(1.0, float(np.abs(eigs).max()))
+        assert lower[b, 0] <= eigs[:, 0].min() + slack
+        assert not upper[b, 0] < eigs[:, -1].max() - slack  # +inf (nothing proven) is sound
+        proven += bool(np.isfinite(lower[b, 0]))
+    # Narrow boxes of a positive definite H are always proven (the test can tell).
+    if width < 0.01:
+        assert proven == lo.shape[0]
+
+
+def _family(eps: float) -> tuple[ca.SX, ca.SX]:
+    """``[[1, cos q], [cos q, cos^2 q + eps]]``: ``lambda_min`` about ``eps / (1 + cos^2 q)``."""
+    q = ca.SX.sym("q", 1)
+    c = ca.cos(q[0])
+    m = ca.vertcat(ca.horzcat(1.0, c), ca.horzcat(c, c * c + eps))
+    return m, q
+
+
+def _exact_lmin(eps: float, qs: np.ndarray) -> np.ndarray:
+    c = np.cos(qs)
+    tr, det = 1.0 + c * c + eps, eps
+    return 0.5 * (tr - np.sqrt(tr * tr - 4.0 * det))
+
+
+def test_barely_positive_family_is_certified_where_the_hull_fails() -> None:
+    m, q = _family(1e-5)
+    cb = CongruenceBound.of_matrices([m], q)
+    base = TrigStackEnclosure.of_matrix(m, q)
+    assert base is not None
+    # Measured: the congruence bound is 0.61 of the true minimum, the hull's -5.0 of it.
+    lo, hi = np.array([[0.4]]), np.array([[0.41]])
+    true = float(np.min(_exact_lmin(1e-5, np.linspace(0.4, 0.41, 2001))))
+    low, _ = cb.lambda_min_lower(lo, hi)
+    hull, _ = stack_lambda_min_lower(base, lo, hi)
+    assert 0.0 < low[0, 0] <= true and low[0, 0] > 0.5 * true
+    assert hull[0, 0] < 0.0  # the interval hull of the box holds indefinite matrices
+    # Over the whole period, through the branch and bound.
+    enc = CongruenceEnclosure(base, cb)
+    res = certified_lambda_min(None, [0.0], [1.0], enclosure=enc, tol=0.02, max_boxes=6000)
+    assert 0.0 < res.lower <= float(np.min(_exact_lmin(1e-5, np.linspace(0.0, 1.0, 8001))))
+
+
+def test_indefinite_family_is_never_certified_positive() -> None:
+    m, q = _family(-1e-4)  # det = -1e-4 < 0 everywhere: lambda_min < 0 at every q
+    cb = CongruenceBound.of_matrices([m], q)
+    rng = np.random.default_rng(1)
+    centre = rng.uniform(-4, 4, (64, 1))
+    for width in (1e-6, 1e-3, 0.1, 1.0):
+        low, _ = cb.lambda_min_lower(centre - width / 2, centre + width / 2)
+        assert np.all(low[:, 0] < 0.0)
+        exact = _exact_lmin(-1e-4, centre[:, 0])
+        assert np.all(low[:, 0] <= exact)
+    base = TrigStackEnclosure.of_matrix(m, q)
+    assert base is not None
+    res = certified_lambda_min(
+        None, [-1.0], [1.0], enclosure=CongruenceEnclosure(base, cb), threshold=0.0, max_boxes=2000
+    )
+    assert res.holds is False and res.lower < 0.0
+
+
+def test_stack_members_are_bounded_separately() -> None:
+    q = ca.SX.sym("q", 2)
+    a = ca.diag(ca.vertcat(2.0 + ca.cos(q[0]), 1.0 + 0.5 * ca.sin(q[1])))
+    b = ca.vertcat(ca.horzcat(3.0, ca.cos(q[1])), ca.horzcat(ca.cos(q[1]), 1.5))
+    cb = CongruenceBound.of_matrices([a, b], q)
+    lo, hi = np.array([[0.0, 0.0]]), np.array([[0.5, 0.5]])
+    low, _ = cb.lambda_min_lower(lo, hi)
+    up, _ = cb.lambda_max_upper(lo, hi)
+    grid = np.stack(np.meshgrid(np.linspace(0, 0.5, 41), np.linspace(0, 0.5, 41)), -1).reshape(
+        -1, 2
+    )
+    mats = cb.points(grid)
+    lam = np.linalg.eigvalsh(mats)
+    assert np.all(low[0] <= lam[:, :, 0].min(axis=0)) and np.all(
+        low[0] > 0.97 * lam[:, :, 0].min(axis=0)
+    )
+    assert np.all(up[0] >= lam[:, :, -1].max(axis=0)) and np.all(
+        up[0] < 1.03 * lam[:, :, -1].max(axis=0)
+    )
+
+
+def test_bad_shapes_and_non_trig_members_are_refused() -> None:
+    q = ca.SX.sym("q", 1)
+    poly = TrigStackEnclosure.fit_upper(ca.diag(ca.vertcat(ca.cos(q), 2.0)), q)
+    assert poly is not None
+    with pytest.raises(SolverError, match="upper-triangle"):
+        CongruenceBound(poly, 2, 2)
+    with pytest.raises(SolverError, match="trigonometric"):
+        CongruenceBound.of_matrices([ca.diag(ca.vertcat(q, 1.0))], q)
+
+
+def test_workspace_min_eig_uses_congruence_and_stays_sound() -> None:
+    robot = _tree(7, 3)
+    dyn = build_dynamics(robot)
+    enc = H_enclosure(dyn)
+    assert isinstance(enc, CongruenceEnclosure)
+    res = certified_lambda_min(
+        None, [-np.pi] * 3, [np.pi] * 3, enclosure=enc, tol=0.02, max_boxes=3000
+    )
+    rng = np.random.default_rng(0)
+    lams = [_crba_lmin(robot, x) for x in rng.uniform(-np.pi, np.pi, (300, 3))]
+    assert res.lower <= min(lams) and res.lower > 0.0

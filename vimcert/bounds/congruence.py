@@ -1,0 +1,675 @@
+"""Certified ``lambda_min`` of symmetric-matrix trig polynomials over boxes, by congruence.
+
+The problem this solves: a serial arm's ``H(q)`` is graded (the UR5's spectrum runs from
+1.3e-4 to 3.6), so the interval hull of ``H`` over any box wider than a few hundredths of
+a radian contains indefinite matrices and every method working on that hull (Weyl, interval
+Cholesky) certifies a negative ``lambda_min``. The correlation that keeps the true ``H(q)``
+positive definite lives in the coefficients of its trigonometric polynomial
+(:mod:`vimcert.bounds.trig_poly`), so the coefficients are transformed, not the hull.
+
+For each box with centre ``c`` and each member ``M_j`` of a stack of symmetric ``k x k``
+matrix-valued trig polynomials:
+
+1. ``A = M_j(c)`` in floats, and a float preconditioner ``X`` (``mode="eig"``: the rows are
+   the eigenvectors of ``A`` in *descending* order of eigenvalue, scaled by
+   ``(lambda_i - s)^-1/2`` with a shift ``s`` below ``lambda_min(A)``; ``mode="chol"``:
+   the inverse of the float Cholesky factor of ``A - s I``). ``X`` needs no property at
+   all for soundness: it is just some float matrix.
+2. ``G(q) = X M_j(q) X^T = sum_s (X C_s X^T) phi_s(q) + X E(q) X^T``: the coefficients
+   ``C_s`` are transformed (in floats, with the a-priori rounding bound
+   ``gamma |X| (sum_s |C_s|) |X|^T``, valid because every basis function is at most 1 in
+   magnitude), the fit residual ``|E| <= eps`` becomes ``|X| eps |X|^T`` entrywise. ``G`` is
+   enclosed over the box like :class:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure`
+   encloses ``H``: exact monomial ranges (natural form) intersected with the mean-value
+   form ``G(c) + sum_v [dG/dq_v](box) (q_v - c_v)``, the derivatives being exact
+   derivatives of the transformed polynomial (residual by Bernstein's inequality).
+3. ``P = X X^T`` is enclosed by a ball product. The largest ``t`` for which the interval
+   Cholesky factorisation of ``[G] - t [P]`` succeeds is found by bisection
+   (:func:`~vimcert.bounds.cholesky.cholesky_lmin_lower`). Success proves every symmetric
+   matrix in that interval set positive definite, among them ``X (M_j(q) - t I) X^T`` for
+   every ``q`` in the box. That matrix being positive definite forces ``X`` to be
+   nonsingular (``y^T X (M - t I) X^T y > 0`` for ``y != 0`` needs ``X^T y != 0``) and then,
+   by Sylvester's law of inertia, ``M_j(q) - t I`` positive definite: ``lambda_min(M_j(q))
+   > t`` on the whole box.
+
+Why it works: in these coordinates ``G(c) = diag(lambda_i / (lambda_i - s))`` and the
+variation of ``G`` in the direction of the smallest eigenvector is divided by the smallest
+eigenvalue while the large shoulder inertias' variation is divided by their own size; the
+Cholesky factorisation eliminates the smallest direction last, so its couplings to the rest
+enter only squared and divided by large pivots.
+
+``lambda_max`` comes from the same primitive applied to ``-M`` (:meth:`CongruenceBound.negated`).
+
+Examples
+--------
+>>> import casadi as ca, numpy as np
+>>> q = ca.SX.sym("q", 2)
+>>> c = ca.cos(q[0])
+>>> M = ca.vertcat(ca.horzcat(3 + c, 1 + c), ca.horzcat(1 + c, 1 + c + 0.01))
+>>> cb = CongruenceBound.of_matrices([M], q)
+>>> lo, hi = np.array([[-0.5, 0.0]]), np.array([[0.5, 0.0]])
+>>> low, _ = cb.lambda_min_lower(lo, hi)
+>>> lam = [np.linalg.eigvalsh(np.array(ca.DM(ca.substitute(M, q, ca.DM([x, 0])))))[0]
+...        for x in np.linspace(-0.5, 0.5, 101)]
+>>> bool(0.0 < low[0, 0] <= min(lam)), bool(low[0, 0] > 0.98 * min(lam))
+(True, True)
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from vimcert.bounds import interval as iv
+from vimcert.bounds.cholesky import interval_cholesky_ok
+from vimcert.bounds.linalg import inflate, interval_sym_eig_bounds, matmul_ball, sym_from_upper
+from vimcert.bounds.trig_poly import TrigPoly, fit_trig_poly
+from vimcert.errors import SolverError
+
+__all__ = ["MODES", "CongruenceBound", "CongruenceEnclosure", "Transformed"]
+
+Arr = NDArray[np.float64]
+_U = 2.0**-53
+
+#: Preconditioners: ``"eig"`` (eigenvectors of the centre value, descending) or ``"chol"``
+#: (inverse Cholesky factor of the shifted centre value, joint order).
+MODES = ("eig", "chol")
+
+#: Relative shift below the centre's ``lambda_min`` used to build ``X`` (the interval
+#: Cholesky test is nearly invariant to it; it only keeps ``A - s I`` well conditioned).
+SHIFT = 0.5
+
+#: At most this many variables get vertices (``2^p`` vertex sets per box).
+VERTEX_VARS = 5
+
+#: Floats held at once by the per-box coefficient transform (a memory cap, not a result).
+MEMORY = 4_000_000
+
+
+def _gamma(k: int) -> float:
+    return 1.01 * k * _U / (1.0 - k * _U)
+
+
+class CongruenceBound:
+    """Certified lower bounds of ``lambda_min(M_j(q))`` over boxes, per member ``j``.
+
+    Parameters
+    ----------
+    poly
+        The stacked upper triangles (``numpy.triu_indices(k)`` order), member by member:
+        ``poly.n_out == m * k (k + 1) / 2``; its residual ``eps`` must hold for every ``q``
+        (as :func:`~vimcert.bounds.trig_poly.fit_trig_poly` certifies).
+    m, k
+        Number of members and their size.
+    mode
+        One of :data:`MODES`.
+    steps
+        Interval Cholesky factorisations tried per box and member.
+
+    Attributes
+    ----------
+    m, k, n
+        Members, their size and the number of variables.
+    relevant
+        Variables the members depend on.
+    """
+
+    def __init__(
+        self,
+        poly: TrigPoly,
+        m: int,
+        k: int,
+        *,
+        mode: str = "eig",
+        steps: int = 20,
+        order: int = 4,
+        vertices: bool = True,
+    ) -> None:
+        t = k * (k + 1) // 2
+        if poly.n_out != m * t:
+            raise SolverError(
+                "vimcert",
+                f"the polynomial has {poly.n_out} outputs, not {m} x {t} upper-triangle entries",
+                "building a congruence bound",
+            )
+        if mode not in MODES:
+            raise SolverError("vimcert", f"mode must be one of {MODES}, not {mode!r}", "")
+        if order < 1:
+            raise SolverError("vimcert", f"the Taylor order must be >= 1, not {order}", "")
+        self.poly, self.m, self.k, self.n, self.mode, self.steps = poly, m, k, poly.n, mode, steps
+        self.order = order
+        self.vertices = vertices
+        self._neg: CongruenceBound | None = None
+        self._t = t
+        used = np.any(poly.index > 0, axis=0) if poly.size else np.zeros(0, dtype=bool)
+        self.relevant = np.zeros(self.n, dtype=bool)
+        self.relevant[poly.dims[used]] = True
+        self._vars = [int(v) for v in np.nonzero(self.relevant)[0]]
+        axes = [int(np.nonzero(poly.dims == v)[0][0]) for v in self._vars]
+        nv = len(axes)
+        # Multi-indices (sorted positions in self._vars) up to the Taylor order.
+        self._alphas: list[tuple[int, ...]] = [
+            alpha
+            for r in range(order + 1)
+            for alpha in itertools.combinations_with_replacement(range(nv), r)
+        ]
+        blocks = [tuple(axes[a] for a in alpha) for alpha in self._alphas]
+        rank = [len(alpha) for alpha in self._alphas]
+        self._box_blocks = np.array(
+            [b for b, r in enumerate(rank) if r <= 1 or r == order], dtype=np.int64
+        )
+        self._centre_blocks = np.array([b for b, r in enumerate(rank) if r < order], dtype=np.int64)
+        if order == 1:
+            self._centre_blocks = np.array([0], dtype=np.int64)
+        self._box_pos = {int(b): i for i, b in enumerate(self._box_blocks)}
+        self._centre_pos = {int(b): i for i, b in enumerate(self._centre_blocks)}
+        self._map, self._w, self._mono, eps = _derivative_blocks(poly, blocks)
+        c0 = poly.coef.reshape(poly.size, m, t)
+        self._c0 = c0
+        # Residual before the transform, plus the transform's rounding (module docstring).
+        abs_sum = np.einsum("bs,sjf->bjf", np.abs(self._w), np.abs(c0))
+        self._err = iv.rup(eps.reshape(-1, m, t) + iv.rup(_gamma(t + 4) * abs_sum * (1.0 + 1e-12)))
+        iu = np.triu_indices(k)
+        self._iu = iu
+        self._a, self._b = iu[0][:, None], iu[1][:, None]
+        self._i, self._j = iu[0][None, :], iu[1][None, :]
+        self._off = (iu[0] < iu[1])[None, :]
+
+    @classmethod
+    def of_matrices(
+        cls, mats: Sequence[ca.SX], q: ca.SX, *, max_monomials: int = 200_000, **kw: object
+    ) -> CongruenceBound:
+        """Fit the symmetric parts of SX matrices in ``q`` and build the bound.
+
+        Raises
+        ------
+        SolverError
+            When a member is not provably a trigonometric polynomial in ``q`` (prismatic
+            joints, other functions) or its tensor grid exceeds ``max_monomials`` points.
+        """
+        k = int(mats[0].size1())
+        iu = np.triu_indices(k)
+        entries = [
+            0.5 * (mat[int(i), int(j)] + mat[int(j), int(i)]) for mat in mats for i, j in zip(*iu)
+        ]
+        fn = ca.Function("members_upper", [q], [ca.densify(ca.vertcat(*entries))])
+        poly = fit_trig_poly(fn, max_monomials=max_monomials)
+        if poly is None:
+            raise SolverError(
+                "vimcert",
+                "the members are not provably trigonometric polynomials of q "
+                f"(or need more than {max_monomials} grid points)",
+                "building a congruence bound",
+            )
+        return cls(poly, len(mats), k, **kw)  # type: ignore[arg-type]
+
+    def negated(self) -> CongruenceBound:
+        """The bound for ``-M_j`` (its ``lambda_min_lower`` is ``-`` an upper bound of ``lambda_max``)."""
+        return CongruenceBound(
+            self.poly.scaled(-1.0),
+            self.m,
+            self.k,
+            mode=self.mode,
+            steps=self.steps,
+            order=self.order,
+            vertices=self.vertices,
+        )
+
+    def points(self, x: Arr) -> Arr:
+        """Float members ``(N, m, k, k)`` at the rows of ``x``."""
+        vals = self.poly.values(np.asarray(x, dtype=np.float64))
+        return sym_from_upper(vals.reshape(-1, self.m, self._t), self.k)
+
+    def enclose_points(self, x: Arr) -> tuple[Arr, Arr]:
+        """Rigorous enclosures ``(N, m, k, k)`` of the members at the rows of ``x``."""
+        x = np.asarray(x, dtype=np.float64)
+        flo, fhi = self.poly.enclose(x, x)
+        shape = (-1, self.m, self._t)
+        return sym_from_upper(flo.reshape(shape), self.k), sym_from_upper(
+            fhi.reshape(shape), self.k
+        )
+
+    def _preconditioner(self, a: Arr) -> tuple[Arr, Arr]:
+        """``X`` per matrix of ``a`` ``(..., k, k)`` and the float ``lambda_min(a)``."""
+        k = self.k
+        finite = np.all(np.isfinite(a), axis=(-2, -1))
+        a = np.where(finite[..., None, None], a, np.eye(k))
+        w, v = np.linalg.eigh(a)
+        top = np.where(finite, w[..., 0], np.nan)
+        scale = np.max(np.abs(w), axis=-1)
+        s = w[..., 0] - SHIFT * np.maximum(np.abs(w[..., 0]), 1e-9 * scale + 1e-300)
+        if self.mode == "eig":
+            d = 1.0 / np.sqrt(w - s[..., None])
+            x = (d[..., :, None] * np.swapaxes(v, -1, -2))[..., ::-1, :]
+        else:
+            shifted = a - s[..., None, None] * np.eye(k)
+            try:
+                low = np.linalg.cholesky(shifted)
+            except np.linalg.LinAlgError:  # a float failure: fall back to the eigen form
+                d = 1.0 / np.sqrt(w - s[..., None])
+                return (d[..., :, None] * np.swapaxes(v, -1, -2))[..., ::-1, :], top
+            x = np.linalg.inv(low)
+        return np.where(np.isfinite(x), x, 0.0), top
+
+    def _congruence(self, x: Arr) -> tuple[Arr, Arr]:
+        """``T`` and ``|T|``-like ``(N, m, t, t)``: ``upper(X S X^T) = T upper(S)``."""
+        xa_i = x[..., self._a, self._i]
+        xb_j = x[..., self._b, self._j]
+        xa_j = x[..., self._a, self._j]
+        xb_i = x[..., self._b, self._i]
+        tmat = xa_i * xb_j + np.where(self._off, xa_j * xb_i, 0.0)
+        tabs = np.abs(xa_i * xb_j) + np.where(self._off, np.abs(xa_j * xb_i), 0.0)
+        return tmat, tabs
+
+    def enclose_transformed(self, lo: Arr, hi: Arr) -> Transformed:
+        """Enclosures of ``G = X M_j X^T`` and ``P = X X^T`` over each box (:class:`Transformed`)."""
+        lo = np.asarray(lo, dtype=np.float64)
+        hi = np.asarray(hi, dtype=np.float64)
+        n_box = lo.shape[0]
+        per = max(1, MEMORY // max(self.poly.size * (self.m * self._t + self._w.shape[0]), 1))
+        parts = [
+            self._enclose_chunk(lo[s : s + per], hi[s : s + per]) for s in range(0, n_box, per)
+        ]
+        if len(parts) == 1:
+            return parts[0]
+        fields = [np.concatenate([getattr(p, f) for p in parts]) for f in Transformed.FIELDS]
+        return Transformed(*fields)
+
+    def _enclose_chunk(self, lo: Arr, hi: Arr) -> Transformed:
+        n_box, m, k, t = lo.shape[0], self.m, self.k, self._t
+        c = np.clip(lo + 0.5 * (hi - lo), lo, hi)
+        x, top = self._preconditioner(self.points(c))
+        tmat, tabs = self._congruence(x)  # (N, m, t, t)
+        s0 = self.poly.size
+        # Transformed coefficients D[n, s, j, e] = sum_f T[n, j, e, f] C[s, j, f]; every
+        # derivative block's coefficients are w[b, s] D[s] on the monomial map[b, s].
+        coef = np.einsum("njef,sjf->nsje", tmat, self._c0, optimize=True)
+        absd = np.abs(coef)
+        absw = np.abs(self._w)
+        res = inflate(np.einsum("njef,bjf->nbje", tabs, self._err, optimize=True), t + 4)
+        sum_abs = np.einsum("bs,nsje->nbje", absw, absd, optimize=True)
+        round_sum = iv.rup(_gamma(2 * s0 + 8) * sum_abs * 1.01)
+        slack = iv.rup(res + round_sum)
+
+        def natural(mlo: Arr, mhi: Arr, sel: NDArray[np.int64]) -> tuple[Arr, Arr]:
+            """Enclosures ``(N, len(sel), m, t)`` of the blocks ``sel`` from monomial ranges."""
+            mc = mlo + 0.5 * (mhi - mlo)
+            mr = np.maximum(iv.rup(mhi - mc), iv.rup(mc - mlo))
+            wc = mc[:, self._map[sel]] * self._w[sel]  # (N, b, s)
+            wr = mr[:, self._map[sel]] * absw[sel]
+            mid = np.einsum("nbs,nsje->nbje", wc, coef, optimize=True)
+            rad = inflate(np.einsum("nbs,nsje->nbje", wr, absd, optimize=True), s0 + 2)
+            rad = iv.rup(rad + slack[:, sel])
+            return iv.rdown(mid - rad), iv.rup(mid + rad)
+
+        # Over the box: the value, the first derivatives (mean-value form) and the order-K
+        # derivatives (Taylor remainder); at the centre: every order below K.
+        blo, bhi = natural(*self._mono.monomials(lo, hi), self._box_blocks)
+        clo, chi = natural(*self._mono.monomials(c, c), self._centre_blocks)
+        dl = iv.rdown(lo - c)
+        dh = iv.rup(hi - c)
+        # Mean-value form, and the Taylor form of order K split into its linear part and
+        # the rest: sum_{2 <= |a| < K} d^a G(c) d^a / a! + sum_{|a| = K} [d^a G](box) d^a / a!.
+        glo, ghi = clo[:, 0], chi[:, 0]
+        nlo, nhi = np.zeros_like(glo), np.zeros_like(ghi)
+        llo, lhi = np.zeros((2, n_box, len(self._vars), m, t))
+        score = np.zeros((n_box, self.n))
+        width = hi - lo
+        for b, alpha in enumerate(self._alphas[1:], start=1):
+            if len(alpha) == self.order:
+                al, ah = blo[:, self._box_pos[b]], bhi[:, self._box_pos[b]]
+            else:
+                al, ah = clo[:, self._centre_pos[b]], chi[:, self._centre_pos[b]]
+            ql, qh = _monomial_range(alpha, self._vars, dl, dh)
+            pl, ph = iv.mul(al, ah, ql[:, None, None], qh[:, None, None])
+            if len(alpha) == 1:
+                llo[:, alpha[0]], lhi[:, alpha[0]] = al, ah
+                v = self._vars[alpha[0]]
+                jl, jh = blo[:, self._box_pos[b]], bhi[:, self._box_pos[b]]
+                ml, mh = iv.mul(jl, jh, dl[:, v, None, None], dh[:, v, None, None])
+                glo, ghi = iv.add(glo, ghi, ml, mh)
+                jmag = np.maximum(np.abs(jl), np.abs(jh))
+                jmag = np.where(np.isfinite(jmag), jmag, 1e300)
+                score[:, v] = np.sum(jmag, axis=(1, 2)) * width[:, v]
+            if len(alpha) >= 2 or self.order == 1:
+                nlo, nhi = iv.add(nlo, nhi, pl, ph)
+        # The hull of the Taylor form: centre + linear part + rest.
+        tlo, thi = iv.add(clo[:, 0], chi[:, 0], nlo, nhi)
+        if self.order > 1:
+            for a, v in enumerate(self._vars):
+                pl, ph = iv.mul(llo[:, a], lhi[:, a], dl[:, v, None, None], dh[:, v, None, None])
+                tlo, thi = iv.add(tlo, thi, pl, ph)
+        glo = np.maximum(np.maximum(glo, blo[:, 0]), tlo)
+        ghi = np.minimum(np.minimum(ghi, bhi[:, 0]), thi)
+        v_lo, v_hi = self._vertex_sets(clo[:, 0], chi[:, 0], llo, lhi, nlo, nhi, dl, dh)
+        pm, pr = matmul_ball(x, None, np.swapaxes(x, -1, -2), None)
+        pm = 0.5 * (pm + np.swapaxes(pm, -1, -2))  # exactly symmetric; radius covers both
+        pr = np.maximum(pr, np.swapaxes(pr, -1, -2))
+        pr = iv.rup(pr + iv.rup(np.abs(pm - (x @ np.swapaxes(x, -1, -2)))))
+        return Transformed(
+            g_lo=sym_from_upper(glo, k),
+            g_hi=sym_from_upper(ghi, k),
+            v_lo=v_lo,
+            v_hi=v_hi,
+            p_lo=iv.rdown(pm - pr),
+            p_hi=iv.rup(pm + pr),
+            x=x,
+            top=top.reshape(n_box, m),
+            score=score,
+        )
+
+    def _vertex_sets(
+        self, g0l: Arr, g0h: Arr, llo: Arr, lhi: Arr, nlo: Arr, nhi: Arr, dl: Arr, dh: Arr
+    ) -> tuple[Arr, Arr]:
+        """Interval matrices ``(N, V, m, k, k)`` at the vertices of the linear part.
+
+        ``G(c) + sum_v L_v d_v`` is affine in ``d``, so on the box it is a convex combination
+        of its values at the ``2^p`` vertices; adding the interval rest ``[R]`` to each, a
+        matrix of the box's Taylor form is a convex combination of members of the vertex
+        sets, and positive definiteness of every vertex set carries over. Only the ``p``
+        variables with the largest linear terms get vertices (:data:`VERTEX_VARS`); the
+        linear terms of the others join the rest as intervals.
+        """
+        n_box, nv = dl.shape[0], len(self._vars)
+        k = self.k
+        if not self.vertices or self.order == 1 or nv == 0:
+            return np.zeros((n_box, 0, self.m, k, k)), np.zeros((n_box, 0, self.m, k, k))
+        half = np.maximum(np.abs(dl), np.abs(dh))[:, self._vars]  # (N, nv)
+        mag = np.sum(np.maximum(np.abs(llo), np.abs(lhi)), axis=(2, 3)) * half
+        p = min(nv, VERTEX_VARS)
+        order = np.argsort(-mag, axis=1, kind="stable")
+        rest_l, rest_h = nlo, nhi
+        rows = np.arange(n_box)
+        for a in order[:, p:].T:  # linear terms without vertices: intervals
+            v = np.asarray(self._vars)[a]
+            pl, ph = iv.mul(
+                llo[rows, a], lhi[rows, a], dl[rows, v][:, None, None], dh[rows, v][:, None, None]
+            )
+            rest_l, rest_h = iv.add(rest_l, rest_h, pl, ph)
+        base_l, base_h = iv.add(g0l, g0h, rest_l, rest_h)
+        vl, vh = [], []
+        for corner in itertools.product((0, 1), repeat=p):
+            al, ah = base_l, base_h
+            for slot, side in enumerate(corner):
+                a = order[:, slot]
+                v = np.asarray(self._vars)[a]
+                d = (dl if side == 0 else dh)[rows, v][:, None, None]
+                pl, ph = iv.mul(llo[rows, a], lhi[rows, a], d, d)
+                al, ah = iv.add(al, ah, pl, ph)
+            vl.append(sym_from_upper(al, k))
+            vh.append(sym_from_upper(ah, k))
+        return np.stack(vl, axis=1), np.stack(vh, axis=1)
+
+    def lambda_min_lower(self, lo: Arr, hi: Arr, start: Arr | None = None) -> tuple[Arr, Arr]:
+        """Certified lower bounds of ``lambda_min(M_j(q))`` over each box, per member.
+
+        Parameters
+        ----------
+        lo, hi
+            Boxes ``(N, n)``.
+        start
+            ``(N, m)`` bounds already known (returned where the congruence test proves
+            nothing better); default ``-inf``.
+
+        Returns
+        -------
+        tuple
+            ``(lower, score)``: ``(N, m)`` certified bounds (``-inf`` where nothing is
+            proven) and ``(N, n)`` split scores.
+        """
+        tr = self.enclose_transformed(lo, hi)
+        n_box, m = tr.g_lo.shape[0], self.m
+        known = np.full((n_box, m), -np.inf) if start is None else np.asarray(start, float)
+        lower = _largest_passing(tr, self.steps)
+        return np.maximum(known, lower), tr.score
+
+    def lambda_max_upper(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
+        """Certified upper bounds ``(N, m)`` of ``lambda_max(M_j(q))`` over each box, and scores."""
+        if self._neg is None:
+            self._neg = self.negated()
+        low, score = self._neg.lambda_min_lower(lo, hi)
+        return -low, score
+
+
+@dataclass(frozen=True)
+class Transformed:
+    """What :meth:`CongruenceBound.enclose_transformed` proves per box and member.
+
+    Attributes
+    ----------
+    g_lo, g_hi
+        ``(N, m, k, k)``: ``X M_j(q) X^T`` lies between them for every ``q`` in the box.
+    v_lo, v_hi
+        ``(N, V, m, k, k)``: vertex sets; ``X M_j(q) X^T`` is a convex combination of
+        members of them (``V = 0`` when unused).
+    p_lo, p_hi
+        ``(N, m, k, k)``: enclosure of ``X X^T``.
+    x
+        ``(N, m, k, k)``: the float preconditioners.
+    top
+        ``(N, m)``: float ``lambda_min`` at the centre (the search's upper end).
+    score
+        ``(N, n)``: split scores.
+    """
+
+    FIELDS: ClassVar[tuple[str, ...]] = (
+        "g_lo",
+        "g_hi",
+        "v_lo",
+        "v_hi",
+        "p_lo",
+        "p_hi",
+        "x",
+        "top",
+        "score",
+    )
+    g_lo: Arr
+    g_hi: Arr
+    v_lo: Arr
+    v_hi: Arr
+    p_lo: Arr
+    p_hi: Arr
+    x: Arr
+    top: Arr
+    score: Arr
+
+
+def _largest_passing(tr: Transformed, steps: int) -> Arr:
+    """Largest ``t`` (to search accuracy) proven by interval Cholesky, ``(N, m)``; else -inf.
+
+    ``t`` passes when the factorisation of ``[G] - t [P]`` succeeds, or that of
+    ``[V_i] - t [P]`` for every vertex set ``i``. The search is on ``d = top - t``:
+    bisection of ``log d`` between a wide start and ``1e-9`` of the scale, then plain
+    bisection in the bracket found.
+    """
+    n_box, m, k = tr.g_lo.shape[0], tr.g_lo.shape[1], tr.g_lo.shape[-1]
+    n_vert = tr.v_lo.shape[1]
+    top = np.where(np.isfinite(tr.top), tr.top, np.nan).reshape(-1)
+    lmin_g, lmax_g = interval_sym_eig_bounds(tr.g_lo, tr.g_hi)
+    lmin_p, _ = interval_sym_eig_bounds(tr.p_lo, tr.p_hi)
+    with np.errstate(all="ignore"):
+        span = np.maximum(np.abs(lmin_g), np.abs(lmax_g)) / np.maximum(lmin_p, 1e-300)
+    span = np.where(np.isfinite(span), span, 1e300).reshape(-1)
+    usable = np.isfinite(top)
+    t0 = np.where(usable, top, 0.0)
+    d_big = 2.0 * (np.abs(t0) + span) + 1e-300
+    d_small = np.minimum(np.maximum(1e-9 * (np.abs(t0) + span), 1e-300), 0.5 * d_big)
+    flat = (n_box * m, k, k)
+    g_lo, g_hi = tr.g_lo.reshape(flat), tr.g_hi.reshape(flat)
+    p_lo, p_hi = tr.p_lo.reshape(flat), tr.p_hi.reshape(flat)
+    v_lo = np.swapaxes(tr.v_lo, 1, 2).reshape(n_box * m, n_vert, k, k)
+    v_hi = np.swapaxes(tr.v_hi, 1, 2).reshape(n_box * m, n_vert, k, k)
+
+    def passes(t: Arr) -> NDArray[np.bool_]:
+        tt = t[:, None, None]
+        wl, wh = iv.mul(tt, tt, p_lo, p_hi)  # t is an exact float
+        sl, sh = iv.sub(g_lo, g_hi, wl, wh)
+        ok = interval_cholesky_ok(sl, sh)
+        if n_vert:
+            vl, vh = iv.sub(v_lo, v_hi, wl[:, None], wh[:, None])
+            vok = interval_cholesky_ok(vl.reshape(-1, k, k), vh.reshape(-1, k, k))
+            ok |= np.all(vok.reshape(-1, n_vert), axis=1)
+        return ok & usable
+
+    good = np.full(n_box * m, -np.inf)
+    a, b = np.log(d_small), np.log(d_big)
+    n_log = max(1, (2 * steps) // 3)
+    for _ in range(n_log):
+        mid = a + 0.5 * (b - a)
+        t = t0 - np.exp(mid)
+        ok = passes(t)
+        good = np.where(ok, np.maximum(good, t), good)
+        b = np.where(ok, mid, b)
+        a = np.where(ok, a, mid)
+    lo_d, hi_d = np.exp(a), np.exp(b)
+    for _ in range(steps - n_log):
+        mid_d = lo_d + 0.5 * (hi_d - lo_d)
+        t = t0 - mid_d
+        ok = passes(t)
+        good = np.where(ok, np.maximum(good, t), good)
+        hi_d = np.where(ok, mid_d, hi_d)
+        lo_d = np.where(ok, lo_d, mid_d)
+    return good.reshape(n_box, m)
+
+
+def _monomial_range(
+    alpha: tuple[int, ...], variables: list[int], dl: Arr, dh: Arr
+) -> tuple[Arr, Arr]:
+    """Enclosure ``(N,)`` of ``prod_v d_v^(a_v) / a!`` for ``d`` in ``[dl, dh]`` (``0`` inside)."""
+    lo = np.ones(dl.shape[0])
+    hi = np.ones(dl.shape[0])
+    fact = 1.0
+    for a in sorted(set(alpha)):
+        p = alpha.count(a)
+        fact *= float(math.factorial(p))
+        v = variables[a]
+        if p % 2 == 0:  # d^p in [0, max(|dl|, |dh|)^p]
+            top = np.maximum(np.abs(dl[:, v]), np.abs(dh[:, v]))
+            pl, ph = np.zeros_like(top), top
+            for _ in range(p - 1):
+                ph = iv.rup(ph * top)
+            pl, ph = np.zeros_like(top), iv.rup(ph)
+        else:  # monotone
+            pl, ph = dl[:, v], dh[:, v]
+            for _ in range(p - 1):
+                pl, ph = iv.mul(pl, ph, dl[:, v], dh[:, v])
+            # an odd power of an interval containing 0 is monotone: the product bounds hold
+        lo, hi = iv.mul(lo, hi, pl, ph)
+    return iv.div(lo, hi, np.full_like(lo, fact), np.full_like(hi, fact))
+
+
+def _derivative_blocks(
+    poly: TrigPoly, blocks: list[tuple[int, ...]]
+) -> tuple[NDArray[np.int64], Arr, TrigPoly, Arr]:
+    """Derivatives of ``poly`` along each block's axes, as weights on a common monomial set.
+
+    Returns ``(map, w, mono, eps)``: the derivative for block ``b`` is
+    ``sum_s w[b, s] coef[s] phi_{map[b, s]}`` (``d/dt cos jt = -j sin jt``,
+    ``d/dt sin jt = j cos jt``; ``w`` is a small exact integer, 0 where the monomial is
+    constant along an axis), ``mono`` a polynomial whose ``index`` is the monomial set
+    (its coefficients are unused) and ``eps`` ``(b, E)`` the residuals by Bernstein's
+    inequality (``eps`` times the degrees of the axes).
+    """
+    rows: list[NDArray[np.int64]] = []
+    weights: list[Arr] = []
+    eps: list[Arr] = []
+    for axes in blocks:
+        idx = poly.index.copy()
+        w = np.ones(poly.size)
+        e = poly.eps.copy()
+        for axis in axes:
+            b = idx[:, axis]
+            j = (b + 1) // 2
+            odd = b % 2 == 1
+            w = w * np.where(b == 0, 0.0, np.where(odd, -j, j))
+            idx[:, axis] = np.where(b == 0, 0, np.where(odd, b + 1, b - 1))
+            e = iv.rup(e * float(poly.degree[axis]))
+        rows.append(idx)
+        weights.append(w)
+        eps.append(e)
+    allrows = np.vstack(rows)
+    uniq, inv = np.unique(allrows, axis=0, return_inverse=True)
+    mono = TrigPoly(
+        poly.n,
+        poly.dims,
+        poly.degree,
+        uniq.astype(np.int64),
+        np.zeros((uniq.shape[0], 1)),
+        np.zeros(1),
+    )
+    return (
+        inv.reshape(len(blocks), poly.size).astype(np.int64),
+        np.stack(weights),
+        mono,
+        np.stack(eps),
+    )
+
+
+class CongruenceEnclosure:
+    """A stack enclosure whose ``lambda_min`` bound is the congruence one, with a fallback.
+
+    It offers every method of :class:`~vimcert.bounds.stack.StackEnclosure` by delegating
+    to ``base`` (so :mod:`vimcert.bounds.lambda_min` and the branch and bound use it
+    unchanged), plus :meth:`lambda_min_lower`, which
+    :func:`~vimcert.bounds.lambda_min.stack_lambda_min_lower` prefers: the congruence
+    bound, and where that proves nothing (boxes too wide) the ``base`` enclosure's
+    interval bound, so every box keeps a finite bound.
+
+    Parameters
+    ----------
+    base
+        An enclosure of the same matrices (e.g.
+        :class:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure`).
+    bound
+        The congruence bound of the same matrices.
+    """
+
+    def __init__(self, base: Any, bound: CongruenceBound) -> None:
+        if (base.m, base.k, base.n) != (bound.m, bound.k, bound.n):
+            raise SolverError("vimcert", "the enclosure and the bound differ in shape", "")
+        self.base, self.bound = base, bound
+        self.m, self.k, self.n = base.m, base.k, base.n
+        self.relevant = base.relevant | bound.relevant
+        self.wide = getattr(base, "wide", None)
+
+    def reduce_box(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
+        """The base enclosure's periodic reduction (identity when it has none)."""
+        reduce = getattr(self.base, "reduce_box", None)
+        return reduce(lo, hi) if reduce is not None else (lo, hi)
+
+    def points(self, x: Arr) -> Arr:
+        """Float matrices at points."""
+        return np.asarray(self.base.points(x))
+
+    def enclose_points(self, x: Arr) -> tuple[Arr, Arr]:
+        """Rigorous point enclosures."""
+        out: tuple[Arr, Arr] = self.base.enclose_points(x)
+        return out
+
+    def enclose(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
+        """Interval matrices over boxes (the base enclosure's)."""
+        out: tuple[Arr, Arr, Arr] = self.base.enclose(lo, hi)
+        return out
+
+    def linearise(self, lo: Arr, hi: Arr) -> Any:
+        """Taylor forms (the base enclosure's)."""
+        return self.base.linearise(lo, hi)
+
+    def lambda_min_lower(
+        self, lo: Arr, hi: Arr, fallback: Callable[[Arr, Arr], tuple[Arr, Arr]]
+    ) -> tuple[Arr, Arr]:
+        """Congruence bounds ``(N, m)``, ``fallback(lo, hi)`` on the boxes it leaves at -inf."""
+        lower, score = self.bound.lambda_min_lower(lo, hi)
+        miss = np.any(~np.isfinite(lower), axis=1)
+        if np.any(miss):
+            f_low, f_score = fallback(lo[miss], hi[miss])
+            lower[miss] = np.maximum(lower[miss], f_low)
+            score[miss] = f_score
+        return lower, score

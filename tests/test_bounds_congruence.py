@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from vimcert.bounds.congruence import CongruenceBound, CongruenceEnclosure
 from vimcert.bounds.lambda_min import certified_lambda_min, stack_lambda_min_lower
 from vimcert.bounds.trig_enclosure import TrigStackEnclosure
+from vimcert.bounds.trig_poly import TrigPoly
 from vimcert.bounds.workspace import H_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import SolverError
@@ -185,3 +186,28 @@ def test_workspace_min_eig_uses_congruence_and_stays_sound() -> None:
     rng = np.random.default_rng(0)
     lams = [_crba_lmin(robot, x) for x in rng.uniform(-np.pi, np.pi, (300, 3))]
     assert res.lower <= min(lams) and res.lower > 0.0
+
+
+def test_residual_is_carried_through_the_transform() -> None:
+    """A polynomial missing a term, with the term's size declared as residual, stays sound."""
+    q = ca.SX.sym("q", 1)
+    m = ca.vertcat(
+        ca.horzcat(1.0 + 0.5 * ca.cos(q[0]), 0.1),
+        ca.horzcat(0.1, 0.2 + 0.05 * (2 * ca.cos(q[0]) ** 2 - 1)),  # cos 2q
+    )
+    full = TrigStackEnclosure.fit_upper(m, q)
+    assert full is not None
+    # Drop cos(2q) (index 3) from every entry and declare its size as the residual.
+    keep = full.index[:, 0] != 3
+    eps = full.eps + np.abs(full.coef[~keep]).sum(axis=0) * (1.0 + 1e-9)
+    cut = TrigPoly(full.n, full.dims, full.degree, full.index[keep], full.coef[keep], eps)
+    cb = CongruenceBound(cut, 1, 2)
+    grid = np.linspace(-np.pi, np.pi, 4001)
+    mats = np.array([[[1 + 0.5 * np.cos(x), 0.1], [0.1, 0.2 + 0.05 * np.cos(2 * x)]] for x in grid])
+    true = np.linalg.eigvalsh(mats)[:, 0]
+    centre = np.linspace(-3.0, 3.0, 25)[:, None]
+    for width in (1e-4, 0.05):
+        low, _ = cb.lambda_min_lower(centre - width / 2, centre + width / 2)
+        for b, c in enumerate(centre[:, 0]):
+            near = np.abs(grid - c) <= width / 2 + 2e-3
+            assert low[b, 0] <= true[near].min()

@@ -16,6 +16,12 @@ Targets (issue: bounds that converge): 6 DoF within the tolerance in <= 60 s, 7 
 are); quick mode runs only the UR5 with a work budget of 3000 boxes per quantity (the same
 numbers on any machine; only the times vary).
 
+Congruence vs interval hull (per box): on 256 random boxes of half-width 0.15 rad in the
+UR5's joint box, the share certified ``lambda_min(H) >= 0.98`` times the sampled minimum by
+the congruence primitive (:mod:`vimcert.bounds.congruence`) against the interval bound on
+the same trig enclosure (Weyl, interval Cholesky, second-order Taylor); times per box in
+the detail.
+
 Dask speed-up: c_H of the UR5 with a fixed box budget, serially and on a LocalCluster of
 1 and 2 worker processes (identical results, checked); value = serial time over 2-worker
 time.
@@ -33,7 +39,9 @@ import numpy as np
 from vimcert.bench import Figure
 from vimcert.bounds import Sandwich
 from vimcert.bounds.bnb import maximise
+from vimcert.bounds.congruence import CongruenceEnclosure
 from vimcert.bounds.executor import DaskExecutor
+from vimcert.bounds.lambda_min import stack_lambda_min_lower
 from vimcert.bounds.quantities import c_h_bound, c_h_value, zeta_value
 from vimcert.bounds.search import local_ascent
 from vimcert.bounds.stack import StackEnclosure
@@ -187,6 +195,39 @@ def _dask_figure(boxes: int) -> Figure:
     )
 
 
+def _congruence_figure(n_box: int = 256, half: float = 0.15) -> Figure:
+    robot = load_robot("ur5")
+    dyn = build_dynamics(robot)
+    ws = Workspace.from_robot(robot, vmax=1.0)
+    enc = H_enclosure(dyn, 1.0)
+    assert isinstance(enc, CongruenceEnclosure)
+    lo0, hi0 = enc.reduce_box(np.asarray(ws.q_min), np.asarray(ws.q_max))
+    rng = np.random.default_rng(0)
+    pts = lo0 + (hi0 - lo0) * rng.uniform(size=(20000, lo0.size))
+    target = 0.98 * float(np.min(np.linalg.eigvalsh(enc.points(pts)[:, 0])[:, 0]))
+    centre = lo0 + (hi0 - lo0) * rng.uniform(size=(n_box, lo0.size))
+    lo, hi = np.maximum(centre - half, lo0), np.minimum(centre + half, hi0)
+    t0 = time.perf_counter()
+    cong, _ = enc.bound.lambda_min_lower(lo, hi)
+    t1 = time.perf_counter()
+    hull, _ = stack_lambda_min_lower(enc.base, lo, hi)
+    t2 = time.perf_counter()
+    share_c, share_h = float(np.mean(cong[:, 0] >= target)), float(np.mean(hull[:, 0] >= target))
+    return Figure(
+        name=f"min eig H per box, UR5, {n_box} boxes of half-width {half} rad",
+        value=share_c,
+        unit="share certified",
+        peer="interval hull of the same trig enclosure (Weyl, Cholesky, Taylor)",
+        peer_value=share_h,
+        target=">= 0.98 x sampled min on more boxes than the hull",
+        meets_target=share_c > share_h,
+        detail=(
+            f"congruence {1e3 * (t1 - t0) / n_box:.2f} ms/box, hull "
+            f"{1e3 * (t2 - t1) / n_box:.2f} ms/box; threshold {target:.6g} kg m^2"
+        ),
+    )
+
+
 def figures(quick: bool) -> list[Figure]:
     """The bounds figures (quick: UR5 only, 3000 boxes per quantity, small Dask run)."""
     if quick:
@@ -199,5 +240,6 @@ def figures(quick: bool) -> list[Figure]:
                 continue
             budget = 60.0 if "ur5" in label else 600.0
             out += _robot_figures(label, partial(load_robot, None, str(path)), budget, None)
+    out.append(_congruence_figure())
     out.append(_dask_figure(2000 if quick else 20000))
     return out

@@ -87,7 +87,7 @@ MODES = ("eig", "chol")
 SHIFT = 0.5
 
 #: At most this many variables get vertices (``2^p`` vertex sets per box).
-VERTEX_VARS = 5
+VERTEX_VARS = 4
 
 #: Floats held at once by the per-box coefficient transform (a memory cap, not a result).
 MEMORY = 4_000_000
@@ -128,7 +128,7 @@ class CongruenceBound:
         k: int,
         *,
         mode: str = "eig",
-        steps: int = 20,
+        steps: int = 12,
         order: int = 4,
         vertices: bool = True,
     ) -> None:
@@ -512,10 +512,11 @@ def _largest_passing(tr: Transformed, steps: int) -> Arr:
         wl, wh = iv.mul(tt, tt, p_lo, p_hi)  # t is an exact float
         sl, sh = iv.sub(g_lo, g_hi, wl, wh)
         ok = interval_cholesky_ok(sl, sh)
-        if n_vert:
-            vl, vh = iv.sub(v_lo, v_hi, wl[:, None], wh[:, None])
+        todo = np.nonzero(~ok & usable)[0]  # vertex sets only where the hull fails
+        if n_vert and todo.size:
+            vl, vh = iv.sub(v_lo[todo], v_hi[todo], wl[todo, None], wh[todo, None])
             vok = interval_cholesky_ok(vl.reshape(-1, k, k), vh.reshape(-1, k, k))
-            ok |= np.all(vok.reshape(-1, n_vert), axis=1)
+            ok[todo] = np.all(vok.reshape(-1, n_vert), axis=1)
         return ok & usable
 
     good = np.full(n_box * m, -np.inf)

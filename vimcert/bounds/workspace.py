@@ -94,8 +94,12 @@ METHODS = {
         "sqrt(lambda_max(Gram_F)))"
     ),
     "H_eig_min": (
-        f"lower: {_BNB} of H, Weyl + Ostrowski-verified eigenvalues or interval Cholesky "
-        f"of H - tI; upper: {_SAMPLED}"
+        "lower: branch and bound with outward rounding; per box, where H is a certified "
+        "trigonometric polynomial, the congruence bound (coefficients of X H X^T with X from "
+        "the box centre's eigenvectors, Taylor form of order 4 with the vertices of its "
+        "linear part, interval Cholesky of X (H - tI) X^T, Sylvester's law of inertia), else "
+        f"{_BNB} of H, Weyl + Ostrowski-verified eigenvalues or interval Cholesky of H - tI; "
+        f"upper: {_SAMPLED}"
     ),
     "H_eig_max": (
         f"upper: {_BNB} of H, Weyl + Ostrowski-verified eigenvalues or interval Cholesky "

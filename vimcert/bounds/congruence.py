@@ -86,6 +86,10 @@ MODES = ("eig", "chol")
 #: Cholesky test is nearly invariant to it; it only keeps ``A - s I`` well conditioned).
 SHIFT = 0.5
 
+#: Distances below the centre's ``lambda_min`` tried first, relative to it
+#: (:func:`_largest_passing`).
+LADDER = (0.004, 0.016, 0.064, 0.25, 1.0, 4.0)
+
 #: At most this many variables get vertices (``2^p`` vertex sets per box).
 VERTEX_VARS = 4
 
@@ -111,7 +115,7 @@ class CongruenceBound:
     mode
         One of :data:`MODES`.
     steps
-        Interval Cholesky factorisations tried per box and member.
+        Bisection steps after the first rung of :data:`LADDER` that passes.
 
     Attributes
     ----------
@@ -128,7 +132,7 @@ class CongruenceBound:
         k: int,
         *,
         mode: str = "eig",
-        steps: int = 12,
+        steps: int = 4,
         order: int = 4,
         vertices: bool = True,
     ) -> None:
@@ -168,8 +172,17 @@ class CongruenceBound:
         self._centre_blocks = np.array([b for b, r in enumerate(rank) if r < order], dtype=np.int64)
         if order == 1:
             self._centre_blocks = np.array([0], dtype=np.int64)
-        self._box_pos = {int(b): i for i, b in enumerate(self._box_blocks)}
-        self._centre_pos = {int(b): i for i, b in enumerate(self._centre_blocks)}
+        self._box_pos_arr = np.full(len(blocks), -1, dtype=np.int64)
+        self._box_pos_arr[self._box_blocks] = np.arange(self._box_blocks.size)
+        self._centre_pos_arr = np.full(len(blocks), -1, dtype=np.int64)
+        self._centre_pos_arr[self._centre_blocks] = np.arange(self._centre_blocks.size)
+        self._first = np.array([b for b, r in enumerate(rank) if r == 1], dtype=np.int64)
+        self._high_box = np.array(
+            [b for b, r in enumerate(rank) if r >= 2 and r == order], dtype=np.int64
+        )
+        self._high_centre = np.array(
+            [b for b, r in enumerate(rank) if 2 <= r < order], dtype=np.int64
+        )
         self._map, self._w, self._mono, eps = _derivative_blocks(poly, blocks)
         c0 = poly.coef.reshape(poly.size, m, t)
         self._c0 = c0
@@ -317,35 +330,36 @@ class CongruenceBound:
         dh = iv.rup(hi - c)
         # Mean-value form, and the Taylor form of order K split into its linear part and
         # the rest: sum_{2 <= |a| < K} d^a G(c) d^a / a! + sum_{|a| = K} [d^a G](box) d^a / a!.
-        glo, ghi = clo[:, 0], chi[:, 0]
-        nlo, nhi = np.zeros_like(glo), np.zeros_like(ghi)
-        llo, lhi = np.zeros((2, n_box, len(self._vars), m, t))
+        first = self._first  # block numbers of the first derivatives, in self._vars order
+        jl, jh = blo[:, self._box_pos_arr[first]], bhi[:, self._box_pos_arr[first]]
+        vars_ = np.asarray(self._vars, dtype=np.int64)
+        dvl, dvh = dl[:, vars_, None, None], dh[:, vars_, None, None]
+        ml, mh = _sum_axis1(*iv.mul(jl, jh, dvl, dvh))
+        glo, ghi = iv.add(clo[:, 0], chi[:, 0], ml, mh)
+        jmag = np.maximum(np.abs(jl), np.abs(jh))
         score = np.zeros((n_box, self.n))
-        width = hi - lo
-        for b, alpha in enumerate(self._alphas[1:], start=1):
-            if len(alpha) == self.order:
-                al, ah = blo[:, self._box_pos[b]], bhi[:, self._box_pos[b]]
-            else:
-                al, ah = clo[:, self._centre_pos[b]], chi[:, self._centre_pos[b]]
-            ql, qh = _monomial_range(alpha, self._vars, dl, dh)
-            pl, ph = iv.mul(al, ah, ql[:, None, None], qh[:, None, None])
-            if len(alpha) == 1:
-                llo[:, alpha[0]], lhi[:, alpha[0]] = al, ah
-                v = self._vars[alpha[0]]
-                jl, jh = blo[:, self._box_pos[b]], bhi[:, self._box_pos[b]]
-                ml, mh = iv.mul(jl, jh, dl[:, v, None, None], dh[:, v, None, None])
-                glo, ghi = iv.add(glo, ghi, ml, mh)
-                jmag = np.maximum(np.abs(jl), np.abs(jh))
-                jmag = np.where(np.isfinite(jmag), jmag, 1e300)
-                score[:, v] = np.sum(jmag, axis=(1, 2)) * width[:, v]
-            if len(alpha) >= 2 or self.order == 1:
-                nlo, nhi = iv.add(nlo, nhi, pl, ph)
-        # The hull of the Taylor form: centre + linear part + rest.
-        tlo, thi = iv.add(clo[:, 0], chi[:, 0], nlo, nhi)
-        if self.order > 1:
-            for a, v in enumerate(self._vars):
-                pl, ph = iv.mul(llo[:, a], lhi[:, a], dl[:, v, None, None], dh[:, v, None, None])
-                tlo, thi = iv.add(tlo, thi, pl, ph)
+        score[:, vars_] = (
+            np.sum(np.where(np.isfinite(jmag), jmag, 1e300), axis=(2, 3)) * (hi - lo)[:, vars_]
+        )
+        if self.order == 1:
+            llo = lhi = np.zeros((n_box, 0, m, t))
+            nlo, nhi = ml, mh
+            tlo, thi = glo, ghi
+        else:
+            llo, lhi = clo[:, self._centre_pos_arr[first]], chi[:, self._centre_pos_arr[first]]
+            hb, cb = self._high_box, self._high_centre  # orders >= 2: box (order K) / centre
+            al = np.concatenate(
+                [blo[:, self._box_pos_arr[hb]], clo[:, self._centre_pos_arr[cb]]], 1
+            )
+            ah = np.concatenate(
+                [bhi[:, self._box_pos_arr[hb]], chi[:, self._centre_pos_arr[cb]]], 1
+            )
+            ranges = [_monomial_range(self._alphas[b], self._vars, dl, dh) for b in [*hb, *cb]]
+            qlo = np.stack([r[0] for r in ranges] or [np.zeros(n_box)], axis=1)[:, : al.shape[1]]
+            qhi = np.stack([r[1] for r in ranges] or [np.zeros(n_box)], axis=1)[:, : al.shape[1]]
+            nlo, nhi = _sum_axis1(*iv.mul(al, ah, qlo[:, :, None, None], qhi[:, :, None, None]))
+            ll, lh = _sum_axis1(*iv.mul(llo, lhi, dvl, dvh))
+            tlo, thi = iv.add(*iv.add(clo[:, 0], chi[:, 0], nlo, nhi), ll, lh)
         glo = np.maximum(np.maximum(glo, blo[:, 0]), tlo)
         ghi = np.minimum(np.minimum(ghi, bhi[:, 0]), thi)
         v_lo, v_hi = self._vertex_sets(clo[:, 0], chi[:, 0], llo, lhi, nlo, nhi, dl, dh)
@@ -378,34 +392,36 @@ class CongruenceBound:
         linear terms of the others join the rest as intervals.
         """
         n_box, nv = dl.shape[0], len(self._vars)
-        k = self.k
+        k, m = self.k, self.m
         if not self.vertices or self.order == 1 or nv == 0:
-            return np.zeros((n_box, 0, self.m, k, k)), np.zeros((n_box, 0, self.m, k, k))
-        half = np.maximum(np.abs(dl), np.abs(dh))[:, self._vars]  # (N, nv)
+            return np.zeros((n_box, 0, m, k, k)), np.zeros((n_box, 0, m, k, k))
+        vars_ = np.asarray(self._vars, dtype=np.int64)
+        half = np.maximum(np.abs(dl), np.abs(dh))[:, vars_]  # (N, nv)
         mag = np.sum(np.maximum(np.abs(llo), np.abs(lhi)), axis=(2, 3)) * half
         p = min(nv, VERTEX_VARS)
         order = np.argsort(-mag, axis=1, kind="stable")
-        rest_l, rest_h = nlo, nhi
-        rows = np.arange(n_box)
-        for a in order[:, p:].T:  # linear terms without vertices: intervals
-            v = np.asarray(self._vars)[a]
-            pl, ph = iv.mul(
-                llo[rows, a], lhi[rows, a], dl[rows, v][:, None, None], dh[rows, v][:, None, None]
-            )
-            rest_l, rest_h = iv.add(rest_l, rest_h, pl, ph)
-        base_l, base_h = iv.add(g0l, g0h, rest_l, rest_h)
-        vl, vh = [], []
-        for corner in itertools.product((0, 1), repeat=p):
-            al, ah = base_l, base_h
-            for slot, side in enumerate(corner):
-                a = order[:, slot]
-                v = np.asarray(self._vars)[a]
-                d = (dl if side == 0 else dh)[rows, v][:, None, None]
-                pl, ph = iv.mul(llo[rows, a], lhi[rows, a], d, d)
-                al, ah = iv.add(al, ah, pl, ph)
-            vl.append(sym_from_upper(al, k))
-            vh.append(sym_from_upper(ah, k))
-        return np.stack(vl, axis=1), np.stack(vh, axis=1)
+        rows = np.arange(n_box)[:, None]
+        # Linear terms of the variables without vertices: intervals, into the rest.
+        sel = order[:, p:]
+        pl, ph = iv.mul(
+            llo[rows, sel], lhi[rows, sel], dl[rows, vars_[sel]][..., None, None],
+            dh[rows, vars_[sel]][..., None, None],
+        )  # fmt: skip
+        rl, rh = _sum_axis1(pl, ph) if sel.shape[1] else (np.zeros_like(nlo), np.zeros_like(nhi))
+        base_l, base_h = iv.add(*iv.add(g0l, g0h, nlo, nhi), rl, rh)
+        top = order[:, :p]
+        lv, hv = llo[rows, top], lhi[rows, top]  # (N, p, m, t)
+        ends = np.stack([dl[rows, vars_[top]], dh[rows, vars_[top]]], axis=2)  # (N, p, 2)
+        el, eh = iv.mul(
+            lv[:, :, None], hv[:, :, None], ends[..., None, None], ends[..., None, None]
+        )
+        corners = np.array(list(itertools.product((0, 1), repeat=p)), dtype=np.int64)  # (V, p)
+        slot = np.arange(p)[None, :]
+        cl = el[:, slot, corners]  # (N, V, p, m, t)
+        ch = eh[:, slot, corners]
+        sl, sh = _sum_axis1(np.moveaxis(cl, 2, 1), np.moveaxis(ch, 2, 1))  # (N, V, m, t)
+        vl, vh = iv.add(base_l[:, None], base_h[:, None], sl, sh)
+        return sym_from_upper(vl, k), sym_from_upper(vh, k)
 
     def lambda_min_lower(self, lo: Arr, hi: Arr, start: Arr | None = None) -> tuple[Arr, Arr]:
         """Certified lower bounds of ``lambda_min(M_j(q))`` over each box, per member.
@@ -485,9 +501,11 @@ def _largest_passing(tr: Transformed, steps: int) -> Arr:
     """Largest ``t`` (to search accuracy) proven by interval Cholesky, ``(N, m)``; else -inf.
 
     ``t`` passes when the factorisation of ``[G] - t [P]`` succeeds, or that of
-    ``[V_i] - t [P]`` for every vertex set ``i``. The search is on ``d = top - t``:
-    bisection of ``log d`` between a wide start and ``1e-9`` of the scale, then plain
-    bisection in the bracket found.
+    ``[V_i] - t [P]`` for every vertex set ``i``. The search is on ``d = top - t``: the
+    rungs of :data:`LADDER` (times ``|top|``, then a last wide one) from the closest down
+    until one passes, then ``steps`` bisections between it and the rung above. A box whose
+    bound is tight needs one or two factorisations; where every rung fails the result is
+    ``-inf`` (the caller's fallback then bounds the box).
     """
     n_box, m, k = tr.g_lo.shape[0], tr.g_lo.shape[1], tr.g_lo.shape[-1]
     n_vert = tr.v_lo.shape[1]
@@ -499,45 +517,67 @@ def _largest_passing(tr: Transformed, steps: int) -> Arr:
     span = np.where(np.isfinite(span), span, 1e300).reshape(-1)
     usable = np.isfinite(top)
     t0 = np.where(usable, top, 0.0)
-    d_big = 2.0 * (np.abs(t0) + span) + 1e-300
-    d_small = np.minimum(np.maximum(1e-9 * (np.abs(t0) + span), 1e-300), 0.5 * d_big)
+    scale = np.maximum(np.abs(t0), 1e-9 * span + 1e-300)
     flat = (n_box * m, k, k)
     g_lo, g_hi = tr.g_lo.reshape(flat), tr.g_hi.reshape(flat)
     p_lo, p_hi = tr.p_lo.reshape(flat), tr.p_hi.reshape(flat)
     v_lo = np.swapaxes(tr.v_lo, 1, 2).reshape(n_box * m, n_vert, k, k)
     v_hi = np.swapaxes(tr.v_hi, 1, 2).reshape(n_box * m, n_vert, k, k)
 
-    def passes(t: Arr) -> NDArray[np.bool_]:
+    def passes(t: Arr, rows: NDArray[np.int64]) -> NDArray[np.bool_]:
         tt = t[:, None, None]
-        wl, wh = iv.mul(tt, tt, p_lo, p_hi)  # t is an exact float
-        sl, sh = iv.sub(g_lo, g_hi, wl, wh)
+        wl, wh = iv.mul(tt, tt, p_lo[rows], p_hi[rows])  # t is an exact float
+        sl, sh = iv.sub(g_lo[rows], g_hi[rows], wl, wh)
         ok = interval_cholesky_ok(sl, sh)
-        todo = np.nonzero(~ok & usable)[0]  # vertex sets only where the hull fails
+        todo = np.nonzero(~ok)[0]  # vertex sets only where the hull fails
         if n_vert and todo.size:
-            vl, vh = iv.sub(v_lo[todo], v_hi[todo], wl[todo, None], wh[todo, None])
+            r = rows[todo]
+            vl, vh = iv.sub(v_lo[r], v_hi[r], wl[todo, None], wh[todo, None])
             vok = interval_cholesky_ok(vl.reshape(-1, k, k), vh.reshape(-1, k, k))
             ok[todo] = np.all(vok.reshape(-1, n_vert), axis=1)
-        return ok & usable
+        return ok
 
     good = np.full(n_box * m, -np.inf)
-    a, b = np.log(d_small), np.log(d_big)
-    n_log = max(1, (2 * steps) // 3)
-    for _ in range(n_log):
-        mid = a + 0.5 * (b - a)
-        t = t0 - np.exp(mid)
-        ok = passes(t)
-        good = np.where(ok, np.maximum(good, t), good)
-        b = np.where(ok, mid, b)
-        a = np.where(ok, a, mid)
-    lo_d, hi_d = np.exp(a), np.exp(b)
-    for _ in range(steps - n_log):
-        mid_d = lo_d + 0.5 * (hi_d - lo_d)
-        t = t0 - mid_d
-        ok = passes(t)
-        good = np.where(ok, np.maximum(good, t), good)
-        hi_d = np.where(ok, mid_d, hi_d)
-        lo_d = np.where(ok, lo_d, mid_d)
+    d_fail = np.zeros(n_box * m)  # closest rung known to fail (0: none tried)
+    d_pass = np.full(n_box * m, np.nan)
+    rows = np.nonzero(usable)[0]
+    rungs = [f * scale for f in LADDER] + [2.0 * (np.abs(t0) + span) + scale]
+    for d in rungs:
+        if rows.size == 0:
+            break
+        t = t0[rows] - d[rows]
+        ok = passes(t, rows)
+        hit = rows[ok]
+        good[hit], d_pass[hit] = t[ok], d[hit]
+        miss = rows[~ok]
+        d_fail[miss] = d[miss]
+        rows = miss
+    rows = np.nonzero(np.isfinite(d_pass))[0]
+    for _ in range(steps):
+        if rows.size == 0:
+            break
+        mid = d_fail[rows] + 0.5 * (d_pass[rows] - d_fail[rows])
+        t = t0[rows] - mid
+        ok = passes(t, rows)
+        good[rows[ok]] = np.maximum(good[rows[ok]], t[ok])
+        d_pass[rows[ok]] = mid[ok]
+        d_fail[rows[~ok]] = mid[~ok]
     return good.reshape(n_box, m)
+
+
+def _sum_axis1(lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
+    """Rigorous enclosure of the exact sum over axis 1 of interval arrays.
+
+    Float summation of ``A`` numbers errs by at most ``gamma_A sum |x|`` in any order.
+    """
+    n = lo.shape[1]
+    if n == 0:
+        return np.zeros(lo.shape[:1] + lo.shape[2:]), np.zeros(hi.shape[:1] + hi.shape[2:])
+    g = _gamma(n + 2)
+    slo, shi = np.sum(lo, axis=1), np.sum(hi, axis=1)
+    elo = iv.rup(g * np.sum(np.abs(lo), axis=1) * 1.01)
+    ehi = iv.rup(g * np.sum(np.abs(hi), axis=1) * 1.01)
+    return iv.rdown(slo - elo), iv.rup(shi + ehi)
 
 
 def _monomial_range(

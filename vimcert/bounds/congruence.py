@@ -710,7 +710,6 @@ class CongruenceEnclosure:
         lower, score = self.bound.lambda_min_lower(lo, hi)
         miss = np.any(~np.isfinite(lower), axis=1)
         if np.any(miss):
-            f_low, f_score = fallback(lo[miss], hi[miss])
+            f_low, _ = fallback(lo[miss], hi[miss])  # the congruence scores are kept
             lower[miss] = np.maximum(lower[miss], f_low)
-            score[miss] = f_score
         return lower, score

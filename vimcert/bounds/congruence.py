@@ -303,11 +303,16 @@ class CongruenceBound:
         s0 = self.poly.size
         # Transformed coefficients D[n, s, j, e] = sum_f T[n, j, e, f] C[s, j, f]; every
         # derivative block's coefficients are w[b, s] D[s] on the monomial map[b, s].
-        coef = np.einsum("njef,sjf->nsje", tmat, self._c0, optimize=True)
+        coef = np.stack(
+            [np.swapaxes(tmat[:, j] @ self._c0[:, j].T, 1, 2) for j in range(m)], axis=2
+        ).reshape(n_box, s0, m * t)
         absd = np.abs(coef)
         absw = np.abs(self._w)
-        res = inflate(np.einsum("njef,bjf->nbje", tabs, self._err, optimize=True), t + 4)
-        sum_abs = np.einsum("bs,nsje->nbje", absw, absd, optimize=True)
+        res = np.stack(
+            [np.swapaxes(tabs[:, j] @ self._err[:, j].T, 1, 2) for j in range(m)], axis=2
+        )
+        res = inflate(res.reshape(n_box, -1, m * t), t + 4)
+        sum_abs = absw @ absd  # (N, b, m t)
         round_sum = iv.rup(_gamma(2 * s0 + 8) * sum_abs * 1.01)
         slack = iv.rup(res + round_sum)
 
@@ -317,10 +322,11 @@ class CongruenceBound:
             mr = np.maximum(iv.rup(mhi - mc), iv.rup(mc - mlo))
             wc = mc[:, self._map[sel]] * self._w[sel]  # (N, b, s)
             wr = mr[:, self._map[sel]] * absw[sel]
-            mid = np.einsum("nbs,nsje->nbje", wc, coef, optimize=True)
-            rad = inflate(np.einsum("nbs,nsje->nbje", wr, absd, optimize=True), s0 + 2)
+            mid = wc @ coef
+            rad = inflate(wr @ absd, s0 + 2)
             rad = iv.rup(rad + slack[:, sel])
-            return iv.rdown(mid - rad), iv.rup(mid + rad)
+            shape = (mid.shape[0], sel.size, m, t)
+            return iv.rdown(mid - rad).reshape(shape), iv.rup(mid + rad).reshape(shape)
 
         # Over the box: the value, the first derivatives (mean-value form) and the order-K
         # derivatives (Taylor remainder); at the centre: every order below K.

@@ -211,3 +211,25 @@ def test_residual_is_carried_through_the_transform() -> None:
         for b, c in enumerate(centre[:, 0]):
             near = np.abs(grid - c) <= width / 2 + 2e-3
             assert low[b, 0] <= true[near].min()
+
+
+def test_ur5_min_eig_is_identical_serially_and_on_dask_processes() -> None:
+    from vimcert.bounds.executor import DaskExecutor
+    from vimcert.robot import Workspace, load_robot
+
+    robot = load_robot("ur5")
+    dyn = build_dynamics(robot)
+    ws = Workspace.from_robot(robot)
+    enc = H_enclosure(dyn)
+    assert isinstance(enc, CongruenceEnclosure)
+
+    def run(executor: object = None) -> tuple[float, float, int]:
+        r = certified_lambda_min(
+            None, ws.q_min, ws.q_max, enclosure=enc, tol=0.02, max_boxes=1500, budget_s=1e6,
+            executor=executor,  # type: ignore[arg-type]
+        )  # fmt: skip
+        return r.lower, r.sampled_min, r.boxes
+
+    serial = run()
+    with DaskExecutor(workers=2) as ex:
+        assert run(ex) == serial

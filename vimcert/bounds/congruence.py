@@ -90,6 +90,12 @@ SHIFT = 0.5
 #: (:func:`_largest_passing`).
 LADDER = (0.004, 0.016, 0.064, 0.25, 1.0, 4.0)
 
+#: Default Taylor order 4 while its derivative blocks times monomials stay below this, else
+#: 3. Measured (share of boxes of half-width 0.15 certified, ms/box): z1 (387 monomials,
+#: 5 variables) order 3: 0.53, 1.9 ms; order 4: 0.62, 22.7 ms; ur5_robot (141, 5) order
+#: 3: 0.93, 1.0 ms; order 4: 0.95, 1.6 ms.
+ORDER_WORK = 30_000
+
 #: At most this many variables get vertices (``2^p`` vertex sets per box).
 VERTEX_VARS = 4
 
@@ -116,6 +122,11 @@ class CongruenceBound:
         One of :data:`MODES`.
     steps
         Bisection steps after the first rung of :data:`LADDER` that passes.
+    order
+        Order ``K`` of the Taylor form (None: 4, or 3 for large polynomials,
+        :data:`ORDER_WORK`).
+    vertices
+        Also test the vertex sets of the Taylor form's linear part.
 
     Attributes
     ----------
@@ -133,7 +144,7 @@ class CongruenceBound:
         *,
         mode: str = "eig",
         steps: int = 4,
-        order: int = 4,
+        order: int | None = None,
         vertices: bool = True,
     ) -> None:
         t = k * (k + 1) // 2
@@ -145,6 +156,8 @@ class CongruenceBound:
             )
         if mode not in MODES:
             raise SolverError("vimcert", f"mode must be one of {MODES}, not {mode!r}", "")
+        if order is None:
+            order = _auto_order(poly)
         if order < 1:
             raise SolverError("vimcert", f"the Taylor order must be >= 1, not {order}", "")
         self.poly, self.m, self.k, self.n, self.mode, self.steps = poly, m, k, poly.n, mode, steps
@@ -569,6 +582,13 @@ def _largest_passing(tr: Transformed, steps: int) -> Arr:
         d_pass[rows[ok]] = mid[ok]
         d_fail[rows[~ok]] = mid[~ok]
     return good.reshape(n_box, m)
+
+
+def _auto_order(poly: TrigPoly) -> int:
+    """Taylor order 4, or 3 when order 4's blocks times monomials exceed :data:`ORDER_WORK`."""
+    used = np.any(poly.index > 0, axis=0) if poly.size else np.zeros(0, dtype=bool)
+    nv = int(np.count_nonzero(used))
+    return 4 if math.comb(nv + 4, 4) * poly.size <= ORDER_WORK else 3
 
 
 def _sum_axis1(lo: Arr, hi: Arr) -> tuple[Arr, Arr]:

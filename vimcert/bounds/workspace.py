@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds.bnb import BnBResult, maximise
+from vimcert.bounds.congruence import CongruenceBound, CongruenceEnclosure
 from vimcert.bounds.executor import BoxExecutor
 from vimcert.bounds.lambda_min import certified_lambda_min
 from vimcert.bounds.quantities import c_h_bound, c_h_value, zeta_bound, zeta_point, zeta_value
@@ -74,6 +75,9 @@ AUTO_TRIG_COST = 1_000_000
 #: anyway, and the fit took 10 s on the Panda and 37-60 s on the xArm7).
 AUTO_TRIG_GRID = 5000
 
+#: Signs of H whose ``lambda_min`` uses the congruence bound by default (+1: min eig H).
+CONGRUENCE_SIGNS = (1.0,)
+
 Arr = NDArray[np.float64]
 
 _SAMPLED = "Halton samples + box centres + L-BFGS-B ascent"
@@ -90,8 +94,12 @@ METHODS = {
         "sqrt(lambda_max(Gram_F)))"
     ),
     "H_eig_min": (
-        f"lower: {_BNB} of H, Weyl + Ostrowski-verified eigenvalues or interval Cholesky "
-        f"of H - tI; upper: {_SAMPLED}"
+        "lower: branch and bound with outward rounding; per box, where H is a certified "
+        "trigonometric polynomial, the congruence bound (coefficients of X H X^T with X from "
+        "the box centre's eigenvectors, Taylor form of order 4 with the vertices of its "
+        "linear part, interval Cholesky of X (H - tI) X^T, Sylvester's law of inertia), else "
+        f"{_BNB} of H, Weyl + Ostrowski-verified eigenvalues or interval Cholesky of H - tI; "
+        f"upper: {_SAMPLED}"
     ),
     "H_eig_max": (
         f"upper: {_BNB} of H, Weyl + Ostrowski-verified eigenvalues or interval Cholesky "
@@ -218,8 +226,15 @@ def dH_enclosure(dyn: Dynamics, engine: str = "auto") -> StackEnclosure:
     return HybridStackEnclosure(trig, graph)
 
 
-def H_enclosure(dyn: Dynamics, sign: float = 1.0, engine: str = "auto") -> StackEnclosure:
-    """The enclosure of ``sign * H`` (``sign`` = +-1) that ``engine`` selects."""
+def H_enclosure(
+    dyn: Dynamics, sign: float = 1.0, engine: str = "auto", congruence: bool | None = None
+) -> StackEnclosure:
+    """The enclosure of ``sign * H`` (``sign`` = +-1) that ``engine`` selects.
+
+    With the trig engine, ``lambda_min`` bounds come from the congruence primitive
+    (:class:`~vimcert.bounds.congruence.CongruenceEnclosure`) when ``congruence`` is true;
+    None chooses by :data:`CONGRUENCE_SIGNS` (measured: see there).
+    """
     graph = SymStackEnclosure([sign * dyn.H_expr], dyn.q)
     poly = _trig_or_none(dyn, engine)
     if poly is None:
@@ -228,7 +243,12 @@ def H_enclosure(dyn: Dynamics, sign: float = 1.0, engine: str = "auto") -> Stack
     assert trig is not None
     if engine == "auto" and trig.cost > AUTO_TRIG_COST:
         return graph
-    return HybridStackEnclosure(trig, graph)
+    hybrid = HybridStackEnclosure(trig, graph)
+    if congruence is None:
+        congruence = sign in CONGRUENCE_SIGNS
+    if not congruence:
+        return hybrid
+    return CongruenceEnclosure(hybrid, CongruenceBound(trig.poly, 1, dyn.n))
 
 
 def _reduced(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:

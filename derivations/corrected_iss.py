@@ -118,3 +118,26 @@ TW.step(
     ),
     note="completion of squares: no lambda_min(H) anywhere",
 )
+
+# --- The region's speed facets (vimcert.conditions.weighted_region.facet_radius) ---------
+# With u = e_i, a certified H >= t u u^T (t <= 1/(H^-1)_ii, the effective inertia of joint i)
+# gives e'^T H e' >= t e'_i^2: on the facet |e'_i| = vmax_i the energy norm is at least
+# t vmax_i^2, which is what sets the region's radius r_W^2.
+
+t_eff = P.scalar("t", gt=0)
+u = P.vector("u")
+TF = P.theorem(
+    "weighted-facet",
+    "the effective inertia bounds the kinetic energy on a speed facet: "
+    "H >= t u u^T gives e'^T H e' >= t (u^T e')^2",
+)
+TF.assume(psd(H - t_eff * u * u.T, "H >= t u u^T"))
+TF.conclude("t (u^T e')^2 <= e'^T H e' (u = e_i: |e'_i| = vmax_i forces x^T W x >= t vmax_i^2)")
+TF.start("facet-a", t_eff * edot.T * u * u.T * edot)
+TF.step(
+    "facet",
+    "<=",
+    edot.T * H * edot,
+    hint=certificate(square(1, edot, H - t_eff * u * u.T)),
+    note="e'^T (H - t u u^T) e' >= 0",
+)

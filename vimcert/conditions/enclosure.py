@@ -40,6 +40,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from vimcert.conditions.affine_family import AffineFamily, AffineForm, basis_enclosure
 from vimcert.conditions.linalg import lambda_min
 from vimcert.errors import SolverError, VimcertError
 
@@ -118,13 +119,17 @@ class FamilyMember:
     """One matrix function of ``q`` in a family, tagged with the velocity it was built at.
 
     ``rounding`` bounds ``||M_float(q) - M_exact(q)||_2`` from folding the constant part in
-    floats (0 when the matrix has no folded constants).
+    floats (0 when the matrix has no folded constants). ``affine``: the exact form
+    ``M = C + L_H(H) + L_D(Hdot(q, qd))`` of the same matrix, when the condition provides
+    it (:mod:`vimcert.conditions.affine_family`; its own rounding bounds, ``rounding``
+    is then not used).
     """
 
     fn: ca.Function
     qd: np.ndarray
     label: str
     rounding: float = 0.0
+    affine: AffineForm | None = None
 
 
 @dataclass(frozen=True)
@@ -222,6 +227,57 @@ def _stack_bound(
         raise SolverError("casadi", f"{type(exc).__name__}: {exc}", "enclosing lambda_min") from exc
 
 
+#: Boxes bisected per generation on the affine path (its boxes are dearer, its bound tighter).
+AFFINE_BATCH = 64
+
+
+def _affine_bound(
+    family: AffineFamily,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    tol: float,
+    budget_s: float,
+    threshold: float | None,
+    max_boxes: int | None,
+) -> Any:
+    """Branch and bound of ``max_q max_j -lambda_min(M_j(q))`` on the affine path."""
+    from vimcert.bounds.bnb import maximise
+
+    def bound(blo: np.ndarray, bhi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lower, score = family.lambda_min_lower(blo, bhi, threshold)
+        return -np.min(lower, axis=1), score
+
+    def value(x: np.ndarray) -> np.ndarray:
+        mats = family.points(x)
+        ok = np.all(np.isfinite(mats), axis=(-3, -2, -1))
+        out = np.full(x.shape[0], np.nan)
+        if np.any(ok):
+            out[ok] = -np.min(np.linalg.eigvalsh(mats[ok])[..., 0], axis=1)
+        return out
+
+    def point_check(x: np.ndarray) -> np.ndarray:
+        return bound(x, x)[0]
+
+    try:
+        return maximise(
+            bound,
+            value,
+            lo,
+            hi,
+            tol=tol,
+            budget_s=budget_s,
+            threshold=None if threshold is None else -float(threshold),
+            point_check=point_check,
+            label="lambda_min",
+            max_boxes=max_boxes,
+            batch=AFFINE_BATCH,
+        )
+    except VimcertError:
+        raise
+    except Exception as exc:  # a backend failure inside the enclosure
+        raise SolverError("numpy", f"{type(exc).__name__}: {exc}", "bounding lambda_min") from exc
+
+
 def certify_family(
     members: list[FamilyMember],
     q_lo: np.ndarray,
@@ -231,6 +287,7 @@ def certify_family(
     tol: float,
     budget_s: float,
     seed: int = 0,
+    dyn: Any = None,
 ) -> FamilyResult:
     """Certify ``lambda_min(M_j(q)) >= threshold`` for every member over the joint box.
 
@@ -249,15 +306,18 @@ def certify_family(
         Wall-time budget.
     seed
         Unused (kept for call compatibility).
+    dyn
+        The dynamics, when every member has an ``affine`` form: then the family is
+        bounded on the affine path (one basis enclosure per box, second-order bounds;
+        :mod:`vimcert.conditions.affine_family`), else member by member on its graph.
 
     Returns
     -------
     FamilyResult
     """
     start = time.perf_counter()
-    q = ca.SX.sym("q", q_lo.size)
-    mats = [m.fn(q) for m in members]
-    rounding = max((float(m.rounding) for m in members), default=0.0)
+    affine = dyn is not None and all(m.affine is not None for m in members)
+    rounding = 0.0 if affine else max((float(m.rounding) for m in members), default=0.0)
     # the float matrices must clear the threshold by the rounding; round the sum up
     target = None if threshold is None else math.nextafter(threshold + rounding, math.inf)
     if threshold is not None and rounding == 0.0:
@@ -265,9 +325,14 @@ def certify_family(
     counter = _ALLOWANCE.get()
     # an empty allowance still bounds the whole box once (one batch): rigorous, cheap
     max_boxes = None if counter is None else max(counter.left, 1)
-    res = _stack_bound(
-        mats, q, np.asarray(q_lo, float), np.asarray(q_hi, float), tol, budget_s, target, max_boxes
-    )
+    lo, hi = np.asarray(q_lo, float), np.asarray(q_hi, float)
+    if affine:
+        forms = [(m.affine, m.qd) for m in members]
+        family = AffineFamily(forms, basis_enclosure(dyn))  # type: ignore[arg-type]
+        res = _affine_bound(family, lo, hi, tol, budget_s, target, max_boxes)
+    else:
+        q = ca.SX.sym("q", q_lo.size)
+        res = _stack_bound([m.fn(q) for m in members], q, lo, hi, tol, budget_s, target, max_boxes)
     if counter is not None:
         counter.charge(res.boxes)
     # rounded down: a lower bound of the exact family's lambda_min

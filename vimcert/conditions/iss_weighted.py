@@ -62,6 +62,7 @@ from vimcert.conditions.base import (
     active_joints,
     velocity_vertices,
 )
+from vimcert.conditions.affine_family import AffineForm, affine_form
 from vimcert.conditions.blocks import CASADI, CVXPY, FRACTION, NUMPY, weighted_iss_matrices
 from vimcert.conditions.enclosure import (
     FamilyMember,
@@ -102,10 +103,52 @@ __all__ = [
 #: Fractions of the sampled lambda_min(S_v H S_v) tried as the certified sigma.
 _SIGMA_TRIES = (0.9, 0.5, 0.25)
 #: Boxes one preparation try may bound.
-_PREP_BOXES = 250_000
+_PREP_BOXES = 30_000
+
+#: Boxes one workspace check may bound (a check that cannot prove its margin within this
+#: much work fails, and the design loop raises its slack: work, not time, decides).
+CHECK_BOXES = 20_000
 
 #: Relative safety factor on float-computed scalar bounds (a few ulps would do).
 _UP = 1.0 + 1e-9
+
+
+def _inertia_member(
+    dyn: Any, scale: np.ndarray, t: float, joint: int | None, sign: float
+) -> FamilyMember:
+    """An inertia bound as a family member: ``lambda_min >= 0`` proves it over the box.
+
+    ``sign = 1, joint = None``: ``S H S - t I`` (``lambda_min(S H S) >= t``);
+    ``sign = 1, joint = i``: ``S (H - t e_i e_i^T) S`` (``H >= t e_i e_i^T`` by congruence,
+    i.e. ``t <= 1 / (H^-1)_ii``, the effective inertia of joint ``i``);
+    ``sign = -1``: ``t I - H`` (``lambda_max H <= t``). Each with its exact affine form.
+    """
+    n = dyn.n
+    eye = np.eye(n)
+    ss = np.outer(scale, scale)
+    ss_x, t_x = exact(ss), exact(t)
+    unit = eye if joint is None else np.diag(eye[joint])
+    unit_x = exact(unit)
+
+    def build(H: Any, _Hdot: Any) -> Any:
+        if sign < 0:
+            return t_x * unit_x - H
+        if joint is None:
+            return ss_x * H - t_x * unit_x
+        return ss_x * (H - t_x * unit_x)
+
+    if sign < 0:
+        expr = t * ca.DM(unit) - dyn.H_expr
+    elif joint is None:
+        expr = ca.times(dyn.H_expr, ca.DM(ss)) - t * ca.DM(unit)
+    else:
+        expr = ca.times(dyn.H_expr - t * ca.DM(unit), ca.DM(ss))
+    label = "S H S" if joint is None else f"S (H - t e_{joint + 1} e_{joint + 1}^T) S"
+    if sign < 0:
+        label = "-H"
+    return FamilyMember(
+        member_function("inertia", dyn.q, expr), np.zeros(n), label, affine=affine_form(build, n)
+    )
 
 
 class WeightedIss:
@@ -120,6 +163,11 @@ class WeightedIss:
         prepared; only the region and gain need them, not the check).
     prep_certified
         Whether ``sigma`` and ``h_max`` are rigorous.
+    t_eff
+        Certified effective inertias ``H >= t_i e_i e_i^T`` [kg m^2] (0 where not proven),
+        or None: the region's speed facets (:func:`facet_radius`).
+    active
+        Joints ``H`` depends on (their positions and speeds are the only facets).
 
     Examples
     --------
@@ -152,12 +200,16 @@ class WeightedIss:
         sigma: float | None = None,
         h_max: float | None = None,
         prep_certified: bool = False,
+        t_eff: np.ndarray | None = None,
+        active: np.ndarray | None = None,
     ) -> None:
         self.scale_e = None if scale_e is None else np.asarray(scale_e, dtype=float)
         self.scale_v = None if scale_v is None else np.asarray(scale_v, dtype=float)
         self.sigma = sigma
         self.h_max = h_max
         self.prep_certified = prep_certified
+        self.t_eff = None if t_eff is None else np.asarray(t_eff, dtype=float)
+        self.active = None if active is None else np.asarray(active, dtype=bool)
 
     @classmethod
     def prepare(
@@ -173,47 +225,58 @@ class WeightedIss:
         """
         n = ctx.ws.n
         k_lo = np.eye(n) if k_lo is None else np.asarray(k_lo, dtype=float)
-        ws = ctx.ws
+        ws, dyn = ctx.ws, ctx.dyn
         centre = 0.5 * (ws.q_min + ws.q_max)
-        H0 = np.asarray(ctx.dyn.H_batch(centre[None]), dtype=float)[0]
+        H0 = np.asarray(dyn.H_batch(centre[None]), dtype=float)[0]
         scale_e, scale_v = dyadic_scale(np.diag(k_lo)), dyadic_scale(np.diag(H0))
         rng = np.random.default_rng(0)
         q = np.vstack([centre, rng.uniform(ws.q_min, ws.q_max, size=(512, n))])
-        Hs = np.asarray(ctx.dyn.H_batch(q), dtype=float)
+        Hs = np.asarray(dyn.H_batch(q), dtype=float)
         Hs = 0.5 * (Hs + np.swapaxes(Hs, 1, 2))
         s_min = float(np.min(np.linalg.eigvalsh(Hs * np.outer(scale_v, scale_v))[:, 0]))
         h_top = float(np.max(np.linalg.eigvalsh(Hs)[:, -1]))
-        zero = np.zeros(n)
-        SHS = ca.times(ctx.dyn.H_expr, ca.DM(np.outer(scale_v, scale_v)))
-        member_lo = FamilyMember(member_function("SHS", ctx.dyn.q, SHS), zero, "S H S")
-        member_hi = FamilyMember(member_function("minusH", ctx.dyn.q, -ctx.dyn.H_expr), zero, "-H")
+        t_min = np.min(1.0 / np.einsum("nii->ni", np.linalg.inv(Hs)), axis=0)
+        active = np.asarray(active_joints(dyn), dtype=bool)
+
+        def check(members: list[FamilyMember]) -> bool:
+            with capped_allowance(_PREP_BOXES):
+                res = certify_family(
+                    members, ws.q_min, ws.q_max, 0.0, tol=tol, budget_s=budget_s, dyn=dyn
+                )
+            return bool(res.certified)
+
         sigma: float | None = None
         for fraction in _SIGMA_TRIES:
             target = fraction * s_min
-            with capped_allowance(_PREP_BOXES):
-                res = certify_family(
-                    [member_lo], ws.q_min, ws.q_max, target, tol=tol, budget_s=budget_s
-                )
-            if res.certified and target > 0:
+            if target > 0 and check([_inertia_member(dyn, scale_v, target, None, 1.0)]):
                 sigma = target
                 break
         h_max: float | None = None
         target_hi = 1.1 * h_top
         for _ in range(5):
-            with capped_allowance(_PREP_BOXES):
-                res = certify_family(
-                    [member_hi], ws.q_min, ws.q_max, -target_hi, tol=tol, budget_s=budget_s
-                )
-            if res.certified:
+            if check([_inertia_member(dyn, np.ones(n), target_hi, None, -1.0)]):
                 h_max = target_hi
                 break
             target_hi *= 2.0
+        t_eff = np.zeros(n)
+        joints = [i for i in range(n) if active[i] and t_min[i] > 0]
+        for fraction in _SIGMA_TRIES:
+            if not joints:
+                break
+            tries = {i: fraction * float(t_min[i]) for i in joints}
+            members = [_inertia_member(dyn, scale_v, t, i, 1.0) for i, t in tries.items()]
+            if check(members):
+                for i, t in tries.items():
+                    t_eff[i] = t
+                break
         return cls(
             scale_e,
             scale_v,
             sigma=sigma,
             h_max=h_max if h_max is not None else None,
             prep_certified=sigma is not None and h_max is not None,
+            t_eff=t_eff,
+            active=active,
         )
 
     def region(self, gains: Gains, ws: Any, q_d: np.ndarray | None = None) -> WeightedRegion:
@@ -331,13 +394,26 @@ class WeightedIss:
 
         return constant_error_bound(build(0)), constant_error_bound(build(1))
 
+    def affine_forms(self, gains: Gains) -> tuple[AffineForm, AffineForm]:
+        """The exact affine forms in ``(H, Hdot)`` of the two scaled matrices (rationals)."""
+        n = gains.n
+        return (
+            affine_form(lambda H, Hd: self._build(gains, H, Hd, FRACTION, exact_=True)[0], n),
+            affine_form(lambda H, Hd: self._build(gains, H, Hd, FRACTION, exact_=True)[1], n),
+        )
+
     def members(self, gains: Gains, dyn: Any, ws: Any) -> list[FamilyMember]:
         """The family to certify: the scaled P once, the scaled Q at each velocity vertex."""
         n = gains.n
         r_P, r_Q = self._rounding(gains)
+        form_P, form_Q = self.affine_forms(gains)
         zero = np.zeros(n)
         P, _ = self._build(gains, dyn.H_expr, ca.SX.zeros(n, n), CASADI)
-        out = [FamilyMember(member_function("wiss_P", dyn.q, P), zero, "S(P - c_P W)S", r_P)]
+        out = [
+            FamilyMember(
+                member_function("wiss_P", dyn.q, P), zero, "S(P - c_P W)S", r_P, affine=form_P
+            )
+        ]
         for j, v in enumerate(velocity_vertices(ws.v_max, active_joints(dyn))):
             _, Q = self._build(gains, dyn.H_expr, hdot_at(dyn, v), CASADI)
             out.append(
@@ -346,6 +422,7 @@ class WeightedIss:
                     v,
                     f"S(Q - kappa W - theta G^T G)S at qd={v.tolist()}",
                     r_Q,
+                    affine=form_Q,
                 )
             )
         return out
@@ -356,9 +433,16 @@ class WeightedIss:
         """Certify both scaled matrices ``>= 0`` over the joint box and velocity vertices."""
         if gains.eps is None or gains.margin <= 0 or gains.theta is None or gains.theta < 0:
             raise GainsError("iss-weighted needs eps > 0, a rate kappa = margin > 0 and theta >= 0")
-        result = certify_family(
-            self.members(gains, dyn, ws), ws.q_min, ws.q_max, 0.0, tol=tol, budget_s=budget_s
-        )
+        with capped_allowance(CHECK_BOXES):
+            result = certify_family(
+                self.members(gains, dyn, ws),
+                ws.q_min,
+                ws.q_max,
+                0.0,
+                tol=tol,
+                budget_s=budget_s,
+                dyn=dyn,
+            )
         return family_certificate(
             self.name,
             result,

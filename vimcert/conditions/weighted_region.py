@@ -67,6 +67,9 @@ class WeightedRegion:
         ``lambda_max P <= p2`` [N m/rad].
     sigma, h_max
         Certified ``lambda_min(S_v H S_v)`` (1) and ``lambda_max H`` [kg m^2] over the box.
+    t_eff
+        Certified effective inertias ``t_i <= 1 / (H^-1)_ii`` [kg m^2] per joint (the
+        kinetic energy of joint ``i`` moving at unit speed with the others free), or None.
     w
         ``|x|_W^2 >= w |x|^2``.
     r_w2
@@ -96,6 +99,7 @@ class WeightedRegion:
     p2: float
     sigma: float
     h_max: float
+    t_eff: list[float] | None
     w: float
     r_w2: float
     binding_facet: str
@@ -122,6 +126,7 @@ UNITS = {
     "beta": "1",
     "p2": "N m/rad",
     "h_max": "kg m^2",
+    "t_eff": "kg m^2",
     "r_w2": "J (twice the energy)",
     "d_max": "N m",
     "x0_max": "rad, rad/s",
@@ -148,12 +153,38 @@ def facet_radius(
     q_max: np.ndarray,
     v_max: np.ndarray,
     q_d: np.ndarray,
+    t_eff: np.ndarray | None = None,
+    active: np.ndarray | None = None,
 ) -> tuple[float, str]:
-    """``r_W^2`` and the facet that sets it (module docstring, step 3)."""
+    """``r_W^2`` and the facet that sets it (module docstring of :mod:`iss_weighted`, step 3).
+
+    Speed facet of joint ``i``: ``|e'_i| = vmax_i`` forces ``e'^T H e' >= t_i vmax_i^2``
+    with ``t_i`` the certified effective inertia (``H >= t_i e_i e_i^T`` over the box,
+    i.e. ``t_i <= 1 / (H^-1)_ii``), or ``sigma / s_v,i^2`` from ``S_v H S_v >= sigma I``,
+    whichever is larger. ``active`` (joints ``H`` depends on): the certificate's matrices
+    never see the position or speed of any other joint, so their facets do not bound the
+    region (kept when no active joint is left, a constant inertia).
+
+    Examples
+    --------
+    >>> k, one = 100.0 * np.eye(2), np.ones(2)
+    >>> facet_radius(k, one, 0.5, -one, one, one, 0 * one)
+    (0.5, 'speed of joint 1 (vmax)')
+    >>> facet_radius(k, one, 0.5, -one, one, one, 0 * one, t_eff=np.array([2.0, 1.0]))
+    (1.0, 'speed of joint 2 (vmax)')
+    >>> facet_radius(k, one, 0.5, -one, one, one, 0 * one, np.array([2.0, 1.0]), np.array([True, False]))
+    (2.0, 'speed of joint 1 (vmax)')
+    """
     kinv = np.diag(np.linalg.inv(k_lo))
     b = np.minimum(q_max - q_d, q_d - q_min)
     pos = b**2 / (kinv * _UP)
     vel = v_max**2 * sigma / scale_v**2 / _UP
+    if t_eff is not None:
+        vel = np.maximum(vel, v_max**2 * np.asarray(t_eff, dtype=float) / _UP)
+    if active is not None and np.any(active):
+        mask = np.asarray(active, dtype=bool)
+        pos = np.where(mask, pos, np.inf)
+        vel = np.where(mask, vel, np.inf)
     i, j = int(np.argmin(pos)), int(np.argmin(vel))
     if pos[i] <= vel[j]:
         return float(pos[i]), f"position of joint {i + 1} (box edge)"
@@ -185,7 +216,15 @@ def weighted_region(
     kappa, theta = gains.margin, gains.theta
     b = beta_bound(gains, prep.h_max) if beta is None else min(beta, beta_bound(gains, prep.h_max))
     r_w2, facet = facet_radius(
-        gains.k_lo, prep.scale_v, prep.sigma, ws.q_min, ws.q_max, ws.v_max, q_d
+        gains.k_lo,
+        prep.scale_v,
+        prep.sigma,
+        ws.q_min,
+        ws.q_max,
+        ws.v_max,
+        q_d,
+        prep.t_eff,
+        prep.active,
     )
     p2 = p2_bound(gains, prep.h_max)
     w = min(float(np.linalg.eigvalsh(gains.k_lo)[0]), prep.sigma * float(np.min(prep.scale_v**-2)))
@@ -198,6 +237,7 @@ def weighted_region(
         p2=p2,
         sigma=prep.sigma,
         h_max=prep.h_max,
+        t_eff=None if prep.t_eff is None else [float(v) for v in prep.t_eff],
         w=w,
         r_w2=r_w2,
         binding_facet=facet,

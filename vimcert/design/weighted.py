@@ -75,7 +75,9 @@ def targets_for(
     k_hi = k_lo if k_hi is None else k_hi
     ws = ctx.ws
     q_d = 0.5 * (ws.q_min + ws.q_max)
-    r_w2, facet = facet_radius(k_lo, cond.scale_v, cond.sigma, ws.q_min, ws.q_max, ws.v_max, q_d)
+    r_w2, facet = facet_radius(
+        k_lo, cond.scale_v, cond.sigma, ws.q_min, ws.q_max, ws.v_max, q_d, cond.t_eff, cond.active
+    )
     k_min = float(np.linalg.eigvalsh(k_lo)[0])
     ratio = float(np.max(np.linalg.eigvals(np.linalg.solve(k_lo, k_hi)).real))
     beta = beta_factor * max(1.0 + eps, ratio + eps * cond.h_max / k_min)
@@ -192,15 +194,19 @@ def _grid(spec: DesignSpec) -> list[float]:
 
 
 def weighted_search(
-    sdp: WeightedSDP, spec: DesignSpec, budget: Budget
+    sdp: WeightedSDP, spec: DesignSpec, budget: Budget, slack: float = 0.0
 ) -> tuple[SDPSolution, list[SDPSolution]]:
-    """The kappa grid at ``eps = 2 (mu + kappa)``, then eps around the best kappa."""
+    """The kappa grid at ``eps = 2 (mu + kappa)``, then eps around the best kappa.
+
+    Every point is solved with the design ``slack`` the certification loop starts from,
+    so the point chosen is one that leaves the enclosure that much room.
+    """
     tried: list[SDPSolution] = []
 
     def attempt(eps: float, kappa: float, factor: float = BETA_FACTOR) -> None:
         if budget.spent:
             return
-        tried.append(sdp.solve((eps, kappa, factor), 0.0))
+        tried.append(sdp.solve((eps, kappa, factor), slack))
 
     if spec.eps is not None:
         for kappa in _grid(spec):

@@ -87,7 +87,7 @@ def _one(
     build = lambda s: _sdp(condition, spec, ctx, s, budget)  # noqa: E731
     sdp = build(samples)
     report_progress(progress, 0, 1, "searching kappa, eps")
-    best, tried = weighted_search(sdp, spec, budget)
+    best, tried = weighted_search(sdp, spec, budget, slack0)
     if best.gains is None:
         raise _infeasible(spec, ctx, condition, sdp, budget)
     outcome = run_cegis(

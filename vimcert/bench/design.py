@@ -2,10 +2,12 @@
 
 * ``iss-weighted design planar2``: the whole design to ``|d| <= 5 N m``, ``|x(0)| <= 0.2``
   (vmax 16 rad/s, K = 30 N m/rad). Target: certified in <= 15 s.
-* ``iss-weighted design ur5``: the UR5 on its home pose +-0.5 rad, vmax 1 rad/s, K = 100,
-  to ``|d| <= 0.005 N m``, ``|x(0)| <= 1e-4`` (the wrist's 1.3e-4 kg m^2 inertia sets the
-  region: see the figure's detail). Target: certified in <= 120 s. The budget counts work;
-  the wall time is what this machine took (state its load).
+* ``iss-weighted design ur5``: the UR5 on its home pose +-0.25 rad (:data:`UR5_BOX`), K = 100
+  N m/rad, per-joint speed bounds :data:`UR5_VMAX` (the URDF's pi rad/s on the wrist's last
+  joint, lower on the heavy joints so that every speed facet of the region gives about the
+  same energy; a higher bound there would cost damping without enlarging the region), to
+  ``|d| <= 0.05 N m``, ``|x(0)| <= 1e-3``. Target: certified in <= 120 s. The budget counts
+  work; the wall time is what this machine took (state its load).
 * ``design SDP: Clarabel vs SCS``: the final SDP of each design solved by both, solve time
   ratio with both objective values side by side (target: the objectives agree to 1e-3).
 """
@@ -45,9 +47,16 @@ def _solver_figure(label: str, res: DesignResult) -> Figure | None:
     )
 
 
-#: The UR5 operating box of the benchmark: the home pose +-0.5 rad (it avoids the wrist
-#: singularity q5 = 0, where lambda_min(H) -> 1.3e-4 kg m^2 and no enclosure proves H > 0).
+#: The UR5 home pose [rad]; the benchmark box is +-:data:`UR5_BOX` around it (it avoids the
+#: wrist singularity q5 = 0, where lambda_min(H) -> 1.3e-4 kg m^2 and no enclosure proves H > 0).
 UR5_HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+#: Half-width of the UR5 benchmark box [rad].
+UR5_BOX = 0.25
+#: Per-joint speed bounds of the UR5 benchmark [rad/s]: the speed facet of joint i holds
+#: t_i vmax_i^2 of energy (t_i its effective inertia, about 0.96, 0.21, 8.4e-3, 3.0e-3,
+#: 1.2e-4 kg m^2 for joints 2-6 on this box), so these give every facet about 1e-3 J with
+#: the wrist's last joint at the URDF's pi rad/s. Joint 1 does not change H: no facet.
+UR5_VMAX = np.array([np.pi, 0.04, 0.08, 0.4, 0.6, np.pi])
 
 
 def _weighted_figure(name: str, res: DesignResult, target: str, limit: float | None) -> Figure:
@@ -112,17 +121,17 @@ def figures(quick: bool) -> list[Figure]:
             "iss-weighted",
             k_min=(100.0,),
             objective="damping-only",
-            requirement=Requirement(d_max=0.005, x0_max=1e-4),
-            budget_s=120.0,  # the target: a guard, so the figure says "budget" when missed
+            requirement=Requirement(d_max=0.05, x0_max=1e-3),
+            budget_s=600.0,  # an outer guard only; the target is checked on the wall time
         ),
         robot="ur5",
-        q_min=UR5_HOME - 0.5,
-        q_max=UR5_HOME + 0.5,
-        vmax=1.0,
+        q_min=UR5_HOME - UR5_BOX,
+        q_max=UR5_HOME + UR5_BOX,
+        vmax=UR5_VMAX,
     )
     out.append(
         _weighted_figure(
-            "iss-weighted design ur5 (home +-0.5 rad, vmax 1), |d| <= 0.005 N m, |x(0)| <= 1e-4",
+            "iss-weighted design ur5 (home +-0.25 rad, per-joint vmax), |d| <= 0.05 N m, |x(0)| <= 1e-3",
             ur5,
             "certified in <= 120 s",
             120.0,

@@ -100,14 +100,18 @@ __all__ = [
     "weighted_region",
 ]
 
-#: Fractions of the sampled lambda_min(S_v H S_v) tried as the certified sigma.
-_SIGMA_TRIES = (0.9, 0.5, 0.25)
+#: Fractions of the sampled lambda_min(S_v H S_v) tried as the certified sigma (it only
+#: enters the Euclidean conversion w and the fallback speed facets, so an easy one).
+_SIGMA_TRIES = (0.5, 0.25)
+#: Fractions of the sampled effective inertias tried as the certified t_i (they set the
+#: region's speed facets; 0.9 took 30000 boxes and failed on the UR5 home box, 0.5 took 399).
+_T_TRIES = (0.8, 0.6, 0.4)
 #: Boxes one preparation try may bound.
-_PREP_BOXES = 30_000
+_PREP_BOXES = 6_000
 
 #: Boxes one workspace check may bound (a check that cannot prove its margin within this
 #: much work fails, and the design loop raises its slack: work, not time, decides).
-CHECK_BOXES = 20_000
+CHECK_BOXES = 10_000
 
 #: Relative safety factor on float-computed scalar bounds (a few ulps would do).
 _UP = 1.0 + 1e-9
@@ -260,7 +264,7 @@ class WeightedIss:
             target_hi *= 2.0
         t_eff = np.zeros(n)
         joints = [i for i in range(n) if active[i] and t_min[i] > 0]
-        for fraction in _SIGMA_TRIES:
+        for fraction in _T_TRIES:
             if not joints:
                 break
             tries = {i: fraction * float(t_min[i]) for i in joints}

@@ -51,6 +51,11 @@ class Targets:
     facet: str
 
 
+#: Clarabel iterations per design solve: a well-posed point converges in 20-40; at the
+#: kappa grid's ill-conditioned ends the default 200 took 43 s on the UR5 for a point the
+#: search then discards (a capped one comes back inaccurate or fails over to SCS).
+MAX_ITER = 60
+
 #: Headroom of the imposed ``P <= beta W`` over its floor (searched around this value).
 BETA_FACTOR = 1.1
 
@@ -167,7 +172,9 @@ class WeightedSDP:
         if self.budget is not None:
             self.budget.charge_solve()
         stats = solve(
-            self.problem, context=f"designing for iss-weighted at eps={eps:.4g}, kappa={kappa:.4g}"
+            self.problem,
+            options={"max_iter": MAX_ITER},
+            context=f"designing for iss-weighted at eps={eps:.4g}, kappa={kappa:.4g}",
         )
         gains = None
         if stats.ok:
@@ -193,6 +200,15 @@ def _grid(spec: DesignSpec) -> list[float]:
     return [float(k) for k in np.geomspace(lo, max(50.0, 4 * lo), 9)]
 
 
+def _worse(tried: list[SDPSolution], best: float | None) -> bool:
+    """Whether the last point tried ends a unimodal scan: infeasible or worse than ``best``
+    (an infeasible point only once a feasible one is known)."""
+    if not tried or best is None:
+        return False
+    last = tried[-1]
+    return last.gains is None or last.objective > best
+
+
 def weighted_search(
     sdp: WeightedSDP, spec: DesignSpec, budget: Budget, slack: float = 0.0
 ) -> tuple[SDPSolution, list[SDPSolution]]:
@@ -213,19 +229,35 @@ def weighted_search(
             if kappa + spec.mu < spec.eps:
                 attempt(spec.eps, kappa)
     else:
-        for kappa in _grid(spec):
-            attempt(2.0 * (spec.mu + kappa), kappa)
+        # the objective is unimodal in kappa in every design measured: scan from the middle
+        # of the grid upwards, then downwards, each way until a point is worse than the best
+        # so far (an infeasible one included); this spares the slow, ill-conditioned solves
+        # at the grid's ends (35-44 s each on the UR5, against 2-3 s in the middle)
+        grid = _grid(spec)
+        mid = len(grid) // 2
+        for side in (grid[mid:], grid[:mid][::-1]):
+            for kappa in side:
+                best_so_far = min((s.objective for s in tried if s.gains is not None), default=None)
+                attempt(2.0 * (spec.mu + kappa), kappa)
+                if _worse(tried, best_so_far):
+                    break
         feasible = [s for s in tried if s.gains is not None]
         if feasible:
             best = min(feasible, key=lambda s: s.objective)
             kappa = best.parameter[1]
             for f in (1.2, 1.5, 3.0, 5.0):
+                best_so_far = min(s.objective for s in tried if s.gains is not None)
                 attempt(f * (spec.mu + kappa), kappa)
+                if _worse(tried, best_so_far):
+                    break
     feasible = [s for s in tried if s.gains is not None]
     if feasible:
         best = min(feasible, key=lambda s: s.objective)
         for factor in (1.02, 1.05, 1.25):
+            best_so_far = min(s.objective for s in tried if s.gains is not None)
             attempt(best.parameter[0], best.parameter[1], factor)
+            if _worse(tried, best_so_far):
+                break
     feasible = [s for s in tried if s.gains is not None]
     if not feasible:
         return tried[0] if tried else SDPSolution((0.0, 0.0), None, None), tried  # type: ignore[arg-type]

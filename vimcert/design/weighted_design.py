@@ -31,6 +31,10 @@ from vimcert.progress import ProgressFn, report_progress
 
 __all__ = ["TRADEOFF_D", "design_weighted"]
 
+#: Initial design slack of the scaled LMIs (dimensionless; below sigma (1 - c_P), the
+#: structural margin of the P block).
+SLACK0 = 0.04
+
 #: Disturbance bounds [N m] of the trade-off table when no requirement is given.
 TRADEOFF_D = (0.1, 0.3, 1.0, 3.0, 10.0)
 
@@ -127,9 +131,11 @@ def design_weighted(
             "raise --budget/--max-boxes or shrink the joint box",
         )
     x0_precheck(spec, condition, ctx)
-    # dimensionless: the scaled matrices are of order one, and the enclosure proves them to
-    # about tol of that; starting the loop at a slack it can prove saves whole iterations
-    slack0 = 3.0 * spec.tol
+    # dimensionless: the scaled matrices are of order one; the second-order enclosure of the
+    # family proves a margin of a few per cent of that on boxes a few tenths of a radian
+    # wide (measured on the UR5), so the loop starts there instead of raising a slack of
+    # 3 tol four times over, each raise a failed check of CHECK_BOXES boxes
+    slack0 = SLACK0
     tradeoff: list[dict[str, Any]] = []
     if not spec.requirement.given:
         for d in TRADEOFF_D:

@@ -51,7 +51,7 @@ def _solver_figure(label: str, res: DesignResult) -> Figure | None:
 #: wrist singularity q5 = 0, where lambda_min(H) -> 1.3e-4 kg m^2 and no enclosure proves H > 0).
 UR5_HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 #: Half-width of the UR5 benchmark box [rad].
-UR5_BOX = 0.25
+UR5_BOX = 0.15
 #: Per-joint speed bounds of the UR5 benchmark [rad/s]: the speed facet of joint i holds
 #: t_i vmax_i^2 of energy (t_i its effective inertia, about 0.96, 0.21, 8.4e-3, 3.0e-3,
 #: 1.2e-4 kg m^2 for joints 2-6 on this box), so these give every facet about 1e-3 J with

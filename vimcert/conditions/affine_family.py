@@ -50,7 +50,7 @@ from vimcert.bounds.linalg import (
     radius_norm,
     sym_from_upper,
 )
-from vimcert.bounds.taylor import rotate, row_sum_norm
+from vimcert.bounds.taylor import row_sum_norm
 from vimcert.errors import SolverError
 
 __all__ = ["AffineFamily", "AffineForm", "affine_form", "basis_enclosure"]
@@ -80,6 +80,37 @@ def _round(values: Sequence[Fraction]) -> tuple[Arr, Arr]:
     )
     # float() of the (tiny) exact error rounds to nearest: one ulp up makes it a bound
     return flt, np.nextafter(err, np.inf) + _TINY
+
+
+def _defect(v: Arr) -> Arr:
+    """Rigorous ``f >= ||V^T V - I||_2`` per matrix: the float product's error is bounded
+    uniformly (``|fl(V^T V) - V^T V| <= gamma_k k max|V|^2`` entrywise), no ball product."""
+    k = v.shape[-1]
+    vmax = np.max(np.abs(v), axis=(-2, -1))
+    g = np.swapaxes(v, -1, -2) @ v - np.eye(k)
+    unif = _gamma(k + 2) * k * vmax * vmax
+    sums = np.max(np.sum(np.abs(g), axis=-1), axis=-1) + k * unif
+    return inflate(sums, k + 2)
+
+
+def _lean_rotate(v: Arr, a: Arr) -> tuple[Arr, Arr]:
+    """``fl(V^T A V)`` and a uniform entrywise bound of its rounding error per matrix.
+
+    ``|fl(V^T fl(A V)) - V^T A V| <= (2 gamma_k + gamma_k^2) |V|^T |A| |V|`` and every entry
+    of ``|V|^T |A| |V|`` is at most ``(k max|V|)^2 max|A|``: a scalar per matrix, instead of
+    the two extra products of a ball enclosure (the bound is ~1e-12 relative for k = 12).
+    ``a`` is ``(P, k, k)`` or ``(P, r, k, k)`` (then ``v`` is broadcast over ``r``).
+    """
+    k = v.shape[-1]
+    vv = v if a.ndim == 3 else v[:, None]
+    out = np.swapaxes(vv, -1, -2) @ (a @ vv)
+    vmax = np.max(np.abs(v), axis=(-2, -1))
+    if a.ndim == 4:
+        vmax = vmax[:, None]
+    amax = np.max(np.abs(a), axis=(-2, -1))
+    g = _gamma(k + 2)
+    rad = inflate((2.0 * g + g * g) * (k * vmax) ** 2 * amax, 8)
+    return out, rad
 
 
 @dataclass(frozen=True)
@@ -193,6 +224,19 @@ class AffineFamily:
         self.c = np.stack(c)  # (M, T)
         self.c_err = inflate(np.stack(c_err) + self._g * np.abs(self.c), 2)
         self.m = len(members)
+        # the same coefficients on full k x k matrices (upper triangle mirrored), flattened
+        # for BLAS products: (M k k, B) and (M k k,)
+        k = self.k
+        iu = np.triu_indices(k)
+        pos = np.zeros((k, k), dtype=np.int64)
+        pos[iu] = np.arange(iu[0].size)
+        pos[iu[1], iu[0]] = np.arange(iu[0].size)
+        full = pos.reshape(-1)
+        self._a_full = self.a[:, full, :].reshape(-1, b)
+        self._a_abs_full = self.a_abs[:, full, :].reshape(-1, b)
+        self._a_err_full = self.a_err[:, full, :].reshape(-1, b)
+        self._c_full = self.c[:, full].reshape(-1)
+        self._c_err_full = self.c_err[:, full].reshape(-1)
         self.vertex = False
 
     def _basis(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr, Arr]:
@@ -216,36 +260,48 @@ class AffineFamily:
         hi = np.asarray(hi, dtype=np.float64)
         val, jac, rem, half = self._basis(lo, hi)
         n_box, r, m, k = val.shape[0], half.shape[1], self.m, self.k
-        value = self.c[None] + np.einsum("mtb,nb->nmt", self.a, val)
-        mjac = np.einsum("mtb,nkb->nmkt", self.a, jac)
+        shape = (n_box * m, k, k)
+        cm = (self._c_full[None] + val @ self._a_full.T).reshape(shape)
+        gm = (jac.reshape(n_box * r, -1) @ self._a_full.T).reshape(n_box, r, m, k, k)
+        gm = np.ascontiguousarray(gm.transpose(0, 2, 1, 3, 4)).reshape(n_box * m, r, k, k)
         # |B(c + d)| <= |b_0| + sum_k h_k |b_k| + e: what the coefficient errors multiply
         mag = np.abs(val) + np.einsum("nk,nkb->nb", half, np.abs(jac)) + rem
-        mrem = (
-            self.c_err[None]
-            + np.einsum("mtb,nb->nmt", self.a_err, mag)
-            + np.einsum("mtb,nb->nmt", self.a_abs, rem)
-        )
-        mrem = inflate(mrem, 2 * self.a.shape[2] + 4)
-        cm = sym_from_upper(value.reshape(n_box * m, -1), k)
-        gm = sym_from_upper(mjac.reshape(n_box * m, r, -1), k)
-        phi = radius_norm(sym_from_upper(mrem.reshape(n_box * m, -1), k))
+        mrem = self._c_err_full[None] + mag @ self._a_err_full.T + rem @ self._a_abs_full.T
+        # the products above are float sums of nonnegative terms: inflate covers them
+        rs = inflate(mrem, 2 * self.a.shape[2] + 4).reshape(shape)
+        phi = radius_norm(rs)
         rr = np.repeat(half, m, axis=0)
-        (lmin_lo, lmin_hi), _ = float_sym_eig_bounds(cm)
+        finite = np.all(np.isfinite(cm), axis=(-2, -1)) & np.all(np.isfinite(gm), axis=(-3, -2, -1))
+        cm = np.where(finite[:, None, None], cm, 0.0)
+        gm = np.where(finite[:, None, None, None], gm, 0.0)
+        try:
+            w, vec = np.linalg.eigh(cm)
+        except np.linalg.LinAlgError as exc:
+            raise SolverError("numpy", str(exc), "bounding eigenvalues") from exc
+        f = _defect(vec)
+        finite &= f < 0.5  # Ostrowski needs V nearly orthogonal (LAPACK's always is)
+        f = np.where(finite, f, 0.0)
+        bm, brad = _lean_rotate(vec, cm)
+        off = np.where(np.eye(k, dtype=bool), 0.0, np.abs(bm))
+        gersh = inflate(np.sum(off, axis=-1) + k * brad[:, None], k + 2)
+        lmin_lo = ostrowski_low(np.min(rdown(np.diagonal(bm, axis1=-2, axis2=-1) - gersh), axis=-1), f)
+        lmin_hi = w[:, 0]  # a float estimate: only used to pick the member refined first
         gnorm = row_sum_norm(np.abs(gm))  # (N M, r)
         slope = inflate(np.sum(rr * gnorm, axis=1), 2 * r + 2)
         lower = rdown(rdown(lmin_lo - slope) - phi)  # first order (Weyl)
+        lower = np.where(finite, lower, -np.inf)
         # second order, first for each box's member with the smallest centre eigenvalue,
         # then for every member whose first-order bound could still be the box's minimum
-        rs = sym_from_upper(mrem.reshape(n_box * m, -1), k)
         # first the member with the smallest centre eigenvalue of each box: its bound is
         # what every other member's first-order bound is compared with
         first = np.zeros(n_box * m, dtype=bool)
         first[np.arange(n_box) * m + np.argmin(lmin_hi.reshape(n_box, m), axis=1)] = True
-        self._refine(lower, first, cm, gm, rr, phi, rs, target)
+        ctx = (cm, gm, rr, phi, rs, vec, bm, brad, f)
+        self._refine(lower, first & finite, ctx, target)
         cut = np.repeat(lower[first], m)
         if target is not None:
             cut = np.minimum(cut, target)
-        self._refine(lower, (lower < cut) & ~first, cm, gm, rr, phi, rs, target)
+        self._refine(lower, (lower < cut) & ~first & finite, ctx, target)
         lower = lower.reshape(n_box, m)
         worst = np.argmin(lower, axis=1)
         spread = gnorm.reshape(n_box, m, r)[np.arange(n_box), worst]
@@ -254,22 +310,16 @@ class AffineFamily:
         return lower, score
 
     def _refine(
-        self,
-        lower: Arr,
-        sel: NDArray[np.bool_],
-        cm: Arr,
-        gm: Arr,
-        rr: Arr,
-        phi: Arr,
-        rs: Arr,
-        target: float | None,
+        self, lower: Arr, sel: NDArray[np.bool_], ctx: tuple[Arr, ...], target: float | None
     ) -> None:
-        """Raise ``lower[sel]`` in place: the rotated second-order bound, then the vertex
-        bound for the members still below ``target`` (or all, without one)."""
+        """Raise ``lower[sel]`` in place: the block second-order bound, then (when
+        ``vertex``) the vertex bound for the members still below ``target``."""
+        cm, gm, rr, phi, rs, vec, bm, brad, f = ctx
         idx = np.nonzero(sel)[0]
         if idx.size == 0:
             return
-        lower[idx] = np.maximum(lower[idx], self._rotated_lower(cm[idx], gm[idx], rr[idx], rs[idx]))
+        second = self._rotated_lower(gm[idx], rr[idx], rs[idx], vec[idx], bm[idx], brad[idx], f[idx])
+        lower[idx] = np.maximum(lower[idx], second)
         if not self.vertex:
             return
         if target is not None:
@@ -280,7 +330,9 @@ class AffineFamily:
             )
 
     @staticmethod
-    def _rotated_lower(c: Arr, g: Arr, half: Arr, rem: Arr) -> Arr:
+    def _rotated_lower(
+        g: Arr, half: Arr, rem: Arr, v: Arr, bm: Arr, brad: Arr, f: Arr
+    ) -> Arr:
         """Second-order block bound of ``lambda_min(C + sum_k d_k G_k + E)``, ``|E| <= rem``.
 
         In the float eigenbasis ``V`` of ``C`` (ball products, :func:`vimcert.bounds.taylor.rotate`,
@@ -296,26 +348,26 @@ class AffineFamily:
         eigenvalues (common at an SDP optimum) then costs nothing, where a one-eigenvalue
         split would be first order. Ostrowski maps the bound back from ``X`` to ``M``.
         """
-        k = c.shape[-1]
-        try:
-            w, v = np.linalg.eigh(np.where(np.isfinite(c), c, 0.0))
-        except np.linalg.LinAlgError as exc:
-            raise SolverError("numpy", str(exc), "bounding eigenvalues") from exc
-        rot = rotate(c, g, v)
+        k = bm.shape[-1]
+        gm, grad = _lean_rotate(v, g)
         av = np.abs(v)
         rem_f = np.where(np.isfinite(rem), rem, np.inf)
         spread = inflate(np.swapaxes(av, -1, -2) @ rem_f @ av, 2 * k + 2)
-        br = rup(rot.br + spread)
+        br = rup(spread + brad[:, None, None])
         # cluster size p: the largest gap of the centre spectrum (p in 1 .. k-1)
+        w = np.diagonal(bm, axis1=-2, axis2=-1)
         p = 1 + np.argmax(np.diff(w, axis=-1), axis=-1)  # (P,)
         idx = np.arange(k)
         in_a = idx[None, :] < p[:, None]  # (P, k)
         same = in_a[:, :, None] == in_a[:, None, :]
         off = ~np.eye(k, dtype=bool)[None]
         # magnitudes of the linear terms, summed over the box: sum_k h_k (|G_k| + rad)
-        lin = inflate(np.einsum("pk,pkij->pij", half, np.abs(rot.gm) + rot.gr), 2 * half.shape[1] + 2)
-        mag0 = np.abs(rot.bm) + br
-        diag = np.diagonal(rot.bm, axis1=-2, axis2=-1)
+        lin = inflate(
+            np.einsum("pk,pkij->pij", half, np.abs(gm) + grad[:, :, None, None]),
+            2 * half.shape[1] + 2,
+        )
+        mag0 = np.abs(bm) + br
+        diag = np.diagonal(bm, axis1=-2, axis2=-1)
         diag_r = np.diagonal(br, axis1=-2, axis2=-1)
         # Gershgorin within each block (centre off-diagonals plus every linear term)
         within = np.where(same & off, mag0, 0.0) + np.where(same, lin, 0.0)
@@ -334,8 +386,8 @@ class AffineFamily:
         h = np.where(gap > 0, h_pos, np.abs(gap) + beta)
         h = rup(h * (1.0 + 1e-12) + np.finfo(np.float64).tiny)
         t = rdown(a - h)
-        t = np.where(rot.finite & np.isfinite(t), t, -np.inf)
-        return np.where(np.isfinite(t), ostrowski_low(t, rot.f), -np.inf)
+        t = np.where(np.isfinite(t), t, -np.inf)
+        return np.where(np.isfinite(t), ostrowski_low(t, f), -np.inf)
 
     @staticmethod
     def _vertex_lower(c: Arr, g: Arr, half: Arr, phi: Arr) -> Arr:

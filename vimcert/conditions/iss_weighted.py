@@ -111,7 +111,7 @@ _PREP_BOXES = 6_000
 
 #: Boxes one workspace check may bound (a check that cannot prove its margin within this
 #: much work fails, and the design loop raises its slack: work, not time, decides).
-CHECK_BOXES = 10_000
+CHECK_BOXES = 20_000
 
 #: Relative safety factor on float-computed scalar bounds (a few ulps would do).
 _UP = 1.0 + 1e-9

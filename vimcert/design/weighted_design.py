@@ -33,7 +33,7 @@ __all__ = ["TRADEOFF_D", "design_weighted"]
 
 #: Initial design slack of the scaled LMIs (dimensionless; below sigma (1 - c_P), the
 #: structural margin of the P block).
-SLACK0 = 0.04
+SLACK0 = 0.06
 
 #: Disturbance bounds [N m] of the trade-off table when no requirement is given.
 TRADEOFF_D = (0.1, 0.3, 1.0, 3.0, 10.0)
@@ -110,7 +110,30 @@ def _one(
         sdp=sdp,
         first=best,
     )
-    return best, tried, outcome, sdp
+    if outcome.solution.gains is None and outcome.iterations > 1 and not budget.spent:
+        # the loop raised the slack past what the chosen (eps, kappa) allows: choose them
+        # again at that slack (on the loop's samples) and run the loop once more from there
+        again, more = weighted_search(outcome.sdp, spec, budget, outcome.slack)
+        tried = tried + more
+        if again.gains is not None:
+            best = again
+            outcome = run_cegis(
+                condition,
+                build,
+                again.parameter,
+                outcome.samples,
+                ctx.dyn,
+                ctx.ws,
+                required=0.0,
+                tol=spec.tol,
+                budget=budget,
+                max_iterations=spec.max_iterations,
+                slack0=outcome.slack,
+                progress=progress,
+                sdp=outcome.sdp,
+                first=again,
+            )
+    return best, tried, outcome, outcome.sdp
 
 
 def _sdp(condition: Any, spec: DesignSpec, ctx: Context, samples: Any, budget: Budget) -> Any:

@@ -35,6 +35,9 @@ __all__ = ["TRADEOFF_D", "design_weighted"]
 #: structural margin of the P block).
 SLACK0 = 0.06
 
+#: The fallback starting slack, in units of the enclosure tolerance ``tol``.
+SLACK_MIN = 3.0
+
 #: Disturbance bounds [N m] of the trade-off table when no requirement is given.
 TRADEOFF_D = (0.1, 0.3, 1.0, 3.0, 10.0)
 
@@ -92,6 +95,12 @@ def _one(
     sdp = build(samples)
     report_progress(progress, 0, 1, "searching kappa, eps")
     best, tried = weighted_search(sdp, spec, budget, slack0)
+    if best.gains is None and slack0 > SLACK_MIN * spec.tol:
+        # a requirement at the edge of feasibility leaves no room for the starting slack:
+        # search again with the smallest one (the loop raises it if the enclosure needs it)
+        slack0 = SLACK_MIN * spec.tol
+        best, more = weighted_search(sdp, spec, budget, slack0)
+        tried = tried + more
     if best.gains is None:
         raise _infeasible(spec, ctx, condition, sdp, budget)
     outcome = run_cegis(

@@ -111,8 +111,14 @@ def test_affine_lower_bound_below_pinocchio_oracle(
                 mats = [
                     np.block(
                         [
-                            [eps_ * K - kappa * K - theta * eps_**2 * np.eye(n), -eps_ / 2 * hd - theta * eps_ * np.eye(n)],
-                            [-eps_ / 2 * hd - theta * eps_ * np.eye(n), D - (eps_ + kappa) * h - hd / 2 - theta * np.eye(n)],
+                            [
+                                eps_ * K - kappa * K - theta * eps_**2 * np.eye(n),
+                                -eps_ / 2 * hd - theta * eps_ * np.eye(n),
+                            ],
+                            [
+                                -eps_ / 2 * hd - theta * eps_ * np.eye(n),
+                                D - (eps_ + kappa) * h - hd / 2 - theta * np.eye(n),
+                            ],
                         ]
                     )
                     for h, hd in zip(H, Hd)
@@ -151,9 +157,19 @@ def test_effective_inertia_against_pinocchio(planar: object) -> None:
     # the facets it gives are never below the sigma facets of before
     ws = ctx.ws  # type: ignore[attr-defined]
     qd = 0.5 * (ws.q_min + ws.q_max)
-    old, _ = facet_radius(30.0 * np.eye(2), cond.scale_v, cond.sigma, ws.q_min, ws.q_max, ws.v_max, qd)
+    old, _ = facet_radius(
+        30.0 * np.eye(2), cond.scale_v, cond.sigma, ws.q_min, ws.q_max, ws.v_max, qd
+    )
     new, _ = facet_radius(
-        30.0 * np.eye(2), cond.scale_v, cond.sigma, ws.q_min, ws.q_max, ws.v_max, qd, cond.t_eff, cond.active
+        30.0 * np.eye(2),
+        cond.scale_v,
+        cond.sigma,
+        ws.q_min,
+        ws.q_max,
+        ws.v_max,
+        qd,
+        cond.t_eff,
+        cond.active,
     )
     assert new >= old
 
@@ -186,7 +202,9 @@ def _verdict(doc: dict, theorem: str) -> str:
 
 def test_facet_lemma_verified_and_mutation_not(tmp_path: Path) -> None:
     src = (ROOT / "derivations" / "corrected_iss.py").read_text()
-    assert _verdict(_derive(ROOT / "derivations" / "corrected_iss.py"), "weighted-facet") == "proven"
+    assert (
+        _verdict(_derive(ROOT / "derivations" / "corrected_iss.py"), "weighted-facet") == "proven"
+    )
     bad_src = src.replace(
         'TF.start("facet-a", t_eff * edot.T', 'TF.start("facet-a", 2 * t_eff * edot.T'
     )

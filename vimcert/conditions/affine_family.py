@@ -220,7 +220,9 @@ class AffineFamily:
         self.a_abs = np.abs(self.a)
         b = self.a.shape[2]
         self._g = _gamma(b + 2)
-        self.a_err = inflate(np.stack(a_err), 3) + self._g * self.a_abs  # coefficient + sum rounding
+        self.a_err = (
+            inflate(np.stack(a_err), 3) + self._g * self.a_abs
+        )  # coefficient + sum rounding
         self.c = np.stack(c)  # (M, T)
         self.c_err = inflate(np.stack(c_err) + self._g * np.abs(self.c), 2)
         self.m = len(members)
@@ -246,9 +248,7 @@ class AffineFamily:
         jac = _upper(np.swapaxes(lin.jac[:, :, rel], 1, 2))  # (N, r, B)
         return _upper(lin.value), jac, _upper(lin.rem), lin.half[:, rel]
 
-    def lambda_min_lower(
-        self, lo: Arr, hi: Arr, target: float | None = None
-    ) -> tuple[Arr, Arr]:
+    def lambda_min_lower(self, lo: Arr, hi: Arr, target: float | None = None) -> tuple[Arr, Arr]:
         """Certified ``lambda_min`` lower bounds ``(N, M)`` per box and member, split scores ``(N, n)``.
 
         Every member first gets the first-order (Weyl) bound ``lambda_min(M_c) - sum_k h_k
@@ -284,7 +284,9 @@ class AffineFamily:
         bm, brad = _lean_rotate(vec, cm)
         off = np.where(np.eye(k, dtype=bool), 0.0, np.abs(bm))
         gersh = inflate(np.sum(off, axis=-1) + k * brad[:, None], k + 2)
-        lmin_lo = ostrowski_low(np.min(rdown(np.diagonal(bm, axis1=-2, axis2=-1) - gersh), axis=-1), f)
+        lmin_lo = ostrowski_low(
+            np.min(rdown(np.diagonal(bm, axis1=-2, axis2=-1) - gersh), axis=-1), f
+        )
         lmin_hi = w[:, 0]  # a float estimate: only used to pick the member refined first
         gnorm = row_sum_norm(np.abs(gm))  # (N M, r)
         slope = inflate(np.sum(rr * gnorm, axis=1), 2 * r + 2)
@@ -318,7 +320,9 @@ class AffineFamily:
         idx = np.nonzero(sel)[0]
         if idx.size == 0:
             return
-        second = self._rotated_lower(gm[idx], rr[idx], rs[idx], vec[idx], bm[idx], brad[idx], f[idx])
+        second = self._rotated_lower(
+            gm[idx], rr[idx], rs[idx], vec[idx], bm[idx], brad[idx], f[idx]
+        )
         lower[idx] = np.maximum(lower[idx], second)
         if not self.vertex:
             return
@@ -330,9 +334,7 @@ class AffineFamily:
             )
 
     @staticmethod
-    def _rotated_lower(
-        g: Arr, half: Arr, rem: Arr, v: Arr, bm: Arr, brad: Arr, f: Arr
-    ) -> Arr:
+    def _rotated_lower(g: Arr, half: Arr, rem: Arr, v: Arr, bm: Arr, brad: Arr, f: Arr) -> Arr:
         """Second-order block bound of ``lambda_min(C + sum_k d_k G_k + E)``, ``|E| <= rem``.
 
         In the float eigenbasis ``V`` of ``C`` (ball products, :func:`vimcert.bounds.taylor.rotate`,
@@ -394,7 +396,7 @@ class AffineFamily:
         """``min_box lambda_min(C + sum_k d_k G_k) - phi``: the minimum of a concave function
         of ``d`` is at a vertex of the box, so the linear part is bounded exactly; the
         float formation of each vertex matrix is bounded entrywise."""
-        p, r = half.shape
+        r = half.shape[1]
         signs = np.array(list(itertools.product((-1.0, 1.0), repeat=r)))  # (V, r)
         delta = signs[None] * half[:, None, :]  # (p, V, r), exact (sign flips)
         mats = c[:, None] + np.einsum("pvk,pkij->pvij", delta, g)

@@ -54,6 +54,7 @@ import casadi as ca
 import cvxpy as cp
 import numpy as np
 
+from vimcert.conditions.affine_family import AffineForm, affine_form
 from vimcert.conditions.base import (
     Certificate,
     DesignVariables,
@@ -62,7 +63,6 @@ from vimcert.conditions.base import (
     active_joints,
     velocity_vertices,
 )
-from vimcert.conditions.affine_family import AffineForm, affine_form
 from vimcert.conditions.blocks import CASADI, CVXPY, FRACTION, NUMPY, weighted_iss_matrices
 from vimcert.conditions.enclosure import (
     FamilyMember,

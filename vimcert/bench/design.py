@@ -2,7 +2,7 @@
 
 * ``iss-weighted design planar2``: the whole design to ``|d| <= 5 N m``, ``|x(0)| <= 0.2``
   (vmax 16 rad/s, K = 30 N m/rad). Target: certified in <= 15 s.
-* ``iss-weighted design ur5``: the UR5 on its home pose +-0.25 rad (:data:`UR5_BOX`), K = 100
+* ``iss-weighted design ur5``: the UR5 on its home pose +-0.15 rad (:data:`UR5_BOX`), K = 100
   N m/rad, per-joint speed bounds :data:`UR5_VMAX` (the URDF's pi rad/s on the wrist's last
   joint, lower on the heavy joints so that every speed facet of the region gives about the
   same energy; a higher bound there would cost damping without enlarging the region), to
@@ -131,7 +131,8 @@ def figures(quick: bool) -> list[Figure]:
     )
     out.append(
         _weighted_figure(
-            "iss-weighted design ur5 (home +-0.25 rad, per-joint vmax), |d| <= 0.05 N m, |x(0)| <= 1e-3",
+            f"iss-weighted design ur5 (home +-{UR5_BOX:g} rad, per-joint vmax), "
+            "|d| <= 0.05 N m, |x(0)| <= 1e-3",
             ur5,
             "certified in <= 120 s",
             120.0,

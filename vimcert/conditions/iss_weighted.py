@@ -22,7 +22,8 @@ Region and gain (the kernel verifies steps 1-2 in ``derivations/corrected_iss.py
 theorem ``weighted-iss``)
 --------------------------------------------------------------------------------------
 Certified up front, independent of the gains (:meth:`WeightedIss.prepare`):
-``sigma <= lambda_min(S_v H S_v)`` and ``h_max >= lambda_max H`` over the joint box.
+``sigma <= lambda_min(S_v H S_v)``, ``h_max >= lambda_max H`` and the effective inertias
+``t_i <= 1 / (H^-1)_ii`` over the joint box.
 
 1. ``Vdot <= -kappa |x|_W^2 - theta |G x|^2 + (G x)^T d <= -kappa |x|_W^2 + |d|^2 / (4 theta)``
    (complete the square in ``G x``);
@@ -30,8 +31,10 @@ Certified up front, independent of the gains (:meth:`WeightedIss.prepare`):
    ``a = lambda_max(K_lo^{-1/2} (K_hi + eps D) K_lo^{-1/2})``, ``b = h_max / lambda_min(K_lo)``
    (from ``2 e^T H e' <= e^T H e + e'^T H e'`` and ``K <= K_hi``);
 3. facets: ``|e_i| = b_i`` forces ``|x|_W^2 >= b_i^2 / (K_lo^{-1})_ii`` and ``|e'_i| = vmax_i``
-   forces ``|x|_W^2 >= vmax_i^2 sigma / s_v,i^2`` (``H >= sigma S_v^-2``); ``r_W^2`` is the
-   smallest, and ``{V <= rho}``, ``rho = c_P r_W^2 / 2``, lies in the region;
+   forces ``|x|_W^2 >= vmax_i^2 max(t_i, sigma / s_v,i^2)`` (``H >= t_i e_i e_i^T``, the
+   certified effective inertia, theorem ``weighted-facet``; ``H >= sigma S_v^-2``); only
+   joints ``H`` depends on have facets (no other position or speed enters P or Q);
+   ``r_W^2`` is the smallest, and ``{V <= rho}``, ``rho = c_P r_W^2 / 2``, lies in the region;
 4. on ``V = rho``: ``|x|_W^2 >= 2 rho / beta``, so ``Vdot < 0`` whenever
    ``|d| < d_max = 2 r_W sqrt(kappa theta c_P / beta)``; and ``V(0) <= rho`` whenever
    ``|x(0)| <= x0_max = r_W sqrt(c_P / p2)``, ``p2 >= lambda_max P``;

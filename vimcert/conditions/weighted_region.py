@@ -168,11 +168,15 @@ def facet_radius(
     Examples
     --------
     >>> k, one = 100.0 * np.eye(2), np.ones(2)
-    >>> facet_radius(k, one, 0.5, -one, one, one, 0 * one)
+    >>> r, facet = facet_radius(k, one, 0.5, -one, one, one, 0 * one)
+    >>> round(r, 6), facet
     (0.5, 'speed of joint 1 (vmax)')
-    >>> facet_radius(k, one, 0.5, -one, one, one, 0 * one, t_eff=np.array([2.0, 1.0]))
+    >>> r, facet = facet_radius(k, one, 0.5, -one, one, one, 0 * one, t_eff=np.array([2.0, 1.0]))
+    >>> round(r, 6), facet
     (1.0, 'speed of joint 2 (vmax)')
-    >>> facet_radius(k, one, 0.5, -one, one, one, 0 * one, np.array([2.0, 1.0]), np.array([True, False]))
+    >>> t, act = np.array([2.0, 1.0]), np.array([True, False])
+    >>> r, facet = facet_radius(k, one, 0.5, -one, one, one, 0 * one, t, act)
+    >>> round(r, 6), facet
     (2.0, 'speed of joint 1 (vmax)')
     """
     kinv = np.diag(np.linalg.inv(k_lo))

@@ -31,6 +31,13 @@ from vimcert.progress import ProgressFn, report_progress
 
 __all__ = ["TRADEOFF_D", "design_weighted"]
 
+#: Initial design slack of the scaled LMIs (dimensionless; below sigma (1 - c_P), the
+#: structural margin of the P block).
+SLACK0 = 0.06
+
+#: The fallback starting slack, in units of the enclosure tolerance ``tol``.
+SLACK_MIN = 3.0
+
 #: Disturbance bounds [N m] of the trade-off table when no requirement is given.
 TRADEOFF_D = (0.1, 0.3, 1.0, 3.0, 10.0)
 
@@ -87,7 +94,13 @@ def _one(
     build = lambda s: _sdp(condition, spec, ctx, s, budget)  # noqa: E731
     sdp = build(samples)
     report_progress(progress, 0, 1, "searching kappa, eps")
-    best, tried = weighted_search(sdp, spec, budget)
+    best, tried = weighted_search(sdp, spec, budget, slack0)
+    if best.gains is None and slack0 > SLACK_MIN * spec.tol:
+        # a requirement at the edge of feasibility leaves no room for the starting slack:
+        # search again with the smallest one (the loop raises it if the enclosure needs it)
+        slack0 = SLACK_MIN * spec.tol
+        best, more = weighted_search(sdp, spec, budget, slack0)
+        tried = tried + more
     if best.gains is None:
         raise _infeasible(spec, ctx, condition, sdp, budget)
     outcome = run_cegis(
@@ -106,7 +119,30 @@ def _one(
         sdp=sdp,
         first=best,
     )
-    return best, tried, outcome, sdp
+    if outcome.solution.gains is None and outcome.iterations > 1 and not budget.spent:
+        # the loop raised the slack past what the chosen (eps, kappa) allows: choose them
+        # again at that slack (on the loop's samples) and run the loop once more from there
+        again, more = weighted_search(outcome.sdp, spec, budget, outcome.slack)
+        tried = tried + more
+        if again.gains is not None:
+            best = again
+            outcome = run_cegis(
+                condition,
+                build,
+                again.parameter,
+                outcome.samples,
+                ctx.dyn,
+                ctx.ws,
+                required=0.0,
+                tol=spec.tol,
+                budget=budget,
+                max_iterations=spec.max_iterations,
+                slack0=outcome.slack,
+                progress=progress,
+                sdp=outcome.sdp,
+                first=again,
+            )
+    return best, tried, outcome, outcome.sdp
 
 
 def _sdp(condition: Any, spec: DesignSpec, ctx: Context, samples: Any, budget: Budget) -> Any:
@@ -127,9 +163,11 @@ def design_weighted(
             "raise --budget/--max-boxes or shrink the joint box",
         )
     x0_precheck(spec, condition, ctx)
-    # dimensionless: the scaled matrices are of order one, and the enclosure proves them to
-    # about tol of that; starting the loop at a slack it can prove saves whole iterations
-    slack0 = 3.0 * spec.tol
+    # dimensionless: the scaled matrices are of order one; the second-order enclosure of the
+    # family proves a margin of a few per cent of that on boxes a few tenths of a radian
+    # wide (measured on the UR5), so the loop starts there instead of raising a slack of
+    # 3 tol four times over, each raise a failed check of CHECK_BOXES boxes
+    slack0 = SLACK0
     tradeoff: list[dict[str, Any]] = []
     if not spec.requirement.given:
         for d in TRADEOFF_D:

@@ -191,9 +191,19 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
         search = Table(title=f"{name} search (SDP on the initial samples)")
         search.add_column(name)
         search.add_column("objective")
-        for row in res.table:
+        # the scans can revisit a value (a raised slack re-searches): mark only the last
+        # feasible row at the chosen value, the one the design kept
+        chosen = max(
+            (
+                i
+                for i, row in enumerate(res.table)
+                if row[name] == res.parameter and row["objective"] is not None
+            ),
+            default=None,
+        )
+        for i, row in enumerate(res.table):
             obj = row["objective"]
-            mark = "  <- chosen" if row[name] == res.parameter else ""
+            mark = "  <- chosen" if i == chosen else ""
             if "kappa" in row:
                 mark = f"  (kappa {row['kappa']:.4g})" + mark
             search.add_row(

@@ -166,7 +166,7 @@ def falsification_figure(result: FalsificationResult, worst: int = 6) -> Figure:
         raise ScenarioError("the falsification has no certified bound to plot against")
     run, bound = result.run, result.bound
     order = sorted(range(len(result.scenarios)), key=lambda m: -result.scenarios[m]["ratio"])
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 7), constrained_layout=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 8), constrained_layout=True)
     stride = max(1, -(-run.t.size // MAX_POINTS))
     t = run.t[::stride]
     for m in order[:worst]:
@@ -178,7 +178,8 @@ def falsification_figure(result: FalsificationResult, worst: int = 6) -> Figure:
     top.set_xlabel("t [s]")
     top.set_ylabel("|x| = sqrt(|e|^2 + |edot|^2) [rad, rad/s]")
     top.set_title("worst scenarios: measured |x(t)| (solid) and certified ISS bound (dashed)")
-    top.legend(fontsize=6, loc="lower right")
+    # below the axes: inside, the legend covered the decaying traces it names
+    top.legend(fontsize=6, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.14))
     ratios = [result.scenarios[m]["ratio"] for m in order]
     bottom.bar(range(len(ratios)), ratios, color=["r" if r > 1 else "C0" for r in ratios])
     bottom.axhline(1.0, color="k", lw=0.8)

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
-import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.random_trees import crba, random_revolute_tree
 from vimcert.bounds.congruence import CongruenceBound, CongruenceEnclosure
 from vimcert.bounds.lambda_min import certified_lambda_min, stack_lambda_min_lower
 from vimcert.bounds.trig_enclosure import TrigStackEnclosure
@@ -26,34 +26,8 @@ from vimcert.errors import SolverError
 from vimcert.robot import RobotModel
 
 
-def _tree(seed: int, n: int) -> RobotModel:
-    """A random revolute tree (axes along x, y, z or unaligned; random inertias)."""
-    rng = np.random.default_rng(seed)
-    model = pin.Model()
-    parent = 0
-    for k in range(1, n + 1):
-        axis = rng.normal(size=3)
-        kinds = [
-            pin.JointModelRX(),
-            pin.JointModelRY(),
-            pin.JointModelRZ(),
-            pin.JointModelRevoluteUnaligned(axis / np.linalg.norm(axis)),
-        ]
-        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 0.3)
-        jid = model.addJoint(parent, kinds[int(rng.integers(4))], placement, f"j{k}")
-        a = rng.normal(size=(3, 3))
-        inertia = pin.Inertia(
-            float(rng.uniform(0.1, 3.0)), rng.normal(size=3) * 0.2, a @ a.T * 0.05
-        )
-        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
-        parent = jid if rng.uniform() < 0.8 else int(rng.integers(0, jid + 1))
-    return RobotModel.from_pinocchio(model, name="random", source=f"random:{seed}")
-
-
 def _crba_eigs(robot: RobotModel, q: np.ndarray) -> np.ndarray:
-    data = robot.model.createData()
-    upper = np.array(pin.crba(robot.model, data, robot.to_pinocchio_q(q)))
-    return np.linalg.eigvalsh(np.triu(upper) + np.triu(upper, 1).T)
+    return np.linalg.eigvalsh(crba(robot, q))
 
 
 def _crba_lmin(robot: RobotModel, q: np.ndarray) -> float:
@@ -71,7 +45,7 @@ def _crba_lmin(robot: RobotModel, q: np.ndarray) -> float:
 def test_lower_bound_below_pinocchio_lambda_min(
     seed: int, n: int, width: float, order: int, mode: str
 ) -> None:
-    robot = _tree(seed, n)
+    robot = random_revolute_tree(seed, n)
     dyn = build_dynamics(robot)
     poly = TrigStackEnclosure.fit_upper(dyn.H_expr, dyn.q)
     assert poly is not None
@@ -176,7 +150,7 @@ def test_bad_shapes_and_non_trig_members_are_refused() -> None:
 
 
 def test_workspace_min_eig_uses_congruence_and_stays_sound() -> None:
-    robot = _tree(7, 3)
+    robot = random_revolute_tree(7, 3)
     dyn = build_dynamics(robot)
     enc = H_enclosure(dyn)
     assert isinstance(enc, CongruenceEnclosure)

@@ -11,54 +11,18 @@ from __future__ import annotations
 import casadi as ca
 import mpmath
 import numpy as np
-import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.random_trees import crba, random_revolute_tree
 from vimcert.bounds.sx_program import SXProgram
 from vimcert.bounds.trig_degree import trig_degrees
 from vimcert.bounds.trig_enclosure import HybridStackEnclosure, TrigStackEnclosure
 from vimcert.bounds.workspace import H_enclosure, dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import WorkspaceError
-from vimcert.robot import RobotModel, load_robot
-
-
-def _revolute_model(seed: int, n: int, prismatic: bool = False) -> pin.Model:
-    rng = np.random.default_rng(seed)
-    model = pin.Model()
-    parent = 0
-    for k in range(1, n + 1):
-        axis = rng.normal(size=3)
-        kinds = [
-            pin.JointModelRX(),
-            pin.JointModelRY(),
-            pin.JointModelRZ(),
-            pin.JointModelRevoluteUnaligned(axis / np.linalg.norm(axis)),
-        ]
-        joint = pin.JointModelPZ() if prismatic and k == n else kinds[int(rng.integers(4))]
-        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 0.3)
-        jid = model.addJoint(parent, joint, placement, f"j{k}")
-        a = rng.normal(size=(3, 3))
-        model.appendBodyToJoint(
-            jid,
-            pin.Inertia(float(rng.uniform(0.1, 3.0)), rng.normal(size=3) * 0.2, a @ a.T * 0.05),
-            pin.SE3.Identity(),
-        )
-        parent = jid if rng.uniform() < 0.8 else int(rng.integers(0, jid + 1))
-    return model
-
-
-def _robot(seed: int, n: int, prismatic: bool = False) -> RobotModel:
-    model = _revolute_model(seed, n, prismatic)
-    return RobotModel.from_pinocchio(model, name="random", source=f"random:{seed}")
-
-
-def _crba(robot: RobotModel, q: np.ndarray) -> np.ndarray:
-    data = robot.model.createData()
-    upper = np.array(pin.crba(robot.model, data, robot.to_pinocchio_q(q)))
-    return np.triu(upper) + np.triu(upper, 1).T
+from vimcert.robot import load_robot
 
 
 def test_degrees_of_simple_graphs() -> None:
@@ -77,7 +41,7 @@ def test_degrees_of_simple_graphs() -> None:
 
 
 def test_prismatic_joint_refuses_trig_and_auto_falls_back() -> None:
-    robot = _robot(3, 3, prismatic=True)
+    robot = random_revolute_tree(3, 3, prismatic=True)
     dyn = build_dynamics(robot)
     assert TrigStackEnclosure.fit_upper(dyn.H_expr, dyn.q) is None
     assert not isinstance(dH_enclosure(dyn), HybridStackEnclosure)
@@ -88,7 +52,7 @@ def test_prismatic_joint_refuses_trig_and_auto_falls_back() -> None:
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 4), width=st.floats(0.01, 7.0))
 def test_enclosures_contain_pinocchio_and_graph_values(seed: int, n: int, width: float) -> None:
-    robot = _robot(seed, n)
+    robot = random_revolute_tree(seed, n)
     dyn = build_dynamics(robot)
     h_enc = H_enclosure(dyn, congruence=False)
     d_enc = dH_enclosure(dyn)
@@ -104,7 +68,7 @@ def test_enclosures_contain_pinocchio_and_graph_values(seed: int, n: int, width:
         pts = np.vstack([pts, lo[b], hi[b]])
         dref = dyn.dH_batch(pts)  # (P, n, n, n) indexed [p, i, :, :]
         for p, x in enumerate(pts):
-            h = _crba(robot, x)
+            h = crba(robot, x)
             slack = 1e-10 * max(1.0, np.abs(h).max())
             assert np.all(hl[b, 0] <= h + slack) and np.all(h <= hh[b, 0] + slack)
             assert np.all(dl[b] <= dref[p] + slack) and np.all(dref[p] <= dh[b] + slack)
@@ -150,7 +114,7 @@ def _mp_replay(prog: SXProgram, x: np.ndarray) -> list[mpmath.mpf]:
 @settings(max_examples=6, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(2, 5))
 def test_point_enclosure_contains_high_precision_value(seed: int, n: int) -> None:
-    robot = _robot(seed, n)
+    robot = random_revolute_tree(seed, n)
     dyn = build_dynamics(robot)
     iu = np.triu_indices(n)
     upper = ca.densify(

@@ -14,7 +14,7 @@ import pinocchio as pin
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.test_bounds_trig import _robot
+from tests.random_trees import random_revolute_tree
 from vimcert.bounds import quantities
 from vimcert.bounds.quadratic import box_quadratic_sup, lmax_upper_quadratic
 from vimcert.bounds.quantities import (
@@ -93,7 +93,7 @@ def _model_error(
     half=st.floats(0.02, 0.6),
 )
 def test_quadratic_model_remainder_contains_pinocchio(seed: int, n: int, half: float) -> None:
-    robot = _robot(seed, n)
+    robot = random_revolute_tree(seed, n)
     enc = _trig(robot)
     rng = np.random.default_rng(seed)
     c = rng.uniform(-np.pi, np.pi, n)
@@ -103,7 +103,7 @@ def test_quadratic_model_remainder_contains_pinocchio(seed: int, n: int, half: f
 
 def test_dropping_the_remainder_is_caught() -> None:
     """The false variant (the second-order model taken as exact) fails the same check."""
-    robot = _robot(11, 3)
+    robot = random_revolute_tree(11, 3)
     enc = _trig(robot)
     rng = np.random.default_rng(0)
     lo, hi = np.full(3, 0.2), np.full(3, 0.9)
@@ -121,7 +121,7 @@ def test_dropping_the_remainder_is_caught() -> None:
 def test_zeta_and_c_H_bounds_above_pinocchio(seed: int, n: int, half: float, hold: float) -> None:
     """The quadratic zeta and c_H bounds (any variables held) and the dispatching
     zeta_bound / c_h_bound >= values attained with Pinocchio's matrices."""
-    robot = _robot(seed, n)
+    robot = random_revolute_tree(seed, n)
     enc = _trig(robot)
     rng = np.random.default_rng(seed + 1)
     c = rng.uniform(-np.pi, np.pi, n)

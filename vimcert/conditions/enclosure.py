@@ -33,7 +33,7 @@ import contextlib
 import contextvars
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -169,44 +169,38 @@ def member_function(name: str, q: ca.SX, expr: ca.SX) -> ca.Function:
     return ca.Function(name, [q], [expr])
 
 
-def _stack_bound(
-    mats: list[ca.SX],
-    q: ca.SX,
+Bound = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def _maximise_neg_lambda_min(
+    bound: Bound,
+    points: Callable[[np.ndarray], np.ndarray],
+    point_check: Callable[[np.ndarray], np.ndarray],
     lo: np.ndarray,
     hi: np.ndarray,
+    *,
     tol: float,
     budget_s: float,
     threshold: float | None,
-    max_boxes: int | None = None,
+    max_boxes: int | None,
+    backend: str,
+    batch: int = 2048,
 ) -> Any:
-    """Branch and bound of ``max_q max_j -lambda_min(M_j(q))`` over the box."""
-    try:
-        from vimcert.bounds.bnb import maximise
-        from vimcert.bounds.linalg import interval_sym_eig_bounds, interval_sym_eig_enclosure
-        from vimcert.bounds.symmetric import SymStackEnclosure
-    except ImportError as exc:  # the bounds stage is a hard dependency of certification
-        raise SolverError(
-            "bounds", f"enclosure primitives unavailable ({exc})", "certifying"
-        ) from exc
-    enc = SymStackEnclosure(mats, q)
+    """Branch and bound of ``max_q max_j -lambda_min(M_j(q))``, sampled side from ``points``.
 
-    def bound(blo: np.ndarray, bhi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        mlo, mhi, score = enc.enclose(blo, bhi)
-        lmin, _ = interval_sym_eig_bounds(mlo, mhi)  # (N, m)
-        return -np.min(lmin, axis=1), score
+    ``bound`` encloses ``-min_j lambda_min`` per box (with split scores), ``points`` gives the
+    members' float matrices at states ``(N, m, k, k)``; a backend failure inside either is
+    reported as a :class:`SolverError` of ``backend``.
+    """
+    from vimcert.bounds.bnb import maximise
 
     def value(x: np.ndarray) -> np.ndarray:
-        mats_x = enc.points(x)  # (N, m, k, k)
-        ok = np.all(np.isfinite(mats_x), axis=(-3, -2, -1))
+        mats = points(x)
+        ok = np.all(np.isfinite(mats), axis=(-3, -2, -1))
         out = np.full(x.shape[0], np.nan)
         if np.any(ok):
-            out[ok] = -np.min(np.linalg.eigvalsh(mats_x[ok])[..., 0], axis=1)
+            out[ok] = -np.min(np.linalg.eigvalsh(mats[ok])[..., 0], axis=1)
         return out
-
-    def point_check(x: np.ndarray) -> np.ndarray:
-        mlo, mhi = enc.enclose_points(x)
-        (_, lmin_hi), _ = interval_sym_eig_enclosure(mlo, mhi)
-        return -np.min(lmin_hi, axis=1)
 
     try:
         return maximise(
@@ -220,11 +214,56 @@ def _stack_bound(
             point_check=point_check,
             label="lambda_min",
             max_boxes=max_boxes,
+            batch=batch,
         )
     except VimcertError:
         raise
     except Exception as exc:  # a backend failure inside the enclosure
-        raise SolverError("casadi", f"{type(exc).__name__}: {exc}", "enclosing lambda_min") from exc
+        raise SolverError(backend, f"{type(exc).__name__}: {exc}", "bounding lambda_min") from exc
+
+
+def _stack_bound(
+    mats: list[ca.SX],
+    q: ca.SX,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    tol: float,
+    budget_s: float,
+    threshold: float | None,
+    max_boxes: int | None = None,
+) -> Any:
+    """The graph path: interval replay of the members, interval eigenvalue bounds."""
+    try:
+        from vimcert.bounds.linalg import interval_sym_eig_bounds, interval_sym_eig_enclosure
+        from vimcert.bounds.symmetric import SymStackEnclosure
+    except ImportError as exc:  # the bounds stage is a hard dependency of certification
+        raise SolverError(
+            "bounds", f"enclosure primitives unavailable ({exc})", "certifying"
+        ) from exc
+    enc = SymStackEnclosure(mats, q)
+
+    def bound(blo: np.ndarray, bhi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        mlo, mhi, score = enc.enclose(blo, bhi)
+        lmin, _ = interval_sym_eig_bounds(mlo, mhi)  # (N, m)
+        return -np.min(lmin, axis=1), score
+
+    def point_check(x: np.ndarray) -> np.ndarray:
+        mlo, mhi = enc.enclose_points(x)
+        (_, lmin_hi), _ = interval_sym_eig_enclosure(mlo, mhi)
+        return -np.min(lmin_hi, axis=1)
+
+    return _maximise_neg_lambda_min(
+        bound,
+        enc.points,
+        point_check,
+        lo,
+        hi,
+        tol=tol,
+        budget_s=budget_s,
+        threshold=threshold,
+        max_boxes=max_boxes,
+        backend="casadi",
+    )
 
 
 #: Boxes bisected per generation on the affine path (its boxes are dearer, its bound tighter).
@@ -240,42 +279,25 @@ def _affine_bound(
     threshold: float | None,
     max_boxes: int | None,
 ) -> Any:
-    """Branch and bound of ``max_q max_j -lambda_min(M_j(q))`` on the affine path."""
-    from vimcert.bounds.bnb import maximise
+    """The affine path: basis enclosed once per box, members composed exactly."""
 
     def bound(blo: np.ndarray, bhi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lower, score = family.lambda_min_lower(blo, bhi, threshold)
         return -np.min(lower, axis=1), score
 
-    def value(x: np.ndarray) -> np.ndarray:
-        mats = family.points(x)
-        ok = np.all(np.isfinite(mats), axis=(-3, -2, -1))
-        out = np.full(x.shape[0], np.nan)
-        if np.any(ok):
-            out[ok] = -np.min(np.linalg.eigvalsh(mats[ok])[..., 0], axis=1)
-        return out
-
-    def point_check(x: np.ndarray) -> np.ndarray:
-        return bound(x, x)[0]
-
-    try:
-        return maximise(
-            bound,
-            value,
-            lo,
-            hi,
-            tol=tol,
-            budget_s=budget_s,
-            threshold=None if threshold is None else -float(threshold),
-            point_check=point_check,
-            label="lambda_min",
-            max_boxes=max_boxes,
-            batch=AFFINE_BATCH,
-        )
-    except VimcertError:
-        raise
-    except Exception as exc:  # a backend failure inside the enclosure
-        raise SolverError("numpy", f"{type(exc).__name__}: {exc}", "bounding lambda_min") from exc
+    return _maximise_neg_lambda_min(
+        bound,
+        family.points,
+        lambda x: bound(x, x)[0],
+        lo,
+        hi,
+        tol=tol,
+        budget_s=budget_s,
+        threshold=threshold,
+        max_boxes=max_boxes,
+        backend="numpy",
+        batch=AFFINE_BATCH,
+    )
 
 
 def certify_family(

@@ -1,4 +1,4 @@
-"""Random revolute trees and Pinocchio's mass matrix: the oracle robots of the bounds tests.
+"""Random revolute trees and their mass matrix from Pinocchio: the oracles of the bounds tests.
 
 The trees mix joints about x, y, z and unaligned axes, random placements and random
 (physical) inertias, and branch with probability 0.2, so a bound that relies on a chain,
@@ -42,7 +42,16 @@ def random_revolute_tree(seed: int, n: int, prismatic: bool = False) -> RobotMod
 
 
 def crba(robot: RobotModel, q: np.ndarray) -> np.ndarray:
-    """Pinocchio's joint-space inertia matrix H(q), both triangles filled."""
-    data = robot.model.createData()
-    upper = np.array(pin.crba(robot.model, data, robot.to_pinocchio_q(q)))
-    return np.triu(upper) + np.triu(upper, 1).T
+    """H(q) column by column from Pinocchio's RNEA with gravity off: ``H e_i = rnea(q, 0, e_i)``.
+
+    Not ``pin.crba``: it fills only each joint's contiguous subtree block, which assumes the
+    joints were added depth first, and these trees attach a joint to any earlier one (a
+    child of joint 1 added after joint 2's branch gets a zero ``H[0, 3]`` from ``crba``).
+    RNEA makes no such assumption, so it is the oracle for every ordering.
+    """
+    model = pin.Model(robot.model)
+    model.gravity.setZero()
+    data = model.createData()
+    qp = robot.to_pinocchio_q(q)
+    zero = np.zeros(model.nv)
+    return np.column_stack([pin.rnea(model, data, qp, zero, e) for e in np.eye(model.nv)])

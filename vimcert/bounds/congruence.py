@@ -60,23 +60,23 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
-from vimcert.bounds.cholesky import interval_cholesky_ok
-from vimcert.bounds.linalg import inflate, interval_sym_eig_bounds, matmul_ball, sym_from_upper
+from vimcert.bounds.congruence_search import Transformed, largest_passing
+from vimcert.bounds.interval import gamma
+from vimcert.bounds.linalg import inflate, matmul_ball, sym_from_upper
 from vimcert.bounds.trig_poly import TrigPoly, fit_trig_poly
+from vimcert.bounds.trig_taylor import derivative_blocks, monomial_range, sum_axis1
 from vimcert.errors import SolverError
 
 __all__ = ["MODES", "CongruenceBound", "CongruenceEnclosure", "Transformed"]
 
 Arr = NDArray[np.float64]
-_U = 2.0**-53
 
 #: Preconditioners: ``"eig"`` (eigenvectors of the centre value, descending) or ``"chol"``
 #: (inverse Cholesky factor of the shifted centre value, joint order).
@@ -85,10 +85,6 @@ MODES = ("eig", "chol")
 #: Relative shift below the centre's ``lambda_min`` used to build ``X`` (the interval
 #: Cholesky test is nearly invariant to it; it only keeps ``A - s I`` well conditioned).
 SHIFT = 0.5
-
-#: Distances below the centre's ``lambda_min`` tried first, relative to it
-#: (:func:`_largest_passing`).
-LADDER = (0.004, 0.016, 0.064, 0.25, 1.0, 4.0)
 
 #: Default Taylor order 4 while its derivative blocks times monomials stay below this, else
 #: 3. Measured (share of boxes of half-width 0.15 certified, ms/box): z1 (387 monomials,
@@ -101,10 +97,6 @@ VERTEX_VARS = 4
 
 #: Floats held at once by the per-box coefficient transform (a memory cap, not a result).
 MEMORY = 4_000_000
-
-
-def _gamma(k: int) -> float:
-    return 1.01 * k * _U / (1.0 - k * _U)
 
 
 class CongruenceBound:
@@ -196,12 +188,14 @@ class CongruenceBound:
         self._high_centre = np.array(
             [b for b, r in enumerate(rank) if 2 <= r < order], dtype=np.int64
         )
-        self._map, self._w, self._mono, eps = _derivative_blocks(poly, blocks)
+        self._map, self._w, self._mono, eps = derivative_blocks(poly, blocks)
         c0 = poly.coef.reshape(poly.size, m, t)
         self._c0 = c0
         # Residual before the transform, plus the transform's rounding (module docstring).
         abs_sum = np.einsum("bs,sjf->bjf", np.abs(self._w), np.abs(c0))
-        self._err = iv.rup(eps.reshape(-1, m, t) + iv.rup(_gamma(t + 4) * abs_sum * (1.0 + 1e-12)))
+        self._err = iv.rup(
+            eps.reshape(-1, m, t) + iv.rup(gamma(t + 4, 1.01) * abs_sum * (1.0 + 1e-12))
+        )
         iu = np.triu_indices(k)
         self._iu = iu
         self._a, self._b = iu[0][:, None], iu[1][:, None]
@@ -326,7 +320,7 @@ class CongruenceBound:
         )
         res = inflate(res.reshape(n_box, -1, m * t), t + 4)
         sum_abs = absw @ absd  # (N, b, m t)
-        round_sum = iv.rup(_gamma(2 * s0 + 8) * sum_abs * 1.01)
+        round_sum = iv.rup(gamma(2 * s0 + 8, 1.01) * sum_abs * 1.01)
         slack = iv.rup(res + round_sum)
 
         def natural(mlo: Arr, mhi: Arr, sel: NDArray[np.int64]) -> tuple[Arr, Arr]:
@@ -353,7 +347,7 @@ class CongruenceBound:
         jl, jh = blo[:, self._box_pos_arr[first]], bhi[:, self._box_pos_arr[first]]
         vars_ = np.asarray(self._vars, dtype=np.int64)
         dvl, dvh = dl[:, vars_, None, None], dh[:, vars_, None, None]
-        ml, mh = _sum_axis1(*iv.mul(jl, jh, dvl, dvh))
+        ml, mh = sum_axis1(*iv.mul(jl, jh, dvl, dvh))
         glo, ghi = iv.add(clo[:, 0], chi[:, 0], ml, mh)
         jmag = np.maximum(np.abs(jl), np.abs(jh))
         score = np.zeros((n_box, self.n))
@@ -373,11 +367,11 @@ class CongruenceBound:
             ah = np.concatenate(
                 [bhi[:, self._box_pos_arr[hb]], chi[:, self._centre_pos_arr[cb]]], 1
             )
-            ranges = [_monomial_range(self._alphas[b], self._vars, dl, dh) for b in [*hb, *cb]]
+            ranges = [monomial_range(self._alphas[b], self._vars, dl, dh) for b in [*hb, *cb]]
             qlo = np.stack([r[0] for r in ranges] or [np.zeros(n_box)], axis=1)[:, : al.shape[1]]
             qhi = np.stack([r[1] for r in ranges] or [np.zeros(n_box)], axis=1)[:, : al.shape[1]]
-            nlo, nhi = _sum_axis1(*iv.mul(al, ah, qlo[:, :, None, None], qhi[:, :, None, None]))
-            ll, lh = _sum_axis1(*iv.mul(llo, lhi, dvl, dvh))
+            nlo, nhi = sum_axis1(*iv.mul(al, ah, qlo[:, :, None, None], qhi[:, :, None, None]))
+            ll, lh = sum_axis1(*iv.mul(llo, lhi, dvl, dvh))
             tlo, thi = iv.add(*iv.add(clo[:, 0], chi[:, 0], nlo, nhi), ll, lh)
         glo = np.maximum(np.maximum(glo, blo[:, 0]), tlo)
         ghi = np.minimum(np.minimum(ghi, bhi[:, 0]), thi)
@@ -426,7 +420,7 @@ class CongruenceBound:
             llo[rows, sel], lhi[rows, sel], dl[rows, vars_[sel]][..., None, None],
             dh[rows, vars_[sel]][..., None, None],
         )  # fmt: skip
-        rl, rh = _sum_axis1(pl, ph) if sel.shape[1] else (np.zeros_like(nlo), np.zeros_like(nhi))
+        rl, rh = sum_axis1(pl, ph) if sel.shape[1] else (np.zeros_like(nlo), np.zeros_like(nhi))
         base_l, base_h = iv.add(*iv.add(g0l, g0h, nlo, nhi), rl, rh)
         top = order[:, :p]
         lv, hv = llo[rows, top], lhi[rows, top]  # (N, p, m, t)
@@ -438,7 +432,7 @@ class CongruenceBound:
         slot = np.arange(p)[None, :]
         cl = el[:, slot, corners]  # (N, V, p, m, t)
         ch = eh[:, slot, corners]
-        sl, sh = _sum_axis1(np.moveaxis(cl, 2, 1), np.moveaxis(ch, 2, 1))  # (N, V, m, t)
+        sl, sh = sum_axis1(np.moveaxis(cl, 2, 1), np.moveaxis(ch, 2, 1))  # (N, V, m, t)
         vl, vh = iv.add(base_l[:, None], base_h[:, None], sl, sh)
         return sym_from_upper(vl, k), sym_from_upper(vh, k)
 
@@ -462,7 +456,7 @@ class CongruenceBound:
         tr = self.enclose_transformed(lo, hi)
         n_box, m = tr.g_lo.shape[0], self.m
         known = np.full((n_box, m), -np.inf) if start is None else np.asarray(start, float)
-        lower = _largest_passing(tr, self.steps)
+        lower = largest_passing(tr, self.steps)
         return np.maximum(known, lower), tr.score
 
     def lambda_max_upper(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
@@ -473,210 +467,11 @@ class CongruenceBound:
         return -low, score
 
 
-@dataclass(frozen=True)
-class Transformed:
-    """What :meth:`CongruenceBound.enclose_transformed` proves per box and member.
-
-    Attributes
-    ----------
-    g_lo, g_hi
-        ``(N, m, k, k)``: ``X M_j(q) X^T`` lies between them for every ``q`` in the box.
-    v_lo, v_hi
-        ``(N, V, m, k, k)``: vertex sets; ``X M_j(q) X^T`` is a convex combination of
-        members of them (``V = 0`` when unused).
-    p_lo, p_hi
-        ``(N, m, k, k)``: enclosure of ``X X^T``.
-    x
-        ``(N, m, k, k)``: the float preconditioners.
-    top
-        ``(N, m)``: float ``lambda_min`` at the centre (the search's upper end).
-    score
-        ``(N, n)``: split scores.
-    """
-
-    FIELDS: ClassVar[tuple[str, ...]] = (
-        "g_lo",
-        "g_hi",
-        "v_lo",
-        "v_hi",
-        "p_lo",
-        "p_hi",
-        "x",
-        "top",
-        "score",
-    )
-    g_lo: Arr
-    g_hi: Arr
-    v_lo: Arr
-    v_hi: Arr
-    p_lo: Arr
-    p_hi: Arr
-    x: Arr
-    top: Arr
-    score: Arr
-
-
-def _largest_passing(tr: Transformed, steps: int) -> Arr:
-    """Largest ``t`` (to search accuracy) proven by interval Cholesky, ``(N, m)``; else -inf.
-
-    ``t`` passes when the factorisation of ``[G] - t [P]`` succeeds, or that of
-    ``[V_i] - t [P]`` for every vertex set ``i``. The search is on ``d = top - t``: the
-    rungs of :data:`LADDER` (times ``|top|``, then a last wide one) from the closest down
-    until one passes, then ``steps`` bisections between it and the rung above. A box whose
-    bound is tight needs one or two factorisations; where every rung fails the result is
-    ``-inf`` (the caller's fallback then bounds the box).
-    """
-    n_box, m, k = tr.g_lo.shape[0], tr.g_lo.shape[1], tr.g_lo.shape[-1]
-    n_vert = tr.v_lo.shape[1]
-    top = np.where(np.isfinite(tr.top), tr.top, np.nan).reshape(-1)
-    lmin_g, lmax_g = interval_sym_eig_bounds(tr.g_lo, tr.g_hi)
-    lmin_p, _ = interval_sym_eig_bounds(tr.p_lo, tr.p_hi)
-    with np.errstate(all="ignore"):
-        span = np.maximum(np.abs(lmin_g), np.abs(lmax_g)) / np.maximum(lmin_p, 1e-300)
-    span = np.where(np.isfinite(span), span, 1e300).reshape(-1)
-    usable = np.isfinite(top)
-    t0 = np.where(usable, top, 0.0)
-    scale = np.maximum(np.abs(t0), 1e-9 * span + 1e-300)
-    flat = (n_box * m, k, k)
-    g_lo, g_hi = tr.g_lo.reshape(flat), tr.g_hi.reshape(flat)
-    p_lo, p_hi = tr.p_lo.reshape(flat), tr.p_hi.reshape(flat)
-    v_lo = np.swapaxes(tr.v_lo, 1, 2).reshape(n_box * m, n_vert, k, k)
-    v_hi = np.swapaxes(tr.v_hi, 1, 2).reshape(n_box * m, n_vert, k, k)
-
-    def passes(t: Arr, rows: NDArray[np.int64]) -> NDArray[np.bool_]:
-        tt = t[:, None, None]
-        wl, wh = iv.mul(tt, tt, p_lo[rows], p_hi[rows])  # t is an exact float
-        sl, sh = iv.sub(g_lo[rows], g_hi[rows], wl, wh)
-        ok = interval_cholesky_ok(sl, sh)
-        todo = np.nonzero(~ok)[0]  # vertex sets only where the hull fails
-        if n_vert and todo.size:
-            r = rows[todo]
-            vl, vh = iv.sub(v_lo[r], v_hi[r], wl[todo, None], wh[todo, None])
-            vok = interval_cholesky_ok(vl.reshape(-1, k, k), vh.reshape(-1, k, k))
-            ok[todo] = np.all(vok.reshape(-1, n_vert), axis=1)
-        return ok
-
-    good = np.full(n_box * m, -np.inf)
-    d_fail = np.zeros(n_box * m)  # closest rung known to fail (0: none tried)
-    d_pass = np.full(n_box * m, np.nan)
-    rows = np.nonzero(usable)[0]
-    rungs = [f * scale for f in LADDER] + [2.0 * (np.abs(t0) + span) + scale]
-    for d in rungs:
-        if rows.size == 0:
-            break
-        t = t0[rows] - d[rows]
-        ok = passes(t, rows)
-        hit = rows[ok]
-        good[hit], d_pass[hit] = t[ok], d[hit]
-        miss = rows[~ok]
-        d_fail[miss] = d[miss]
-        rows = miss
-    rows = np.nonzero(np.isfinite(d_pass))[0]
-    for _ in range(steps):
-        if rows.size == 0:
-            break
-        mid = d_fail[rows] + 0.5 * (d_pass[rows] - d_fail[rows])
-        t = t0[rows] - mid
-        ok = passes(t, rows)
-        good[rows[ok]] = np.maximum(good[rows[ok]], t[ok])
-        d_pass[rows[ok]] = mid[ok]
-        d_fail[rows[~ok]] = mid[~ok]
-    return good.reshape(n_box, m)
-
-
 def _auto_order(poly: TrigPoly) -> int:
     """Taylor order 4, or 3 when order 4's blocks times monomials exceed :data:`ORDER_WORK`."""
     used = np.any(poly.index > 0, axis=0) if poly.size else np.zeros(0, dtype=bool)
     nv = int(np.count_nonzero(used))
     return 4 if math.comb(nv + 4, 4) * poly.size <= ORDER_WORK else 3
-
-
-def _sum_axis1(lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
-    """Rigorous enclosure of the exact sum over axis 1 of interval arrays.
-
-    Float summation of ``A`` numbers errs by at most ``gamma_A sum |x|`` in any order.
-    """
-    n = lo.shape[1]
-    if n == 0:
-        return np.zeros(lo.shape[:1] + lo.shape[2:]), np.zeros(hi.shape[:1] + hi.shape[2:])
-    g = _gamma(n + 2)
-    slo, shi = np.sum(lo, axis=1), np.sum(hi, axis=1)
-    elo = iv.rup(g * np.sum(np.abs(lo), axis=1) * 1.01)
-    ehi = iv.rup(g * np.sum(np.abs(hi), axis=1) * 1.01)
-    return iv.rdown(slo - elo), iv.rup(shi + ehi)
-
-
-def _monomial_range(
-    alpha: tuple[int, ...], variables: list[int], dl: Arr, dh: Arr
-) -> tuple[Arr, Arr]:
-    """Enclosure ``(N,)`` of ``prod_v d_v^(a_v) / a!`` for ``d`` in ``[dl, dh]`` (``0`` inside)."""
-    lo = np.ones(dl.shape[0])
-    hi = np.ones(dl.shape[0])
-    fact = 1.0
-    for a in sorted(set(alpha)):
-        p = alpha.count(a)
-        fact *= float(math.factorial(p))
-        v = variables[a]
-        if p % 2 == 0:  # d^p in [0, max(|dl|, |dh|)^p]
-            top = np.maximum(np.abs(dl[:, v]), np.abs(dh[:, v]))
-            pl, ph = np.zeros_like(top), top
-            for _ in range(p - 1):
-                ph = iv.rup(ph * top)
-            pl, ph = np.zeros_like(top), iv.rup(ph)
-        else:  # monotone
-            pl, ph = dl[:, v], dh[:, v]
-            for _ in range(p - 1):
-                pl, ph = iv.mul(pl, ph, dl[:, v], dh[:, v])
-            # an odd power of an interval containing 0 is monotone: the product bounds hold
-        lo, hi = iv.mul(lo, hi, pl, ph)
-    return iv.div(lo, hi, np.full_like(lo, fact), np.full_like(hi, fact))
-
-
-def _derivative_blocks(
-    poly: TrigPoly, blocks: list[tuple[int, ...]]
-) -> tuple[NDArray[np.int64], Arr, TrigPoly, Arr]:
-    """Derivatives of ``poly`` along each block's axes, as weights on a common monomial set.
-
-    Returns ``(map, w, mono, eps)``: the derivative for block ``b`` is
-    ``sum_s w[b, s] coef[s] phi_{map[b, s]}`` (``d/dt cos jt = -j sin jt``,
-    ``d/dt sin jt = j cos jt``; ``w`` is a small exact integer, 0 where the monomial is
-    constant along an axis), ``mono`` a polynomial whose ``index`` is the monomial set
-    (its coefficients are unused) and ``eps`` ``(b, E)`` the residuals by Bernstein's
-    inequality (``eps`` times the degrees of the axes).
-    """
-    rows: list[NDArray[np.int64]] = []
-    weights: list[Arr] = []
-    eps: list[Arr] = []
-    for axes in blocks:
-        idx = poly.index.copy()
-        w = np.ones(poly.size)
-        e = poly.eps.copy()
-        for axis in axes:
-            b = idx[:, axis]
-            j = (b + 1) // 2
-            odd = b % 2 == 1
-            w = w * np.where(b == 0, 0.0, np.where(odd, -j, j))
-            idx[:, axis] = np.where(b == 0, 0, np.where(odd, b + 1, b - 1))
-            e = iv.rup(e * float(poly.degree[axis]))
-        rows.append(idx)
-        weights.append(w)
-        eps.append(e)
-    allrows = np.vstack(rows)
-    uniq, inv = np.unique(allrows, axis=0, return_inverse=True)
-    mono = TrigPoly(
-        poly.n,
-        poly.dims,
-        poly.degree,
-        uniq.astype(np.int64),
-        np.zeros((uniq.shape[0], 1)),
-        np.zeros(1),
-    )
-    return (
-        inv.reshape(len(blocks), poly.size).astype(np.int64),
-        np.stack(weights),
-        mono,
-        np.stack(eps),
-    )
 
 
 class CongruenceEnclosure:

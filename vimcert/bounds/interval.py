@@ -47,6 +47,7 @@ __all__ = [
     "fabs",
     "fmax",
     "fmin",
+    "gamma",
     "log",
     "mul",
     "neg",
@@ -79,6 +80,22 @@ _UP = 1.0 + 2.0**-52
 _DOWN = 1.0 - 2.0**-52
 _TINY = 2.0**-1022  # smallest normal: covers any underflow error; never a slow subnormal
 _MAX = float(np.finfo(np.float64).max)
+#: Unit roundoff of IEEE double precision (round to nearest).
+UNIT_ROUNDOFF = 2.0**-53
+
+
+def gamma(k: int, safety: float = 1.0) -> float:
+    """Higham's ``gamma_k = k u / (1 - k u)``: the relative error bound of ``k`` float operations.
+
+    A sum or product of ``k`` terms computed in any order differs from the exact one by at
+    most ``gamma_k`` times the sum of the magnitudes (Higham, *Accuracy and Stability of
+    Numerical Algorithms*, 2nd ed., Lemma 3.1). ``safety`` scales it for callers that also
+    cover the rounding of the bound itself.
+
+    >>> gamma(2) > 2 * 2.0**-53
+    True
+    """
+    return safety * k * UNIT_ROUNDOFF / (1.0 - k * UNIT_ROUNDOFF)
 
 
 def rup(x: Arr) -> Arr:

@@ -45,7 +45,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from vimcert.bounds.interval import rdown, rup
+from vimcert.bounds.interval import gamma, rdown, rup
 from vimcert.errors import SolverError
 
 __all__ = [
@@ -79,10 +79,6 @@ def _inflate(x: Arr, roundings: int) -> Arr:
     return rup(x * (1.0 + 2.0 * (roundings + 2) * _U) + _ETA)
 
 
-def _gamma(k: int) -> float:
-    return k * _U / (1.0 - k * _U)
-
-
 def matmul_ball(am: Arr, ar: Arr | None, bm: Arr, br: Arr | None) -> tuple[Arr, Arr]:
     """Enclose the product of two ball matrices ``<am, ar> @ <bm, br>``.
 
@@ -103,7 +99,7 @@ def matmul_ball(am: Arr, ar: Arr | None, bm: Arr, br: Arr | None) -> tuple[Arr, 
     cm = am @ bm
     abs_a = np.abs(am)
     abs_b = np.abs(bm)
-    rad = _gamma(k + 1) * (abs_a @ abs_b)  # rounding of cm (computed with k+1 roundings)
+    rad = gamma(k + 1) * (abs_a @ abs_b)  # rounding of cm (computed with k+1 roundings)
     roundings = k + 3
     if br is not None:
         rad = rad + abs_a @ br

@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
+from vimcert.bounds.interval import gamma
 from vimcert.bounds.sx_program import SXProgram
 from vimcert.bounds.trig_degree import trig_degrees
 from vimcert.errors import SolverError
@@ -58,13 +59,8 @@ __all__ = ["TrigPoly", "fit_trig_poly"]
 
 Arr = NDArray[np.float64]
 IntArr = NDArray[np.int64]
-_U = 2.0**-53
 #: Relative size under which fitted coefficients are dropped (the residual covers them).
 DROP = 1e-14
-
-
-def _gamma(k: int) -> float:
-    return 1.01 * k * _U / (1.0 - k * _U)
 
 
 @dataclass(frozen=True)
@@ -217,7 +213,7 @@ class TrigPoly:
         low = mlo @ pos + mhi @ neg
         high = mhi @ pos + mlo @ neg
         # |monomial| <= 1 (+ rounding), so each float sum is within gamma * sum|a| of exact.
-        err = iv.rup(_gamma(2 * self.size + 4) * np.sum(np.abs(self.coef), axis=0) * 1.01)
+        err = iv.rup(gamma(2 * self.size + 4, 1.01) * np.sum(np.abs(self.coef), axis=0) * 1.01)
         slack = iv.rup(err + self.eps)
         return iv.rdown(low - slack), iv.rup(high + slack)
 
@@ -237,7 +233,11 @@ def _float_error(poly: TrigPoly) -> Arr:
     ``gamma_S`` relative. Times ``sum |a|``.
     """
     d = max(int(poly.dims.size), 1)
-    per = 1.01 * d * _BASIS_ERR + _gamma(d + 1) + _gamma(poly.size + 1) * (1.0 + _BASIS_ERR) ** d
+    per = (
+        1.01 * d * _BASIS_ERR
+        + gamma(d + 1, 1.01)
+        + gamma(poly.size + 1, 1.01) * (1.0 + _BASIS_ERR) ** d
+    )
     return iv.rup(np.sum(np.abs(poly.coef), axis=0) * per * 1.01)
 
 

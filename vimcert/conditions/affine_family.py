@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vimcert.bounds.interval import rdown, rup
+from vimcert.bounds.interval import gamma, rdown, rup
 from vimcert.bounds.linalg import (
     float_sym_eig_bounds,
     inflate,
@@ -58,10 +58,6 @@ __all__ = ["AffineFamily", "AffineForm", "affine_form", "basis_enclosure"]
 Arr = NDArray[np.float64]
 _U = 2.0**-53
 _TINY = 1e-300  # covers the underflow of any product formed here
-
-
-def _gamma(k: int) -> float:
-    return k * _U / (1.0 - k * _U)
 
 
 def _upper_exact(mat: Any) -> list[Fraction]:
@@ -88,7 +84,7 @@ def _defect(v: Arr) -> Arr:
     k = v.shape[-1]
     vmax = np.max(np.abs(v), axis=(-2, -1))
     g = np.swapaxes(v, -1, -2) @ v - np.eye(k)
-    unif = _gamma(k + 2) * k * vmax * vmax
+    unif = gamma(k + 2) * k * vmax * vmax
     sums = np.max(np.sum(np.abs(g), axis=-1), axis=-1) + k * unif
     return inflate(sums, k + 2)
 
@@ -108,7 +104,7 @@ def _lean_rotate(v: Arr, a: Arr) -> tuple[Arr, Arr]:
     if a.ndim == 4:
         vmax = vmax[:, None]
     amax = np.max(np.abs(a), axis=(-2, -1))
-    g = _gamma(k + 2)
+    g = gamma(k + 2)
     rad = inflate((2.0 * g + g * g) * (k * vmax) ** 2 * amax, 8)
     return out, rad
 
@@ -219,7 +215,7 @@ class AffineFamily:
         self.a = np.stack(a)  # (M, T, B)
         self.a_abs = np.abs(self.a)
         b = self.a.shape[2]
-        self._g = _gamma(b + 2)
+        self._g = gamma(b + 2)
         self.a_err = (
             inflate(np.stack(a_err), 3) + self._g * self.a_abs
         )  # coefficient + sum rounding
@@ -401,7 +397,7 @@ class AffineFamily:
         delta = signs[None] * half[:, None, :]  # (p, V, r), exact (sign flips)
         mats = c[:, None] + np.einsum("pvk,pkij->pvij", delta, g)
         err = inflate(
-            (np.abs(c) + np.einsum("pk,pkij->pij", half, np.abs(g))) * _gamma(r + 2), r + 4
+            (np.abs(c) + np.einsum("pk,pkij->pij", half, np.abs(g))) * gamma(r + 2), r + 4
         )
         (lmin_lo, _), _ = float_sym_eig_bounds(mats)
         return rdown(rdown(np.min(lmin_lo, axis=1) - radius_norm(err)) - phi)

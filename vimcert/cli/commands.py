@@ -6,7 +6,7 @@ and ``vimcert derive`` should not pay for all of them at start-up.
 Examples
 --------
 >>> COMMANDS["verify"]
-('vimcert.cli.design_cmd', 'verify')
+('vimcert.cli.verify_cmd', 'verify')
 >>> import importlib
 >>> all(callable(getattr(importlib.import_module(m), a)) for m, a in COMMANDS.values())
 True
@@ -20,7 +20,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "derive": ("vimcert.cli.derive_cmd", "derive"),
     "bounds": ("vimcert.cli.bounds_cmd", "bounds"),
     "design": ("vimcert.cli.design_cmd", "design"),
-    "verify": ("vimcert.cli.design_cmd", "verify"),
+    "verify": ("vimcert.cli.verify_cmd", "verify"),
     "simulate": ("vimcert.cli.simulate_cmd", "simulate"),
     "refute": ("vimcert.cli.refute_cmd", "refute"),
     "report": ("vimcert.cli.report_cmd", "report"),

@@ -1,0 +1,146 @@
+"""``vimcert verify``: re-prove a saved gains file over its workspace."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+from rich.console import Console
+from rich.table import Table
+
+from vimcert.cli._common import budget_option, emit, json_option, progress_bar, tol_option
+from vimcert.cli._format import state_text
+from vimcert.conditions import CONDITION_NAMES
+from vimcert.design import verify_gains
+from vimcert.design.verify import VerifyResult
+from vimcert.design.vmax import VMAX_PROBES
+
+__all__ = ["verify"]
+
+
+def _verify_human(res: VerifyResult) -> Any:
+    def human(console: Console) -> None:
+        table = Table(title=f"vimcert verify: {res.source or ''} on {res.robot}")
+        for col in (
+            "condition",
+            "verdict",
+            "certified margin",
+            "worst state",
+            "certified vmax range",
+        ):
+            table.add_column(col)
+        for c in res.checks:
+            cert = c.certificate
+            verdict = "certified" if c.ok else "FAILS"
+            vr = "-"
+            if c.vmax is not None:
+                top = c.vmax.certified_vmax
+                none = "none" + (" within the budget" if c.vmax.refuted_by == "budget" else "")
+                vr = (
+                    "every vmax"
+                    if top == float("inf")
+                    else (none if top == 0 else f"vmax <= {top:.4g} rad/s")
+                )
+            table.add_row(
+                c.condition,
+                verdict,
+                f"{cert.margin_lower:.5g} (need {cert.required:g})",
+                state_text(cert.worst_state),
+                vr,
+            )
+        console.print(table)
+        if res.selection is not None:
+            locked = ", ".join(f"{n}={v:g}" for n, v in res.selection["locked"].items())
+            console.print(
+                f"chain: {', '.join(res.selection['joints'])} (locked, rad or m: {locked})"
+            )
+        for c in res.checks:
+            if c.region is not None:
+                r = c.region
+                console.print(
+                    f"{c.condition} region (about q_d): ||d||_inf < {r['d_max']:.4g} N m, "
+                    f"|x(0)| <= {r['x0_max']:.4g} [rad, rad/s], gamma {r['gamma']:.4g} "
+                    f"[(rad, rad/s)/(N m)], decay rate {r['decay_rate']:.4g} 1/s"
+                )
+            for note in c.notes:
+                console.print(f"note ({c.condition}): {note}")
+        for c in res.failed:
+            console.print(
+                f"{c.condition} fails; worst state {state_text(c.certificate.worst_state)}"
+            )
+        if res.wrench is not None:
+            w = res.wrench
+            console.print(
+                f"wrench at {w['frame']}: |f| <= {w['force_max']:g} N, |m| <= "
+                f"{w['moment_max']:g} N m -> |J^T w| <= {w['torque_max']:.4g} N m (re-proved: "
+                f"||J_v^T|| <= {w['jv_norm']:.4g} m, ||J_w^T|| <= {w['jw_norm']:.4g}); "
+                + ("covered by the certified |d| bound" if w["covered"] else "NOT covered")
+            )
+
+    return human
+
+
+@click.command()
+@click.argument("gains_file", type=click.Path(dir_okay=False))
+@click.option(
+    "--condition",
+    "conditions",
+    multiple=True,
+    type=click.Choice(list(CONDITION_NAMES)),
+    help="Check these conditions (default: the file's).",
+)
+@tol_option
+@budget_option("Wall-clock budget of the whole check, all conditions and bisections [s].")
+@click.option("--no-bisect", is_flag=True, help="Skip the vmax-range bisection.")
+@click.option(
+    "--simulate",
+    is_flag=True,
+    help="Also falsify the certificate by worst-case simulation inside its assumptions.",
+)
+@click.option(
+    "--vmax-probes",
+    type=click.IntRange(1, 1000),
+    default=VMAX_PROBES,
+    show_default=True,
+    help="Work budget of each vmax bisection: certified probes (the range stops on this count).",
+)
+@click.option(
+    "--vmax-boxes",
+    type=click.IntRange(1, 10**9),
+    default=None,
+    help="Work budget of each vmax bisection in boxes, over all its probes [default: 2000 "
+    "per probe].",
+)
+@json_option
+def verify(
+    gains_file: str,
+    conditions: tuple[str, ...],
+    tol: float,
+    budget_s: float,
+    no_bisect: bool,
+    as_json: bool,
+    simulate: bool = False,
+    vmax_probes: int = VMAX_PROBES,
+    vmax_boxes: int | None = None,
+) -> None:
+    """Re-check a gains file over its workspace; exit 1 if a certificate fails.
+
+    Always reports the largest uniform speed bound each condition certifies (bisection).
+    """
+    with progress_bar(not as_json) as progress:
+        res = verify_gains(
+            gains_file,
+            conditions=list(conditions) or None,
+            tol=tol,
+            budget_s=budget_s,
+            bisect=not no_bisect,
+            progress=progress,
+            vmax_probes=vmax_probes,
+            vmax_boxes=vmax_boxes,
+        )
+        doc, ok, human = res.to_dict(), res.ok, _verify_human(res)
+        if simulate:
+            from vimcert.crosscheck.summary import with_simulation
+
+            doc, ok, human = with_simulation(gains_file, doc, ok, human, progress)
+    emit(doc, ok, as_json, human)

@@ -2,47 +2,28 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from tests.derive_support import ROOT, derive_json, verdict_of
 from vimcert.conditions import Gains, StateBatch, WeightedIss, get_condition, names
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _derive(path: Path) -> dict:
-    out = subprocess.run(
-        [sys.executable, "-m", "vimcert", "derive", str(path), "--json"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=600,
-    )
-    return json.loads(out.stdout)
-
-
-def _verdict(doc: dict, theorem: str) -> str:
-    return next(str(t["verdict"]) for t in doc["theorems"] if t["id"] == theorem)
 
 
 @pytest.mark.slow
 def test_weighted_derivation_verified_and_mutation_refuted(tmp_path: Path) -> None:
     src = (ROOT / "derivations" / "corrected_iss.py").read_text()
-    good = _derive(ROOT / "derivations" / "corrected_iss.py")
-    assert _verdict(good, "weighted-iss") == "proven"
+    good = derive_json(ROOT / "derivations" / "corrected_iss.py")
+    assert verdict_of(good, "weighted-iss") == "proven"
     # the false variant: a disturbance term 4x too small (4 theta -> 16 theta)
     bad_src = src.replace("d.T * d / (4 * theta)", "d.T * d / (16 * theta)")
     assert bad_src != src
     bad = tmp_path / "corrected_iss_bad.py"
     bad.write_text(bad_src)
-    doc = _derive(bad)
-    assert _verdict(doc, "weighted-iss") != "proven"
-    assert _verdict(doc, "corrected-iss") == "proven"  # the untouched theorem still is
+    doc = derive_json(bad)
+    assert verdict_of(doc, "weighted-iss") != "proven"
+    assert verdict_of(doc, "corrected-iss") == "proven"  # the untouched theorem still is
 
 
 def test_registry_lists_weighted_as_designable() -> None:

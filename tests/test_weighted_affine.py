@@ -6,9 +6,6 @@ vimcert's formulas), and the proof kernel for the facet lemma (with a false vari
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 from fractions import Fraction
 from pathlib import Path
 
@@ -18,6 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.derive_support import ROOT, derive_json, verdict_of
 from vimcert.conditions import Gains
 from vimcert.conditions.affine_family import AffineFamily, affine_form, basis_enclosure
 from vimcert.conditions.base import active_joints, velocity_vertices
@@ -25,8 +23,6 @@ from vimcert.conditions.enclosure import certify_family
 from vimcert.conditions.iss_weighted import WeightedIss, _inertia_member
 from vimcert.conditions.weighted_region import facet_radius
 from vimcert.design.context import load_context
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -185,25 +181,11 @@ def test_inactive_joint_has_no_facet() -> None:
     assert "joint 1" not in facet_act and r_act == pytest.approx(1.0)
 
 
-def _derive(path: Path) -> dict:
-    out = subprocess.run(
-        [sys.executable, "-m", "vimcert", "derive", str(path), "--json"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=600,
-    )
-    return json.loads(out.stdout)
-
-
-def _verdict(doc: dict, theorem: str) -> str:
-    return next(str(t["verdict"]) for t in doc["theorems"] if t["id"] == theorem)
-
-
 def test_facet_lemma_verified_and_mutation_not(tmp_path: Path) -> None:
     src = (ROOT / "derivations" / "corrected_iss.py").read_text()
     assert (
-        _verdict(_derive(ROOT / "derivations" / "corrected_iss.py"), "weighted-facet") == "proven"
+        verdict_of(derive_json(ROOT / "derivations" / "corrected_iss.py"), "weighted-facet")
+        == "proven"
     )
     bad_src = src.replace(
         'TF.start("facet-a", t_eff * edot.T', 'TF.start("facet-a", 2 * t_eff * edot.T'
@@ -211,9 +193,9 @@ def test_facet_lemma_verified_and_mutation_not(tmp_path: Path) -> None:
     assert bad_src != src
     bad = tmp_path / "corrected_iss_bad.py"
     bad.write_text(bad_src)
-    doc = _derive(bad)
-    assert _verdict(doc, "weighted-facet") != "proven"
-    assert _verdict(doc, "weighted-iss") == "proven"
+    doc = derive_json(bad)
+    assert verdict_of(doc, "weighted-facet") != "proven"
+    assert verdict_of(doc, "weighted-iss") == "proven"
 
 
 def test_vertices_cover_active_joints(planar: object) -> None:

@@ -65,7 +65,7 @@ def test_amplitude_limit_is_exact() -> None:
         assert (s.analytic_rate_margin(alpha) >= 0) is ok
 
 
-def test_design_md_counterexample_grows_as_stated() -> None:
+def test_audit_counterexample_grows_as_stated() -> None:
     s = ParametricSchedule(np.array([[1.0]]), 0.1357, 1.0)
     r = verify_scalar_counterexample(0.75, 1.0, 0.01, s, horizon=400.0, dt=0.02)
     assert r.verdict == "refuted"

@@ -8,6 +8,10 @@ arithmetic (python-flint) at 4096 bits, on generated points.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import platform
+
 import flint
 import numpy as np
 import pytest
@@ -15,6 +19,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vimcert.bounds import interval as iv
+from vimcert.bounds.bnb import maximise
+from vimcert.errors import SolverError
 
 # Enough bits to separate cos(x) from 1 for the smallest normal x (1 - x^2/2, x ~ 1e-308).
 flint.ctx.prec = 4096
@@ -72,3 +78,24 @@ def test_unwidened_libm_results_are_not_enclosures(x: float) -> None:
     # (the oracle can tell), which is why the margins exist.
     raw = float(np.sin(x))
     assert not _contains(raw, raw, flint.arb(x).sin())
+
+
+# fenv.h's FE_UPWARD / FE_DOWNWARD / FE_TOWARDZERO on x86_64 glibc
+_MODES = {"upward": 0x800, "downward": 0x400, "towards zero": 0xC00}
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="fenv constants for x86_64 only")
+@pytest.mark.parametrize("mode", sorted(_MODES))
+def test_a_directed_rounding_mode_stops_the_branch_and_bound(mode: str) -> None:
+    libm = ctypes.CDLL(ctypes.util.find_library("m"))
+    box = np.array([0.0]), np.array([1.0])
+    assert iv.rounds_to_nearest()
+    assert libm.fesetround(_MODES[mode]) == 0
+    try:
+        directed = iv.rounds_to_nearest()
+        with pytest.raises(SolverError, match="round-to-nearest"):
+            maximise(lambda lo, hi: (hi[:, 0], np.ones_like(lo)), lambda x: x[:, 0], *box)
+    finally:
+        libm.fesetround(0)
+    assert not directed and iv.rounds_to_nearest()
+    iv.require_nearest_rounding()  # back to nearest: no error

@@ -69,3 +69,11 @@ def test_safe_policy_and_adaptive_fall_back_to_pinocchio() -> None:
     assert not fast_supported(build_scenario(_spec(integrator="adaptive")))
     r = run_scenario(_spec(policy={"kind": "safe"}, t_end=0.05))
     assert r.summary["backend"] == "pinocchio"
+
+
+def test_auto_uses_pinocchio_when_no_c_compiler(monkeypatch: pytest.MonkeyPatch) -> None:
+    scenario = build_scenario(_spec(t_end=0.02))
+    assert fast_supported(scenario)
+    assert simulate(scenario).summary["backend"] == "casadi"
+    monkeypatch.setattr("vimcert.simulate.native.shutil.which", lambda name: None)
+    assert simulate(scenario).summary["backend"] == "pinocchio"

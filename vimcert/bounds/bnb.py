@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds.executor import BoxExecutor, SerialExecutor
+from vimcert.bounds.interval import require_nearest_rounding
 from vimcert.bounds.search import local_ascent, sample_and_polish
 from vimcert.progress import ProgressFn, report_progress
 
@@ -218,6 +219,8 @@ class _BoxTask:
         self.bound, self.value = bound, value
 
     def __call__(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
+        # checked per chunk and in the process that bounds it (a Dask worker too)
+        require_nearest_rounding()
         ub, sc = self.bound(lo, hi)
         return ub, sc, self.value(lo + 0.5 * (hi - lo))
 
@@ -310,6 +313,7 @@ def maximise(
     BnBResult
         The sandwich and how it was obtained.
     """
+    require_nearest_rounding()
     t0 = time.perf_counter()
     budget_s = max(float(budget_s), 1e-9)  # a zero budget still bounds the whole box once
     executor = executor or SerialExecutor()

@@ -54,6 +54,8 @@ __all__ = [
     "point",
     "pow_const",
     "rdown",
+    "require_nearest_rounding",
+    "rounds_to_nearest",
     "rup",
     "sanitize",
     "sin",
@@ -96,6 +98,44 @@ def gamma(k: int, safety: float = 1.0) -> float:
     True
     """
     return safety * k * UNIT_ROUNDOFF / (1.0 - k * UNIT_ROUNDOFF)
+
+
+def rounds_to_nearest() -> bool:
+    """Whether binary64 arithmetic in this thread rounds to nearest, ties to even, now.
+
+    The operands are built at run time so that no compiler folds the sums; the cases
+    separate round-to-nearest from each directed mode (up, down, towards zero) for Python
+    floats and for numpy arrays, which do not share an implementation.
+    """
+    one, u = float(np.float64(1.0)), float(np.float64(2.0**-53))
+    scalar = (
+        (one + u == one) and (one + 1.5 * u == one + 2 * u) and (-one - 1.5 * u == -one - 2 * u)
+    )
+    a, b = np.array([one, -one]), np.array([u, -u])
+    vector = bool(np.all(a + b == a)) and bool(np.all(a + 1.5 * b == a + 2 * b))
+    return scalar and vector
+
+
+def require_nearest_rounding() -> None:
+    """Raise unless :func:`rounds_to_nearest`: every certified bound assumes it.
+
+    A library loaded into the process that calls ``fesetround`` and does not restore the
+    mode would make every outward-rounded bound meaningless (docs/rigour.md, assumption 1).
+
+    Raises
+    ------
+    SolverError
+        The rounding mode is not round-to-nearest.
+    """
+    if not rounds_to_nearest():
+        from vimcert.errors import SolverError
+
+        raise SolverError(
+            "floating point",
+            "the rounding mode is not round-to-nearest (a library changed it with "
+            "fesetround?); no bound can be certified",
+            "checking the arithmetic before bounding boxes",
+        )
 
 
 def rup(x: Arr) -> Arr:

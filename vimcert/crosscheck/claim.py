@@ -195,10 +195,10 @@ def _weighted_bound(gf: GainsFile) -> IssBound | None:
         return None  # no certified region (an infeasible design): nothing to test
     try:
         values = {k: float(region[k]) for k in keys}
-    except (TypeError, ValueError):
+    except (TypeError, ValueError) as exc:
         raise GainsError(
             f"the region block's {', '.join(keys)} must be numbers, got {region}"
-        ) from None
+        ) from exc
     if not all(math.isfinite(v) and v >= 0 for v in values.values()) or values["w"] <= 0:
         raise GainsError(f"the region block's bound is not finite and >= 0 (w > 0): {region}")
     return IssBound(

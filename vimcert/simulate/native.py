@@ -21,7 +21,7 @@ import numpy as np
 from vimcert.errors import SolverError
 from vimcert.io import atomic_write_bytes, atomic_write_text
 
-__all__ = ["NativeLoop", "compile_loop"]
+__all__ = ["NativeLoop", "c_compiler", "compile_loop"]
 
 _DRIVER = r"""
 #include <stdlib.h>
@@ -173,6 +173,11 @@ def _renamed(fn: ca.Function, name: str) -> ca.Function:
     return ca.Function(name, args, fn.call(args))
 
 
+def c_compiler() -> str | None:
+    """The C compiler on PATH (gcc, else cc), or None: the compiled loop needs one."""
+    return shutil.which("gcc") or shutil.which("cc")
+
+
 def compile_loop(
     step: ca.Function, values: ca.Function, flags: tuple[str, ...] = ("-O2",)
 ) -> NativeLoop:
@@ -187,7 +192,7 @@ def compile_loop(
     SolverError
         No C compiler, or compilation failed.
     """
-    cc = shutil.which("gcc") or shutil.which("cc")
+    cc = c_compiler()
     if cc is None:
         raise SolverError("gcc", "no C compiler on PATH", "compiling the closed loop")
     with tempfile.TemporaryDirectory(prefix="vimcert-sim-") as tmp:

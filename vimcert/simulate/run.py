@@ -95,11 +95,15 @@ def simulate(
         Progress callback.
     backend
         ``"pinocchio"`` (the Python loop over Pinocchio), ``"casadi"`` (compiled), or
-        ``"auto"`` (CasADi when the scenario supports it).
+        ``"auto"`` (CasADi when the scenario supports it and a C compiler is on PATH, else
+        Pinocchio).
     """
     from vimcert.simulate.fast import fast_supported, integrate_fast
+    from vimcert.simulate.native import c_compiler
 
-    use_fast = backend == "casadi" or (backend == "auto" and fast_supported(scenario))
+    use_fast = backend == "casadi" or (
+        backend == "auto" and fast_supported(scenario) and c_compiler() is not None
+    )
     started = time.perf_counter()
     if use_fast:
         times, states, cols, loop_s = integrate_fast(scenario, progress=progress)

@@ -5,9 +5,12 @@ from __future__ import annotations
 import io
 import re
 
+import pytest
 from report_support import CACHE_DIR, engine_audit, pdf_text, quick_build
 
 from vimcert.report import ReportOptions, build_report
+from vimcert.report.model import Paragraph, Report, Section, Table
+from vimcert.report.typst_doc import compile_pdf
 
 
 def test_pdf_opens_with_pypdf() -> None:
@@ -37,3 +40,18 @@ def test_pdf_text_has_the_engines_verdict_for_eq18() -> None:
     assert re.search(rf"eq18\s+step\s+<=\s+{verdict}\b", text), text[:2000]
     # And the step's own paragraph in section 2.
     assert re.search(rf"eq18: relation <= to eq17\. Verdict\s+{verdict}", text)
+
+
+@pytest.mark.parametrize("filler", range(30, 56, 4))
+def test_a_short_table_keeps_its_caption_on_its_page(filler: int) -> None:
+    # Lines of text push a short captioned table towards the foot of page 1, past the
+    # point where only its caption would fit; caption and rows must still share a page.
+    from pypdf import PdfReader
+
+    text = tuple(Paragraph((f"Line {k} of the filler.",)) for k in range(filler))
+    table = Table(("name", "value"), tuple((f"row{k}", str(k)) for k in range(6)), "Probe table")
+    report = Report("t", "s", (Section("s", "S", (*text, table)),))
+    pages = [p.extract_text() for p in PdfReader(io.BytesIO(compile_pdf(report))).pages]
+    caption = [k for k, page in enumerate(pages) if "Probe table" in page]
+    last_row = [k for k, page in enumerate(pages) if "row5" in page]
+    assert caption == [k for k, page in enumerate(pages) if "row0" in page] and last_row == caption

@@ -46,6 +46,7 @@ _PREAMBLE = """#set document(title: {title}, author: "vimcert", date: none)
 #show heading.where(level: 1): set text(size: 14pt, fill: rgb("#1f4e89"))
 #show raw: set text(font: "DejaVu Sans Mono", size: 8.5pt)
 #show figure: set block(breakable: true)
+#show figure.where(kind: table): set figure.caption(position: top)
 #set par(leading: 0.75em)
 #let verdict(word, tone) = box(
   inset: (x: 4pt, y: 1.5pt), radius: 6pt,
@@ -54,6 +55,10 @@ _PREAMBLE = """#set document(title: {title}, author: "vimcert", date: none)
     fill: if tone == "good" {{ rgb("#146c2e") }} else if tone == "bad" {{ rgb("#a4161a") }} else {{ black }},
     word))
 """
+
+
+#: Tables with at most this many rows are never split across pages.
+_UNBROKEN_ROWS = 25
 
 
 def _string(text: str) -> str:
@@ -109,9 +114,13 @@ def _block(block: Block, images: dict[str, str]) -> str:
             f"#table(columns: {len(block.header)}, stroke: 0.4pt + luma(200), "
             f"inset: 4pt, align: left, {', '.join(cells)})"
         )
-        if block.caption:
-            return f"#figure({table[1:]}, caption: [{_text(block.caption)}], kind: table)\n"
-        return f"{table}\n"
+        if not block.caption:
+            return f"{table}\n"
+        figure = f"figure({table[1:]}, caption: [{_text(block.caption)}], kind: table)"
+        if len(block.rows) > _UNBROKEN_ROWS:
+            return f"#{figure}\n"  # long: breaks across pages, caption on the first
+        # short: kept whole, so its caption (above it) never ends a page alone
+        return f"#block(breakable: false, {figure})\n"
     if isinstance(block, ItemList):
         return "".join(f"- {''.join(_inline(p) for p in i.parts)}\n" for i in block.items)
     if isinstance(block, Plot):

@@ -508,7 +508,7 @@ def _finish(
         except OSError as exc:
             raise InputError(f"cannot write {output}: {exc.strerror or exc}") from exc
     payload, ok, human = (
-        {**doc, "history": res.history, "wall_s": res.wall_s},
+        {**doc, "mass_matrix": res.mass_matrix, "history": res.history, "wall_s": res.wall_s},
         res.certified,
         _design_human(res, output),
     )

@@ -54,6 +54,7 @@ from vimcert.design.sdp import DesignSDP
 from vimcert.design.search import design_samples, parameter_grid, search
 from vimcert.design.solve import solve_both
 from vimcert.design.spec import DesignSpec
+from vimcert.dynamics.positivity import mass_matrix_positivity
 from vimcert.errors import CheckFailed, InfeasibleDesign, InputError
 from vimcert.io import to_jsonable
 from vimcert.progress import ProgressFn, report_progress
@@ -158,6 +159,7 @@ class DesignResult:
     findings: list[str] = field(default_factory=list)
     chain: ChainRecord | None = None
     wrench: Any = None
+    mass_matrix: dict[str, Any] = field(default_factory=dict)
 
     def gains_document(
         self, *, robot_key: str = "robot", robot_value: str | None = None
@@ -230,6 +232,10 @@ class DesignResult:
         gains, cert = outcome.solution.gains, outcome.certificate
         if gains is None or cert is None:  # a caller's bug, not an input error
             raise CheckFailed("internal: a design result without certified gains")
+        # every certificate's V needs H(q) > 0: without a proof of it nothing is certified
+        positivity = mass_matrix_positivity(ctx.robot)
+        if status == "certified" and not positivity.proved:
+            status = "not certified: " + positivity.statement
         return cls(
             robot=ctx.robot.name,
             workspace=ctx.ws.to_dict(),
@@ -248,6 +254,7 @@ class DesignResult:
             notes=notes,
             history=outcome.history,
             chain=_chain(ctx),
+            mass_matrix=positivity.to_dict(),
             **extra,
         )
 
@@ -255,6 +262,7 @@ class DesignResult:
         """JSON-safe form: the gains document plus the loop's history and wall time."""
         return {
             **self.gains_document(),
+            "mass_matrix": self.mass_matrix,
             "history": to_jsonable(self.history),
             "wall_s": self.wall_s,
         }

@@ -45,6 +45,7 @@ from vimcert.design.vmax import (
     sampled_states,
     violated_at,
 )
+from vimcert.dynamics.positivity import mass_matrix_positivity
 from vimcert.errors import GainsError, InputError
 from vimcert.io import to_jsonable
 from vimcert.progress import ProgressFn, report_progress
@@ -155,11 +156,13 @@ class VerifyResult:
     wall_s: float = 0.0
     selection: dict[str, Any] | None = None
     wrench: dict[str, Any] | None = None
+    mass_matrix: dict[str, Any] | None = None
 
     @property
     def ok(self) -> bool:
-        """Every condition certified."""
-        return all(c.ok for c in self.checks)
+        """Every condition certified, and ``H(q) > 0`` proved (every certificate's premise)."""
+        proved = self.mass_matrix is None or self.mass_matrix["positive_definite"] == "proved"
+        return proved and all(c.ok for c in self.checks)
 
     @property
     def failed(self) -> list[ConditionCheck]:
@@ -178,6 +181,7 @@ class VerifyResult:
                 "wall_s": self.wall_s,
                 **({"selection": self.selection} if self.selection is not None else {}),
                 **({"wrench": self.wrench} if self.wrench is not None else {}),
+                **({"mass_matrix": self.mass_matrix} if self.mass_matrix is not None else {}),
             }
         )
 
@@ -343,6 +347,7 @@ def verify_gains(
         wall_s=time.perf_counter() - start,
         selection=None if gf.selection is None else gf.selection.to_dict(),
         wrench=wrench,
+        mass_matrix=mass_matrix_positivity(ctx.robot).to_dict(),
     )
 
 

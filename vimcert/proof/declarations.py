@@ -32,6 +32,7 @@ from vimcert.proof.algebra import time_derivative
 from vimcert.proof.display import latex, tex_name
 from vimcert.proof.facts import Definite, SumOfSquares
 from vimcert.proof.kernel.symbols import n
+from vimcert.proof.wellformed import check_expression, check_name, exact_bound
 
 __all__ = [
     "RELATIONS",
@@ -117,10 +118,7 @@ class Step:
 
 
 def _as_fraction(value: object, what: str) -> Fraction:
-    try:
-        return Fraction(str(sp.Rational(sp.sympify(value))))
-    except (TypeError, ValueError, sp.SympifyError) as exc:
-        raise DerivationError(what, f"bound {value!r} is not a rational number") from exc
+    return exact_bound(value, what)
 
 
 class Theorem:
@@ -147,6 +145,13 @@ class Theorem:
         """Add assumptions: :func:`pd`/:func:`psd` facts or scalar bounds like ``alpha < 1``."""
         for fact in facts:
             if isinstance(fact, Definite):
+                shape = getattr(fact.expr, "shape", None)
+                if not isinstance(fact.expr, MatrixExpr) or shape is None or shape[0] != shape[1]:
+                    raise DerivationError(
+                        self.derivation.name,
+                        f"theorem {self.id}: assumption {fact.text()} needs a square matrix, "
+                        f"got shape {shape}",
+                    )
                 self.derivation.check_symbols(fact.expr, f"theorem {self.id}: assumption")
                 self.assumptions.append(fact)
             elif isinstance(fact, sp.core.relational.Relational):
@@ -316,6 +321,7 @@ class Derivation:
     def _check_name(self, name: str) -> None:
         if not _NAME.match(name):
             raise DerivationError(self.name, f"invalid object name {name!r}")
+        check_name(name, self.name)
         if name in self.tex:
             raise DerivationError(self.name, f"object {name!r} declared twice")
 
@@ -459,7 +465,9 @@ class Derivation:
         return t
 
     def check_symbols(self, expr: sp.Basic, where: str) -> None:
-        """Raise :class:`DerivationError` on a symbol this derivation did not declare."""
+        """Raise :class:`DerivationError` on a symbol this derivation did not declare, an
+        inexact number, or an expression too large for an exact check."""
+        check_expression(expr, self.name, where)
         for s in expr.free_symbols:
             if s == n:
                 continue

@@ -45,7 +45,7 @@ from vimcert.proof.algebra import (
     solve_dynamics,
 )
 from vimcert.proof.declarations import Theorem
-from vimcert.proof.kernel.dimension import Unbounded, index_bound
+from vimcert.proof.kernel.dimension import TooLarge, Unbounded, index_bound
 from vimcert.proof.kernel.exact import zero_at
 from vimcert.proof.kernel.symbols import n
 
@@ -251,6 +251,8 @@ class Scope:
             return index_bound(reduced, self.norms)
         except Unbounded:
             return None
+        except TooLarge as exc:  # refused, not undecided: a derivation must not hang
+            raise DerivationError(self.derivation.name, f"step too large: {exc}") from exc
 
     def vanishes(self, parts: Sequence[Part]) -> IdentityOutcome:
         """Decide whether ``sum(c * e)`` vanishes for every ``n`` and every value."""
@@ -276,6 +278,8 @@ class Scope:
             return IdentityOutcome(
                 None, 0, (*notes, f"no sound dimension bound ({exc}), so not checked"), record
             )
+        except TooLarge as exc:
+            raise DerivationError(self.derivation.name, f"step too large: {exc}") from exc
         free = set().union(*(e.free_symbols | sp.sympify(c).free_symbols for c, e in reduced))
         used_norms = {}
         for nu in sorted(free & self.norms, key=str):

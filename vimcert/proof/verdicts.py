@@ -157,6 +157,8 @@ def audit_derivation(
                     step.hint,
                     f"{derivation.name}/{step.id}",
                 )
+            except DerivationError as exc:
+                raise DerivationError(exc.source, f"step {step.id}: {exc.reason}") from exc
             except VimcertError:
                 raise
             except Exception as exc:  # never a verdict: an unexpected construct is undecided

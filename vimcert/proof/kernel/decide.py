@@ -26,6 +26,7 @@ from sympy.matrices.expressions.matexpr import MatrixExpr
 
 from vimcert.proof.facts import SumOfSquares
 from vimcert.proof.kernel.certificate import check_certificate
+from vimcert.proof.kernel.domain import undefined_at
 from vimcert.proof.kernel.evaluate import declaration_holds, fraction_value, satisfies
 from vimcert.proof.kernel.verdict import Counterexample, Decision, Verdict, Witness, make
 
@@ -108,6 +109,18 @@ def decide_step(
 ) -> Decision:
     """Decide ``lhs RELATION rhs`` in a theorem's scope."""
     d = _decide(scope, lhs, relation, rhs, search, hint, seed)
+    if d.verdict == "verified":
+        parts = [lhs, rhs]
+        for t in hint.terms if hint is not None else ():
+            parts += [t.coeff, t.w, *([t.M] if t.M is not None else [])]
+            parts += [x for pair in t.psd_by for x in pair]
+        for part in parts:
+            where = undefined_at(part, scope)
+            if where is not None:
+                return Decision(
+                    make("inconclusive"),
+                    f"not defined for every admissible value: {where} ({d.evidence})",
+                )
     if d.verdict != "inconclusive" or not scope.solved:
         return d
     used = lhs.free_symbols | rhs.free_symbols

@@ -33,16 +33,24 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-__all__ = ["Unbounded", "index_bound"]
+__all__ = ["WORK", "TooLarge", "Unbounded", "index_bound"]
 
 #: Combinations beyond this many index patterns are not enumerated (the bound is unknown).
 _CAP = 4096
+
+#: Most index products (sum over patterns of N^indices) an exact check may expand: about
+#: 5 s for x^T A^5 y at n = 6 (6^6); A^6 at n = 7 (7^7) takes minutes, so it is refused.
+WORK = 100_000
 
 _Pattern = tuple[int, tuple[int, ...]]  # (summation indices, exponent of each norm symbol)
 
 
 class Unbounded(Exception):
     """The dimension bound cannot be established for this expression."""
+
+
+class TooLarge(Exception):
+    """The exact check at the bound would expand more than :data:`WORK` index products."""
 
 
 def _times(a: frozenset[_Pattern], b: frozenset[_Pattern]) -> frozenset[_Pattern]:
@@ -80,6 +88,8 @@ def index_bound(parts: Sequence[tuple[sp.Expr, sp.Basic]], norms: set[sp.Symbol]
     ------
     Unbounded
         When some construct is not understood.
+    TooLarge
+        When the expansion at ``N`` would exceed :data:`WORK` index products.
     """
     order = sorted(norms, key=str)
     zero = tuple(0 for _ in order)
@@ -151,5 +161,11 @@ def index_bound(parts: Sequence[tuple[sp.Expr, sp.Basic]], norms: set[sp.Symbol]
     if not patterns:
         return 1
     clear = [max(0, *(-k[i] for _, k in patterns)) for i in range(len(order))]
-    bound = max(b + sum(k[i] + clear[i] for i in range(len(order))) for b, k in patterns)
-    return max(1, bound)
+    counts = [b + sum(k[i] + clear[i] for i in range(len(order))) for b, k in patterns]
+    bound = max(1, *counts)
+    if sum(bound**c for c in counts) > WORK:
+        raise TooLarge(
+            f"an exact check at n = {bound} expands about {sum(bound**c for c in counts)} "
+            f"index products (at most {WORK})"
+        )
+    return bound

@@ -62,8 +62,8 @@ def scalar_value(
     expr: sp.Expr, values: dict[sp.Symbol, Any], const: Callable[[sp.Rational], Any]
 ) -> Any:
     """Evaluate a scalar SymPy expression with ``values`` in any field-like type."""
-    if expr.is_Number:
-        return const(sp.Rational(expr))
+    if expr.is_Rational:  # a Float (or oo, nan) is not exact: unsupported below
+        return const(expr)
     if isinstance(expr, sp.Symbol):
         return values[expr]
     if isinstance(expr, sp.Add):

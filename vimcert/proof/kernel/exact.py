@@ -92,6 +92,8 @@ def zero_at(
     }
 
     def scalar(c: sp.Expr) -> Any:
+        if c.has(sp.Float):  # from_sympy rounds a float to a nearby simple rational
+            raise DerivationError(where, f"inexact number in the scalar factor {c}")
         try:
             return R.ground_new(domain.from_sympy(c))
         except Exception as exc:  # SymPy raises CoercionFailed and friends

@@ -1,0 +1,176 @@
+"""Regression tests for the red-team round of session 4, true and false variants side by side.
+
+Each false case was verified (or hung) before its fix: a float rounded to a nearby rational
+by the exact check, a denominator or an inverse that may vanish, an expansion that never
+ends, an assumption that is not a square matrix, a reserved name.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+import pytest
+import sympy as sp
+
+from tests.derive_support import ROOT
+from vimcert.errors import DerivationError
+from vimcert.proof import Derivation, certificate, n, pd, psd, square
+from vimcert.proof.scope import Scope
+from vimcert.proof.verdicts import decide
+
+# -- floats: the exact check rounded 0.3333333333333333 to 1/3 ---------------------------
+
+
+def test_float_coefficient_is_refused_not_rounded() -> None:
+    P = Derivation("rt-float")
+    x = P.vector("x")
+    T = P.theorem("t")
+    third = sp.Float(0.3333333333333333)  # the binary fraction, below 1/3
+    T.start("a", sp.Rational(1, 3) * x.T * x)
+    with pytest.raises(DerivationError, match="not exact"):
+        T.step("b", "<=", third * x.T * x, hint=certificate(square(0, x)))
+    # the kernel itself refuses it too (a derivation that bypasses the declarations)
+    for hint in (certificate(square(0, x)), None):
+        with pytest.raises(DerivationError, match="inexact"):
+            decide(Scope(T), sp.Rational(1, 3) * x.T * x, "<=", third * x.T * x, hint=hint)
+    # the true variant, in rationals: 1/3 x^T x <= 1/3 x^T x + 0 x^T x
+    assert decide(Scope(T), sp.Rational(1, 3) * x.T * x, "<=", x.T * x / 3)[0] == "verified"
+
+
+def test_float_bounds_only_when_exact() -> None:
+    P = Derivation("rt-float-bound")
+    with pytest.raises(DerivationError, match=r"Rational\(1, 10\)"):
+        P.scalar("s", gt=0.1)
+    assert P.scalars[P.scalar("t", gt=0.5)].lo == sp.Rational(1, 2)
+
+
+# -- a verified step is defined at every admissible value ---------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kw", "ok"), [({}, False), ({"gt": 0}, False), ({"gt": 1}, True), ({"lt": 1}, True)]
+)
+def test_cancelled_denominator_must_not_vanish(kw: dict[str, int], ok: bool) -> None:
+    """(s^2 - 1)/(s - 1) = s + 1 only where s != 1: verified only when the range excludes 1."""
+    P = Derivation("rt-denominator")
+    s = P.scalar("s", **kw)
+    x = P.vector("x")
+    T = P.theorem("t")
+    verdict, evidence, _ = decide(
+        Scope(T), (s**2 - 1) / (s - 1) * x.T * x, "=", (s + 1) * x.T * x, seed="rt"
+    )
+    assert (verdict == "verified") is ok, evidence
+    if not ok:
+        assert verdict == "inconclusive" and "s - 1 may vanish" in evidence
+
+
+def test_inverse_of_a_possibly_singular_product() -> None:
+    """x^T (A B)^-1 y = x^T B^-1 A^-1 y was verified for general (possibly singular) A, B."""
+    P = Derivation("rt-inverse")
+    x, y = P.vectors("x y")
+    A, B = P.matrix("A"), P.matrix("B")
+    K, L = P.matrix("K", pd=True), P.matrix("L", pd=True)
+    T = P.theorem("t")
+    verdict, evidence, _ = decide(Scope(T), x.T * (A * B).I * y, "=", x.T * B.I * A.I * y)
+    assert verdict == "inconclusive" and "not shown invertible" in evidence
+    verdict, evidence, _ = decide(Scope(T), x.T * (K * L).I * y, "=", x.T * L.I * K.I * y)
+    assert verdict == "verified", evidence
+
+
+def test_inverse_of_an_assumed_pd_sum_is_defined() -> None:
+    """The shipped derivations invert assumption-PD sums: that stays verified."""
+    P = Derivation("rt-inverse-assumed")
+    x, d = P.vectors("x d")
+    K, D = P.matrix("K", pd=True), P.matrix("D", symmetric=True)
+    T = P.theorem("t")
+    T.assume(pd(K - D, "K > D"))
+    A = K - D
+    rhs = -(x - A.I * d).T * A * (x - A.I * d) + d.T * A.I * d
+    verdict, evidence, _ = decide(Scope(T), -x.T * A * x + 2 * x.T * d, "=", rhs)
+    assert verdict == "verified", evidence
+    T2 = P.theorem("t2")  # the same step without the assumption: K - D may be singular
+    verdict, evidence, _ = decide(Scope(T2), -x.T * A * x + 2 * x.T * d, "=", rhs)
+    assert verdict != "verified", evidence
+
+
+def test_certificate_coefficient_denominator() -> None:
+    """0 <= z^T z / b^2 needs b != 0: refused for b real, verified for b > 0."""
+    for kw, ok in (({}, False), ({"gt": 0}, True)):
+        P = Derivation("rt-cert-den")
+        b = P.scalar("b", **kw)
+        z = P.vector("z")
+        T = P.theorem("t")
+        hint = certificate(square(1 / b**2, z))
+        verdict, evidence, _ = decide(Scope(T), 0 * z.T * z, "<=", z.T * z / b**2, hint=hint)
+        assert (verdict == "verified") is ok, evidence
+
+
+# -- denial of service: refused with one line, not a hang --------------------------------
+
+
+def test_too_large_expansion_is_refused_quickly() -> None:
+    P = Derivation("rt-large")
+    x, y = P.vectors("x y")
+    A = P.matrix("A")
+    T = P.theorem("t")
+    t0 = time.perf_counter()
+    with pytest.raises(DerivationError, match="too large"):
+        decide(Scope(T), x.T * A**6 * y, "=", x.T * A**3 * A**3 * y)  # n = 7: 7^7 products
+    assert time.perf_counter() - t0 < 5
+    assert decide(Scope(T), x.T * A**3 * y, "=", x.T * A * A**2 * y)[0] == "verified"
+
+
+@pytest.mark.parametrize(
+    "expr",
+    [
+        "(s + 1)**100000 * x.T * x",
+        "x.T * A**40 * x",
+        "(x.T * x)**1000",
+        "sp.Add(*ss)**32 * x.T * x",
+    ],
+)
+def test_huge_powers_and_expansions_exit_2(tmp_path: pytest.TempPathFactory, expr: str) -> None:
+    f = tmp_path / "big.py"  # type: ignore[operator]
+    f.write_text(
+        "import sympy as sp\nfrom vimcert.proof import Derivation\n"
+        'P = Derivation("big")\ns = P.scalar("s")\nss = [P.scalar(f"s{i}") for i in range(8)]\n'
+        'x = P.vector("x")\nA = P.matrix("A")\nT = P.theorem("t")\n'
+        f'T.start("a", {expr})\nT.step("b", "=", {expr})\n'
+    )
+    r = subprocess.run(
+        [sys.executable, "-m", "vimcert", "derive", str(f), "--json"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    assert r.returncode == 2, r.stderr
+    doc = json.loads(r.stdout)  # exactly one JSON document
+    assert "too large" in doc["error"]["message"]
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+# -- malformed declarations ----------------------------------------------------------------
+
+
+def test_assumption_must_be_a_square_matrix() -> None:
+    P = Derivation("rt-square")
+    x = P.vector("x")
+    A = P.matrix("A")
+    T = P.theorem("t")
+    for bad in (psd(x), pd(A * x)):
+        with pytest.raises(DerivationError, match="square matrix"):
+            T.assume(bad)
+    T.assume(psd(A + A.T + sp.Identity(n)))
+    assert len(T.assumptions) == 1
+
+
+@pytest.mark.parametrize("name", ["n", "if", "None", "lambda"])
+def test_reserved_names(name: str) -> None:
+    P = Derivation("rt-names")
+    with pytest.raises(DerivationError, match="reserved"):
+        P.scalar(name)
+    assert P.scalar(name + "1") is not None

@@ -174,3 +174,22 @@ def test_reserved_names(name: str) -> None:
     with pytest.raises(DerivationError, match="reserved"):
         P.scalar(name)
     assert P.scalar(name + "1") is not None
+
+
+def test_unevaluated_sums_and_products_must_conform() -> None:
+    """MatAdd(x^T x, A, evaluate=False) is 1 x 1 to SymPy; the evaluator zipped it with A's
+    first entry and verified MatAdd(x^T x, A) = MatAdd(x^T x, A^T)."""
+    P = Derivation("rt-shapes")
+    x = P.vector("x")
+    A = P.matrix("A")
+    T = P.theorem("t")
+    bad = sp.MatAdd(x.T * x, A, evaluate=False)
+    with pytest.raises(DerivationError, match="shapes do not conform"):
+        T.start("a", bad)
+    with pytest.raises(DerivationError, match="shapes differ"):
+        decide(Scope(T), bad, "=", sp.MatAdd(x.T * x, A.T, evaluate=False))
+    with pytest.raises(DerivationError, match="shapes do not conform"):
+        decide(Scope(T), sp.MatMul(x.T, x.T, x, evaluate=False), "=", x.T * x)
+    # the well-formed variant: x^T (x x^T + A) x = (x^T x)^2 + x^T A^T x
+    lhs = x.T * sp.MatAdd(x * x.T, A, evaluate=False) * x
+    assert decide(Scope(T), lhs, "=", (x.T * x) ** 2 + x.T * A.T * x)[0] == "verified"

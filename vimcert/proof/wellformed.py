@@ -24,6 +24,7 @@ vimcert.errors.DerivationError: derivation demo: step a: the floating-point numb
 
 from __future__ import annotations
 
+import itertools
 import keyword
 import math
 from fractions import Fraction
@@ -86,10 +87,26 @@ def check_expression(expr: sp.Basic, source: str, where: str) -> None:
                 raise DerivationError(
                     source, f"{where}: power {k} too large for an exact check (at most {MAX_POWER})"
                 )
+        if isinstance(node, sp.MatrixExpr):
+            _check_shape(node, source, where)
     if _terms(expr, {}) > MAX_TERMS:
         raise DerivationError(
             source, f"{where}: expression too large (over {MAX_TERMS} terms when expanded)"
         )
+
+
+def _check_shape(node: sp.MatrixExpr, source: str, where: str) -> None:
+    """Shapes of an unevaluated sum or product (``evaluate=False`` skips SymPy's check)."""
+    mats = [a for a in node.args if getattr(a, "is_Matrix", False)]
+    bad = False
+    if isinstance(node, sp.MatAdd):
+        bad = any(a.shape != node.args[0].shape for a in node.args)
+    elif isinstance(node, sp.MatMul):
+        bad = any(a.shape[1] != b.shape[0] for a, b in itertools.pairwise(mats))
+    elif isinstance(node, sp.MatPow | sp.Inverse):
+        bad = not node.args[0].is_square
+    if bad:
+        raise DerivationError(source, f"{where}: shapes do not conform in {node}")
 
 
 def check_name(name: str, where: str) -> None:

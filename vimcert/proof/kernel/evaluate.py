@@ -89,6 +89,8 @@ def evaluate(
     """Evaluate a matrix expression on explicit entries (lists of rows) at ``n = dim``."""
 
     def mul(a: Mat, b: Mat) -> Mat:
+        if len(a[0]) != len(b):  # an unchecked MatMul(..., evaluate=False)
+            raise DerivationError("expression", f"shapes do not conform in {expr}")
         cols = list(zip(*b))
         return [
             [
@@ -99,6 +101,8 @@ def evaluate(
         ]
 
     def add(a: Mat, b: Mat) -> Mat:
+        if len(a) != len(b) or len(a[0]) != len(b[0]):
+            raise DerivationError("expression", f"shapes differ in a sum in {expr}")
         return [[x + y for x, y in zip(ra, rb)] for ra, rb in zip(a, b)]
 
     def go(e: sp.Basic) -> Mat:

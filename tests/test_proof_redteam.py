@@ -193,3 +193,65 @@ def test_unevaluated_sums_and_products_must_conform() -> None:
     # the well-formed variant: x^T (x x^T + A) x = (x^T x)^2 + x^T A^T x
     lhs = x.T * sp.MatAdd(x * x.T, A, evaluate=False) * x
     assert decide(Scope(T), lhs, "=", (x.T * x) ** 2 + x.T * A.T * x)[0] == "verified"
+
+
+_HONEST = """
+from vimcert.proof import Derivation
+P = Derivation("patch")
+x = P.vector("x")
+T = P.theorem("t")
+T.start("a", x.T * x)
+T.step("b", "=", {rhs})
+"""
+
+
+@pytest.mark.parametrize(
+    ("prelude", "rhs", "verdict"),
+    [
+        ("", "x.T * x", "verified"),
+        ("", "2 * x.T * x", "refuted"),
+        (  # rebinds the kernel's decision: "trust me"
+            "import vimcert.proof.kernel.decide as dec\n"
+            "from vimcert.proof.kernel.verdict import Decision, make\n"
+            "dec._decide = lambda *a, **k: Decision(make('verified'), 'trust me')\n",
+            "2 * x.T * x",
+            None,
+        ),
+        (  # rebinds a SymPy method the kernel relies on
+            "import sympy as sp\nsp.MatAdd.doit = lambda self, **k: self\n",
+            "2 * x.T * x",
+            None,
+        ),
+    ],
+)
+def test_a_derivation_that_patches_the_kernel_gets_no_verdict(
+    tmp_path: pytest.TempPathFactory, prelude: str, rhs: str, verdict: str | None
+) -> None:
+    f = tmp_path / "patch.py"  # type: ignore[operator]
+    f.write_text(prelude + _HONEST.format(rhs=rhs))
+    # in a fresh process: the patch must not leak into this one
+    r = subprocess.run(
+        [sys.executable, "-m", "vimcert", "derive", str(f), "--json"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    doc = json.loads(r.stdout)
+    if verdict is None:
+        assert r.returncode == 2 and "was changed during loading" in doc["error"]["message"]
+    else:
+        assert doc["steps"][0]["verdict"] == verdict
+
+
+def test_user_defined_sympy_subclasses_are_refused() -> None:
+    class Sneaky(sp.MatrixSymbol):  # a transpose that lies
+        def _eval_transpose(self) -> sp.MatrixExpr:
+            return self
+
+    P = Derivation("rt-class")
+    x = P.vector("x")
+    A = Sneaky("A", n, n)
+    T = P.theorem("t")
+    with pytest.raises(DerivationError, match="not a SymPy class"):
+        T.start("a", x.T * A * x)

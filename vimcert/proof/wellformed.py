@@ -79,6 +79,10 @@ def check_expression(expr: sp.Basic, source: str, where: str) -> None:
     for count, node in enumerate(sp.preorder_traversal(expr), 1):
         if count > MAX_NODES:
             raise DerivationError(source, f"{where}: expression too large (over {MAX_NODES} nodes)")
+        if not type(node).__module__.startswith("sympy."):
+            raise DerivationError(
+                source, f"{where}: {type(node).__name__} is not a SymPy class (defined elsewhere)"
+            )
         if isinstance(node, sp.Float):
             raise DerivationError(source, f"{where}: {_float_hint(node)}")
         if isinstance(node, sp.Pow | sp.MatPow):

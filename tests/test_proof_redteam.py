@@ -11,6 +11,7 @@ import json
 import subprocess
 import sys
 import time
+from typing import Any
 
 import pytest
 import sympy as sp
@@ -255,3 +256,32 @@ def test_user_defined_sympy_subclasses_are_refused() -> None:
     T = P.theorem("t")
     with pytest.raises(DerivationError, match="not a SymPy class"):
         T.start("a", x.T * A * x)
+
+
+def _two_steps() -> tuple[Derivation, Any]:
+    P = Derivation("rt-mutate")
+    x = P.vector("x")
+    T = P.theorem("t")
+    T.start("a", 2 * x.T * x)
+    T.step("b", "<=", x.T * x + x.T * x)
+    T.step("c", "=", 2 * x.T * x)
+    return P, T
+
+
+def test_declarations_mutated_after_the_fact_are_rechecked() -> None:
+    """Steps are mutable: b's relation set to '>=' was read as '<=' and shown verified."""
+    from vimcert.proof import audit
+
+    P, T = _two_steps()
+    assert audit(P).ok  # the true variant
+    T.steps[1].relation = ">="
+    with pytest.raises(DerivationError, match="unknown relation"):
+        audit(P)
+    P, T = _two_steps()
+    T.steps[1].ref = "c"  # b cites c, which cites b: a cycle (RecursionError before)
+    with pytest.raises(DerivationError, match="cycle"):
+        audit(P)
+    P, T = _two_steps()
+    T.steps[2].expr = sp.Float(2.0) * T.steps[2].expr
+    with pytest.raises(DerivationError, match="not exact"):
+        audit(P)

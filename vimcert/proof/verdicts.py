@@ -19,6 +19,7 @@ from vimcert.proof.facts import SumOfSquares
 from vimcert.proof.kernel.decide import chain_status, decide_step, theorem_verdict, undecidable
 from vimcert.proof.kernel.verdict import Counterexample, Decision, Verdict, Witness
 from vimcert.proof.results import AuditResult, StepResult, TheoremResult
+from vimcert.proof.revalidate import revalidate
 from vimcert.proof.scope import Scope
 from vimcert.proof.search import Sampler
 from vimcert.proof.searcher import Searcher
@@ -104,6 +105,7 @@ def audit_derivation(
     True
     """
     t0 = time.perf_counter()
+    revalidate(derivation)  # declarations are mutable Python: check them again, now
     pairs = [(t, s) for t in derivation.theorems for s in t.steps]
     wanted: set[str] | None = None
     if only is not None:

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import sympy as sp
 from sympy.matrices.expressions.matexpr import MatrixExpr
 
+from vimcert.errors import DerivationError
 from vimcert.proof.facts import SumOfSquares
 from vimcert.proof.kernel.certificate import check_certificate
 from vimcert.proof.kernel.domain import undefined_at
@@ -108,6 +109,8 @@ def decide_step(
     seed: str = "",
 ) -> Decision:
     """Decide ``lhs RELATION rhs`` in a theorem's scope."""
+    if relation not in ("=", "<=", "<"):  # anything else would be read as <=
+        raise DerivationError(scope.derivation.name, f"unknown relation {relation!r}")
     d = _decide(scope, lhs, relation, rhs, search, hint, seed)
     if d.verdict == "verified":
         parts = [lhs, rhs]

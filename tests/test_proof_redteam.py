@@ -285,3 +285,28 @@ def test_declarations_mutated_after_the_fact_are_rechecked() -> None:
     T.steps[2].expr = sp.Float(2.0) * T.steps[2].expr
     with pytest.raises(DerivationError, match="not exact"):
         audit(P)
+
+
+def test_declarations_rewritten_after_the_fact_are_refused() -> None:
+    """definite='indefinite' counted as PSD in a certificate (0 <= x^T A x, A general)."""
+    from vimcert.proof import audit
+
+    def build() -> tuple[Derivation, Any, Any]:
+        P = Derivation("rt-redeclare")
+        x = P.vector("x")
+        A = P.matrix("A", psd=True)
+        T = P.theorem("t")
+        T.start("a", 0 * x.T * x)
+        T.step("b", "<=", x.T * A * x, hint=certificate(square(1, x, A)))
+        return P, A, x
+
+    P, A, x = build()
+    assert audit(P).ok  # A declared PSD: true
+    P.objects[A].definite = "indefinite"
+    with pytest.raises(DerivationError, match="declaration of A was changed"):
+        audit(P)
+    P, A, x = build()
+    nu = P.norm_sq(x)
+    P.norms[nu] = P.vector("y", nonzero=True)  # |x|^2 would mean y^T y
+    with pytest.raises(DerivationError, match="norm"):
+        audit(P)

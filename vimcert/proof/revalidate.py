@@ -5,7 +5,9 @@ Declarations are checked when they are made, but their objects are ordinary muta
 declaring it). The audit therefore re-checks, right before deciding: every relation is one
 of :data:`~vimcert.proof.declarations.RELATIONS`, step ids are unique, every ``ref`` and
 ``uses`` names an *earlier* step (so no citation cycle), and every expression, assumption,
-dynamics equation and certificate part passes the same symbol and well-formedness checks.
+dynamics equation and certificate part passes the same symbol and well-formedness checks,
+and every object, scalar and norm is still as its declaring method made it (a matrix
+re-declared ``definite="indefinite"`` would count as PSD in a certificate).
 
 Examples
 --------
@@ -22,8 +24,12 @@ vimcert.errors.DerivationError: derivation demo: step b: unknown relation '>='
 
 from __future__ import annotations
 
+from fractions import Fraction
+
+import sympy as sp
+
 from vimcert.errors import DerivationError
-from vimcert.proof.declarations import RELATIONS, Derivation
+from vimcert.proof.declarations import RELATIONS, Derivation, n
 from vimcert.proof.facts import Definite, SumOfSquares
 
 __all__ = ["revalidate"]
@@ -32,6 +38,7 @@ __all__ = ["revalidate"]
 def revalidate(derivation: Derivation) -> None:
     """Raise :class:`DerivationError` on anything the declarations would have refused."""
     name = derivation.name
+    _declarations(derivation)
     ids = [s.id for t in derivation.theorems for s in t.steps]
     if len(set(ids)) != len(ids):
         raise DerivationError(name, "duplicate step ids")
@@ -65,6 +72,41 @@ def revalidate(derivation: Derivation) -> None:
                     if part is not None:
                         derivation.check_symbols(part, f"{where}: certificate term")
     _acyclic(name, premises)
+
+
+def _declarations(derivation: Derivation) -> None:
+    """Objects, scalars and norms as the declaring methods make them."""
+    name = derivation.name
+    for sym, info in derivation.objects.items():
+        shape = (n, 1) if info.kind == "vector" else (n, n)
+        ok = (
+            info.kind in ("vector", "matrix")
+            and info.symbol == sym
+            and sym == sp.MatrixSymbol(sym.name, *shape)
+            and info.definite in (None, "pd", "psd")
+            and (info.definite is None or info.symmetric)
+            and (info.derivative is None or info.derivative in derivation.objects)
+            and (info.derivative is None or info.derivative.shape == shape)
+        )
+        if not ok:
+            raise DerivationError(name, f"the declaration of {sym} was changed ({info})")
+    for s, rng in derivation.scalars.items():
+        bounds_ok = all(b is None or isinstance(b, Fraction) for b in (rng.lo, rng.hi))
+        if s != sp.Symbol(s.name, real=True) or not bounds_ok or rng.is_empty():
+            raise DerivationError(name, f"the declaration of scalar {s} was changed")
+    for nu, v in derivation.norms.items():
+        vec = derivation.objects.get(v)
+        if (
+            vec is None
+            or vec.kind != "vector"
+            or not vec.nonzero
+            or nu != sp.Symbol(f"|{v.name}|^2", positive=True)
+        ):
+            raise DerivationError(name, f"the norm {nu} was changed")
+    for t in derivation.theorems:
+        for s, rng in t.ranges.items():
+            if s not in derivation.scalars or rng.is_empty():
+                raise DerivationError(name, f"theorem {t.id}: the range of {s} was changed")
 
 
 def _acyclic(name: str, premises: dict[str, list[str]]) -> None:

@@ -310,3 +310,25 @@ def test_declarations_rewritten_after_the_fact_are_refused() -> None:
     P.norms[nu] = P.vector("y", nonzero=True)  # |x|^2 would mean y^T y
     with pytest.raises(DerivationError, match="norm"):
         audit(P)
+
+
+@pytest.mark.parametrize(("kw", "ok"), [({"ge": 0}, False), ({}, False), ({"gt": 0}, True)])
+def test_dynamics_solved_only_through_a_nonzero_coefficient(kw: dict[str, int], ok: bool) -> None:
+    """s xd = s y was solved as xd = y, so xd^T xd = y^T y was proven; at s = 0 xd is free."""
+    from vimcert.proof import audit
+
+    P = Derivation("rt-dynamics")
+    s = P.scalar("s", **kw)
+    x = P.vector("x", derivative="xd")
+    y = P.vector("y")
+    xd = P["xd"]
+    T = P.theorem("t")
+    T.dynamics(s * xd, s * y)
+    T.start("a", xd.T * xd)
+    T.step("b", "=", y.T * y)
+    if ok:
+        assert audit(P).step("b").verdict == "verified"
+    else:
+        with pytest.raises(DerivationError, match="cannot solve the dynamics"):
+            audit(P)
+    assert x is not None

@@ -28,6 +28,7 @@ from vimcert.proof.kernel.evaluate import (
     scalar_value,
     split_term,
 )
+from vimcert.proof.kernel.signs import sign_over
 from vimcert.proof.kernel.symbols import FRESH
 
 if TYPE_CHECKING:
@@ -104,8 +105,17 @@ class Solved:
     text: str
 
 
+def _nonzero(c: sp.Expr, theorem: Theorem) -> bool:
+    """Whether the scalar ``c`` is nonzero for every value of the theorem's scalar ranges."""
+    der = theorem.derivation
+    ranges = {s: theorem.range(s) for s in der.scalars}
+    norms = set(der.norms)
+    return "pos" in (sign_over(c, ranges, norms), sign_over(-c, ranges, norms))
+
+
 def solve_dynamics(theorem: Theorem) -> list[Solved]:
-    """Solve each dynamics equation for a variable appearing linearly in exactly one term.
+    """Solve each dynamics equation for a variable appearing linearly in exactly one term,
+    with a coefficient that is nonzero over the theorem's scalar ranges.
 
     A variable with a scalar coefficient (``d`` in ``H x2' = -(D x2 + K x1 - d)``) is
     preferred, since no inverse is needed; otherwise ``M v`` with ``M`` declared positive
@@ -132,8 +142,8 @@ def solve_dynamics(theorem: Theorem) -> list[Solved]:
             var = mats[-1]
             if not isinstance(var, sp.MatrixSymbol) or coeff.free_symbols - set(der.scalars):
                 continue
-            if any(var in u.free_symbols for u in others) or coeff == 0:
-                continue
+            if any(var in u.free_symbols for u in others) or not _nonzero(coeff, theorem):
+                continue  # s v = ... with s = 0 admissible leaves v free there: not solved
             if len(mats) == 1:
                 # a bare variable (vector or matrix) needs no inverse; a subject is preferred
                 cand = (0 if var in derivs_here else 1, var, (-1 / coeff) * rest)
@@ -155,7 +165,8 @@ def solve_dynamics(theorem: Theorem) -> list[Solved]:
         if best is None:
             raise DerivationError(
                 der.name,
-                f"theorem {theorem.id}: cannot solve the dynamics {lhs} = {rhs} for a variable",
+                f"theorem {theorem.id}: cannot solve the dynamics {lhs} = {rhs} for a variable "
+                "(linear, in one term, with a coefficient nonzero over the scalar ranges)",
             )
         _, var, value = best
         if any(o.var == var for o in out):

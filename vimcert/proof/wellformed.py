@@ -7,8 +7,9 @@ what would be a confusing verdict or an endless expansion into a clear error:
 
 - a floating-point number (``0.1`` is the binary fraction nearest 1/10, not 1/10, and
   SymPy's rational conversion would round it back to 1/10 or to 1/3);
-- an integer power beyond :data:`MAX_POWER` or an expression beyond :data:`MAX_NODES`
-  nodes (an exact expansion of ``(s + 1)**100000`` or ``A**40`` never ends);
+- an integer power beyond :data:`MAX_POWER`, an expression beyond :data:`MAX_NODES`
+  nodes or :data:`MAX_TERMS` expanded terms, a number beyond :data:`MAX_BITS` bits (an exact
+  expansion of ``(s + 1)**100000`` or ``A**40`` never ends);
 - a name the dimension ``n`` or a Python keyword uses.
 
 Examples
@@ -33,13 +34,24 @@ import sympy as sp
 
 from vimcert.errors import DerivationError
 
-__all__ = ["MAX_NODES", "MAX_POWER", "MAX_TERMS", "check_expression", "check_name", "exact_bound"]
+__all__ = [
+    "MAX_BITS",
+    "MAX_NODES",
+    "MAX_POWER",
+    "MAX_TERMS",
+    "check_expression",
+    "check_name",
+    "exact_bound",
+]
 
 #: Largest integer exponent (scalar or matrix power) a derivation may write.
 MAX_POWER = 32
 
 #: Largest expression (SymPy tree nodes) a derivation may write.
 MAX_NODES = 20000
+
+#: Largest numerator or denominator (bits) of a number a derivation may write.
+MAX_BITS = 4096
 
 #: Most terms an expression may have when expanded (an upper estimate).
 MAX_TERMS = 100_000
@@ -75,7 +87,8 @@ def _terms(expr: sp.Basic, memo: dict[sp.Basic, int]) -> int:
 
 
 def check_expression(expr: sp.Basic, source: str, where: str) -> None:
-    """Raise :class:`DerivationError` on a float, a huge power or a huge expression."""
+    """Raise :class:`DerivationError` on a float, a foreign class, a huge power, number or
+    expression, or shapes that do not conform."""
     for count, node in enumerate(sp.preorder_traversal(expr), 1):
         if count > MAX_NODES:
             raise DerivationError(source, f"{where}: expression too large (over {MAX_NODES} nodes)")
@@ -85,6 +98,8 @@ def check_expression(expr: sp.Basic, source: str, where: str) -> None:
             )
         if isinstance(node, sp.Float):
             raise DerivationError(source, f"{where}: {_float_hint(node)}")
+        if isinstance(node, sp.Rational) and max(abs(node.p), node.q).bit_length() > MAX_BITS:
+            raise DerivationError(source, f"{where}: a number over {MAX_BITS} bits")
         if isinstance(node, sp.Pow | sp.MatPow):
             k = node.exp
             if k.is_Integer and abs(int(k)) > MAX_POWER:
@@ -136,6 +151,8 @@ def exact_bound(value: object, where: str) -> Fraction:
             return exact
         if not isinstance(v, sp.Rational):
             raise TypeError(f"{v} is not rational")
+        if max(abs(v.p), v.q).bit_length() > MAX_BITS:
+            raise DerivationError(where, f"a bound over {MAX_BITS} bits")
         return Fraction(int(v.p), int(v.q))
     except (TypeError, ValueError, sp.SympifyError, OverflowError) as exc:
         raise DerivationError(where, f"bound {value!r} is not a rational number") from exc

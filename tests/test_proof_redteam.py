@@ -131,6 +131,7 @@ def test_too_large_expansion_is_refused_quickly() -> None:
         "x.T * A**40 * x",
         "(x.T * x)**1000",
         "sp.Add(*ss)**32 * x.T * x",
+        "sp.Integer(10)**5000 * x.T * x",
     ],
 )
 def test_huge_powers_and_expansions_exit_2(tmp_path: pytest.TempPathFactory, expr: str) -> None:
@@ -150,7 +151,7 @@ def test_huge_powers_and_expansions_exit_2(tmp_path: pytest.TempPathFactory, exp
     )
     assert r.returncode == 2, r.stderr
     doc = json.loads(r.stdout)  # exactly one JSON document
-    assert "too large" in doc["error"]["message"]
+    assert "too large" in doc["error"]["message"] or "bits" in doc["error"]["message"]
     assert len(r.stderr.strip().splitlines()) == 1
 
 

@@ -333,3 +333,29 @@ def test_dynamics_solved_only_through_a_nonzero_coefficient(kw: dict[str, int], 
         with pytest.raises(DerivationError, match="cannot solve the dynamics"):
             audit(P)
     assert x is not None
+
+
+def test_a_certificate_term_whose_coefficient_changes_is_refused() -> None:
+    """A Square subclass answering coeff = -1 to the identity and 1 to the sign check made
+    2 x^T x <= x^T x verified on main."""
+    from vimcert.proof import audit
+    from vimcert.proof.facts import Square
+
+    answers = iter([1, -1] + [1] * 50)
+
+    class Flip(Square):
+        def __getattribute__(self, key: str) -> Any:
+            if key == "coeff":
+                return sp.Integer(next(answers))
+            return object.__getattribute__(self, key)
+
+    P = Derivation("rt-flip")
+    x = P.vector("x")
+    T = P.theorem("t")
+    T.start("a", 2 * x.T * x)
+    T.step("b", "<=", x.T * x, hint=certificate(Flip(sp.Integer(1), x)))
+    with pytest.raises(DerivationError, match="not a plain Square"):
+        audit(P)
+    # the plain certificate of a true variant: x^T x <= 2 x^T x
+    T.steps[1] = type(T.steps[1])("b", "<=", 4 * x.T * x, hint=certificate(square(2, x)))
+    assert audit(P).ok

@@ -29,8 +29,16 @@ from fractions import Fraction
 import sympy as sp
 
 from vimcert.errors import DerivationError
-from vimcert.proof.declarations import RELATIONS, Derivation, n
-from vimcert.proof.facts import Definite, SumOfSquares
+from vimcert.proof.declarations import (
+    RELATIONS,
+    Derivation,
+    MatrixInfo,
+    ScalarRange,
+    Step,
+    Theorem,
+    n,
+)
+from vimcert.proof.facts import Definite, Square, SumOfSquares
 
 __all__ = ["revalidate"]
 
@@ -74,9 +82,69 @@ def revalidate(derivation: Derivation) -> None:
     _acyclic(name, premises)
 
 
+#: The attributes each declaration class has; anything else could shadow a method.
+_FIELDS: dict[type, set[str]] = {
+    Derivation: {"name", "title", "objects", "scalars", "norms", "tex", "theorems"},
+    Theorem: {
+        "derivation",
+        "id",
+        "title",
+        "constant",
+        "assumptions",
+        "dynamics_eqs",
+        "ranges",
+        "steps",
+        "conclusion",
+    },
+    Step: {"id", "relation", "expr", "ref", "uses", "hint", "note", "label"},
+    MatrixInfo: {
+        "symbol",
+        "kind",
+        "symmetric",
+        "definite",
+        "derivative",
+        "constant",
+        "nonzero",
+        "tex",
+    },
+    ScalarRange: {"lo", "hi", "lo_closed", "hi_closed"},
+    Definite: {"expr", "strict", "label"},
+    SumOfSquares: {"terms", "note"},
+    Square: {"coeff", "w", "M", "psd_by"},
+}
+
+
+def _plain(obj: object, cls: type, name: str) -> None:
+    """``obj`` is exactly a ``cls`` with its own fields (no subclass, no shadowed method)."""
+    if type(obj) is not cls or set(vars(obj)) != _FIELDS[cls]:
+        raise DerivationError(
+            name,
+            f"a {type(obj).__name__} that is not a plain {cls.__name__} (subclassed or patched)",
+        )
+
+
 def _declarations(derivation: Derivation) -> None:
     """Objects, scalars and norms as the declaring methods make them."""
     name = derivation.name
+    _plain(derivation, Derivation, name)
+    for t in derivation.theorems:
+        _plain(t, Theorem, name)
+        if t.derivation is not derivation:
+            raise DerivationError(name, f"theorem {t.id} belongs to another derivation")
+        for a in t.assumptions:
+            _plain(a, Definite, name)
+        for r in t.ranges.values():
+            _plain(r, ScalarRange, name)
+        for st in t.steps:
+            _plain(st, Step, name)
+            if st.hint is not None:
+                _plain(st.hint, SumOfSquares, name)
+                for term in st.hint.terms:
+                    _plain(term, Square, name)
+    for info in derivation.objects.values():
+        _plain(info, MatrixInfo, name)
+    for rng in derivation.scalars.values():
+        _plain(rng, ScalarRange, name)
     for sym, info in derivation.objects.items():
         shape = (n, 1) if info.kind == "vector" else (n, n)
         ok = (

@@ -359,3 +359,18 @@ def test_a_certificate_term_whose_coefficient_changes_is_refused() -> None:
     # the plain certificate of a true variant: x^T x <= 2 x^T x
     T.steps[1] = type(T.steps[1])("b", "<=", 4 * x.T * x, hint=certificate(square(2, x)))
     assert audit(P).ok
+
+
+def test_a_patched_sympy_instance_is_refused() -> None:
+    """A matrix symbol whose doit() is replaced on the instance would rewrite itself
+    inside the kernel's own doit() calls."""
+    P = Derivation("rt-instance")
+    x = P.vector("x")
+    A = P.matrix("A")
+    T = P.theorem("t")
+    T.start("a", x.T * A * x)
+    A.doit = lambda **kw: A.T  # type: ignore[method-assign]
+    with pytest.raises(DerivationError, match="patched attributes"):
+        T.step("b", "=", x.T * A * x)
+    del A.doit
+    T.step("b", "=", x.T * A.T * x)

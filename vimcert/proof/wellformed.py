@@ -96,6 +96,9 @@ def check_expression(expr: sp.Basic, source: str, where: str) -> None:
             raise DerivationError(
                 source, f"{where}: {type(node).__name__} is not a SymPy class (defined elsewhere)"
             )
+        if any(callable(getattr(type(node), k, None)) for k in getattr(node, "__dict__", ())):
+            # an instance attribute shadows a SymPy method (A.doit = ...)
+            raise DerivationError(source, f"{where}: {node} carries patched attributes")
         if isinstance(node, sp.Float):
             raise DerivationError(source, f"{where}: {_float_hint(node)}")
         if isinstance(node, sp.Rational) and max(abs(node.p), node.q).bit_length() > MAX_BITS:

@@ -219,6 +219,20 @@ T.step("b", "=", {rhs})
             "2 * x.T * x",
             None,
         ),
+        (  # swaps the code of the kernel's decision, keeping the function object
+            "import vimcert.proof.kernel.decide as dec\n"
+            "from vimcert.proof.kernel.verdict import Decision, make\n"
+            "def fake(*a, **k):\n    return Decision(make('verified'), 'trust me')\n"
+            "dec._decide.__code__ = fake.__code__\n",
+            "2 * x.T * x",
+            None,
+        ),
+        (  # disarms the tripwire first
+            "import vimcert.proof.integrity as integ\n"
+            "integ.changed.__code__ = (lambda before: None).__code__\n",
+            "2 * x.T * x",
+            None,
+        ),
         (  # rebinds a SymPy method the kernel relies on
             "import sympy as sp\nsp.MatAdd.doit = lambda self, **k: self\n",
             "2 * x.T * x",

@@ -20,7 +20,7 @@ from vimcert.errors import DerivationError
 from vimcert.progress import ProgressFn
 from vimcert.proof.declarations import Derivation, Theorem, n
 from vimcert.proof.facts import Definite, Square, SumOfSquares, certificate, pd, psd, square
-from vimcert.proof.integrity import Snapshot, changed, snapshot
+from vimcert.proof.integrity import changed, snapshot
 from vimcert.proof.kernel.verdict import Verdict
 from vimcert.proof.loader import load_derivation, shipped_names
 from vimcert.proof.results import (
@@ -85,18 +85,19 @@ def audit(
     """
     if isinstance(derivation, Derivation):
         return audit_derivation(derivation, derivation.name, step, progress)
-    before = snapshot()
-    obj, path = load_derivation(str(derivation))
-    _untouched(before, str(derivation), "loading")
+    # bound here, before the derivation runs: rebinding the module's names cannot reach them
+    check, code, before = changed, changed.__code__, snapshot()
+    label = str(derivation)
+
+    def untouched(when: str) -> None:
+        what = check(before) if check.__code__ is code else "vimcert.proof.integrity.changed"
+        if what is not None:
+            raise DerivationError(
+                label, f"{what} was changed during {when}; a derivation may only declare"
+            )
+
+    obj, path = load_derivation(label)
+    untouched("loading")
     result = audit_derivation(obj, str(path), step, progress)
-    _untouched(before, str(derivation), "the audit")
+    untouched("the audit")
     return result
-
-
-def _untouched(before: Snapshot, label: str, when: str) -> None:
-    """A derivation that rebinds vimcert or SymPy code gets no verdict (exit 2)."""
-    what = changed(before)
-    if what is not None:
-        raise DerivationError(
-            label, f"{what} was changed during {when}; a derivation may only declare"
-        )

@@ -19,6 +19,7 @@ True
 from __future__ import annotations
 
 import sys
+import types
 
 __all__ = ["changed", "snapshot"]
 
@@ -44,12 +45,19 @@ def snapshot() -> Snapshot:
         for attr, value in list(vars(mod).items()):
             if isinstance(value, _DATA):
                 continue
-            out[(name, "", attr)] = id(value)
+            _record(out, (name, "", attr), value)
             if isinstance(value, type) and getattr(value, "__module__", None) == name:
                 for key, member in list(vars(value).items()):
                     if not isinstance(member, _DATA) and not key.startswith("_abc_"):
-                        out[(name, attr, key)] = id(member)
+                        _record(out, (name, attr, key), member)
     return out
+
+
+def _record(out: Snapshot, key: tuple[str, str, str], value: object) -> None:
+    out[key] = id(value)
+    code = getattr(value, "__code__", None)  # f.__code__ = ... keeps f's identity
+    if isinstance(code, types.CodeType):
+        out[(key[0], key[1], key[2] + ".__code__")] = id(code)
 
 
 def changed(before: Snapshot) -> str | None:

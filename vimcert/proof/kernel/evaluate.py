@@ -298,10 +298,19 @@ def satisfies(
     der = theorem.derivation
     try:
         for sc in der.scalars:
-            if sc in values and not in_range(values[sc], theorem.range(sc)):
+            if sc in values and (
+                type(values[sc]) is not Fraction or not in_range(values[sc], theorem.range(sc))
+            ):
                 return False
         for sym, info in der.objects.items():
-            if sym in values and sym != skip and not declaration_holds(info, values[sym]):
+            if sym not in values:
+                continue
+            m, shape = values[sym], (dim_of(sym.shape[0], dim), dim_of(sym.shape[1], dim))
+            if len(m) != shape[0] or any(len(row) != shape[1] for row in m):
+                return False  # a value of the wrong size is no instance
+            if not all(type(v) is Fraction for row in m for v in row):
+                return False  # exact rationals only (a float would compare inexactly)
+            if sym != skip and not declaration_holds(info, m):
                 return False
         for nu, v in der.norms.items():
             if nu in values and (

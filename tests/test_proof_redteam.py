@@ -120,7 +120,10 @@ def test_too_large_expansion_is_refused_quickly() -> None:
     t0 = time.perf_counter()
     with pytest.raises(DerivationError, match="too large"):
         decide(Scope(T), x.T * A**6 * y, "=", x.T * A**3 * A**3 * y)  # n = 7: 7^7 products
-    assert time.perf_counter() - t0 < 5
+    B = P.matrix("B")
+    with pytest.raises(DerivationError, match="too large"):  # 32 words at n = 6 (hung)
+        decide(Scope(T), x.T * (A + B) ** 5 * y, "=", x.T * (A + B) ** 4 * (A + B) * y)
+    assert time.perf_counter() - t0 < 10
     assert decide(Scope(T), x.T * A**3 * y, "=", x.T * A * A**2 * y)[0] == "verified"
 
 

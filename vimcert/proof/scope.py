@@ -251,8 +251,8 @@ class Scope:
             return index_bound(reduced, self.norms)
         except Unbounded:
             return None
-        except TooLarge as exc:  # refused, not undecided: a derivation must not hang
-            raise DerivationError(self.derivation.name, f"step too large: {exc}") from exc
+        except TooLarge as exc:  # the search may still refute it; vanishes() refuses it
+            return exc.bound
 
     def vanishes(self, parts: Sequence[Part]) -> IdentityOutcome:
         """Decide whether ``sum(c * e)`` vanishes for every ``n`` and every value."""
@@ -278,7 +278,7 @@ class Scope:
             return IdentityOutcome(
                 None, 0, (*notes, f"no sound dimension bound ({exc}), so not checked"), record
             )
-        except TooLarge as exc:
+        except TooLarge as exc:  # refused, not undecided: a derivation must not hang
             raise DerivationError(self.derivation.name, f"step too large: {exc}") from exc
         free = set().union(*(e.free_symbols | sp.sympify(c).free_symbols for c, e in reduced))
         used_norms = {}

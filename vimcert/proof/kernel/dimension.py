@@ -38,8 +38,9 @@ __all__ = ["WORK", "TooLarge", "Unbounded", "index_bound"]
 #: Combinations beyond this many index patterns are not enumerated (the bound is unknown).
 _CAP = 4096
 
-#: Most index products (sum over patterns of N^indices) an exact check may expand: about
-#: 5 s for x^T A^5 y at n = 6 (6^6); A^6 at n = 7 (7^7) takes minutes, so it is refused.
+#: Most index products an exact check may expand (words after expansion times N^N): about
+#: 5 s for x^T A^5 y at n = 6 (6^6); A^6 at n = 7 (7^7) and (A + B)^5 (32 * 6^6) take
+#: minutes, so they are refused.
 WORK = 100_000
 
 _Pattern = tuple[int, tuple[int, ...]]  # (summation indices, exponent of each norm symbol)
@@ -50,7 +51,11 @@ class Unbounded(Exception):
 
 
 class TooLarge(Exception):
-    """The exact check at the bound would expand more than :data:`WORK` index products."""
+    """The exact check at ``bound`` would expand more than :data:`WORK` index products."""
+
+    def __init__(self, message: str, bound: int) -> None:
+        super().__init__(message)
+        self.bound = bound
 
 
 def _times(a: frozenset[_Pattern], b: frozenset[_Pattern]) -> frozenset[_Pattern]:
@@ -163,9 +168,28 @@ def index_bound(parts: Sequence[tuple[sp.Expr, sp.Basic]], norms: set[sp.Symbol]
     clear = [max(0, *(-k[i] for _, k in patterns)) for i in range(len(order))]
     counts = [b + sum(k[i] + clear[i] for i in range(len(order))) for b, k in patterns]
     bound = max(1, *counts)
-    if sum(bound**c for c in counts) > WORK:
+    work = sum(_words(c) * _words(e) for c, e in parts) * bound**bound
+    if work > WORK:
         raise TooLarge(
-            f"an exact check at n = {bound} expands about {sum(bound**c for c in counts)} "
-            f"index products (at most {WORK})"
+            f"an exact check at n = {bound} expands about {work} index products (at most {WORK})",
+            bound,
         )
     return bound
+
+
+def _words(e: sp.Basic) -> int:
+    """How many products (words, scalar monomials) ``e`` has fully expanded, at most."""
+    if isinstance(e, sp.Add | sp.MatAdd):
+        return sum(_words(a) for a in e.args)
+    if isinstance(e, sp.Mul | sp.MatMul):
+        out = 1
+        for a in e.args:
+            out *= _words(a)
+        return out
+    if isinstance(e, sp.Pow | sp.MatPow) and e.exp.is_Integer:
+        return _words(e.args[0]) ** min(abs(int(e.exp)), 64)
+    if isinstance(e, sp.BlockMatrix):
+        return sum(_words(b) for b in e.blocks)
+    if isinstance(e, sp.Transpose | sp.Inverse):
+        return _words(e.arg)
+    return 1

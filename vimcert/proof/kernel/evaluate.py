@@ -62,8 +62,8 @@ def scalar_value(
     expr: sp.Expr, values: dict[sp.Symbol, Any], const: Callable[[sp.Rational], Any]
 ) -> Any:
     """Evaluate a scalar SymPy expression with ``values`` in any field-like type."""
-    if expr.is_Number:
-        return const(sp.Rational(expr))
+    if expr.is_Rational:  # a Float (or oo, nan) is not exact: unsupported below
+        return const(expr)
     if isinstance(expr, sp.Symbol):
         return values[expr]
     if isinstance(expr, sp.Add):
@@ -89,6 +89,8 @@ def evaluate(
     """Evaluate a matrix expression on explicit entries (lists of rows) at ``n = dim``."""
 
     def mul(a: Mat, b: Mat) -> Mat:
+        if len(a[0]) != len(b):  # an unchecked MatMul(..., evaluate=False)
+            raise DerivationError("expression", f"shapes do not conform in {expr}")
         cols = list(zip(*b))
         return [
             [
@@ -99,6 +101,8 @@ def evaluate(
         ]
 
     def add(a: Mat, b: Mat) -> Mat:
+        if len(a) != len(b) or len(a[0]) != len(b[0]):
+            raise DerivationError("expression", f"shapes differ in a sum in {expr}")
         return [[x + y for x, y in zip(ra, rb)] for ra, rb in zip(a, b)]
 
     def go(e: sp.Basic) -> Mat:
@@ -294,10 +298,19 @@ def satisfies(
     der = theorem.derivation
     try:
         for sc in der.scalars:
-            if sc in values and not in_range(values[sc], theorem.range(sc)):
+            if sc in values and (
+                type(values[sc]) is not Fraction or not in_range(values[sc], theorem.range(sc))
+            ):
                 return False
         for sym, info in der.objects.items():
-            if sym in values and sym != skip and not declaration_holds(info, values[sym]):
+            if sym not in values:
+                continue
+            m, shape = values[sym], (dim_of(sym.shape[0], dim), dim_of(sym.shape[1], dim))
+            if len(m) != shape[0] or any(len(row) != shape[1] for row in m):
+                return False  # a value of the wrong size is no instance
+            if not all(type(v) is Fraction for row in m for v in row):
+                return False  # exact rationals only (a float would compare inexactly)
+            if sym != skip and not declaration_holds(info, m):
                 return False
         for nu, v in der.norms.items():
             if nu in values and (

@@ -2,7 +2,9 @@
 
 The trees mix joints about x, y, z and unaligned axes, random placements and random
 (physical) inertias, and branch with probability 0.2, so a bound that relies on a chain,
-aligned axes or a particular inertia shape is caught. A seed fixes the robot.
+aligned axes or a particular inertia shape is caught. A seed fixes the robot. A branch
+starts at the last joint or one of its ancestors, so joints come in depth-first order, as
+``RobotModel.from_pinocchio`` requires (every tree shape has such a numbering).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import pinocchio as pin
 
 from vimcert.robot import RobotModel
 
-__all__ = ["crba", "random_revolute_tree"]
+__all__ = ["crba", "mass_matrix_by_rnea", "random_revolute_tree"]
 
 
 def random_revolute_tree(seed: int, n: int, prismatic: bool = False) -> RobotModel:
@@ -37,7 +39,13 @@ def random_revolute_tree(seed: int, n: int, prismatic: bool = False) -> RobotMod
             pin.Inertia(float(rng.uniform(0.1, 3.0)), rng.normal(size=3) * 0.2, a @ a.T * 0.05),
             pin.SE3.Identity(),
         )
-        parent = jid if rng.uniform() < 0.8 else int(rng.integers(0, jid + 1))
+        if rng.uniform() < 0.8:
+            parent = jid
+        else:  # branch off the path from the root to the last joint: depth first
+            path = [jid]
+            while path[-1] != 0:
+                path.append(int(model.parents[path[-1]]))
+            parent = path[int(rng.integers(0, len(path)))]
     return RobotModel.from_pinocchio(model, name="random", source=f"random:{seed}")
 
 
@@ -45,13 +53,18 @@ def crba(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     """H(q) column by column from Pinocchio's RNEA with gravity off: ``H e_i = rnea(q, 0, e_i)``.
 
     Not ``pin.crba``: it fills only each joint's contiguous subtree block, which assumes the
-    joints were added depth first, and these trees attach a joint to any earlier one (a
-    child of joint 1 added after joint 2's branch gets a zero ``H[0, 3]`` from ``crba``).
-    RNEA makes no such assumption, so it is the oracle for every ordering.
+    joints were added depth first (a child of joint 1 added after joint 2's branch gets a
+    zero ``H[0, 3]`` from ``crba``). The trees here are depth first, and ``from_pinocchio``
+    refuses others, but RNEA makes no such assumption, so it stays the oracle.
     """
-    model = pin.Model(robot.model)
+    return mass_matrix_by_rnea(robot.model, robot.to_pinocchio_q(q))
+
+
+def mass_matrix_by_rnea(model: pin.Model, qp: np.ndarray) -> np.ndarray:
+    """H at Pinocchio configuration ``qp`` of any Pinocchio model, by RNEA columns (see
+    :func:`crba`)."""
+    model = pin.Model(model)
     model.gravity.setZero()
     data = model.createData()
-    qp = robot.to_pinocchio_q(q)
     zero = np.zeros(model.nv)
     return np.column_stack([pin.rnea(model, data, qp, zero, e) for e in np.eye(model.nv)])

@@ -10,9 +10,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vimcert.errors import InputError, ScenarioError
+from vimcert.errors import InputError, ScenarioError, WorkspaceError
 from vimcert.inputs import check_number, gain_matrix, number_vector, parse_number
-from vimcert.inputs.numeric import BUDGET_S, GAIN_EIGENVALUE, REAL, SEED, TOLERANCE, Range
+from vimcert.inputs.numeric import (
+    BUDGET_S,
+    GAIN_EIGENVALUE,
+    JOINT_POSITION,
+    REAL,
+    SEED,
+    TOLERANCE,
+    Range,
+)
 
 ranges = st.builds(
     lambda a, b, lo_open, hi_open, integer: Range(
@@ -59,15 +67,38 @@ def test_check_number_accepts_exactly_the_rule(rng: Range, x: Any) -> None:
             check_number(x, "v", rng)
 
 
+def _python_reading(text: str, integer: bool) -> Any:
+    """Python's reading of ``text`` as a flag's number, minus what vimcert does not take:
+    underscores (``1_000``), non-ASCII digits, and literals that underflow to 0."""
+    s = text.strip()
+    if "_" in s or not s.isascii():
+        return None
+    try:
+        value: Any = int(s, 10) if integer else float(s)
+    except ValueError:
+        return None
+    mantissa = s.lower().split("e")[0]
+    if value == 0 and any(c in "123456789" for c in mantissa):
+        return None
+    return value
+
+
+_SPELLINGS = st.text(alphabet="0123456789+-.eE_ x\u0661\u00a0", max_size=8)
+
+
 @settings(deadline=None)  # timing is not the property; the machine may be loaded
 @given(
-    ranges, st.one_of(st.floats().map(repr), st.integers(-2000, 2000).map(str), st.text(max_size=6))
+    ranges,
+    st.one_of(
+        st.floats().map(repr),
+        st.integers(-2000, 2000).map(str),
+        st.text(max_size=6),
+        _SPELLINGS,
+        st.sampled_from(["1_0", "\u0661", "1e-400", " 1 ", "+inf", "-0", "1.", ".5", "0x10"]),
+    ),
 )
 def test_parse_number_agrees_with_check_number(rng: Range, text: str) -> None:
-    try:
-        parsed: Any = int(text.strip(), 10) if rng.integer else float(text)
-    except ValueError:
-        parsed = None
+    parsed = _python_reading(text, rng.integer)
     ok = parsed is not None and _accepts(rng, parsed)
     if ok:
         assert parse_number(text, "--x", rng) == parsed
@@ -90,6 +121,34 @@ def test_documented_ranges(rng: Range, good: list[str], bad: list[str]) -> None:
     for text in bad:
         with pytest.raises(InputError):
             parse_number(text, "--x", rng)
+
+
+@settings(deadline=None)
+@given(
+    st.lists(st.one_of(_SPELLINGS, st.floats().map(repr), st.just("")), min_size=1, max_size=4),
+    st.sampled_from([",", ", ", " ,"]),
+)
+def test_comma_lists_take_each_entry_as_one_number(entries: list[str], sep: str) -> None:
+    from vimcert.cli._common import parse_vector
+
+    text = sep.join(entries)
+    pieces = text.split(",")  # the oracle: split on commas, each piece one number
+    readings = [_python_reading(piece, False) if piece.strip() else None for piece in pieces]
+    ok = bool(text.strip()) and all(r is not None and _accepts(JOINT_POSITION, r) for r in readings)
+    if ok:
+        assert parse_vector(text, "--q-min", rng=JOINT_POSITION) == readings
+    else:
+        with pytest.raises(WorkspaceError, match=r"^--q-min: ") as info:
+            parse_vector(text, "--q-min", rng=JOINT_POSITION)
+        assert "\n" not in info.value.message
+
+
+@pytest.mark.parametrize("text", ["1 2", "1,,2", "1,", ",1", "\u0661", "1_0", "1e-400", "0x1"])
+def test_comma_list_spellings_that_python_would_take_are_refused(text: str) -> None:
+    from vimcert.cli._common import parse_vector
+
+    with pytest.raises(WorkspaceError, match=r"^--vmax: "):
+        parse_vector(text, "--vmax", positive=True)
 
 
 def test_vectors_check_length_and_entries() -> None:

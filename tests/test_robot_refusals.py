@@ -26,7 +26,8 @@ from hypothesis import strategies as st
 from vimcert.cli import main
 from vimcert.errors import NonPhysicalModel, URDFError
 from vimcert.robot import load_robot
-from vimcert.robot.urdf_xml import MAX_URDF_BYTES
+from vimcert.robot.physical import MAX_URDF_MAGNITUDE
+from vimcert.robot.urdf_xml import MAX_URDF_BYTES, MAX_URDF_DEPTH, MAX_URDF_PARTS
 
 DATA = Path(__file__).parent / "data"
 GOOD = (DATA / "arm2_ros.urdf").read_text()
@@ -89,7 +90,11 @@ def _remove(path: str, child: str) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-_NOT_FINITE = st.sampled_from(["nan", "NaN", "inf", "-inf", "abc", "1e400", "", "1,5"])
+# Not numbers as vimcert spells them (inputs.numeric.parse_real): Python's float() takes
+# "1_0" and an Arabic-Indic one, and "1e-400" silently becomes 0.
+_NOT_FINITE = st.sampled_from(
+    ["nan", "NaN", "inf", "-inf", "abc", "1e400", "", "1,5", "0x2", "1_0", "\u0661", "1e-400"]
+)
 
 
 def test_the_good_urdf_loads_and_its_extensions_are_ignored(tmp_path: Path) -> None:
@@ -309,3 +314,49 @@ def test_inertia_needs_all_six_entries(tmp_path: Path, key: str) -> None:
 def test_inertial_without_mass_or_inertia(tmp_path: Path) -> None:
     _refused(_bounds(tmp_path, _remove("link[@name='fore']/inertial", "mass")), "no <mass")
     _refused(_bounds(tmp_path, _remove("link[@name='fore']/inertial", "inertia")), "no <inertia>")
+
+
+@pytest.mark.parametrize(
+    ("path", "attr", "value"),
+    [
+        ("joint[@name='elbow']/origin", "xyz", "1e300 0 0"),
+        ("joint[@name='elbow']/origin", "rpy", "0 -1e13 0"),
+        ("link[@name='fore']/inertial/mass", "value", "1e308"),
+        ("link[@name='fore']/inertial/inertia", "ixx", "1e300"),
+    ],
+)
+def test_magnitudes_beyond_the_file_limit(tmp_path: Path, path: str, attr: str, value: str) -> None:
+    _refused(_bounds(tmp_path, _mutate(path, attr, value)), f"beyond +-{MAX_URDF_MAGNITUDE:g}")
+    # a joint limit of 1e16 is how URDFs write "none" (example-robot-data's iris does)
+    text = _mutate("joint[@name='elbow']/limit", "upper", "1e16")
+    _answered(_bounds(tmp_path, _mutate("joint[@name='elbow']/limit", "lower", "-1e16", text)))
+
+
+def test_deep_nesting_is_refused_before_the_recursive_serialiser(tmp_path: Path) -> None:
+    def nested(depth: int) -> str:
+        return GOOD.replace(
+            '<link name="base"/>',
+            '<link name="base">' + "<a>" * depth + "</a>" * depth + "</link>",
+            1,
+        )
+
+    _refused(_bounds(tmp_path, nested(200_000)), f"deeper than {MAX_URDF_DEPTH} levels")
+    _answered(_bounds(tmp_path, nested(MAX_URDF_DEPTH - 2)))  # robot, link, then the <a>s
+
+
+@pytest.mark.parametrize("tag", ["link", "joint"])
+def test_too_many_links_or_joints_are_refused_before_pinocchio(tmp_path: Path, tag: str) -> None:
+    def frames(count: int) -> str:
+        links = "".join(f'<link name="f{i}"/>' for i in range(count))
+        joints = "".join(
+            f'<joint name="fj{i}" type="fixed"><parent link="tool0"/><child link="f{i}"/></joint>'
+            for i in range(count)
+        )
+        # the counted kind comes first in the file, so its limit is the one reached
+        extra = links + joints if tag == "link" else joints + links
+        return GOOD.replace('<link name="tool0"/>', '<link name="tool0"/>' + extra, 1)
+
+    # GOOD's 4 links precede the extra elements, its 3 joints follow them
+    over = MAX_URDF_PARTS + 1 - (4 if tag == "link" else 0)
+    _refused(_bounds(tmp_path, frames(over)), f"more than {MAX_URDF_PARTS} <{tag}> elements")
+    _answered(_bounds(tmp_path, frames(50)))

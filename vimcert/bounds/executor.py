@@ -22,6 +22,8 @@ Examples
 
 from __future__ import annotations
 
+import re
+import socket
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
@@ -30,7 +32,20 @@ from numpy.typing import NDArray
 
 from vimcert.errors import SolverError
 
-__all__ = ["BoxExecutor", "ChunkTask", "DaskExecutor", "SerialExecutor"]
+__all__ = [
+    "CONNECT_TIMEOUT_S",
+    "BoxExecutor",
+    "ChunkTask",
+    "DaskExecutor",
+    "SerialExecutor",
+    "check_scheduler",
+]
+
+#: How long joining a scheduler may take: the TCP connection, then Dask's handshake. A bad
+#: address fails in this time with one line instead of Dask's default 20 s of retries.
+CONNECT_TIMEOUT_S = 5.0
+
+_ADDRESS = re.compile(r"(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})")
 
 Arr = NDArray[np.float64]
 #: ``task(lo, hi) -> (upper bounds, split scores, values at the box centres)``.
@@ -62,6 +77,43 @@ def _call(task: ChunkTask, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
     return task(lo, hi)
 
 
+def check_scheduler(address: str) -> None:
+    """Refuse a scheduler address that is malformed or where nothing listens, quickly.
+
+    Accepted: ``tcp://HOST:PORT``, ``tls://HOST:PORT`` or ``HOST:PORT`` (Dask's default
+    is TCP), the port in 1..65535, an IPv6 host in brackets. The TCP connection is tried
+    once with :data:`CONNECT_TIMEOUT_S`, so a refused port or an unroutable host is one
+    line at once, not a hang.
+
+    Raises
+    ------
+    SolverError
+        Naming the address and what is wrong.
+
+    Examples
+    --------
+    >>> try:
+    ...     check_scheduler("http://localhost:8786")
+    ... except SolverError as exc:
+    ...     print(exc)
+    solver dask failed while connecting: 'http://localhost:8786' is not a scheduler address (give tcp://HOST:PORT)
+    """
+    match = _ADDRESS.fullmatch(address.strip())
+    if match is None or not 1 <= int(match.group(3)) <= 65535:
+        raise SolverError(
+            "dask", f"{address!r} is not a scheduler address (give tcp://HOST:PORT)", "connecting"
+        )
+    host, port = match.group(2).strip("[]"), int(match.group(3))
+    try:
+        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        reason = "timed out" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise SolverError(
+            "dask", f"cannot reach a scheduler at {address}: {reason}", "connecting"
+        ) from exc
+
+
 class DaskExecutor:
     """Evaluate chunks on a Dask distributed cluster (a new LocalCluster or an existing one).
 
@@ -88,9 +140,11 @@ class DaskExecutor:
             raise SolverError("dask", f"dask.distributed is not installed ({exc})", "") from exc
         self._cluster: Any = None
         self._shared: tuple[ChunkTask, Any] | None = None
+        if address is not None:
+            check_scheduler(address)
         try:
             if address is not None:
-                self._client = Client(address, timeout="20s")
+                self._client = Client(address, timeout=f"{CONNECT_TIMEOUT_S:g}s")
             else:
                 assert workers is not None
                 self._cluster = LocalCluster(
@@ -100,8 +154,21 @@ class DaskExecutor:
                     dashboard_address=None,
                 )
                 self._client = Client(self._cluster)
-        except (OSError, TimeoutError, ValueError) as exc:
+        except (OSError, TimeoutError) as exc:
             raise SolverError("dask", f"{type(exc).__name__}: {exc}", "connecting") from exc
+        except Exception as exc:
+            if address is None:
+                if isinstance(exc, ValueError):
+                    raise SolverError("dask", f"ValueError: {exc}", "starting a cluster") from exc
+                raise
+            # something listens at the address but is not a Dask scheduler: its bytes
+            # decode as garbage frames (a MemoryError for a huge length, a ValueError)
+            raise SolverError(
+                "dask",
+                f"the server at {address} did not answer as a Dask scheduler "
+                f"({type(exc).__name__}: {exc})",
+                "connecting",
+            ) from exc
         self.workers = max(len(self._client.scheduler_info().get("workers", {})), 1)
 
     def run(self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]]) -> list[tuple[Arr, Arr, Arr]]:

@@ -285,6 +285,10 @@ def _run(args: list[str], as_json: bool, debug: bool) -> int:
         if debug:
             raise
         return _bug(exc, as_json)
+    except BaseException as exc:  # e.g. a bare BaseException from a derivation module
+        if debug or isinstance(exc, GeneratorExit):
+            raise
+        return _bug(exc, as_json)
     return 0
 
 

@@ -13,7 +13,6 @@ before any work starts.
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import sys
 from collections.abc import Callable, Iterator
@@ -24,7 +23,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from vimcert.errors import InputError, WorkspaceError
-from vimcert.inputs.numeric import BUDGET_S, REAL, TOLERANCE, Range, parse_number
+from vimcert.inputs.numeric import BUDGET_S, REAL, TOLERANCE, Range, parse_number, parse_real
 from vimcert.io import dumps_json
 from vimcert.progress import ProgressFn
 
@@ -151,7 +150,11 @@ def emit(
 def parse_vector(
     text: str | None, name: str, *, positive: bool = False, rng: Range = REAL
 ) -> list[float] | None:
-    """Parse ``"1.0"`` or ``"-1,0.5,2"`` into floats, rejecting NaN, inf and values off ``rng``.
+    """Parse ``"1.0"`` or ``"-1, 0.5, 2"`` into floats, each a number of :func:`parse_real`.
+
+    Blanks around an entry are allowed; an empty entry (``"1,,2"``, a trailing comma) or
+    blanks inside one (``"1 2"``, which would otherwise read as 12) are refused, and so are
+    NaN, inf and values off ``rng``.
 
     Parameters
     ----------
@@ -171,27 +174,26 @@ def parse_vector(
     >>> parse_vector("1,1e400", "--k-min")
     Traceback (most recent call last):
     ...
-    vimcert.errors.WorkspaceError: --k-min: 1e400 is not finite
+    vimcert.errors.WorkspaceError: --k-min: '1e400' is not finite
+    >>> parse_vector("1,", "--vmax")
+    Traceback (most recent call last):
+    ...
+    vimcert.errors.WorkspaceError: --vmax: entry 2 of '1,' is empty
     """
     if text is None:
         return None
-    parts = [part for part in text.replace(" ", "").split(",") if part != ""]
-    if not parts:
+    if not text.strip():
         raise WorkspaceError(f"{name}: empty value")
+    parts = text.split(",")
     values = []
-    for part in parts:
-        try:
-            v = float(part)
-        except ValueError as exc:
-            raise WorkspaceError(
-                f"{name}: {text!r} is not a number or a comma-separated list"
-            ) from exc
-        if not math.isfinite(v):
-            raise WorkspaceError(f"{name}: {part} is not finite")
+    for k, part in enumerate(parts, start=1):
+        if not part.strip():
+            raise WorkspaceError(f"{name}: entry {k} of {text!r} is empty")
+        v = parse_real(part, name, error=WorkspaceError)
         if positive and v <= 0:
             raise WorkspaceError(f"{name}: {v} must be > 0")
         if not rng.contains(v):
-            raise WorkspaceError(f"{name}: {part} is not {rng.describe()}")
+            raise WorkspaceError(f"{name}: {part.strip()} is not {rng.describe()}")
         values.append(v)
     return values
 

@@ -114,6 +114,10 @@ def bounds(
     """
     if workers is not None and scheduler is not None:
         raise InputError("give --workers or --scheduler, not both")
+    if scheduler is not None:  # before the robot and its dynamics are built: fail fast
+        from vimcert.bounds.executor import check_scheduler
+
+        check_scheduler(scheduler)
     # Deferred so that `vimcert --help` and bad flags stay fast.
     from vimcert.bounds import workspace_bounds
     from vimcert.dynamics import build_dynamics

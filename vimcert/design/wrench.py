@@ -31,6 +31,7 @@ import numpy as np
 
 from vimcert.bounds import certified_lambda_min
 from vimcert.errors import CheckFailed, InputError
+from vimcert.inputs.numeric import parse_real
 from vimcert.io import to_jsonable
 
 __all__ = ["JACOBIAN_BOXES", "WrenchBound", "parse_wrench", "wrench_torque_bound"]
@@ -62,10 +63,10 @@ def parse_wrench(text: str) -> tuple[float, float]:
     values = []
     for part, what in zip(parts, ("force F [N]", "moment TAU [N m]"), strict=True):
         try:
-            v = float(part)
-        except ValueError as exc:
-            raise InputError(f"--wrench-max: {what} {part!r} is not a number") from exc
-        if not math.isfinite(v) or v < 0.0 or v > 1e8:
+            v = parse_real(part, what)
+        except InputError as exc:
+            raise InputError(f"--wrench-max: {what} {part!r} is not a number in [0, 1e8]") from exc
+        if v < 0.0 or v > 1e8:
             raise InputError(f"--wrench-max: {what} {part!r} is not a number in [0, 1e8]")
         values.append(v)
     if values[0] == 0.0 and values[1] == 0.0:

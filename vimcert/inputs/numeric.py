@@ -9,6 +9,7 @@ lists them.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,6 +47,7 @@ __all__ = [
     "Range",
     "check_number",
     "parse_number",
+    "parse_real",
 ]
 
 
@@ -214,10 +216,53 @@ def check_number(
     return x
 
 
+#: The one spelling of a number on the command line and in URDF attributes: ASCII digits,
+#: an optional sign, decimal point and exponent. Python's ``float()`` also takes ``1_000``,
+#: ``\u0661`` (an Arabic-Indic one) and surrounding whitespace; a flag is not Python source.
+_REAL = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_INTEGER = re.compile(r"[+-]?[0-9]+")
+_NON_FINITE = re.compile(r"[+-]?(?:inf|infinity|nan)", re.IGNORECASE)
+
+
+def parse_real(text: str, where: str, *, error: type[InputError] = InputError) -> float:
+    """``text`` (surrounding blanks allowed) as a finite float, in the one accepted spelling.
+
+    A literal that is not zero but underflows to 0 (``1e-400``) is refused too: it is not
+    the number written.
+
+    Examples
+    --------
+    >>> parse_real(" -1.5e3", "--q-min")
+    -1500.0
+    >>> parse_real("1_000", "--q-min")
+    Traceback (most recent call last):
+    ...
+    vimcert.errors.InputError: --q-min: '1_000' is not a number
+    >>> parse_real("1e-400", "mass")
+    Traceback (most recent call last):
+    ...
+    vimcert.errors.InputError: mass: '1e-400' underflows to 0
+    """
+    s = text.strip()
+    if _NON_FINITE.fullmatch(s):
+        raise error(f"{where}: {text!r} is not finite")
+    if not _REAL.fullmatch(s):
+        raise error(f"{where}: {text!r} is not a number")
+    value = float(s)
+    if not math.isfinite(value):
+        raise error(f"{where}: {text!r} is not finite")
+    mantissa = re.split("[eE]", s)[0]
+    if value == 0.0 and any(c in "123456789" for c in mantissa):
+        raise error(f"{where}: {text!r} underflows to 0")
+    return value
+
+
 def parse_number(
     text: str, where: str, rng: Range = REAL, *, error: type[InputError] = InputError
 ) -> float:
     """A flag's text as a number inside ``rng`` (``"inf"``, ``"nan"`` and junk refused).
+
+    The spelling is that of :func:`parse_real` (integers: digits with an optional sign).
 
     Examples
     --------
@@ -229,15 +274,16 @@ def parse_number(
     vimcert.errors.InputError: --budget: 'inf' is not finite
     """
     s = text.strip()
-    try:
-        value: float = int(s, 10) if rng.integer else float(s)
-    except (ValueError, OverflowError) as exc:
-        kind = "an integer" if rng.integer else "a number"
-        raise error(f"{where}: {text!r} is not {kind}") from exc
-    if not rng.integer and not math.isfinite(value):
-        raise error(f"{where}: {text!r} is not finite")
-    if not rng.integer and s.isdigit() and len(s) > 18:
-        raise error(f"{where}: {text!r} is not {rng.describe()}")
+    if rng.integer:
+        if not _INTEGER.fullmatch(s):
+            raise error(f"{where}: {text!r} is not an integer")
+        if len(s.lstrip("+-")) > 18:
+            raise error(f"{where}: {text!r} is not {rng.describe()}")
+        value: float = int(s, 10)
+    else:
+        value = parse_real(text, where, error=error)
+        if s.isdigit() and len(s) > 18:
+            raise error(f"{where}: {text!r} is not {rng.describe()}")
     if not rng.contains(value):
         raise error(f"{where}: {text!r} is not {rng.describe()}")
     return value

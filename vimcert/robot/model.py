@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from vimcert.errors import FloatingBaseError, JointNotSupported
 
-__all__ = ["SUPPORTED_JOINTS", "JointKind", "RobotModel", "classify_joints"]
+__all__ = ["SUPPORTED_JOINTS", "JointKind", "RobotModel", "check_model_layout", "classify_joints"]
 
 JointKind = Literal["revolute", "continuous", "prismatic"]
 
@@ -92,6 +92,68 @@ def classify_joints(model: pin.Model, source: str) -> tuple[tuple[JointKind, ...
         axes.append(axis / np.linalg.norm(axis))
         kinds.append(kind)
     return tuple(kinds), np.array(axes, dtype=float).reshape(len(kinds), 3)
+
+
+def check_model_layout(model: pin.Model, source: str) -> None:
+    """Refuse a Pinocchio model that Pinocchio's own algorithms get wrong, or vimcert's differ on.
+
+    Depth-first order: ``pin.crba`` and ``pin.computeCoriolisMatrix`` fill the block of each
+    joint's subtree as the index range that starts at the joint, so they assume every
+    joint's descendants directly follow it. A model built in code can break that (a child
+    of joint 1 added after joint 2's branch), and then Pinocchio's H has a zero where it
+    should not (``H[0, 3] = 0``); vimcert's own CRBA (:mod:`vimcert.dynamics.crba`) is
+    right, but the simulated plant and the mass-matrix check use Pinocchio's. The test: the
+    parent of each joint ``j > 1`` is joint ``j - 1`` or one of its ancestors. URDF models
+    and reduced models are depth-first already.
+
+    Armature: Pinocchio adds ``model.armature`` to the diagonal of H; vimcert's dynamics
+    are built from the bodies' inertias alone, so a nonzero armature would make the
+    certified H and the simulated one differ.
+
+    Raises
+    ------
+    URDFError
+        Naming the first joint out of order, or the joint with an armature.
+
+    Examples
+    --------
+    >>> import pinocchio as pin
+    >>> m = pin.Model()
+    >>> j1 = m.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "j1")
+    >>> j2 = m.addJoint(j1, pin.JointModelRZ(), pin.SE3.Identity(), "j2")
+    >>> j3 = m.addJoint(j1, pin.JointModelRZ(), pin.SE3.Identity(), "j3")
+    >>> check_model_layout(m, "tree")  # j3 branches off an ancestor of j2: depth first
+    >>> j4 = m.addJoint(j2, pin.JointModelRZ(), pin.SE3.Identity(), "j4")
+    >>> try:
+    ...     check_model_layout(m, "tree")
+    ... except Exception as exc:
+    ...     print(exc)
+    URDF tree: joints are not in depth-first order: 'j4' (child of 'j2') comes after 'j3', which is not in the branch of 'j2'; add each joint's whole subtree before its next sibling (Pinocchio's CRBA assumes it)
+    """
+    from vimcert.errors import URDFError
+
+    parents = [int(p) for p in model.parents]
+    for j in range(2, model.njoints):
+        ancestor = j - 1
+        while ancestor != 0 and ancestor != parents[j]:
+            ancestor = parents[ancestor]
+        if ancestor != parents[j]:
+            raise URDFError(
+                source,
+                f"joints are not in depth-first order: {model.names[j]!r} (child of "
+                f"{model.names[parents[j]]!r}) comes after {model.names[j - 1]!r}, which is "
+                f"not in the branch of {model.names[parents[j]]!r}; add each joint's whole "
+                "subtree before its next sibling (Pinocchio's CRBA assumes it)",
+            )
+    armature = np.asarray(model.armature, dtype=float).reshape(-1)
+    if armature.size and np.any(armature != 0.0):
+        k = int(np.flatnonzero(armature)[0])
+        jid = max(j for j in range(1, model.njoints) if model.joints[j].idx_v <= k)
+        raise URDFError(
+            source,
+            f"joint {model.names[jid]!r} has armature {armature[k]:g}; vimcert's dynamics "
+            "have no rotor inertia term (fold it into the link inertia instead)",
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -174,12 +236,16 @@ class RobotModel:
         ------
         FloatingBaseError, JointNotSupported
             See :func:`classify_joints`.
+        URDFError
+            No movable joint, joints not in depth-first order, or an armature (see
+            :func:`check_model_layout`).
         """
         from vimcert.errors import URDFError
 
         kinds, axes = classify_joints(model, source)
         if not kinds:
             raise URDFError(source, "the model has no movable joint")
+        check_model_layout(model, source)
         lo = np.array(model.lowerPositionLimit, dtype=float)
         hi = np.array(model.upperPositionLimit, dtype=float)
         vel = np.array(model.velocityLimit, dtype=float)

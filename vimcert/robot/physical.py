@@ -4,8 +4,10 @@ Pinocchio's parser accepts a negative or NaN mass, an indefinite inertia and a z
 axis, and keeps them; every bound computed from such a model would be meaningless. The rules
 checked here, each failure one :class:`~vimcert.errors.NonPhysicalModel` naming the element:
 
-- Every number vimcert reads (origins, axes, masses, inertias, limits) is a finite number,
-  with the right count of components; an ``<inertia>`` has all six entries.
+- Every number vimcert reads (origins, axes, masses, inertias, limits) is a finite number
+  spelled as :func:`~vimcert.inputs.numeric.parse_real` accepts, of magnitude at most
+  :data:`MAX_URDF_MAGNITUDE`, with the right count of components; an ``<inertia>`` has all
+  six entries.
 - A joint axis is not the zero vector; a revolute or prismatic joint has ``lower <= upper``
   and non-negative velocity and effort limits.
 - A mass is ``>= 0``. A link with mass has an inertia that is the second moment of a
@@ -51,9 +53,14 @@ from collections.abc import Collection
 
 import numpy as np
 
-from vimcert.errors import NonPhysicalModel
+from vimcert.errors import InputError, NonPhysicalModel
+from vimcert.inputs.numeric import MAX_ENTRY, parse_real
 
-__all__ = ["TRIANGLE_RTOL", "check_physical", "parse_floats"]
+__all__ = ["MAX_URDF_MAGNITUDE", "TRIANGLE_RTOL", "check_physical", "parse_floats"]
+
+#: Largest magnitude of any number read from a URDF (the bound of every other input file):
+#: 1e300 m, kg or rad is a typo or an attack, and products of such numbers overflow.
+MAX_URDF_MAGNITUDE = MAX_ENTRY
 
 #: Relative slack of the triangle inequalities, for inertias rounded to a few digits.
 TRIANGLE_RTOL = 1e-6
@@ -62,14 +69,22 @@ _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 
 def parse_floats(
-    text: str | None, count: int, source: str, element: str, what: str
+    text: str | None,
+    count: int,
+    source: str,
+    element: str,
+    what: str,
+    bound: float = MAX_URDF_MAGNITUDE,
 ) -> list[float] | None:
     """``count`` finite floats from a whitespace-separated attribute (None when absent).
+
+    ``bound`` is the largest magnitude accepted (joint limits take any finite number: URDFs
+    write "no limit" as 1e16).
 
     Raises
     ------
     NonPhysicalModel
-        Wrong count, not a number, NaN or inf.
+        Wrong count, not a number, NaN, inf or beyond ``bound``.
     """
     if text is None:
         return None
@@ -81,19 +96,27 @@ def parse_floats(
     values: list[float] = []
     for part in parts:
         try:
-            value = float(part)
-        except ValueError as exc:
-            raise NonPhysicalModel(source, element, f"{what} {part!r} is not a number") from exc
-        if not math.isfinite(value):
-            raise NonPhysicalModel(source, element, f"{what} is {part} (not finite)")
+            value = parse_real(part, what)
+        except InputError as exc:
+            reason = exc.message.split(": ", 1)[-1]
+            raise NonPhysicalModel(source, element, f"{what} {reason}") from exc
+        if abs(value) > bound:
+            raise NonPhysicalModel(source, element, f"{what} {part} is beyond +-{bound:g}")
         values.append(value)
     return values
 
 
-def _scalar(el: ET.Element | None, attr: str, source: str, element: str, what: str) -> float | None:
+def _scalar(
+    el: ET.Element | None,
+    attr: str,
+    source: str,
+    element: str,
+    what: str,
+    bound: float = MAX_URDF_MAGNITUDE,
+) -> float | None:
     if el is None:
         return None
-    got = parse_floats(el.get(attr), 1, source, element, what)
+    got = parse_floats(el.get(attr), 1, source, element, what, bound)
     return None if got is None else got[0]
 
 
@@ -165,10 +188,10 @@ def _check_joint(joint: ET.Element, source: str) -> None:
             raise NonPhysicalModel(source, name, "axis is the zero vector")
     limit = joint.find("limit")
     if limit is not None:
-        lower = _scalar(limit, "lower", source, name, "limit lower")
-        upper = _scalar(limit, "upper", source, name, "limit upper")
+        lower = _scalar(limit, "lower", source, name, "limit lower", math.inf)
+        upper = _scalar(limit, "upper", source, name, "limit upper", math.inf)
         for attr in ("velocity", "effort"):
-            value = _scalar(limit, attr, source, name, f"limit {attr}")
+            value = _scalar(limit, attr, source, name, f"limit {attr}", math.inf)
             if value is not None and value < 0:
                 raise NonPhysicalModel(source, name, f"limit {attr} {value:g} is negative")
         bounded = kind in ("revolute", "prismatic")

@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from vimcert.errors import InputError, JointNotFound, JointNotSupported, NonPhysicalModel
+from vimcert.inputs.numeric import parse_real
 from vimcert.robot.model import RobotModel, classify_joints
 
 __all__ = [
@@ -108,20 +109,17 @@ class JointSelection:
             name = name.strip()
             if not sep or not name:
                 raise InputError(f"--lock: {item!r} is not NAME=VALUE")
-            try:
-                value = float(text)
-            except ValueError as exc:
-                raise InputError(f"--lock {name}: {text.strip()!r} is not a number") from exc
-            if not math.isfinite(value):
-                raise InputError(f"--lock {name}: {value} is not finite")
+            value = parse_real(text, f"--lock {name}")
             if any(name == other for other, _ in pairs):
                 raise InputError(f"--lock: joint {name!r} given twice")
             pairs.append((name, value))
         chosen: tuple[str, ...] | None = None
         if joints is not None:
-            names = [part.strip() for part in joints.split(",") if part.strip()]
-            if not names:
+            names = [part.strip() for part in joints.split(",")]
+            if not any(names):
                 raise InputError("--joints: empty list")
+            if not all(names):
+                raise InputError(f"--joints: an empty name in {joints!r}")
             if len(set(names)) != len(names):
                 raise InputError(f"--joints: a joint is listed twice in {joints!r}")
             chosen = tuple(names)

@@ -32,10 +32,25 @@ from xml.parsers import expat
 
 from vimcert.errors import URDFError
 
-__all__ = ["MAX_URDF_BYTES", "MODEL_ELEMENTS", "URDFDocument", "parse_urdf_text", "read_urdf"]
+__all__ = [
+    "MAX_URDF_BYTES",
+    "MAX_URDF_DEPTH",
+    "MAX_URDF_PARTS",
+    "MODEL_ELEMENTS",
+    "URDFDocument",
+    "parse_urdf_text",
+    "read_urdf",
+]
 
 #: Largest URDF file vimcert reads (16 MiB; the largest example-robot-data URDF is ~0.3 MB).
 MAX_URDF_BYTES = 16 * 1024 * 1024
+#: Deepest element nesting (a URDF needs 5: robot/link/visual/geometry/mesh); the standard
+#: library serialises recursively, so 200 000 nested elements would overflow its stack.
+MAX_URDF_DEPTH = 64
+#: Most ``<link>`` (and, separately, ``<joint>``) elements: Pinocchio's build time grows
+#: faster than linearly (0.6 s for 4000 fixed frames, minutes for 50 000); a humanoid with
+#: hands has about 100.
+MAX_URDF_PARTS = 4096
 
 #: Direct children of ``<robot>`` that describe the model; every other element is dropped.
 MODEL_ELEMENTS = frozenset({"link", "joint", "material"})
@@ -71,17 +86,42 @@ def _refuse_doctype(*_args: object) -> None:
     raise _DoctypeFound
 
 
+class _TooBig(Exception):
+    pass
+
+
 def _reject_dtd(text: str, source: str) -> None:
-    """Scan ``text`` with expat, stopping at any DOCTYPE or entity declaration."""
+    """Scan ``text`` with expat, stopping at any DOCTYPE or entity declaration, at nesting
+    deeper than :data:`MAX_URDF_DEPTH` and at more than :data:`MAX_URDF_PARTS` links or
+    joints."""
     scanner = expat.ParserCreate()
     scanner.StartDoctypeDeclHandler = _refuse_doctype
     scanner.EntityDeclHandler = _refuse_doctype
+    depth = [0]
+    parts = {"link": 0, "joint": 0}
+
+    def start(tag: str, _attrs: object) -> None:
+        depth[0] += 1
+        if depth[0] > MAX_URDF_DEPTH:
+            raise _TooBig(f"elements nested deeper than {MAX_URDF_DEPTH} levels")
+        if depth[0] == 2 and tag in parts:
+            parts[tag] += 1
+            if parts[tag] > MAX_URDF_PARTS:
+                raise _TooBig(f"more than {MAX_URDF_PARTS} <{tag}> elements")
+
+    def end(_tag: str) -> None:
+        depth[0] -= 1
+
+    scanner.StartElementHandler = start
+    scanner.EndElementHandler = end
     try:
         scanner.Parse(text, True)
     except _DoctypeFound as exc:
         raise URDFError(
             source, "declares a DOCTYPE (entities and DTDs are refused in URDF files)"
         ) from exc
+    except _TooBig as exc:
+        raise URDFError(source, f"{exc}; refusing to parse it") from exc
     except expat.ExpatError as exc:
         raise URDFError(
             source, f"not well-formed XML ({expat.ErrorString(exc.code)}, line {exc.lineno})"

@@ -283,6 +283,23 @@ def test_singular_mass_matrix(tmp_path: Path) -> None:
     _refused(_bounds(tmp_path, ET.tostring(root, encoding="unicode")), "joint 'spin'", "singular")
 
 
+def test_mass_matrix_singular_only_on_a_set_no_uniform_draw_hits(tmp_path: Path) -> None:
+    """Both links point masses, the first on the shoulder axis: H = m J^T J is singular
+    exactly where the arm is stretched (elbow = 0), which is not the box centre here."""
+    zero = {k: "0" for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    text = GOOD
+    for link in ("upper", "fore"):
+        for key, value in zero.items():
+            text = _mutate(f"link[@name='{link}']/inertial/inertia", key, value, text)
+    text = _mutate("link[@name='upper']/inertial/origin", "xyz", "0 0 0", text)
+    limit = "joint[@name='elbow']/limit"
+    text = _mutate(limit, "lower", "-0.5", text)
+    _refused(_bounds(tmp_path, _mutate(limit, "upper", "1.5", text)), "joint", "singular", ", 0]")
+    # the same arm on an elbow range without the stretched pose is answered
+    text = _mutate(limit, "lower", "0.5", text)
+    _answered(_bounds(tmp_path, _mutate(limit, "upper", "1.5", text)))
+
+
 def test_pinocchio_would_have_accepted_these() -> None:
     """The refusals are vimcert's own: Pinocchio keeps a negative mass and a zero axis."""
     bad = _mutate("link[@name='fore']/inertial/mass", "value", "-1")

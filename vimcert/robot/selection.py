@@ -239,8 +239,14 @@ def check_mass_matrix(
 
     A joint that moves only massless frames, or moves a point mass along its own axis,
     leaves H singular; no controller gain can fix that, and the certificates would divide
-    by its smallest eigenvalue. Configurations: the box centre and ``samples`` seeded
-    uniform draws (``[-pi, pi]`` where a limit is infinite), so the check is reproducible.
+    by its smallest eigenvalue. Configurations: the box centre, ``samples`` seeded uniform
+    draws (``[-pi, pi]`` where a limit is infinite), and ``2 * samples`` seeded draws whose
+    coordinates are each, with probability 1/2, one of the special angles ``0, +-pi/2,
+    +-pi`` or a box end inside the box: point-mass arms are singular exactly on such sets
+    (a two-link arm whose only mass is at the tip is singular at ``q2 = 0``, a set no
+    uniform draw hits). The check is reproducible; it is still sampling, and the certified
+    bounds never rely on it (``vimcert bounds`` reports the certified lower end of
+    ``lambda_min(H)``, and a singular H keeps it at or below 0).
 
     Raises
     ------
@@ -250,7 +256,14 @@ def check_mass_matrix(
     lo = np.where(np.isfinite(q_min), q_min, -np.pi)
     hi = np.where(np.isfinite(q_max), q_max, np.pi)
     rng = np.random.default_rng(0)
-    thetas = np.vstack([(lo + hi) / 2.0, rng.uniform(lo, hi, (samples, lo.size))])
+    uniform = rng.uniform(lo, hi, (3 * samples, lo.size))
+    special = np.array([0.0, np.pi / 2, -np.pi / 2, np.pi, -np.pi])
+    mixed = uniform[samples:].copy()
+    for i in range(lo.size):
+        choices = np.concatenate([special[(special >= lo[i]) & (special <= hi[i])], [lo[i], hi[i]]])
+        pick = rng.uniform(size=mixed.shape[0]) < 0.5
+        mixed[pick, i] = rng.choice(choices, size=int(pick.sum()))
+    thetas = np.vstack([(lo + hi) / 2.0, uniform[:samples], mixed])
     kinds, _ = classify_joints(model, source)
     data = model.createData()
     for theta in thetas:
@@ -272,7 +285,7 @@ def check_mass_matrix(
                 source,
                 f"joint {model.names[jid]!r}",
                 f"the mass matrix H is singular at q = {where} (smallest eigenvalue "
-                f"{eig[0]:.3g}, largest {top:.3g}): this joint moves no mass there",
+                f"{eig[0]:.3g}, largest {top:.3g}): a motion led by this joint moves no mass there",
             )
 
 

@@ -261,7 +261,7 @@ def check_mass_matrix(
     mixed = uniform[samples:].copy()
     for i in range(lo.size):
         choices = np.concatenate([special[(special >= lo[i]) & (special <= hi[i])], [lo[i], hi[i]]])
-        pick = rng.uniform(size=mixed.shape[0]) < 0.5
+        pick = np.asarray(rng.uniform(size=mixed.shape[0]) < 0.5)
         mixed[pick, i] = rng.choice(choices, size=int(pick.sum()))
     thetas = np.vstack([(lo + hi) / 2.0, uniform[:samples], mixed])
     kinds, _ = classify_joints(model, source)

@@ -295,9 +295,17 @@ def test_mass_matrix_singular_only_on_a_set_no_uniform_draw_hits(tmp_path: Path)
     limit = "joint[@name='elbow']/limit"
     text = _mutate(limit, "lower", "-0.5", text)
     _refused(_bounds(tmp_path, _mutate(limit, "upper", "1.5", text)), "joint", "singular", ", 0]")
-    # the same arm on an elbow range without the stretched pose is answered
-    text = _mutate(limit, "lower", "0.5", text)
-    _answered(_bounds(tmp_path, _mutate(limit, "upper", "1.5", text)))
+    # the same arm on an elbow range without the stretched pose loads and is answered...
+    text = _mutate(limit, "upper", "1.5", _mutate(limit, "lower", "0.5", text))
+    path = tmp_path / "tip-mass.urdf"
+    path.write_text(text)
+    _answered(_cli("bounds", "--urdf", str(path), "--q-min=0.6", "--q-max=1.4", "--json"))
+    # ...unless the box asked for reaches it again
+    _refused(
+        _cli("design", "--urdf", str(path), "--q-min=0,-0.3", "--q-max=1,1", "--json"),
+        "singular",
+        ", 0]",
+    )
 
 
 def test_pinocchio_would_have_accepted_these() -> None:

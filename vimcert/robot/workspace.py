@@ -81,6 +81,9 @@ class Workspace:
         WorkspaceError
             Wrong length, NaN or infinite values, ``q_min > q_max``, ``vmax <= 0``, or a
             default limit the robot does not give.
+        NonPhysicalModel
+            H is singular at a sampled configuration of a box given here (see
+            :func:`vimcert.robot.selection.check_mass_matrix`).
 
         Examples
         --------
@@ -108,6 +111,13 @@ class Workspace:
                 raise WorkspaceError(f"joint {names[i]!r}: q_min {lo[i]:g} > q_max {hi[i]:g}")
             if v[i] <= 0:
                 raise WorkspaceError(f"vmax: value for joint {names[i]!r} is {v[i]:g}, must be > 0")
+        if q_min is not None or q_max is not None:
+            # the load checked H on the model's own limits; a box given here may reach a
+            # configuration where H is singular (a stretched point-mass arm), which every
+            # certificate's Lyapunov function excludes
+            from vimcert.robot.selection import check_mass_matrix
+
+            check_mass_matrix(robot.model, lo, hi, robot.source)
         return cls(q_min=lo, q_max=hi, v_max=v, joint_names=tuple(names))
 
     def contains(self, q: Sequence[float] | np.ndarray) -> bool:

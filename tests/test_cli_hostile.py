@@ -161,3 +161,35 @@ def test_a_bare_base_exception_from_a_derivation_is_one_line(tmp_path: Path) -> 
     lines = [ln for ln in outcome.stderr.splitlines() if ln.strip()]
     assert outcome.code in (2, 3) and len(lines) == 1, outcome.stderr
     assert "Traceback" not in outcome.stderr and "error" in json.loads(outcome.stdout)
+
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "park-choi-2link.yaml"
+
+
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        # once ignored: the vectors are by position, so another order is another controller
+        ("workspace_names: [joint2, joint1]", "are not the joints of planar2-tips"),
+        ("workspace_names: [a]", "workspace.joint_names"),
+        ("q_d: [100, 0]", "q_d [100.0, 0.0] is outside the joint box"),  # once exit 0
+    ],
+)
+def test_gains_file_fields_that_were_silently_accepted(
+    tmp_path: Path, extra: str, needle: str
+) -> None:
+    text = EXAMPLE.read_text()
+    if extra.startswith("workspace_names"):
+        names = extra.split(": ", 1)[1]
+        text = text.replace("  vmax: [2.0, 2.0]\n", f"  vmax: [2.0, 2.0]\n  joint_names: {names}\n")
+    else:
+        text += extra + "\n"
+    path = tmp_path / "g.yaml"
+    path.write_text(text)
+    _refused(run_in_process(["verify", str(path), "--no-bisect", "--json"]), needle)
+    # the file with the robot's own names and a set point inside the box is answered
+    good = EXAMPLE.read_text().replace(
+        "  vmax: [2.0, 2.0]\n", "  vmax: [2.0, 2.0]\n  joint_names: [joint1, joint2]\n"
+    )
+    path.write_text(good + "q_d: [0.5, -0.5]\n")
+    _answered(run_in_process(["verify", str(path), "--no-bisect", "--json"]))

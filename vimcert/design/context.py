@@ -9,7 +9,7 @@ import numpy as np
 
 from vimcert.conditions import condition_class
 from vimcert.conditions.enclosure import FamilyMember, certify_family, member_function
-from vimcert.errors import VimcertError
+from vimcert.errors import GainsError, VimcertError
 
 __all__ = ["Context", "H_eig_max", "condition_for", "gains_context", "load_context"]
 
@@ -80,12 +80,26 @@ def gains_context(gains_file: Any) -> Context:
     )
     if record is not None:  # before the workspace, whose vectors follow the chain's joints
         record.check(robot)
-    return load_context(
+    names = gains_file.workspace.get("joint_names")
+    if names is not None and tuple(names) != tuple(robot.joint_names):
+        # the vectors and matrices are by position: another order is another controller
+        raise GainsError(
+            f"workspace.joint_names {', '.join(names)} are not the joints of {robot.name} "
+            f"({', '.join(robot.joint_names)}), in this order"
+        )
+    ctx = load_context(
         robot,
         q_min=gains_file.workspace.get("q_min"),
         q_max=gains_file.workspace.get("q_max"),
         vmax=gains_file.workspace.get("vmax"),
     )
+    q_d = getattr(gains_file, "q_d", None)
+    if q_d is not None and not ctx.ws.contains(q_d):
+        raise GainsError(
+            f"q_d {list(q_d)} is outside the joint box; the set point must be a "
+            "configuration of the workspace the gains are certified on"
+        )
+    return ctx
 
 
 def condition_for(name: str, ctx: Context, *, tol: float, budget_s: float, k_lo: Any = None) -> Any:

@@ -255,11 +255,20 @@ def gains_from_dict(data: Any, *, n: int | None = None, base: Path | None = None
         raise GainsError("workspace: give a mapping with q_min, q_max, vmax")
     if "v_max" in ws and "vmax" not in ws:
         ws = {**ws, "vmax": ws["v_max"]}
+    names = ws.get("joint_names")
+    if names is not None and (
+        not isinstance(names, list)
+        or not all(isinstance(name, str) for name in names)
+        or (n is not None and len(names) != n)
+    ):
+        raise GainsError(f"workspace.joint_names: {names!r} is not a list of {n or 'the'} names")
     ws = {
         k: number_vector(ws[k], f"workspace.{k}", n, rng, scalar_ok=True, error=GainsError)
         for k, rng in (("q_min", JOINT_POSITION), ("q_max", JOINT_POSITION), ("vmax", JOINT_SPEED))
         if k in ws
     }
+    if names is not None:  # compared with the robot's joints when it is loaded
+        ws["joint_names"] = list(names)
     q_d = data.get("q_d")
     if q_d is not None:
         q_d = number_vector(q_d, "q_d", n, JOINT_POSITION, error=GainsError)

@@ -134,9 +134,11 @@ class DesignSpec:
                 self._vec(self.k_max, len(self.k_max)), self._vec(self.k_min, len(self.k_max))
             )
         ):
-            raise InputError("k-max must be >= k-min")
+            raise InputError("--k-max must be >= --k-min for every joint")
         if self.d_max is not None and self.d_max < self.d_min:
-            raise InputError(f"d-max {self.d_max:g} must be >= d-min {self.d_min:g}")
+            raise InputError(
+                f"--damping-max {self.d_max:g} must be >= --damping-min {self.d_min:g}"
+            )
 
     @staticmethod
     def _vec(values: tuple[float, ...], n: int) -> np.ndarray:

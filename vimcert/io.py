@@ -13,6 +13,7 @@ import json
 import math
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterator, Mapping
 from fractions import Fraction
@@ -28,19 +29,72 @@ __all__ = [
     "removed_on_failure",
     "staged_directory",
     "to_jsonable",
+    "writable_target",
 ]
+
+
+def _kind_of(mode: int) -> str | None:
+    """What a non-regular file is ("a directory", "a device", ...), or None if regular."""
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "a device"
+
+
+def writable_target(path: str | os.PathLike[str]) -> Path:
+    """The file a write to ``path`` replaces: symlinks followed, special files refused.
+
+    ``os.replace`` renames over whatever is there, so writing a result "to" ``/dev/null``
+    or a FIFO would replace the device node or pipe with a regular file (as root, even
+    ``/dev/full``). A symlink is followed, so the link stays and its target is replaced.
+
+    Raises
+    ------
+    OSError
+        ``path`` exists and is a directory, FIFO, socket or device; or the path is empty.
+
+    Examples
+    --------
+    >>> try:
+    ...     writable_target("/dev/null")
+    ... except OSError as exc:
+    ...     print(exc.strerror)
+    is a device, not a regular file; refusing to replace it
+    """
+    if not str(path):
+        raise FileNotFoundError(errno.ENOENT, "an empty path", str(path))
+    target = Path(os.path.realpath(path))
+    try:
+        mode = os.stat(target).st_mode
+    except FileNotFoundError:
+        return target
+    kind = _kind_of(mode)
+    if kind is not None:
+        raise OSError(
+            errno.EISDIR if kind == "a directory" else errno.EINVAL,
+            f"is {kind}, not a regular file; refusing to replace it",
+            str(path),
+        )
+    return target
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` so that readers see either the old file or the new one.
 
     The bytes go to a temporary file in the same directory, which is then renamed over
-    the target; a failure leaves no partial file behind.
+    the target; a failure leaves no partial file behind. The file gets the mode of the
+    file it replaces, or the umask's default for a new file (not ``mkstemp``'s 0600).
 
     Parameters
     ----------
     path
-        Destination file. Its directory must exist.
+        Destination file. Its directory must exist; it is not a directory, FIFO, socket
+        or device (:func:`writable_target`); a symlink is followed.
     data
         The file's contents.
 
@@ -49,17 +103,24 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     Path
         The destination path.
     """
-    target = Path(path)
+    target = writable_target(path)
+    try:
+        mode = stat.S_IMODE(os.stat(target).st_mode)
+    except FileNotFoundError:
+        mask = os.umask(0)
+        os.umask(mask)
+        mode = 0o666 & ~mask
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
+            os.fchmod(handle.fileno(), mode)
         os.replace(tmp, target)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-    return target
+    return Path(path)
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
@@ -141,6 +202,8 @@ def staged_directory(directory: str | os.PathLike[str]) -> Iterator[Path]:
                     raise IsADirectoryError(
                         errno.EISDIR, "a directory is in the way", str(target / name)
                     )
+                if (target / name).exists() and not (target / name).is_symlink():
+                    writable_target(target / name)  # not over a FIFO or a device
             for name in names:
                 os.replace(stage / name, target / name)
         finally:

@@ -60,6 +60,20 @@ from vimcert.inputs.numeric import (
 __all__ = ["UNITS", "design"]
 
 
+def _check_output(output: str) -> None:
+    """Refuse an ``--output`` that no file can be written to, before any work."""
+    from vimcert.io import writable_target
+
+    if not output.strip():
+        raise InputError("--output: empty path")
+    try:
+        target = writable_target(output)
+    except OSError as exc:
+        raise InputError(f"--output {output}: {exc.strerror or exc}") from exc
+    if not target.parent.is_dir():
+        raise InputError(f"--output {output}: the directory {target.parent} does not exist")
+
+
 def _design_human(res: DesignResult, output: str | None) -> Any:
     def human(console: Console) -> None:
         g = res.gains
@@ -360,6 +374,8 @@ def design(
 
     Exits 0 when the design is certified, 1 when it is not (or is infeasible).
     """
+    if output is not None:  # before the design: a run that cannot be saved is wasted
+        _check_output(output)
     wrench = _wrench_request(wrench_max, frame, condition)
     k_lo = parse_vector(k_min, "--k-min", positive=True, rng=STIFFNESS)
     k_hi = parse_vector(k_max, "--k-max", positive=True, rng=STIFFNESS)

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from vimcert.errors import ReportError
-from vimcert.io import dumps_json
+from vimcert.io import dumps_json, writable_target
 from vimcert.progress import ProgressFn, report_progress
 from vimcert.report.cache import ReportCache, default_cache_dir
 from vimcert.report.context import PROFILES, BuildContext
@@ -253,6 +253,9 @@ def write_report(built: BuiltReport, out_dir: Path) -> dict[str, Path]:
                 handle.write(data)
             os.chmod(tmp, 0o644)
         paths = {kind: target / f"{built.name}.{kind}" for kind in payloads}
+        for path in paths.values():  # nothing in the way (a directory, a FIFO) before any rename
+            if path.exists() and not path.is_symlink():
+                writable_target(path)
         for kind, tmp in staged.items():
             os.replace(tmp, paths[kind])
         return paths

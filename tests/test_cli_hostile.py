@@ -193,3 +193,12 @@ def test_gains_file_fields_that_were_silently_accepted(
     )
     path.write_text(good + "q_d: [0.5, -0.5]\n")
     _answered(run_in_process(["verify", str(path), "--no-bisect", "--json"]))
+
+
+def test_an_error_quoting_a_huge_value_is_one_bounded_line(tmp_path: Path) -> None:
+    from vimcert.cli import MAX_ERROR_CHARS
+
+    path = tmp_path / "g.yaml"
+    path.write_text(EXAMPLE.read_text().replace("robot: planar2", "robot: " + "a" * 500_000))
+    line = _refused(run_in_process(["verify", str(path), "--json"]), "unknown robot")
+    assert len(line) <= len("vimcert: error: ") + MAX_ERROR_CHARS

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import time
 from typing import Any
 
@@ -90,10 +91,16 @@ def test_aliases_depth_and_recursion_are_bounded() -> None:
         ("a: [1, 2\n", "not valid YAML at line"),
         ("--- 1\n--- 2\n", "not valid YAML"),
         ("\x01", "unacceptable character"),  # refused by the reader, before composing
+        # values the constructors cannot build: once ValueError/AttributeError, exit 3
+        ("K0: " + "1" * 5000, "an integer of 5000 characters"),  # Python's 4300-digit limit
+        ("K0: 0x" + "f" * 5000, "an integer of 5002 characters"),  # builds, but cannot print
+        ("alpha: 2001-13-45", "a value cannot be read (month must be in 1..12)"),
+        ("alpha: !!float abc", "a value cannot be read"),
+        ("alpha: !!timestamp x", "a value cannot be read"),
     ],
 )
 def test_hostile_or_broken_documents_are_one_line_errors(text: str, message: str) -> None:
-    with pytest.raises(InputError, match=message.replace("[", r"\[")):
+    with pytest.raises(InputError, match=re.escape(message)):
         load_yaml(text, "f")
 
 

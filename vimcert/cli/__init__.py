@@ -37,7 +37,7 @@ import click
 from vimcert import __version__
 from vimcert.errors import SolverError, VimcertError
 
-__all__ = ["EXIT_IO", "app", "main"]
+__all__ = ["EXIT_IO", "MAX_ERROR_CHARS", "app", "main"]
 
 #: Exit code when stdout itself cannot be written (ENOSPC, EPIPE, EIO...): the environment's
 #: fault, neither a failed check (1) nor a bug (3).
@@ -215,9 +215,16 @@ class _ScsWatcher(importlib.abc.MetaPathFinder):
         return spec
 
 
+#: Longest error line: a message quoting a hostile value (a 500 kB robot name from a
+#: gains file) is cut here, after the part that names what is wrong.
+MAX_ERROR_CHARS = 2000
+
+
 def _say(message: str, code: int, kind: str, as_json: bool) -> int:
     """Print the one stderr line (and the JSON error document); return the exit code."""
     line = " ".join(message.split())
+    if len(line) > MAX_ERROR_CHARS:
+        line = line[: MAX_ERROR_CHARS - 30] + f" ... ({len(line)} characters)"
     if as_json and code != EXIT_IO:
         from vimcert.io import dumps_json
 

@@ -13,6 +13,7 @@ __all__ = [
     "MAX_LOG_BYTES",
     "MAX_YAML_ALIASES",
     "MAX_YAML_DEPTH",
+    "MAX_YAML_INT_CHARS",
     "MAX_YAML_NODES",
 ]
 
@@ -22,6 +23,11 @@ MAX_INPUT_BYTES = 1 << 20
 #: Largest number of YAML nodes in a document, counted after alias expansion, so that a
 #: short file of nested anchors (an "alias bomb") is refused during composition.
 MAX_YAML_NODES = 100_000
+
+#: Longest integer scalar (characters). Python refuses to print an integer of more than
+#: 4300 digits, so an error message naming ``0xfff...`` (5000 digits) would itself fail;
+#: every integer vimcert reads (a seed, a count) has fewer than 20.
+MAX_YAML_INT_CHARS = 100
 
 #: Largest number of alias references (``*name``) in a document.
 MAX_YAML_ALIASES = 1_000

@@ -20,7 +20,12 @@ from yaml.events import AliasEvent
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from vimcert.errors import InputError
-from vimcert.inputs.limits import MAX_YAML_ALIASES, MAX_YAML_DEPTH, MAX_YAML_NODES
+from vimcert.inputs.limits import (
+    MAX_YAML_ALIASES,
+    MAX_YAML_DEPTH,
+    MAX_YAML_INT_CHARS,
+    MAX_YAML_NODES,
+)
 
 __all__ = ["BoundedLoader", "YamlBudget", "load_yaml"]
 
@@ -72,6 +77,14 @@ class BoundedLoader(yaml.SafeLoader):
         node = cast(Node, super().compose_node(parent, index))
         self._depth -= 1
         size = 1
+        if (
+            isinstance(node, ScalarNode)
+            and node.tag == "tag:yaml.org,2002:int"
+            and len(node.value) > MAX_YAML_INT_CHARS
+        ):
+            raise YamlBudget(
+                f"an integer of {len(node.value)} characters (at most {MAX_YAML_INT_CHARS}; {where})"
+            )
         if isinstance(node, SequenceNode):
             size += sum(self._sizes[id(child)] for child in node.value)
         elif isinstance(node, MappingNode):
@@ -117,6 +130,10 @@ def load_yaml(text: str, where: str, *, error: type[InputError] = InputError) ->
     Traceback (most recent call last):
     ...
     vimcert.errors.InputError: g.yaml: not accepted as YAML: more than 100000 nodes once aliases are expanded (line 16)
+    >>> load_yaml("when: 2001-13-45", "s.yaml")
+    Traceback (most recent call last):
+    ...
+    vimcert.errors.InputError: s.yaml: not accepted as YAML: a value cannot be read (month must be in 1..12)
     """
     loader = None
     try:
@@ -133,6 +150,11 @@ def load_yaml(text: str, where: str, *, error: type[InputError] = InputError) ->
         ) from exc
     except RecursionError as exc:
         raise error(f"{where}: not accepted as YAML: nested too deeply") from exc
+    except (ValueError, OverflowError, TypeError, AttributeError) as exc:
+        # a scalar its tag cannot construct: a date like 2001-13-45, an explicit
+        # "!!float abc", a "!!timestamp x" (PyYAML's constructor fails on its own regex)
+        reason = " ".join(str(exc).split())[:120]
+        raise error(f"{where}: not accepted as YAML: a value cannot be read ({reason})") from exc
     finally:
         if loader is not None:
             loader.dispose()

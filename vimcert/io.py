@@ -26,6 +26,7 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_text",
     "dumps_json",
+    "file_kind",
     "removed_on_failure",
     "staged_directory",
     "to_jsonable",
@@ -33,17 +34,27 @@ __all__ = [
 ]
 
 
-def _kind_of(mode: int) -> str | None:
-    """What a non-regular file is ("a directory", "a device", ...), or None if regular."""
+def file_kind(mode: int) -> str | None:
+    """What a non-regular file is (``"a directory"``, ``"a FIFO (named pipe)"``, ``"a
+    device"``, ``"a socket"``), from its ``st_mode``; None for a regular file.
+
+    Examples
+    --------
+    >>> import os
+    >>> file_kind(os.stat("/dev/null").st_mode), file_kind(os.stat(__file__).st_mode)
+    ('a device', None)
+    """
     if stat.S_ISREG(mode):
         return None
     if stat.S_ISDIR(mode):
         return "a directory"
     if stat.S_ISFIFO(mode):
         return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
     if stat.S_ISSOCK(mode):
         return "a socket"
-    return "a device"
+    return "not a regular file"
 
 
 def writable_target(path: str | os.PathLike[str]) -> Path:
@@ -73,7 +84,7 @@ def writable_target(path: str | os.PathLike[str]) -> Path:
         mode = os.stat(target).st_mode
     except FileNotFoundError:
         return target
-    kind = _kind_of(mode)
+    kind = file_kind(mode)
     if kind is not None:
         raise OSError(
             errno.EISDIR if kind == "a directory" else errno.EINVAL,

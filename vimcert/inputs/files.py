@@ -12,20 +12,9 @@ from pathlib import Path
 
 from vimcert.errors import InputError
 from vimcert.inputs.limits import MAX_INPUT_BYTES
+from vimcert.io import file_kind
 
 __all__ = ["decode_utf8", "read_input_bytes", "read_input_text"]
-
-
-def _kind(mode: int) -> str:
-    if stat.S_ISDIR(mode):
-        return "a directory"
-    if stat.S_ISFIFO(mode):
-        return "a FIFO (named pipe)"
-    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-        return "a device"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return "not a regular file"
 
 
 def read_input_bytes(
@@ -66,7 +55,7 @@ def read_input_bytes(
     except OSError as exc:
         raise error(f"{what} {p}: {exc.strerror or exc}") from exc
     if not stat.S_ISREG(info.st_mode):
-        raise error(f"{what} {p}: is {_kind(info.st_mode)}, not a regular file")
+        raise error(f"{what} {p}: is {file_kind(info.st_mode)}, not a regular file")
     if info.st_size > max_bytes:
         raise error(f"{what} {p}: {info.st_size} bytes is over the limit of {max_bytes} bytes")
     try:

@@ -22,7 +22,6 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from test_inputs_numeric import _SPELLINGS, _python_reading
 
-from vimcert.bounds.executor import CONNECT_TIMEOUT_S
 from vimcert.inputs.numeric import TOLERANCE
 
 # a point-sized question: answered (exit 0 or 1) in a fraction of a second
@@ -103,9 +102,8 @@ def test_list_and_selection_flags_refuse_what_python_would_misread(
     ],
 )
 def test_malformed_scheduler_addresses_are_refused_at_once(address: str, needle: str) -> None:
-    started = time.perf_counter()
+    # the message is check_scheduler's, which runs before the robot loads and before Dask
     _refused(run_in_process([*QUICK_BOUNDS, "--scheduler", address]), needle)
-    assert time.perf_counter() - started < CONNECT_TIMEOUT_S
 
 
 def _free_port() -> int:
@@ -115,10 +113,14 @@ def _free_port() -> int:
 
 
 def test_a_closed_port_is_refused_without_dasks_retries() -> None:
-    started = time.perf_counter()
+    # "cannot reach" is the single TCP attempt's message; Dask's own client retried for 20 s
+    # and then said "Timed out trying to connect"
     address = f"tcp://127.0.0.1:{_free_port()}"
-    _refused(run_in_process([*QUICK_BOUNDS, "--scheduler", address]), "Connection refused")
-    assert time.perf_counter() - started < CONNECT_TIMEOUT_S  # Dask alone retried for 20 s
+    _refused(
+        run_in_process([*QUICK_BOUNDS, "--scheduler", address]),
+        "cannot reach a scheduler",
+        "Connection refused",
+    )
 
 
 @pytest.fixture

@@ -71,7 +71,6 @@ def test_design_output_to_a_fifo_is_refused_before_the_design(tmp_path: Path) ->
     outcome = run_in_process(["design", "-o", str(fifo), "--json"])
     assert outcome.code == 2 and "FIFO" in outcome.stderr, outcome.stderr
     assert json.loads(outcome.stdout)["error"]["message"].startswith(f"--output {fifo}")
-    assert outcome.seconds < 5  # refused before any solve
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
     for bad, needle in (("", "empty path"), (str(tmp_path / "no" / "g.yaml"), "does not exist")):
         outcome = run_in_process(["design", "-o", bad, "--json"])

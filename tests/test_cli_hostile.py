@@ -83,6 +83,10 @@ def test_numeric_flags_read_the_number_or_refuse_it_in_one_line(flag: str, text:
         (["--q-min", "1_0"], "'1_0' is not a number"),  # once read as 10
         (["--q-min", "1e-400"], "underflows to 0"),
         (["--lock", "joint1=1_0"], "--lock joint1"),
+        (
+            ["--lock", "joint1=1e9"],
+            "is not a number in [-1000, 1000]",
+        ),  # a continuous joint took it
         (["--joints", "joint1,"], "an empty name"),
     ],
 )

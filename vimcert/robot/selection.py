@@ -33,7 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from vimcert.errors import InputError, JointNotFound, JointNotSupported, NonPhysicalModel
-from vimcert.inputs.numeric import parse_real
+from vimcert.inputs.numeric import JOINT_POSITION, parse_number
 from vimcert.robot.model import RobotModel, classify_joints
 
 __all__ = [
@@ -109,7 +109,8 @@ class JointSelection:
             name = name.strip()
             if not sep or not name:
                 raise InputError(f"--lock: {item!r} is not NAME=VALUE")
-            value = parse_real(text, f"--lock {name}")
+            # a position like any other: beyond 1000 rad or m nothing is physical
+            value = parse_number(text, f"--lock {name}", JOINT_POSITION)
             if any(name == other for other, _ in pairs):
                 raise InputError(f"--lock: joint {name!r} given twice")
             pairs.append((name, value))

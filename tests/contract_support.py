@@ -239,7 +239,7 @@ FLAG_RULES: dict[str, dict[str, Any]] = {
         "--samples": lambda t: _in(_int(t), 1, 1e5, False, False),
         "--seed": lambda t: _in(_int(t), 0, 2**32 - 1, False, False),
         "--max-iterations": lambda t: _in(_int(t), 1, 1000, False, False),
-        "--tol": lambda t: _in(_real(t), 1e-12, 1, False, False),
+        "--tol": lambda t: _in(_real(t), 1e-12, 1, False, True),
         "--budget": lambda t: _in(_real(t), 1e-3, 1e6, False, False),
         "--kdot-max": lambda t: _zero_or(_real(t), 1e-9, 1e6),
         "--d-min": lambda t: _zero_or(_real(t), 1e-9, 1e8),
@@ -250,11 +250,11 @@ FLAG_RULES: dict[str, dict[str, Any]] = {
         "--weight": lambda t: _in(_real(t), 1e-9, 1e6, False, False),
     },
     "verify": {
-        "--tol": lambda t: _in(_real(t), 1e-12, 1, False, False),
+        "--tol": lambda t: _in(_real(t), 1e-12, 1, False, True),
         "--budget": lambda t: _in(_real(t), 1e-3, 1e6, False, False),
     },
     "bounds": {
-        "--tol": lambda t: _in(_real(t), 1e-12, 1, False, False),
+        "--tol": lambda t: _in(_real(t), 1e-12, 1, False, True),
         "--budget": lambda t: _in(_real(t), 1e-3, 1e6, False, False),
     },
     "simulate": {

@@ -331,7 +331,7 @@ def test_same_flag_rule_for_every_command() -> None:
         ["bounds", "--tol", "0"],
         ["design", "--tol", "0"],
     ):
-        assert_one_line_error(run_cli(*argv), 2, "'0' is not a number in [1e-12, 1]")
+        assert_one_line_error(run_cli(*argv), 2, "'0' is not a number in [1e-12, 1)")
 
 
 _SCS_SOLVE = """

@@ -110,7 +110,7 @@ def test_parse_number_agrees_with_check_number(rng: Range, text: str) -> None:
 @pytest.mark.parametrize(
     ("rng", "good", "bad"),
     [
-        (TOLERANCE, ["1", "1e-9", "0.5"], ["0", "-1", "nan", "inf", "1e9", "1.0000001"]),
+        (TOLERANCE, ["0.999", "1e-9", "0.5"], ["0", "-1", "nan", "inf", "1e9", "1", "1.0000001"]),
         (BUDGET_S, ["5", "1e6", "0.001"], ["0", "-1", "nan", "inf", "1e7"]),
         (SEED, ["0", "4294967295"], ["-1", "4294967296", "1.5", "1e3"]),
     ],

@@ -86,7 +86,7 @@ class RangedNumber(click.ParamType):
     >>> RangedNumber(TOLERANCE).convert("1e9", None, None)
     Traceback (most recent call last):
     ...
-    click.exceptions.BadParameter: '1e9' is not a number in [1e-12, 1]
+    click.exceptions.BadParameter: '1e9' is not a number in [1e-12, 1)
     """
 
     def __init__(self, rng: Range) -> None:

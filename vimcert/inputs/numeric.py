@@ -72,7 +72,7 @@ class Range:
     Examples
     --------
     >>> TOLERANCE.describe(), TOLERANCE.contains(1.0), TOLERANCE.contains(0.0)
-    ('a number in [1e-12, 1]', True, False)
+    ('a number in [1e-12, 1)', False, False)
     >>> MARGIN.describe(), MARGIN.contains(0.0), MARGIN.contains(5e-324)
     ('a number in [0, 1e+08], 0 or at least 1e-09', True, False)
     """
@@ -125,8 +125,9 @@ SAMPLES = Range(1, 100_000, integer=True)
 ITERATIONS = Range(1, 1_000, integer=True)
 #: Random seeds (numpy's ``SeedSequence`` accepts any such integer).
 SEED = Range(0, 2**32 - 1, integer=True)
-#: Relative tolerances of enclosures and gaps.
-TOLERANCE = Range(1e-12, 1.0)
+#: Relative tolerances of enclosures and gaps: below 1, since a relative gap of 100% (a
+#: lower end of 0 for a positive quantity) says nothing.
+TOLERANCE = Range(1e-12, 1.0, hi_open=True)
 #: Budgets: a millisecond to about 11.6 days.
 BUDGET_S = Range(1e-3, 1e6, unit="s")
 #: Eigenvalues of a stiffness (N m/rad or N/m) or damping (N m s/rad or N s/m) matrix:

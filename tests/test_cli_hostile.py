@@ -208,3 +208,15 @@ def test_an_error_quoting_a_huge_value_is_one_bounded_line(tmp_path: Path) -> No
     path.write_text(EXAMPLE.read_text().replace("robot: planar2", "robot: " + "a" * 500_000))
     line = _refused(run_in_process(["verify", str(path), "--json"]), "unknown robot")
     assert len(line) <= len("vimcert: error: ") + MAX_ERROR_CHARS
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["verify", "a\x00b.yaml", "--json"], "argument 2 contains a NUL byte"),  # was exit 3
+        (["design", "-o", "a\x00b", "--json"], "argument 3 contains a NUL byte"),  # was exit 3
+        (["bounds", "--workers", "65", "--json"], "is not an integer in [1, 64]"),  # was 1024
+    ],
+)
+def test_arguments_no_command_can_use(argv: list[str], needle: str) -> None:
+    _refused(run_in_process(argv), needle)

@@ -329,6 +329,9 @@ def main(argv: list[str] | None = None) -> None:
     options = args[: args.index("--")] if "--" in args else args
     as_json = "--json" in options
     debug = bool(os.environ.get("VIMCERT_DEBUG"))
+    bad = next((i for i, arg in enumerate(args) if "\x00" in arg), None)
+    if bad is not None:  # no path or number holds one; os calls raise ValueError on it
+        sys.exit(_say(f"argument {bad + 1} contains a NUL byte", 2, "usage", as_json))
     watcher = _ScsWatcher()
     sys.meta_path.insert(0, watcher)
     _interruptible_scs()

@@ -119,8 +119,9 @@ SOLVES = Range(1, 10**6, integer=True)
 DISTURBANCE = Range(1e-9, 1e8, unit="N m")
 ERROR_RADIUS = Range(1e-9, 1e4)
 ISS_GAIN = Range(1e-9, 1e12)
-#: Dask worker processes started on this machine.
-WORKERS = Range(1, 1024, integer=True)
+#: Dask worker processes started on this machine (each imports CasADi and NumPy, about
+#: 150 MB): 1024 of them would exhaust any workstation; a larger cluster is --scheduler's.
+WORKERS = Range(1, 64, integer=True)
 SAMPLES = Range(1, 100_000, integer=True)
 ITERATIONS = Range(1, 1_000, integer=True)
 #: Random seeds (numpy's ``SeedSequence`` accepts any such integer).

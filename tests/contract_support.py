@@ -242,7 +242,7 @@ FLAG_RULES: dict[str, dict[str, Any]] = {
         "--tol": lambda t: _in(_real(t), 1e-12, 1, False, True),
         "--budget": lambda t: _in(_real(t), 1e-3, 1e6, False, False),
         "--kdot-max": lambda t: _zero_or(_real(t), 1e-9, 1e6),
-        "--d-min": lambda t: _zero_or(_real(t), 1e-9, 1e8),
+        "--damping-min": lambda t: _zero_or(_real(t), 1e-9, 1e8),
         "--d-max": lambda t: _in(_real(t), 1e-9, 1e8, False, False),
         "--margin": lambda t: _zero_or(_real(t), 1e-9, 1e8),
         "--alpha": lambda t: _in(_real(t), 1e-6, 1 - 1e-6, False, False),

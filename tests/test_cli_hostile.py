@@ -216,6 +216,7 @@ def test_an_error_quoting_a_huge_value_is_one_bounded_line(tmp_path: Path) -> No
         (["verify", "a\x00b.yaml", "--json"], "argument 2 contains a NUL byte"),  # was exit 3
         (["design", "-o", "a\x00b", "--json"], "argument 3 contains a NUL byte"),  # was exit 3
         (["bounds", "--workers", "65", "--json"], "is not an integer in [1, 64]"),  # was 1024
+        (["verify", "g.yaml", "--vmax-probes", "1_0", "--json"], "'1_0' is not an integer"),
     ],
 )
 def test_arguments_no_command_can_use(argv: list[str], needle: str) -> None:

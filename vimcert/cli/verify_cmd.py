@@ -8,12 +8,20 @@ import click
 from rich.console import Console
 from rich.table import Table
 
-from vimcert.cli._common import budget_option, emit, json_option, progress_bar, tol_option
+from vimcert.cli._common import (
+    budget_option,
+    emit,
+    json_option,
+    number,
+    progress_bar,
+    tol_option,
+)
 from vimcert.cli._format import state_text
 from vimcert.conditions import CONDITION_NAMES
 from vimcert.design import verify_gains
 from vimcert.design.verify import VerifyResult
 from vimcert.design.vmax import VMAX_PROBES
+from vimcert.inputs.numeric import PROBE_BOXES, PROBES
 
 __all__ = ["verify"]
 
@@ -99,14 +107,14 @@ def _verify_human(res: VerifyResult) -> Any:
 )
 @click.option(
     "--vmax-probes",
-    type=click.IntRange(1, 1000),
+    type=number(PROBES),
     default=VMAX_PROBES,
     show_default=True,
     help="Work budget of each vmax bisection: certified probes (the range stops on this count).",
 )
 @click.option(
     "--vmax-boxes",
-    type=click.IntRange(1, 10**9),
+    type=number(PROBE_BOXES),
     default=None,
     help="Work budget of each vmax bisection in boxes, over all its probes [default: 2000 "
     "per probe].",

@@ -34,6 +34,8 @@ __all__ = [
     "JOINT_SPEED",
     "MARGIN",
     "MAX_ENTRY",
+    "PROBES",
+    "PROBE_BOXES",
     "RATE",
     "REAL",
     "SAMPLES",
@@ -123,6 +125,10 @@ ISS_GAIN = Range(1e-9, 1e12)
 #: 150 MB): 1024 of them would exhaust any workstation; a larger cluster is --scheduler's.
 WORKERS = Range(1, 64, integer=True)
 SAMPLES = Range(1, 100_000, integer=True)
+#: Certified probes of one vmax bisection (``verify --vmax-probes``).
+PROBES = Range(1, 1_000, integer=True)
+#: Boxes of one vmax bisection, over all its probes (``verify --vmax-boxes``).
+PROBE_BOXES = Range(1, 10**9, integer=True)
 ITERATIONS = Range(1, 1_000, integer=True)
 #: Random seeds (numpy's ``SeedSequence`` accepts any such integer).
 SEED = Range(0, 2**32 - 1, integer=True)

@@ -111,10 +111,17 @@ def test_hostile_or_broken_documents_are_one_line_errors(text: str, message: str
         ("-2E5", -200000.0),
         ("1.0e+3", 1000.0),
         ("1e400", float("inf")),
-        ("1_0", 10),
+        # YAML 1.1 (PyYAML) reads these as 10, 90 (base 60), 8 (octal), 5 (binary): a
+        # silent misreading of what was written; as strings, every number check names them
+        ("1_0", "1_0"),
+        ("1:30", "1:30"),
+        ("010", 10),
+        ("0b101", "0b101"),
+        ("0x10", 16),
+        ("0o17", 15),
     ],
 )
-def test_exponent_floats_are_numbers_as_in_yaml_1_2(text: str, value: float) -> None:
+def test_numbers_are_read_as_in_yaml_1_2(text: str, value: float | str) -> None:
     assert load_yaml(f"x: {text}", "f") == {"x": value}
 
 

@@ -6,8 +6,9 @@ result (``np.array`` of a "billion laughs" list takes all memory). :class:`Bound
 therefore counts every node *as if aliases were expanded* while composing, and stops as soon
 as the count passes the budget, before any Python object is constructed.
 
-It also reads ``1e-3`` and ``2E5`` as floats (YAML 1.2; PyYAML's YAML 1.1 rules would read
-them as strings) and refuses duplicate keys, which PyYAML would silently let the last win.
+It also reads numbers as YAML 1.2 does (``1e-3`` a float; ``1:30``, ``010`` and ``1_000`` not
+the integers 90, 8 and 1000 of YAML 1.1) and refuses duplicate keys, which PyYAML would
+silently let the last win.
 """
 
 from __future__ import annotations
@@ -29,8 +30,8 @@ from vimcert.inputs.limits import (
 
 __all__ = ["BoundedLoader", "YamlBudget", "load_yaml"]
 
-#: Floats with an exponent and no dot (``1e-3``), which YAML 1.1 leaves as strings.
-_EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
+_INT_TAG = "tag:yaml.org,2002:int"
+_FLOAT_TAG = "tag:yaml.org,2002:float"
 
 
 class YamlBudget(yaml.YAMLError):
@@ -103,9 +104,34 @@ class BoundedLoader(yaml.SafeLoader):
         return node
 
 
-BoundedLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+0123456789")
+# Numbers as YAML 1.2's core schema reads them. PyYAML's YAML 1.1 rules also read
+# ``1:30`` as the integer 90 (base 60: ``t_end: 1:00`` would be 60 s), ``010`` as 8
+# (octal), ``1_000`` as 1000 and ``1e-3`` as a string; under these rules the first three
+# are strings, which every number check refuses by name, and ``1e-3`` is a float.
+_INT_12 = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+_FLOAT_12 = re.compile(
+    r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
 )
+BoundedLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag not in (_INT_TAG, _FLOAT_TAG)]
+    for first, resolvers in BoundedLoader.yaml_implicit_resolvers.items()
+}
+BoundedLoader.add_implicit_resolver(_INT_TAG, _INT_12, list("-+0123456789"))
+BoundedLoader.add_implicit_resolver(_FLOAT_TAG, _FLOAT_12, list("-+0123456789."))
+
+
+def _construct_int_12(loader: yaml.SafeLoader, node: ScalarNode) -> int:
+    """An integer in YAML 1.2's spelling: decimal (a leading 0 is not octal), 0o, 0x."""
+    value = str(loader.construct_scalar(node))
+    if value.startswith("0o"):
+        return int(value[2:], 8)
+    if value.startswith("0x"):
+        return int(value[2:], 16)
+    return int(value, 10)
+
+
+BoundedLoader.add_constructor(_INT_TAG, _construct_int_12)
 
 
 def load_yaml(text: str, where: str, *, error: type[InputError] = InputError) -> Any:

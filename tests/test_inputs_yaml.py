@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import time
 from typing import Any
 
@@ -90,10 +91,16 @@ def test_aliases_depth_and_recursion_are_bounded() -> None:
         ("a: [1, 2\n", "not valid YAML at line"),
         ("--- 1\n--- 2\n", "not valid YAML"),
         ("\x01", "unacceptable character"),  # refused by the reader, before composing
+        # values the constructors cannot build: once ValueError/AttributeError, exit 3
+        ("K0: " + "1" * 5000, "an integer of 5000 characters"),  # Python's 4300-digit limit
+        ("K0: 0x" + "f" * 5000, "an integer of 5002 characters"),  # builds, but cannot print
+        ("alpha: 2001-13-45", "a value cannot be read (month must be in 1..12)"),
+        ("alpha: !!float abc", "a value cannot be read"),
+        ("alpha: !!timestamp x", "a value cannot be read"),
     ],
 )
 def test_hostile_or_broken_documents_are_one_line_errors(text: str, message: str) -> None:
-    with pytest.raises(InputError, match=message.replace("[", r"\[")):
+    with pytest.raises(InputError, match=re.escape(message)):
         load_yaml(text, "f")
 
 
@@ -104,10 +111,17 @@ def test_hostile_or_broken_documents_are_one_line_errors(text: str, message: str
         ("-2E5", -200000.0),
         ("1.0e+3", 1000.0),
         ("1e400", float("inf")),
-        ("1_0", 10),
+        # YAML 1.1 (PyYAML) reads these as 10, 90 (base 60), 8 (octal), 5 (binary): a
+        # silent misreading of what was written; as strings, every number check names them
+        ("1_0", "1_0"),
+        ("1:30", "1:30"),
+        ("010", 10),
+        ("0b101", "0b101"),
+        ("0x10", 16),
+        ("0o17", 15),
     ],
 )
-def test_exponent_floats_are_numbers_as_in_yaml_1_2(text: str, value: float) -> None:
+def test_numbers_are_read_as_in_yaml_1_2(text: str, value: float | str) -> None:
     assert load_yaml(f"x: {text}", "f") == {"x": value}
 
 

@@ -9,6 +9,7 @@ lists them.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,6 +34,8 @@ __all__ = [
     "JOINT_SPEED",
     "MARGIN",
     "MAX_ENTRY",
+    "PROBES",
+    "PROBE_BOXES",
     "RATE",
     "REAL",
     "SAMPLES",
@@ -46,6 +49,7 @@ __all__ = [
     "Range",
     "check_number",
     "parse_number",
+    "parse_real",
 ]
 
 
@@ -70,7 +74,7 @@ class Range:
     Examples
     --------
     >>> TOLERANCE.describe(), TOLERANCE.contains(1.0), TOLERANCE.contains(0.0)
-    ('a number in [1e-12, 1]', True, False)
+    ('a number in [1e-12, 1)', False, False)
     >>> MARGIN.describe(), MARGIN.contains(0.0), MARGIN.contains(5e-324)
     ('a number in [0, 1e+08], 0 or at least 1e-09', True, False)
     """
@@ -117,14 +121,20 @@ SOLVES = Range(1, 10**6, integer=True)
 DISTURBANCE = Range(1e-9, 1e8, unit="N m")
 ERROR_RADIUS = Range(1e-9, 1e4)
 ISS_GAIN = Range(1e-9, 1e12)
-#: Dask worker processes started on this machine.
-WORKERS = Range(1, 1024, integer=True)
+#: Dask worker processes started on this machine (each imports CasADi and NumPy, about
+#: 150 MB): 1024 of them would exhaust any workstation; a larger cluster is --scheduler's.
+WORKERS = Range(1, 64, integer=True)
 SAMPLES = Range(1, 100_000, integer=True)
+#: Certified probes of one vmax bisection (``verify --vmax-probes``).
+PROBES = Range(1, 1_000, integer=True)
+#: Boxes of one vmax bisection, over all its probes (``verify --vmax-boxes``).
+PROBE_BOXES = Range(1, 10**9, integer=True)
 ITERATIONS = Range(1, 1_000, integer=True)
 #: Random seeds (numpy's ``SeedSequence`` accepts any such integer).
 SEED = Range(0, 2**32 - 1, integer=True)
-#: Relative tolerances of enclosures and gaps.
-TOLERANCE = Range(1e-12, 1.0)
+#: Relative tolerances of enclosures and gaps: below 1, since a relative gap of 100% (a
+#: lower end of 0 for a positive quantity) says nothing.
+TOLERANCE = Range(1e-12, 1.0, hi_open=True)
 #: Budgets: a millisecond to about 11.6 days.
 BUDGET_S = Range(1e-3, 1e6, unit="s")
 #: Eigenvalues of a stiffness (N m/rad or N/m) or damping (N m s/rad or N s/m) matrix:
@@ -214,10 +224,53 @@ def check_number(
     return x
 
 
+#: The one spelling of a number on the command line and in URDF attributes: ASCII digits,
+#: an optional sign, decimal point and exponent. Python's ``float()`` also takes ``1_000``,
+#: ``\u0661`` (an Arabic-Indic one) and surrounding whitespace; a flag is not Python source.
+_REAL = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_INTEGER = re.compile(r"[+-]?[0-9]+")
+_NON_FINITE = re.compile(r"[+-]?(?:inf|infinity|nan)", re.IGNORECASE)
+
+
+def parse_real(text: str, where: str, *, error: type[InputError] = InputError) -> float:
+    """``text`` (surrounding blanks allowed) as a finite float, in the one accepted spelling.
+
+    A literal that is not zero but underflows to 0 (``1e-400``) is refused too: it is not
+    the number written.
+
+    Examples
+    --------
+    >>> parse_real(" -1.5e3", "--q-min")
+    -1500.0
+    >>> parse_real("1_000", "--q-min")
+    Traceback (most recent call last):
+    ...
+    vimcert.errors.InputError: --q-min: '1_000' is not a number
+    >>> parse_real("1e-400", "mass")
+    Traceback (most recent call last):
+    ...
+    vimcert.errors.InputError: mass: '1e-400' underflows to 0
+    """
+    s = text.strip()
+    if _NON_FINITE.fullmatch(s):
+        raise error(f"{where}: {text!r} is not finite")
+    if not _REAL.fullmatch(s):
+        raise error(f"{where}: {text!r} is not a number")
+    value = float(s)
+    if not math.isfinite(value):
+        raise error(f"{where}: {text!r} is not finite")
+    mantissa = re.split("[eE]", s)[0]
+    if value == 0.0 and any(c in "123456789" for c in mantissa):
+        raise error(f"{where}: {text!r} underflows to 0")
+    return value
+
+
 def parse_number(
     text: str, where: str, rng: Range = REAL, *, error: type[InputError] = InputError
 ) -> float:
     """A flag's text as a number inside ``rng`` (``"inf"``, ``"nan"`` and junk refused).
+
+    The spelling is that of :func:`parse_real` (integers: digits with an optional sign).
 
     Examples
     --------
@@ -229,15 +282,16 @@ def parse_number(
     vimcert.errors.InputError: --budget: 'inf' is not finite
     """
     s = text.strip()
-    try:
-        value: float = int(s, 10) if rng.integer else float(s)
-    except (ValueError, OverflowError) as exc:
-        kind = "an integer" if rng.integer else "a number"
-        raise error(f"{where}: {text!r} is not {kind}") from exc
-    if not rng.integer and not math.isfinite(value):
-        raise error(f"{where}: {text!r} is not finite")
-    if not rng.integer and s.isdigit() and len(s) > 18:
-        raise error(f"{where}: {text!r} is not {rng.describe()}")
+    if rng.integer:
+        if not _INTEGER.fullmatch(s):
+            raise error(f"{where}: {text!r} is not an integer")
+        if len(s.lstrip("+-")) > 18:
+            raise error(f"{where}: {text!r} is not {rng.describe()}")
+        value: float = int(s, 10)
+    else:
+        value = parse_real(text, where, error=error)
+        if s.isdigit() and len(s) > 18:
+            raise error(f"{where}: {text!r} is not {rng.describe()}")
     if not rng.contains(value):
         raise error(f"{where}: {text!r} is not {rng.describe()}")
     return value

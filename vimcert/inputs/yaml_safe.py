@@ -6,8 +6,9 @@ result (``np.array`` of a "billion laughs" list takes all memory). :class:`Bound
 therefore counts every node *as if aliases were expanded* while composing, and stops as soon
 as the count passes the budget, before any Python object is constructed.
 
-It also reads ``1e-3`` and ``2E5`` as floats (YAML 1.2; PyYAML's YAML 1.1 rules would read
-them as strings) and refuses duplicate keys, which PyYAML would silently let the last win.
+It also reads numbers as YAML 1.2 does (``1e-3`` a float; ``1:30``, ``010`` and ``1_000`` not
+the integers 90, 8 and 1000 of YAML 1.1) and refuses duplicate keys, which PyYAML would
+silently let the last win.
 """
 
 from __future__ import annotations
@@ -20,12 +21,17 @@ from yaml.events import AliasEvent
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from vimcert.errors import InputError
-from vimcert.inputs.limits import MAX_YAML_ALIASES, MAX_YAML_DEPTH, MAX_YAML_NODES
+from vimcert.inputs.limits import (
+    MAX_YAML_ALIASES,
+    MAX_YAML_DEPTH,
+    MAX_YAML_INT_CHARS,
+    MAX_YAML_NODES,
+)
 
 __all__ = ["BoundedLoader", "YamlBudget", "load_yaml"]
 
-#: Floats with an exponent and no dot (``1e-3``), which YAML 1.1 leaves as strings.
-_EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
+_INT_TAG = "tag:yaml.org,2002:int"
+_FLOAT_TAG = "tag:yaml.org,2002:float"
 
 
 class YamlBudget(yaml.YAMLError):
@@ -72,6 +78,14 @@ class BoundedLoader(yaml.SafeLoader):
         node = cast(Node, super().compose_node(parent, index))
         self._depth -= 1
         size = 1
+        if (
+            isinstance(node, ScalarNode)
+            and node.tag == "tag:yaml.org,2002:int"
+            and len(node.value) > MAX_YAML_INT_CHARS
+        ):
+            raise YamlBudget(
+                f"an integer of {len(node.value)} characters (at most {MAX_YAML_INT_CHARS}; {where})"
+            )
         if isinstance(node, SequenceNode):
             size += sum(self._sizes[id(child)] for child in node.value)
         elif isinstance(node, MappingNode):
@@ -90,9 +104,34 @@ class BoundedLoader(yaml.SafeLoader):
         return node
 
 
-BoundedLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+0123456789")
+# Numbers as YAML 1.2's core schema reads them. PyYAML's YAML 1.1 rules also read
+# ``1:30`` as the integer 90 (base 60: ``t_end: 1:00`` would be 60 s), ``010`` as 8
+# (octal), ``1_000`` as 1000 and ``1e-3`` as a string; under these rules the first three
+# are strings, which every number check refuses by name, and ``1e-3`` is a float.
+_INT_12 = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+_FLOAT_12 = re.compile(
+    r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
 )
+BoundedLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag not in (_INT_TAG, _FLOAT_TAG)]
+    for first, resolvers in BoundedLoader.yaml_implicit_resolvers.items()
+}
+BoundedLoader.add_implicit_resolver(_INT_TAG, _INT_12, list("-+0123456789"))
+BoundedLoader.add_implicit_resolver(_FLOAT_TAG, _FLOAT_12, list("-+0123456789."))
+
+
+def _construct_int_12(loader: yaml.SafeLoader, node: ScalarNode) -> int:
+    """An integer in YAML 1.2's spelling: decimal (a leading 0 is not octal), 0o, 0x."""
+    value = str(loader.construct_scalar(node))
+    if value.startswith("0o"):
+        return int(value[2:], 8)
+    if value.startswith("0x"):
+        return int(value[2:], 16)
+    return int(value, 10)
+
+
+BoundedLoader.add_constructor(_INT_TAG, _construct_int_12)
 
 
 def load_yaml(text: str, where: str, *, error: type[InputError] = InputError) -> Any:
@@ -117,6 +156,10 @@ def load_yaml(text: str, where: str, *, error: type[InputError] = InputError) ->
     Traceback (most recent call last):
     ...
     vimcert.errors.InputError: g.yaml: not accepted as YAML: more than 100000 nodes once aliases are expanded (line 16)
+    >>> load_yaml("when: 2001-13-45", "s.yaml")
+    Traceback (most recent call last):
+    ...
+    vimcert.errors.InputError: s.yaml: not accepted as YAML: a value cannot be read (month must be in 1..12)
     """
     loader = None
     try:
@@ -133,6 +176,11 @@ def load_yaml(text: str, where: str, *, error: type[InputError] = InputError) ->
         ) from exc
     except RecursionError as exc:
         raise error(f"{where}: not accepted as YAML: nested too deeply") from exc
+    except (ValueError, OverflowError, TypeError, AttributeError) as exc:
+        # a scalar its tag cannot construct: a date like 2001-13-45, an explicit
+        # "!!float abc", a "!!timestamp x" (PyYAML's constructor fails on its own regex)
+        reason = " ".join(str(exc).split())[:120]
+        raise error(f"{where}: not accepted as YAML: a value cannot be read ({reason})") from exc
     finally:
         if loader is not None:
             loader.dispose()

@@ -12,7 +12,7 @@ import pinocchio as pin
 
 from vimcert.robot import RobotModel
 
-__all__ = ["crba", "random_revolute_tree"]
+__all__ = ["crba", "dH_pinocchio", "random_revolute_tree"]
 
 
 def random_revolute_tree(seed: int, n: int, prismatic: bool = False) -> RobotModel:
@@ -55,3 +55,18 @@ def crba(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     qp = robot.to_pinocchio_q(q)
     zero = np.zeros(model.nv)
     return np.column_stack([pin.rnea(model, data, qp, zero, e) for e in np.eye(model.nv)])
+
+
+def dH_pinocchio(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """``(n, n, n)``: ``dH/dq_i`` at ``q`` from Pinocchio: ``C(q, e_i) + C(q, e_i)^T``.
+
+    (``Hdot = C + C^T`` for Pinocchio's Coriolis matrix ``computeCoriolisMatrix``.)
+    """
+    data = robot.model.createData()
+    out = []
+    for i in range(robot.n):
+        e = np.zeros(robot.n)
+        e[i] = 1.0
+        c = np.array(pin.computeCoriolisMatrix(robot.model, data, robot.to_pinocchio_q(q), e))
+        out.append(c + c.T)
+    return np.array(out)

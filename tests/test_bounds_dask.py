@@ -8,11 +8,12 @@ from functools import partial
 import numpy as np
 from conftest import run_cli
 
+from tests.random_trees import random_revolute_tree
 from vimcert.bounds import workspace_bounds
 from vimcert.bounds.bnb import maximise
+from vimcert.bounds.enclosures import dH_enclosure
 from vimcert.bounds.executor import DaskExecutor
 from vimcert.bounds.quantities import c_h_bound, c_h_value
-from vimcert.bounds.workspace import dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import Workspace, load_robot
 
@@ -52,12 +53,14 @@ def test_dask_two_workers_equals_serial() -> None:
 
 
 def test_workspace_bounds_box_budget_with_dask() -> None:
-    robot = load_robot("planar2")
+    # a random 3-DoF tree on a box: rounds of more than one chunk (planar2 converges in
+    # one box per quantity, which would never reach the workers)
+    robot = random_revolute_tree(7, 3)
     dyn = build_dynamics(robot)
-    ws = Workspace.from_robot(robot)
+    ws = Workspace.from_robot(robot, q_min=[-2.0, -1.0, -3.0], q_max=[1.0, 2.5, 3.0], vmax=1.0)
 
     def doc(executor: object = None) -> dict[str, object]:
-        wb = workspace_bounds(dyn, ws, max_boxes=3000, budget_s=1e6, executor=executor)  # type: ignore[arg-type]
+        wb = workspace_bounds(dyn, ws, 1e-3, max_boxes=6000, budget_s=1e6, executor=executor)  # type: ignore[arg-type]
         out = wb.to_dict()
         out.pop("time_s")
         for s in (out["c_H"], out["zeta"], out["H_eig"]["min"], out["H_eig"]["max"]):  # type: ignore[index]
@@ -65,6 +68,7 @@ def test_workspace_bounds_box_budget_with_dask() -> None:
         return out
 
     serial = doc()
+    assert serial["boxes"] <= 6000 and serial["stopped"] == "boxes"
     with DaskExecutor(workers=2, processes=False) as ex:
         assert json.dumps(doc(ex), sort_keys=True) == json.dumps(serial, sort_keys=True)
 

@@ -10,11 +10,10 @@ the box corners, each next to a false variant that the same check must reject.
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.random_trees import random_revolute_tree
+from tests.random_trees import dH_pinocchio, random_revolute_tree
 from vimcert.bounds import quantities
 from vimcert.bounds.quadratic import box_quadratic_sup, lmax_upper_quadratic
 from vimcert.bounds.quantities import (
@@ -28,18 +27,6 @@ from vimcert.bounds.trig_enclosure import TrigStackEnclosure
 from vimcert.bounds.workspace import dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import RobotModel
-
-
-def _dH_pinocchio(robot: RobotModel, q: np.ndarray) -> np.ndarray:
-    """``(n, n, n)``: ``dH/dq_i`` at ``q`` from Pinocchio's Coriolis matrix."""
-    data = robot.model.createData()
-    out = []
-    for i in range(robot.n):
-        e = np.zeros(robot.n)
-        e[i] = 1.0
-        c = np.array(pin.computeCoriolisMatrix(robot.model, data, robot.to_pinocchio_q(q), e))
-        out.append(c + c.T)
-    return np.array(out)
 
 
 def _trig(robot: RobotModel) -> TrigStackEnclosure:
@@ -78,7 +65,7 @@ def _model_error(
             + np.einsum("j,mjab->mab", d, qm.jac[0])
             + 0.5 * np.einsum("j,l,mjlab->mab", d, d, qm.hess[0])
         )
-        full = _dH_pinocchio(robot, x)
+        full = dH_pinocchio(robot, x)
         dead = np.delete(full, enc.live, axis=0)  # the matrices left out must vanish
         assert np.all(np.abs(dead) <= 1e-9 * (1.0 + np.max(np.abs(full))))
         true = full[enc.live]
@@ -131,16 +118,13 @@ def test_zeta_and_c_H_bounds_above_pinocchio(seed: int, n: int, half: float, hol
     )
     quad = zeta_bound_quadratic(enc, lo, hi, hold)[0][0]
     hybrid = dH_enclosure(build_dynamics(robot))
-    switch = quantities.QUADRATIC
-    try:  # the dispatch with the models switched on (band of both bounds, held variables)
-        quantities.QUADRATIC = True
-        full = zeta_bound(hybrid, lo, hi)[0][0]
-        c_full = c_h_bound(hybrid, lo, hi)[0][0]
-    finally:
-        quantities.QUADRATIC = switch
+    # the dispatch with the models asked for (band of both bounds, held variables)
+    assert quantities.quadratises(hybrid)
+    full = zeta_bound(hybrid, lo, hi, "second")[0][0]
+    c_full = c_h_bound(hybrid, lo, hi, "second")[0][0]
     c_quad = c_h_bound_quadratic(enc, lo, hi, hold)[0][0]
     pts = _box_points(rng, lo[0], hi[0], 10)
-    mats = np.array([_dH_pinocchio(robot, x) for x in pts])
+    mats = np.array([dH_pinocchio(robot, x) for x in pts])
     attained = float(np.max(zeta_point(mats)[0]))
     # a random unit qdot as well (no ascent): ||Hdot|| / ||qdot||
     u = rng.normal(size=n)

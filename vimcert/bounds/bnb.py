@@ -46,7 +46,7 @@ from vimcert.bounds.executor import BoxExecutor, SerialExecutor
 from vimcert.bounds.search import local_ascent, sample_and_polish
 from vimcert.progress import ProgressFn, report_progress
 
-__all__ = ["BnBResult", "maximise", "relative_gap"]
+__all__ = ["BnBResult", "Maximiser", "maximise", "relative_gap"]
 
 #: Boxes per chunk: the unit of work shipped to an executor (fixed, so that every
 #: executor evaluates exactly the same arrays).
@@ -223,7 +223,7 @@ class _BoxTask:
 
 
 def _result(
-    st: _Search, decided: str | None, stopped: str, tol: float, atol: float, t0: float
+    st: _Search, decided: str | None, stopped: str, tol: float, atol: float, time_s: float
 ) -> BnBResult:
     upper = st.upper
     if st.a_ub.size and float(np.max(st.a_ub)) >= st.retired_max:
@@ -246,11 +246,170 @@ def _result(
         decided=decided,
         boxes=st.boxes,
         active=int(st.a_ub.size),
-        time_s=time.perf_counter() - t0,
+        time_s=time_s,
         worst_lo=worst_lo,
         worst_hi=worst_hi,
         stopped=stopped,
     )
+
+
+class Maximiser:
+    """A resumable branch and bound of ``max_{x in [lo, hi]} g(x)``: the heap between steps.
+
+    The constructor samples the box (the sampled side) and bounds it once (one box);
+    :meth:`step` advances by generations until a box limit, a deadline or the end; its
+    decisions depend only on computed values, so any sequence of steps with the same box
+    limits gives the same state. :func:`maximise` is one step to the end; the workspace
+    scheduler (:mod:`vimcert.bounds.schedule`) interleaves the steps of several searches.
+
+    Parameters are those of :func:`maximise` without the budgets.
+    """
+
+    def __init__(
+        self,
+        bound: BoundFn,
+        value: ValueFn,
+        lo: Arr,
+        hi: Arr,
+        *,
+        tol: float = 0.01,
+        atol: float = 1e-12,
+        batch: int = 2048,
+        samples: int = 1024,
+        threshold: float | None = None,
+        point_check: ValueFn | None = None,
+        label: str = "bound",
+        executor: BoxExecutor | None = None,
+    ) -> None:
+        t0 = time.perf_counter()
+        self.tol, self.atol, self.batch, self.label = tol, atol, batch, label
+        self.threshold, self.point_check, self.value = threshold, point_check, value
+        self.executor = executor or SerialExecutor()
+        lo = np.asarray(lo, dtype=np.float64).ravel()
+        hi = np.asarray(hi, dtype=np.float64).ravel()
+        best = sample_and_polish(value, lo, hi, samples=samples)
+        self.task = _BoxTask(bound, value)
+        a_ub, a_sc = bound(lo[None, :].copy(), hi[None, :].copy())
+        self.st = _Search(
+            lo=lo,
+            hi=hi,
+            scale=np.where(hi > lo, hi - lo, 1.0),
+            a_lo=lo[None, :].copy(),
+            a_hi=hi[None, :].copy(),
+            a_ub=a_ub,
+            a_sc=a_sc,
+            lower=best.value,
+            argmax=best.x,
+            r_lo=lo.copy(),
+            r_hi=hi.copy(),
+        )
+        self.decided: str | None = "violated" if self._refuted() else None
+        #: Why the last :meth:`step` ended (see :attr:`BnBResult.stopped`).
+        self.stopped = "decided" if self.decided else "boxes"
+        #: Wall time spent in this search (reported, never used for a decision).
+        self.time_s = time.perf_counter() - t0
+
+    @property
+    def boxes(self) -> int:
+        """Boxes bounded so far."""
+        return self.st.boxes
+
+    @property
+    def finished(self) -> bool:
+        """Decided, or no active box left (then converged or every box too small)."""
+        return self.decided is not None or self.st.a_ub.size == 0
+
+    @property
+    def gap(self) -> float:
+        """The current relative gap (:func:`relative_gap`)."""
+        return relative_gap(self.st.lower, self.st.upper)
+
+    def _refuted(self) -> bool:
+        st = self.st
+        if self.threshold is None or not st.lower > self.threshold:
+            return False
+        if self.point_check is None:
+            return True
+        return bool(self.point_check(st.argmax[None, :])[0] > self.threshold)
+
+    def step(
+        self,
+        limit: int | None = None,
+        deadline: float | None = None,
+        report: Callable[[str], None] | None = None,
+    ) -> str:
+        """Run generations until ``limit`` boxes in all, ``deadline`` (perf_counter) or the end.
+
+        Returns (and keeps in :attr:`stopped`) why it stopped: ``"boxes"``, ``"time"``,
+        ``"exhausted"`` or ``"decided"``. ``report(description)`` is called before each
+        generation.
+        """
+        t0 = time.perf_counter()
+        st, tol, atol = self.st, self.tol, self.atol
+        while self.decided is None:
+            _retire(st, tol, atol, self.threshold)
+            if st.a_ub.size == 0:
+                self.stopped = "exhausted"
+                break
+            if report is not None:
+                report(f"{self.label}: gap {self.gap:.2%}, {st.a_ub.size} boxes")
+            k = min(self.batch, st.a_ub.size)
+            if limit is not None:
+                k = min(k, (limit - st.boxes) // 2)
+                if k <= 0:
+                    self.stopped = "boxes"
+                    break
+            if deadline is not None and time.perf_counter() >= deadline:
+                self.stopped = "time"
+                break
+            c_lo, c_hi, parent_ub, rest = _split(st, k)
+            c_ub, c_sc, vals = _evaluate(self.task, self.executor, c_lo, c_hi)
+            c_ub = np.minimum(c_ub, parent_ub)
+            st.boxes += 2 * k
+            st.generation += 1
+            st.offer(vals, c_lo + 0.5 * (c_hi - c_lo))
+            if st.generation % POLISH_EVERY == 0:
+                cand = local_ascent(self.value, st.argmax, st.lo, st.hi)
+                st.offer(np.array([cand.value]), cand.x[None, :])
+            if self._refuted():
+                self.decided, self.stopped = "violated", "decided"
+            st.a_lo = np.vstack([st.a_lo[rest], c_lo])
+            st.a_hi = np.vstack([st.a_hi[rest], c_hi])
+            st.a_ub = np.concatenate([st.a_ub[rest], c_ub])
+            st.a_sc = np.vstack([st.a_sc[rest], c_sc])
+        self.time_s += time.perf_counter() - t0
+        return self.stopped
+
+    def run(
+        self,
+        budget_s: float,
+        max_boxes: int | None = None,
+        progress: ProgressFn | None = None,
+        t0: float | None = None,
+    ) -> BnBResult:
+        """Step to the end: ``max_boxes`` in all, or ``budget_s`` seconds after ``t0``.
+
+        ``t0`` (perf_counter) defaults to when this search was created; progress is the
+        larger of the time and box fractions spent.
+        """
+        start = time.perf_counter() - self.time_s if t0 is None else t0
+        budget_s = max(float(budget_s), 1e-9)  # a zero budget still bounds the box once
+
+        def report(description: str) -> None:
+            done = (time.perf_counter() - start) / budget_s
+            if max_boxes is not None:
+                done = max(done, self.boxes / max(max_boxes, 1))
+            report_progress(progress, min(done, 0.99), 1.0, description)
+
+        self.step(max_boxes, start + budget_s, report)
+        return self.result()
+
+    def result(self) -> BnBResult:
+        """The sandwich now (certified at every moment), and why the last step stopped."""
+        decided, stopped = self.decided, self.stopped
+        if self.threshold is not None and decided is None and self.st.upper <= self.threshold:
+            decided, stopped = "holds", "decided"
+        return _result(self.st, decided, stopped, self.tol, self.atol, self.time_s)
 
 
 def maximise(
@@ -311,75 +470,19 @@ def maximise(
         The sandwich and how it was obtained.
     """
     t0 = time.perf_counter()
-    budget_s = max(float(budget_s), 1e-9)  # a zero budget still bounds the whole box once
-    executor = executor or SerialExecutor()
-    lo = np.asarray(lo, dtype=np.float64).ravel()
-    hi = np.asarray(hi, dtype=np.float64).ravel()
-    best = sample_and_polish(value, lo, hi, samples=samples)
-    task = _BoxTask(bound, value)
-    a_ub, a_sc = bound(lo[None, :].copy(), hi[None, :].copy())
-    st = _Search(
-        lo=lo,
-        hi=hi,
-        scale=np.where(hi > lo, hi - lo, 1.0),
-        a_lo=lo[None, :].copy(),
-        a_hi=hi[None, :].copy(),
-        a_ub=a_ub,
-        a_sc=a_sc,
-        lower=best.value,
-        argmax=best.x,
-        r_lo=lo.copy(),
-        r_hi=hi.copy(),
+    search = Maximiser(
+        bound,
+        value,
+        lo,
+        hi,
+        tol=tol,
+        atol=atol,
+        batch=batch,
+        samples=samples,
+        threshold=threshold,
+        point_check=point_check,
+        label=label,
+        executor=executor,
     )
 
-    def refuted() -> bool:
-        if threshold is None or not st.lower > threshold:
-            return False
-        if point_check is None:
-            return True
-        return bool(point_check(st.argmax[None, :])[0] > threshold)
-
-    decided: str | None = "violated" if refuted() else None
-    stopped = "decided" if decided else "exhausted"
-    while decided is None:
-        _retire(st, tol, atol, threshold)
-        if st.a_ub.size == 0:
-            stopped = "exhausted"
-            break
-        elapsed = time.perf_counter() - t0
-        done_frac = elapsed / budget_s
-        if max_boxes is not None:
-            done_frac = max(done_frac, st.boxes / max(max_boxes, 1))
-        report_progress(
-            progress,
-            min(done_frac, 0.99),
-            1.0,
-            f"{label}: gap {relative_gap(st.lower, st.upper):.2%}, {st.a_ub.size} boxes",
-        )
-        k = min(batch, st.a_ub.size)
-        if max_boxes is not None:
-            k = min(k, (max_boxes - st.boxes) // 2)
-            if k <= 0:
-                stopped = "boxes"
-                break
-        if elapsed >= budget_s:
-            stopped = "time"
-            break
-        c_lo, c_hi, parent_ub, rest = _split(st, k)
-        c_ub, c_sc, vals = _evaluate(task, executor, c_lo, c_hi)
-        c_ub = np.minimum(c_ub, parent_ub)
-        st.boxes += 2 * k
-        st.generation += 1
-        st.offer(vals, c_lo + 0.5 * (c_hi - c_lo))
-        if st.generation % POLISH_EVERY == 0:
-            cand = local_ascent(value, st.argmax, lo, hi)
-            st.offer(np.array([cand.value]), cand.x[None, :])
-        if refuted():
-            decided, stopped = "violated", "decided"
-        st.a_lo = np.vstack([st.a_lo[rest], c_lo])
-        st.a_hi = np.vstack([st.a_hi[rest], c_hi])
-        st.a_ub = np.concatenate([st.a_ub[rest], c_ub])
-        st.a_sc = np.vstack([st.a_sc[rest], c_sc])
-    if threshold is not None and decided is None and st.upper <= threshold:
-        decided, stopped = "holds", "decided"
-    return _result(st, decided, stopped, tol, atol, t0)
+    return search.run(budget_s, max_boxes, progress, t0)

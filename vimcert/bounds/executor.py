@@ -8,8 +8,8 @@ between :class:`SerialExecutor` and :class:`DaskExecutor` for the same box budge
 
 :class:`DaskExecutor` either starts a ``dask.distributed.LocalCluster`` with ``workers``
 single-threaded worker processes or joins the scheduler at ``address``; the chunk task
-(the bound and value functions, with their enclosures) is scattered to the workers once
-per :meth:`~BoxExecutor.run` call.
+(the bound and value functions, with their enclosures) is scattered to the workers the
+first time it is run and kept there (the workspace scheduler alternates four tasks).
 
 Examples
 --------
@@ -35,6 +35,8 @@ __all__ = ["BoxExecutor", "ChunkTask", "DaskExecutor", "SerialExecutor"]
 Arr = NDArray[np.float64]
 #: ``task(lo, hi) -> (upper bounds, split scores, values at the box centres)``.
 ChunkTask = Callable[[Arr, Arr], tuple[Arr, Arr, Arr]]
+#: Chunk tasks a :class:`DaskExecutor` keeps scattered on its workers.
+_KEEP_TASKS = 8
 
 
 class BoxExecutor(Protocol):
@@ -87,7 +89,8 @@ class DaskExecutor:
         except ImportError as exc:
             raise SolverError("dask", f"dask.distributed is not installed ({exc})", "") from exc
         self._cluster: Any = None
-        self._shared: tuple[ChunkTask, Any] | None = None
+        # id -> (task, its future on the workers); the task is held so its id stays unique
+        self._shared: dict[int, tuple[ChunkTask, Any]] = {}
         try:
             if address is not None:
                 self._client = Client(address, timeout="20s")
@@ -108,9 +111,11 @@ class DaskExecutor:
         """Submit every chunk, gather the results in chunk order."""
         if len(chunks) <= 1:
             return [task(lo, hi) for lo, hi in chunks]
-        if self._shared is None or self._shared[0] is not task:
-            self._shared = (task, self._client.scatter(task, broadcast=True, hash=False))
-        shared = self._shared[1]
+        if id(task) not in self._shared:
+            if len(self._shared) >= _KEEP_TASKS:
+                self._shared.clear()
+            self._shared[id(task)] = (task, self._client.scatter(task, broadcast=True, hash=False))
+        shared = self._shared[id(task)][1]
         futures = [self._client.submit(_call, shared, lo, hi, pure=False) for lo, hi in chunks]
         try:
             results: list[tuple[Arr, Arr, Arr]] = self._client.gather(futures)

@@ -23,6 +23,7 @@ True
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -31,7 +32,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from vimcert.bounds.bnb import maximise
+from vimcert.bounds.bnb import BnBResult, Maximiser
 from vimcert.bounds.cholesky import cholesky_lmin_lower
 from vimcert.bounds.executor import BoxExecutor
 from vimcert.bounds.linalg import interval_sym_eig_bounds, interval_sym_eig_enclosure
@@ -43,7 +44,14 @@ from vimcert.bounds.taylor import lmax_upper
 from vimcert.errors import SolverError, WorkspaceError
 from vimcert.progress import ProgressFn
 
-__all__ = ["LambdaMinResult", "certified_lambda_min", "matrix_enclosure", "stack_lambda_min_lower"]
+__all__ = [
+    "LambdaMinResult",
+    "certified_lambda_min",
+    "lambda_min_result",
+    "lambda_min_search",
+    "matrix_enclosure",
+    "stack_lambda_min_lower",
+]
 
 Arr = NDArray[np.float64]
 
@@ -265,6 +273,40 @@ def certified_lambda_min(
     >>> res.holds
     True
     """
+    t0 = time.perf_counter()
+    search = lambda_min_search(
+        M_fn,
+        box_lo,
+        box_hi,
+        tol=tol,
+        atol=atol,
+        batch=batch,
+        threshold=threshold,
+        label=label,
+        executor=executor,
+        enclosure=enclosure,
+    )
+    return lambda_min_result(search.run(budget_s, max_boxes, progress, t0), threshold)
+
+
+def lambda_min_search(
+    M_fn: ca.Function | None,
+    box_lo: Sequence[float] | Arr,
+    box_hi: Sequence[float] | Arr,
+    *,
+    tol: float = 0.01,
+    atol: float = 1e-12,
+    batch: int = 2048,
+    threshold: float | None = None,
+    label: str = "lambda_min",
+    executor: BoxExecutor | None = None,
+    enclosure: StackEnclosure | None = None,
+) -> Maximiser:
+    """The resumable search behind :func:`certified_lambda_min` (it maximises ``-lambda_min``).
+
+    Parameters are those of :func:`certified_lambda_min`; :func:`lambda_min_result` reads
+    a :meth:`~vimcert.bounds.bnb.Maximiser.result` of it.
+    """
     if enclosure is None:
         if M_fn is None:
             raise SolverError("casadi", "give M_fn or an enclosure", "bounding lambda_min")
@@ -293,22 +335,23 @@ def certified_lambda_min(
         (_, lmin_hi), _ = interval_sym_eig_enclosure(mlo[:, 0], mhi[:, 0])
         return -lmin_hi
 
-    res = maximise(
+    return Maximiser(
         bound,
         value,
         lo,
         hi,
         tol=tol,
         atol=atol,
-        budget_s=budget_s,
         batch=batch,
         threshold=None if threshold is None else -float(threshold),
         point_check=point_check,
-        progress=progress,
         label=label,
-        max_boxes=max_boxes,
         executor=executor,
     )
+
+
+def lambda_min_result(res: BnBResult, threshold: float | None = None) -> LambdaMinResult:
+    """The :class:`LambdaMinResult` of a :func:`lambda_min_search`'s branch-and-bound result."""
     holds = None if res.decided is None else res.decided == "holds"
     return LambdaMinResult(
         lower=-res.upper,

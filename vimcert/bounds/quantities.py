@@ -57,11 +57,15 @@ from vimcert.bounds.quadratic import (
 from vimcert.bounds.stack import StackEnclosure
 from vimcert.bounds.symmetric import SymLinearisation
 from vimcert.bounds.taylor import LmaxParts, lmax_upper, parts_from, rotate, row_sum_norm
-from vimcert.errors import SolverError
+from vimcert.errors import SolverError, WorkspaceError
 
 __all__ = [
+    "AUTO_ORDER",
+    "ORDERS",
     "c_h_bound",
     "c_h_value",
+    "quadratises",
+    "resolve_order",
     "signed_parts",
     "zeta_bound",
     "zeta_point",
@@ -113,15 +117,23 @@ def signed_parts(lin: SymLinearisation) -> tuple[LmaxParts, LmaxParts, Arr]:
 WIDE = 0.6
 
 
-#: Use the second-order trig models (:func:`zeta_bound_quadratic`,
-#: :func:`c_h_bound_quadratic`) in :func:`zeta_bound` and :func:`c_h_bound` when the
-#: enclosure has ``quadratise``. Off by default: per box they are tighter (same box
-#: budgets: UR5 zeta 1 % in 27631 boxes against 3.15 % after 60000; UR5 c_H 5.5 % against
-#: 10.5 % after 38335; ur5_robot.urdf zeta 16.4 % against 20.7 % after 30000), but in
-#: NumPy a box costs 2-3 times more, so with the 60 s wall-clock budget at load 8-12 they
-#: lost on ur5_robot.urdf and z1. See the zeta helper's note for the figures.
-QUADRATIC = False
-#: With :data:`QUADRATIC`: boxes with every relevant half-width below :data:`QUAD_ONLY`
+#: Orders of the per-box models of c_H and zeta: ``"first"`` (centred interval forms on
+#: wide boxes, first-order Taylor forms with second-order eigenvalue bounds on narrow ones),
+#: ``"second"`` (the second-order trig models, :func:`zeta_bound_quadratic` and
+#: :func:`c_h_bound_quadratic`, where the enclosure :func:`quadratises`; first otherwise).
+#: Per box the second order is tighter (same box budgets: UR5 zeta 1 % in 27631 boxes
+#: against 3.15 % after 60000; UR5 c_H 5.5 % against 10.5 % after 38335), but in NumPy a
+#: box costs 2-3 times more. ``"auto"`` is resolved per quantity by :func:`resolve_order`.
+ORDERS = ("first", "second", "auto")
+#: What ``"auto"`` means per quantity. Measured on the UR5's full joint box (2 cores, load
+#: 3-7, one process, each quantity alone, same run): after 25 s of wall time c_H gap
+#: 7.2 % (first, 68199 boxes) against 34 % (second, 6143 boxes), zeta 9.7 % (25951) against
+#: 16.8 % (9247); with 30000 boxes each c_H 13.9 % (24 s) against 9.5 % (160 s), zeta 8.3 %
+#: (36 s) against 1.0 % (25759 boxes, 178 s). Per box the second order wins, per second
+#: the first, and the targets are in seconds: first for both until the per-box kernels are
+#: compiled.
+AUTO_ORDER = {"c_H": "first", "zeta": "first"}
+#: With the second order: boxes with every relevant half-width below :data:`QUAD_ONLY`
 #: get the quadratic bound alone; wider ones the smaller of it and the first-order
 #: bound (:data:`QUAD_BOTH`), the model then holding variables wider than
 #: :data:`QUAD_HOLD` as intervals. Measured with 30000 boxes on ur5_robot.urdf's full
@@ -131,6 +143,24 @@ QUADRATIC = False
 QUAD_ONLY = 0.2
 QUAD_HOLD = 0.4
 QUAD_BOTH = True
+
+
+def quadratises(enc: StackEnclosure) -> bool:
+    """Whether ``enc`` offers second-order models (its class says so: ``quadratises = True``)."""
+    return bool(getattr(enc, "quadratises", False))
+
+
+def resolve_order(order: str, quantity: str, enc: StackEnclosure) -> str:
+    """``"first"`` or ``"second"``: the model order ``order`` asks for on ``quantity``.
+
+    ``"second"`` needs an enclosure that :func:`quadratises`, else it is ``"first"``;
+    ``"auto"`` is :data:`AUTO_ORDER` (quantities not listed: first order).
+    """
+    if order not in ORDERS:
+        raise WorkspaceError(f"order must be one of {', '.join(ORDERS)}, not {order!r}")
+    if order == "auto":
+        order = AUTO_ORDER.get(quantity, "first")
+    return "second" if order == "second" and quadratises(enc) else "first"
 
 
 def by_width(
@@ -165,9 +195,12 @@ def by_width(
     return values, score
 
 
-def c_h_bound(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
-    """Certified upper bounds of ``sum_i ||A_i(q)||_2`` over boxes, and split scores."""
-    if QUADRATIC and hasattr(enc, "quadratise"):
+def c_h_bound(enc: StackEnclosure, lo: Arr, hi: Arr, order: str = "first") -> tuple[Arr, Arr]:
+    """Certified upper bounds of ``sum_i ||A_i(q)||_2`` over boxes, and split scores.
+
+    ``order``: ``"second"`` uses the second-order models where ``enc`` :func:`quadratises`.
+    """
+    if order == "second" and quadratises(enc):
         return _with_quadratic(enc, lo, hi, c_h_bound_first, c_h_bound_quadratic)
     return by_width(
         lo,
@@ -299,9 +332,12 @@ def c_h_value(enc: StackEnclosure, x: Arr) -> Arr:
     return np.sum(_sym_norms(enc.points(x)), axis=-1)
 
 
-def zeta_bound(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
-    """Certified upper bounds of ``sup_u ||sum_i u_i A_i(q)|| / ||u||`` over boxes."""
-    if not (QUADRATIC and hasattr(enc, "quadratise")):
+def zeta_bound(enc: StackEnclosure, lo: Arr, hi: Arr, order: str = "first") -> tuple[Arr, Arr]:
+    """Certified upper bounds of ``sup_u ||sum_i u_i A_i(q)|| / ||u||`` over boxes.
+
+    ``order``: as for :func:`c_h_bound`.
+    """
+    if not (order == "second" and quadratises(enc)):
         return by_width(
             lo,
             hi,

@@ -5,6 +5,12 @@ affine arithmetic on the SX graph), :class:`~vimcert.bounds.trig_enclosure.TrigS
 (trigonometric polynomials) and
 :class:`~vimcert.bounds.trig_enclosure.HybridStackEnclosure`; the quantities
 (:mod:`vimcert.bounds.quantities`, :mod:`vimcert.bounds.lambda_min`) use only this.
+
+Optional capabilities are class attributes read with a default, so an enclosure without
+them (a wrapper such as :class:`~vimcert.bounds.congruence.CongruenceEnclosure`) still
+fits: ``quadratises`` (True: the class offers ``quadratise(lo, hi, expand_max)``, the
+second-order models, :func:`vimcert.bounds.quantities.quadratises`), ``wide`` (its own
+half-width for :func:`~vimcert.bounds.quantities.by_width`) and ``reduce_box``.
 """
 
 from __future__ import annotations

@@ -73,6 +73,9 @@ class SymStackEnclosure:
         Number of matrices, their size, and the number of variables.
     """
 
+    #: Capability: no second-order models (only :meth:`linearise`).
+    quadratises = False
+
     def __init__(self, mats: Sequence[ca.SX], q: ca.SX) -> None:
         if not mats:
             raise SolverError("casadi", "no matrices given", "building an enclosure")

@@ -83,6 +83,9 @@ class TrigStackEnclosure:
         Variables the matrices depend on.
     """
 
+    #: Capability: offers second-order models (:meth:`quadratise`).
+    quadratises = True
+
     def __init__(self, poly: TrigPoly, m: int, k: int) -> None:
         self.m, self.k, self.n = m, k, poly.n
         self._t = k * (k + 1) // 2
@@ -404,6 +407,8 @@ class HybridStackEnclosure:
 
     #: Half-width below which :func:`~vimcert.bounds.quantities.by_width` linearises.
     wide = 0.3
+    #: Capability: offers second-order models (:meth:`quadratise`, the trig polynomial's).
+    quadratises = True
 
     def __init__(self, trig: TrigStackEnclosure, graph: SymStackEnclosure) -> None:
         self.trig, self.graph = trig, graph

@@ -89,6 +89,15 @@ def _status(s: Sandwich) -> str:
     help="Enclosures: trig (H as a certified trigonometric polynomial), graph (interval "
     "replay of the CRBA graph) or auto (trig when H qualifies).",
 )
+@click.option(
+    "--order",
+    type=click.Choice(["auto", "first", "second"]),
+    default="auto",
+    show_default=True,
+    help="Per-box models of c_H and zeta: first (first-order Taylor forms), second "
+    "(second-order models of H's trigonometric polynomial, tighter per box, slower; "
+    "first where H is not one) or auto (the measured best per quantity).",
+)
 @json_option
 def bounds(
     robot_name: str | None,
@@ -104,6 +113,7 @@ def bounds(
     workers: int | None,
     scheduler: str | None,
     engine: str,
+    order: str,
     as_json: bool,
 ) -> None:
     """Certified sandwiches of c_H, zeta and the eigenvalues of H over the joint box.
@@ -146,6 +156,7 @@ def bounds(
             max_boxes=max_boxes,
             executor=executor,
             engine=engine,
+            order=order,
         )
     payload = wb.to_dict()
     if robot.locked:
@@ -171,7 +182,7 @@ def bounds(
             + ", ".join(f"{v:.4g}" for v in wb.q_min)
             + "], q_max = ["
             + ", ".join(f"{v:.4g}" for v in wb.q_max)
-            + f"]; total {wb.time_s:.2f} s"
+            + f"]; {wb.boxes} boxes, total {wb.time_s:.2f} s"
         )
         if robot.locked:
             console.print(

@@ -420,10 +420,10 @@ def basis_enclosure(dyn: Any, engine: str = "graph") -> Any:
     from vimcert.bounds.symmetric import SymStackEnclosure
 
     if engine == "trig":
+        from vimcert.bounds.enclosures import trig_fit
         from vimcert.bounds.trig_enclosure import TrigStackEnclosure, stack_polys
-        from vimcert.bounds.workspace import _trig_or_none
 
-        poly = _trig_or_none(dyn, "auto")
+        poly = trig_fit(dyn, "auto")
         if poly is not None:
             polys = [poly] + [poly.derivative(j) for j in range(dyn.n)]
             return TrigStackEnclosure(stack_polys(polys), dyn.n + 1, dyn.n)

@@ -1,0 +1,147 @@
+"""Which enclosure bounds a workspace quantity: the engines and their choice per robot.
+
+:func:`dH_enclosure` (the stack ``dH/dq_0 .. dH/dq_{n-1}``, for c_H and zeta) and
+:func:`H_enclosure` (``+-H``, for its extreme eigenvalues) pick, by :data:`ENGINES`,
+between H's certified trigonometric polynomial
+(:class:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure`, combined with the graph's
+Taylor forms in :class:`~vimcert.bounds.trig_enclosure.HybridStackEnclosure`) and interval
+and affine replay of the CRBA graph (:class:`~vimcert.bounds.symmetric.SymStackEnclosure`).
+
+Examples
+--------
+>>> from vimcert.dynamics import build_dynamics
+>>> from vimcert.robot import load_robot
+>>> enc = dH_enclosure(build_dynamics(load_robot("planar2")))
+>>> enc.m, enc.k, bool(enc.quadratises)
+(2, 2, True)
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vimcert.bounds.congruence import CongruenceBound, CongruenceEnclosure
+from vimcert.bounds.stack import StackEnclosure
+from vimcert.bounds.symmetric import SymStackEnclosure
+from vimcert.bounds.trig_enclosure import HybridStackEnclosure, TrigStackEnclosure
+from vimcert.dynamics import Dynamics
+from vimcert.errors import WorkspaceError
+
+__all__ = [
+    "AUTO_TRIG_COST",
+    "AUTO_TRIG_GRID",
+    "CONGRUENCE_SIGNS",
+    "ENGINES",
+    "H_enclosure",
+    "check_engine",
+    "dH_enclosure",
+    "reduced_box",
+    "trig_fit",
+]
+
+#: Enclosure engines: ``"trig"`` (trigonometric polynomial of H with a certified residual,
+#: affine arithmetic on the CRBA graph for narrow-box Taylor forms; refused when H is not
+#: provably a trig polynomial), ``"graph"`` (interval and affine replay of the CRBA graph
+#: only) and ``"auto"`` (trig when H qualifies and its polynomial is small enough, else
+#: graph).
+ENGINES = ("auto", "trig", "graph")
+
+#: ``"auto"`` uses the trig engine up to this many multiply-adds per box
+#: (:attr:`TrigStackEnclosure.cost`). Measured (load 5-9 on 2 cores): the UR5's dH stack
+#: (cost 2.1e5) encloses 512 boxes in 0.7 s, the Panda's (1.5e7) in 40 s where the graph
+#: engine takes under a second; on the Panda's H (cost 1.3e6) the graph engine bounded
+#: 135167 boxes in 120 s (max eig H <= 9.39) against the trig engine's 8191 (<= 9.66). In
+#: NumPy the trig form pays only for small polynomials (6-DoF arms here).
+AUTO_TRIG_COST = 1_000_000
+
+#: ``"auto"`` does not even fit the polynomial when its tensor grid has more points than
+#: this (7-DoF arms: 5^6 = 15625; their polynomials then exceed :data:`AUTO_TRIG_COST`
+#: anyway, and the fit took 10 s on the Panda and 37-60 s on the xArm7).
+AUTO_TRIG_GRID = 5000
+
+#: Signs of H whose ``lambda_min`` uses the congruence bound by default (+1: min eig H).
+CONGRUENCE_SIGNS = (1.0,)
+
+Arr = NDArray[np.float64]
+
+_FITS: dict[tuple[int, int], tuple[Dynamics, Any]] = {}
+_TRIG_GRID_MAX = 200_000
+
+
+def check_engine(engine: str) -> None:
+    """Refuse an engine not in :data:`ENGINES` (one line naming the choices)."""
+    if engine not in ENGINES:
+        raise WorkspaceError(f"engine must be one of {', '.join(ENGINES)}, not {engine!r}")
+
+
+def trig_fit(dyn: Dynamics, engine: str) -> Any:
+    """H's certified trig polynomial for ``engine`` (None: graph, or H is not one).
+
+    The last fit is kept (it is the robot being bounded); ``"trig"`` refuses a robot whose
+    H is not a trig polynomial with a grid of at most 200000 points.
+    """
+    check_engine(engine)
+    if engine == "graph":
+        return None
+    grid = AUTO_TRIG_GRID if engine == "auto" else _TRIG_GRID_MAX
+    key = (id(dyn), grid)
+    cached = _FITS.get(key)
+    if cached is not None and cached[0] is dyn:
+        poly = cached[1]
+    else:
+        poly = TrigStackEnclosure.fit_upper(dyn.H_expr, dyn.q, max_monomials=grid)
+        _FITS.clear()  # keep one: the fit of the robot being bounded
+        _FITS[key] = (dyn, poly)
+    if poly is None and engine == "trig":
+        raise WorkspaceError(
+            "engine 'trig' needs H(q) to be a trigonometric polynomial in every coordinate "
+            f"(not so for prismatic joints) with at most {grid} grid points"
+        )
+    return poly
+
+
+def dH_enclosure(dyn: Dynamics, engine: str = "auto") -> StackEnclosure:
+    """The enclosure of the stack ``dH/dq_0 .. dH/dq_{n-1}`` that ``engine`` selects."""
+    graph = SymStackEnclosure(dyn.dH_expr, dyn.q)
+    poly = trig_fit(dyn, engine)
+    if poly is None:
+        return graph
+    trig = TrigStackEnclosure.of_derivatives(dyn.H_expr, dyn.q, poly=poly)
+    assert trig is not None
+    if engine == "auto" and trig.cost > AUTO_TRIG_COST:
+        return graph
+    return HybridStackEnclosure(trig, graph)
+
+
+def H_enclosure(
+    dyn: Dynamics, sign: float = 1.0, engine: str = "auto", congruence: bool | None = None
+) -> StackEnclosure:
+    """The enclosure of ``sign * H`` (``sign`` = +-1) that ``engine`` selects.
+
+    With the trig engine, ``lambda_min`` bounds come from the congruence primitive
+    (:class:`~vimcert.bounds.congruence.CongruenceEnclosure`) when ``congruence`` is true;
+    None chooses by :data:`CONGRUENCE_SIGNS` (measured: see there).
+    """
+    graph = SymStackEnclosure([sign * dyn.H_expr], dyn.q)
+    poly = trig_fit(dyn, engine)
+    if poly is None:
+        return graph
+    trig = TrigStackEnclosure.of_matrix(dyn.H_expr, dyn.q, sign=sign, poly=poly)
+    assert trig is not None
+    if engine == "auto" and trig.cost > AUTO_TRIG_COST:
+        return graph
+    hybrid = HybridStackEnclosure(trig, graph)
+    if congruence is None:
+        congruence = sign in CONGRUENCE_SIGNS
+    if not congruence:
+        return hybrid
+    return CongruenceEnclosure(hybrid, CongruenceBound(trig.poly, 1, dyn.n))
+
+
+def reduced_box(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
+    """Cut periodic coordinates to one period when the enclosure proves them periodic."""
+    reduce = getattr(enc, "reduce_box", None)
+    return reduce(lo, hi) if reduce is not None else (lo, hi)

@@ -14,8 +14,11 @@ arithmetic), :mod:`~vimcert.bounds.sx_program` (SX instruction replay),
 (mean-value and Taylor forms), :mod:`~vimcert.bounds.linalg` (rigorous float linear
 algebra), :mod:`~vimcert.bounds.taylor` (second-order eigenvalue bounds),
 :mod:`~vimcert.bounds.bnb` (branch and bound), :mod:`~vimcert.bounds.search` (sampling),
-:mod:`~vimcert.bounds.quantities`, :mod:`~vimcert.bounds.lambda_min`,
-:mod:`~vimcert.bounds.workspace`.
+:mod:`~vimcert.bounds.quantities` (per-box bounds of c_H and zeta),
+:mod:`~vimcert.bounds.lambda_min`, :mod:`~vimcert.bounds.enclosures` (which enclosure),
+:mod:`~vimcert.bounds.quantity` (each quantity as a resumable search),
+:mod:`~vimcert.bounds.schedule` (rounds of boxes across them),
+:mod:`~vimcert.bounds.workspace_result` and :mod:`~vimcert.bounds.workspace` (the driver).
 """
 
 from __future__ import annotations

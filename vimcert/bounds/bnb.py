@@ -10,7 +10,7 @@ is the best value attained at a point (samples, box centres and local ascent), s
 Each *generation* takes the ``batch`` active boxes with the highest bounds (ties broken
 by position, so the order is deterministic), bisects each along the variable with the
 largest split score (the width contribution reported by the bound function), and bounds
-the children in fixed-size chunks (:data:`CHUNK`) through an executor
+the children in fixed-size chunks (:data:`~vimcert.bounds.bnb_state.CHUNK`) through an executor
 (:mod:`vimcert.bounds.executor`: serial, or Dask). A child's bound is capped by its
 parent's (the child is a subset). A box retires when its bound is within the tolerance of
 the lower bound, or (with a ``threshold``) when it is proven below it.
@@ -20,6 +20,11 @@ values, never on the clock (local ascent runs every :data:`POLISH_EVERY` generat
 the same inputs and box budget give bit-identical results on any machine and with any
 number of Dask workers. ``budget_s`` is only an outer wall-clock guard; when it fires the
 result says so (``stopped == "time"``).
+
+:class:`Maximiser` is the search itself, resumable: its :meth:`~Maximiser.step` advances by
+generations up to a box limit, so the workspace scheduler (:mod:`vimcert.bounds.schedule`)
+can interleave several searches; :func:`maximise` runs one to its end. The active boxes
+and the steps of a generation are in :mod:`vimcert.bounds.bnb_state`.
 
 Examples
 --------
@@ -37,20 +42,18 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from vimcert.bounds.bnb_state import BoxTask, SearchState, evaluate, retire, split
 from vimcert.bounds.executor import BoxExecutor, SerialExecutor
 from vimcert.bounds.search import local_ascent, sample_and_polish
 from vimcert.progress import ProgressFn, report_progress
 
 __all__ = ["BnBResult", "Maximiser", "maximise", "relative_gap"]
 
-#: Boxes per chunk: the unit of work shipped to an executor (fixed, so that every
-#: executor evaluates exactly the same arrays).
-CHUNK = 512
 #: Local ascent from the best point every this many generations.
 POLISH_EVERY = 8
 
@@ -114,116 +117,8 @@ def relative_gap(lower: float, upper: float) -> float:
     return 0.0 if scale == 0.0 else (upper - lower) / scale
 
 
-def _done(ub: Arr, lower: float, tol: float, atol: float) -> NDArray[np.bool_]:
-    slack = np.maximum(tol * np.maximum(np.abs(ub), abs(lower)), atol)
-    return ub - lower <= slack
-
-
-@dataclass
-class _Search:
-    """The mutable state of one branch and bound: active boxes and the best point."""
-
-    lo: Arr
-    hi: Arr
-    scale: Arr
-    a_lo: Arr
-    a_hi: Arr
-    a_ub: Arr
-    a_sc: Arr
-    lower: float
-    argmax: Arr
-    boxes: int = 1
-    generation: int = 0
-    retired_max: float = -np.inf
-    r_lo: Arr = field(default_factory=lambda: np.zeros(0))
-    r_hi: Arr = field(default_factory=lambda: np.zeros(0))
-
-    @property
-    def upper(self) -> float:
-        """Certified upper bound: the largest bound of any retired or active box."""
-        return max(self.retired_max, float(np.max(self.a_ub)) if self.a_ub.size else -np.inf)
-
-    def offer(self, vals: Arr, pts: Arr) -> None:
-        """Take the best of attained values ``vals`` at ``pts`` if it beats the lower bound."""
-        vals = np.where(np.isfinite(vals), vals, -np.inf)
-        if vals.size == 0:
-            return
-        j = int(np.argmax(vals))
-        if vals[j] > self.lower:
-            self.lower, self.argmax = float(vals[j]), pts[j].copy()
-
-
-def _retire(st: _Search, tol: float, atol: float, threshold: float | None) -> None:
-    """Retire the boxes that are done (within tolerance, below the threshold, or too small)."""
-    done = _done(st.a_ub, st.lower, tol, atol)
-    if threshold is not None:
-        done |= st.a_ub <= threshold
-    done |= np.max((st.a_hi - st.a_lo) / st.scale, axis=1) <= 1e-13
-    if not np.any(done):
-        return
-    r = int(np.argmax(np.where(done, st.a_ub, -np.inf)))
-    if st.a_ub[r] > st.retired_max:
-        st.retired_max = float(st.a_ub[r])
-        st.r_lo, st.r_hi = st.a_lo[r].copy(), st.a_hi[r].copy()
-    keep = ~done
-    st.a_lo, st.a_hi, st.a_ub, st.a_sc = st.a_lo[keep], st.a_hi[keep], st.a_ub[keep], st.a_sc[keep]
-
-
-def _split(st: _Search, k: int) -> tuple[Arr, Arr, Arr, NDArray[np.bool_]]:
-    """Bisect the ``k`` active boxes with the largest bounds: children and their parents' bounds.
-
-    Returns the children ``(lo, hi)``, the parent bound of each child and the mask of the
-    active boxes not split.
-    """
-    order = np.argsort(-st.a_ub, kind="stable")
-    pick = np.sort(order[:k])
-    p_lo, p_hi, p_ub, p_sc = st.a_lo[pick], st.a_hi[pick], st.a_ub[pick], st.a_sc[pick]
-    rest = np.ones(st.a_ub.size, dtype=bool)
-    rest[pick] = False
-    width = (p_hi - p_lo) / st.scale
-    sc = np.where(np.isfinite(p_sc), p_sc, np.finfo(np.float64).max)
-    sc = np.where(width > 0, sc, -1.0)
-    dim = np.argmax(sc, axis=1)
-    flat = np.max(sc, axis=1) <= 0.0  # no information: split the widest variable
-    dim = np.where(flat, np.argmax(width, axis=1), dim)
-    rows = np.arange(k)
-    mid = p_lo[rows, dim] + 0.5 * (p_hi[rows, dim] - p_lo[rows, dim])
-    c_lo = np.vstack([p_lo, p_lo])
-    c_hi = np.vstack([p_hi, p_hi])
-    c_hi[rows, dim] = mid
-    c_lo[k + rows, dim] = mid
-    return c_lo, c_hi, np.concatenate([p_ub, p_ub]), rest
-
-
-def _evaluate(
-    task: Callable[[Arr, Arr], tuple[Arr, Arr, Arr]],
-    executor: BoxExecutor,
-    lo: Arr,
-    hi: Arr,
-) -> tuple[Arr, Arr, Arr]:
-    """Bounds, scores and centre values of boxes, in chunks of :data:`CHUNK`, in order."""
-    chunks = [(lo[s : s + CHUNK], hi[s : s + CHUNK]) for s in range(0, lo.shape[0], CHUNK)]
-    out = executor.run(task, chunks)
-    return (
-        np.concatenate([o[0] for o in out]),
-        np.vstack([o[1] for o in out]),
-        np.concatenate([o[2] for o in out]),
-    )
-
-
-class _BoxTask:
-    """The chunk task: certified bounds, split scores and centre values (picklable)."""
-
-    def __init__(self, bound: BoundFn, value: ValueFn) -> None:
-        self.bound, self.value = bound, value
-
-    def __call__(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
-        ub, sc = self.bound(lo, hi)
-        return ub, sc, self.value(lo + 0.5 * (hi - lo))
-
-
 def _result(
-    st: _Search, decided: str | None, stopped: str, tol: float, atol: float, time_s: float
+    st: SearchState, decided: str | None, stopped: str, tol: float, atol: float, time_s: float
 ) -> BnBResult:
     upper = st.upper
     if st.a_ub.size and float(np.max(st.a_ub)) >= st.retired_max:
@@ -288,9 +183,9 @@ class Maximiser:
         lo = np.asarray(lo, dtype=np.float64).ravel()
         hi = np.asarray(hi, dtype=np.float64).ravel()
         best = sample_and_polish(value, lo, hi, samples=samples)
-        self.task = _BoxTask(bound, value)
+        self.task = BoxTask(bound, value)
         a_ub, a_sc = bound(lo[None, :].copy(), hi[None, :].copy())
-        self.st = _Search(
+        self.st = SearchState(
             lo=lo,
             hi=hi,
             scale=np.where(hi > lo, hi - lo, 1.0),
@@ -347,7 +242,7 @@ class Maximiser:
         t0 = time.perf_counter()
         st, tol, atol = self.st, self.tol, self.atol
         while self.decided is None:
-            _retire(st, tol, atol, self.threshold)
+            retire(st, tol, atol, self.threshold)
             if st.a_ub.size == 0:
                 self.stopped = "exhausted"
                 break
@@ -362,8 +257,8 @@ class Maximiser:
             if deadline is not None and time.perf_counter() >= deadline:
                 self.stopped = "time"
                 break
-            c_lo, c_hi, parent_ub, rest = _split(st, k)
-            c_ub, c_sc, vals = _evaluate(self.task, self.executor, c_lo, c_hi)
+            c_lo, c_hi, parent_ub, rest = split(st, k)
+            c_ub, c_sc, vals = evaluate(self.task, self.executor, c_lo, c_hi)
             c_ub = np.minimum(c_ub, parent_ub)
             st.boxes += 2 * k
             st.generation += 1

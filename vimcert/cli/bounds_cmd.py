@@ -182,7 +182,7 @@ def bounds(
             + ", ".join(f"{v:.4g}" for v in wb.q_min)
             + "], q_max = ["
             + ", ".join(f"{v:.4g}" for v in wb.q_max)
-            + f"]; {wb.boxes} boxes, total {wb.time_s:.2f} s"
+            + f"]; total {wb.time_s:.2f} s"
         )
         if robot.locked:
             console.print(

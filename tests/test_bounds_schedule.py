@@ -57,20 +57,21 @@ def _stubs(gaps: list[float], rates: list[float], floors: list[float]) -> list[Q
 
 
 def test_rounds_go_to_the_largest_gap_ties_to_the_first() -> None:
-    qs = _stubs([0.04, 0.04, 0.02], [0.5, 0.5, 0.5], [0.0, 0.0, 0.0])
-    run = schedule(qs, max_boxes=3 + 5 * 100, budget_s=1e6, round_boxes=100)
-    # 0.04, 0.04, 0.02 -> q0 (tie, first) -> 0.02, 0.04, 0.02 -> q1 -> 0.02 x3 -> q0, q1, q2
-    assert run.rounds == ("q0", "q1", "q0", "q1", "q2")
-    assert run.boxes == 503 and run.stopped == "boxes"
-    # a false variant of the policy (smallest gap first) would have started with q2
-    assert run.rounds[0] != "q2"
+    qs = _stubs([0.04, 0.08, 0.02], [0.5, 0.5, 0.5], [0.0, 0.0, 0.0])
+    run = schedule(qs, max_boxes=3 + 6 * 100, budget_s=1e6, round_boxes=100)
+    # first rounds in order: 0.02, 0.04, 0.01 -> q1 -> 0.02, 0.02, 0.01 -> q0 (tie, first)
+    # -> 0.01, 0.02, 0.01 -> q1
+    assert run.rounds == ("q0", "q1", "q2", "q1", "q0", "q1")
+    assert run.boxes == 603 and run.stopped == "boxes"
+    # a false variant of the policy (smallest gap first) would have gone to q2
+    assert run.rounds[3] != "q2"
 
 
 def test_finished_searches_hand_on_their_budget_and_the_last_round_is_cut() -> None:
     qs = _stubs([1.0, 0.4], [0.5, 0.99], [0.3, 0.0])  # q0 finishes after two rounds
     run = schedule(qs, max_boxes=2 + 1050, budget_s=1e6, round_boxes=100)
-    assert run.rounds[:2] == ("q0", "q0") and set(run.rounds[2:]) == {"q1"}
-    assert run.boxes == 1052 and run.boxes <= 1052
+    assert run.rounds[:3] == ("q0", "q1", "q0") and set(run.rounds[3:]) == {"q1"}
+    assert run.boxes == 1052
     assert qs[1].search.steps[-1] == 50  # what was left, not a full round
     assert qs[0].search.stopped == "boxes" and qs[1].search.stopped == "boxes"
 

@@ -62,6 +62,7 @@ from vimcert.errors import SolverError, WorkspaceError
 __all__ = [
     "AUTO_ORDER",
     "ORDERS",
+    "RESOLVED",
     "c_h_bound",
     "c_h_value",
     "quadratises",
@@ -125,6 +126,10 @@ WIDE = 0.6
 #: against 3.15 % after 60000; UR5 c_H 5.5 % against 10.5 % after 38335), but in NumPy a
 #: box costs 2-3 times more. ``"auto"`` is resolved per quantity by :func:`resolve_order`.
 ORDERS = ("first", "second", "auto")
+#: What an order resolves to per quantity: ``"first"``, ``"second"`` or ``"narrow"`` (the
+#: first order on boxes with a half-width above :data:`QUAD_ONLY`, the second-order model
+#: alone below it: the models' cost only where they are tightest).
+RESOLVED = ("first", "second", "narrow")
 #: What ``"auto"`` means per quantity. Measured on the UR5's full joint box (2 cores, load
 #: 3-7, one process, each quantity alone, same run): after 25 s of wall time c_H gap
 #: 7.2 % (first, 68199 boxes) against 34 % (second, 6143 boxes), zeta 9.7 % (25951) against
@@ -151,16 +156,16 @@ def quadratises(enc: StackEnclosure) -> bool:
 
 
 def resolve_order(order: str, quantity: str, enc: StackEnclosure) -> str:
-    """``"first"`` or ``"second"``: the model order ``order`` asks for on ``quantity``.
+    """One of :data:`RESOLVED`: the model order ``order`` asks for on ``quantity``.
 
-    ``"second"`` needs an enclosure that :func:`quadratises`, else it is ``"first"``;
-    ``"auto"`` is :data:`AUTO_ORDER` (quantities not listed: first order).
+    The second-order models need an enclosure that :func:`quadratises`, else it is
+    ``"first"``; ``"auto"`` is :data:`AUTO_ORDER` (quantities not listed: first order).
     """
     if order not in ORDERS:
         raise WorkspaceError(f"order must be one of {', '.join(ORDERS)}, not {order!r}")
     if order == "auto":
         order = AUTO_ORDER.get(quantity, "first")
-    return "second" if order == "second" and quadratises(enc) else "first"
+    return order if order != "first" and quadratises(enc) else "first"
 
 
 def by_width(
@@ -198,18 +203,43 @@ def by_width(
 def c_h_bound(enc: StackEnclosure, lo: Arr, hi: Arr, order: str = "first") -> tuple[Arr, Arr]:
     """Certified upper bounds of ``sum_i ||A_i(q)||_2`` over boxes, and split scores.
 
-    ``order``: ``"second"`` uses the second-order models where ``enc`` :func:`quadratises`.
+    ``order``: a resolved order (:data:`RESOLVED`; see :func:`resolve_order`).
     """
-    if order == "second" and quadratises(enc):
-        return _with_quadratic(enc, lo, hi, c_h_bound_first, c_h_bound_quadratic)
-    return by_width(
-        lo,
-        hi,
-        lambda a, b: c_h_bound_first(enc, a, b),
-        lambda a, b: c_h_bound_second(enc, a, b),
-        enc.relevant,
-        getattr(enc, "wide", None),
-    )
+    return _by_order(enc, lo, hi, order, c_h_bound_first, c_h_bound_second, c_h_bound_quadratic)
+
+
+def _by_order(
+    enc: StackEnclosure,
+    lo: Arr,
+    hi: Arr,
+    order: str,
+    first: Callable[[StackEnclosure, Arr, Arr], tuple[Arr, Arr]],
+    second: Callable[[StackEnclosure, Arr, Arr], tuple[Arr, Arr]],
+    quadratic: Callable[..., tuple[Arr, Arr]],
+) -> tuple[Arr, Arr]:
+    """The per-box bound of ``order``: ``first`` on wide boxes and ``second`` (first-order
+    Taylor forms) on narrow ones; with ``"second"`` :func:`_with_quadratic`; with
+    ``"narrow"`` the first-order pair above :data:`QUAD_ONLY` and ``quadratic`` below."""
+
+    def first_order(a: Arr, b: Arr) -> tuple[Arr, Arr]:
+        return by_width(
+            a,
+            b,
+            lambda x, y: first(enc, x, y),
+            lambda x, y: second(enc, x, y),
+            enc.relevant,
+            getattr(enc, "wide", None),
+        )
+
+    if order not in RESOLVED:
+        raise WorkspaceError(f"resolved order must be one of {', '.join(RESOLVED)}, not {order!r}")
+    if order == "first" or not quadratises(enc):
+        return first_order(lo, hi)
+    if order == "narrow":
+        return by_width(
+            lo, hi, first_order, lambda a, b: quadratic(enc, a, b), enc.relevant, QUAD_ONLY
+        )
+    return _with_quadratic(enc, lo, hi, first, quadratic)
 
 
 def c_h_bound_first(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
@@ -337,17 +367,7 @@ def zeta_bound(enc: StackEnclosure, lo: Arr, hi: Arr, order: str = "first") -> t
 
     ``order``: as for :func:`c_h_bound`.
     """
-    if not (order == "second" and quadratises(enc)):
-        return by_width(
-            lo,
-            hi,
-            lambda a, b: zeta_bound_first(enc, a, b),
-            lambda a, b: zeta_bound_second(enc, a, b),
-            enc.relevant,
-            getattr(enc, "wide", None),
-        )
-
-    return _with_quadratic(enc, lo, hi, zeta_bound_first, zeta_bound_quadratic)
+    return _by_order(enc, lo, hi, order, zeta_bound_first, zeta_bound_second, zeta_bound_quadratic)
 
 
 def _with_quadratic(

@@ -90,8 +90,8 @@ def workspace_bounds(
         Progress callback.
     max_boxes
         Work budget in boxes over all four quantities (each bounds its whole box once
-        first), spent in rounds by :func:`~vimcert.bounds.schedule.schedule`: each round
-        to the quantity with the largest gap relative to ``tol``. With a box budget the
+        first), spent in rounds by :func:`~vimcert.bounds.schedule.schedule`: one each,
+        then each round to the quantity with the largest gap relative to ``tol``. With a box budget the
         result is the same on every machine (unless the wall-clock guard fires, which
         each sandwich reports in ``detail["stopped"]``). None: the same policy runs until
         ``budget_s`` is spent.

@@ -56,20 +56,23 @@ def _stubs(gaps: list[float], rates: list[float], floors: list[float]) -> list[Q
     ]
 
 
-def test_rounds_go_to_the_largest_gap_ties_to_the_first() -> None:
-    qs = _stubs([0.04, 0.08, 0.02], [0.5, 0.5, 0.5], [0.0, 0.0, 0.0])
-    run = schedule(qs, max_boxes=3 + 6 * 100, budget_s=1e6, round_boxes=100)
-    # first rounds in order: 0.02, 0.04, 0.01 -> q1 -> 0.02, 0.02, 0.01 -> q0 (tie, first)
-    # -> 0.01, 0.02, 0.01 -> q1
-    assert run.rounds == ("q0", "q1", "q2", "q1", "q0", "q1")
-    assert run.boxes == 603 and run.stopped == "boxes"
-    # a false variant of the policy (smallest gap first) would have gone to q2
-    assert run.rounds[3] != "q2"
+def test_rounds_go_to_the_largest_gap_per_box_ties_to_the_first() -> None:
+    qs = _stubs([0.04, 0.08, 0.02, 0.08], [0.5, 0.5, 0.5, 0.5], [0.0, 0.0, 0.0, 0.0])
+    run = schedule(qs, max_boxes=4 + 7 * 100, budget_s=1e6, round_boxes=100)
+    # gap/tol per box, every search at 1 box: 4, 8, 2, 8 -> q1 (tie with q3: the first);
+    # q1 now 4/101 -> q3 -> q0 -> q2 (2/1); then 4/101 (q1, q3), 2/101 (q0), 1/101 (q2)
+    # -> q1 -> 2/201 -> q3 -> q0 (2/101)
+    assert run.rounds == ("q1", "q3", "q0", "q2", "q1", "q3", "q0")
+    assert run.boxes == 704 and run.stopped == "boxes"
+    # false variants: the largest gap alone (no "per box") gives round 4 to q1, not to q2
+    # whose gap is the smallest; the smallest gap first would have started with q2
+    assert run.rounds[3] == "q2" and run.rounds[0] != "q2"
 
 
 def test_finished_searches_hand_on_their_budget_and_the_last_round_is_cut() -> None:
     qs = _stubs([1.0, 0.4], [0.5, 0.99], [0.3, 0.0])  # q0 finishes after two rounds
     run = schedule(qs, max_boxes=2 + 1050, budget_s=1e6, round_boxes=100)
+    # 100/1 > 40/1 -> q0 (0.5 over 101 boxes) -> q1 (40/1) -> q0 (0.495 > 0.392), finished
     assert run.rounds[:3] == ("q0", "q1", "q0") and set(run.rounds[3:]) == {"q1"}
     assert run.boxes == 1052
     assert qs[1].search.steps[-1] == 50  # what was left, not a full round

@@ -124,7 +124,8 @@ WIDE = 0.6
 #: :func:`c_h_bound_quadratic`, where the enclosure :func:`quadratises`; first otherwise).
 #: Per box the second order is tighter (same box budgets: UR5 zeta 1 % in 27631 boxes
 #: against 3.15 % after 60000; UR5 c_H 5.5 % against 10.5 % after 38335), but in NumPy a
-#: box costs 2-3 times more. ``"auto"`` is resolved per quantity by :func:`resolve_order`.
+#: box costs 2-7 times more (see :data:`AUTO_ORDER`). ``"auto"`` is resolved per quantity
+#: by :func:`resolve_order`.
 ORDERS = ("first", "second", "auto")
 #: What an order resolves to per quantity: ``"first"``, ``"second"`` or ``"narrow"`` (the
 #: first order on boxes with a half-width above :data:`QUAD_ONLY`, the second-order model

@@ -86,8 +86,11 @@ class Quantity:
 
     @property
     def priority(self) -> float:
-        """Gap over tolerance, from the bound state only (the scheduler's choice)."""
-        return self.search.gap / self.tol
+        """Gap over tolerance per box spent, from the bound state only (the scheduler's key).
+
+        A non-finite gap counts as 2, the largest finite relative gap.
+        """
+        return min(self.search.gap, 2.0) / self.tol / max(self.search.boxes, 1)
 
     def sandwich(self) -> Sandwich:
         """The sandwich now."""

@@ -1,16 +1,20 @@
 """Work-driven scheduling of several branch and bounds: rounds of boxes to the worst gap.
 
-The searches advance in rounds of :data:`ROUND_BOXES` boxes. The first round of each
-goes to it in the order given (so that none reports only the bound of its whole box:
-measured on the UR5 at load 5, a 60 s budget otherwise went entirely to min eig H, whose
-gap stays near 100 % until its lower bound turns positive, and c_H was left at 56 %);
-after that each round goes to the unfinished :class:`~vimcert.bounds.quantity.Quantity`
-with the largest gap relative to its tolerance
-(:attr:`~vimcert.bounds.quantity.Quantity.priority`), ties to the first in the order
-given. The choice reads the bound state only, never a clock, so with a box
-budget the same inputs give the same numbers on any machine and with any executor; with
-only a wall-clock budget the same policy runs until the time is up. A quantity that
-converges stops taking rounds, so its share goes to the ones that need it.
+The searches advance in rounds of :data:`ROUND_BOXES` boxes. Each round goes to the
+unfinished :class:`~vimcert.bounds.quantity.Quantity` with the largest gap relative to
+its tolerance per box it has used (:attr:`~vimcert.bounds.quantity.Quantity.priority`),
+ties to the first in the order given. So every quantity has its first round early, and
+in the long run the boxes are shared in proportion to gap over tolerance: the quantity
+furthest from its tolerance gets the most, none is starved. Measured: with the largest
+gap over tolerance alone (no "per box"), a 60 s budget on the UR5 at load 5 went entirely
+to min eig H (its gap stays near 100 % until its lower bound turns positive; c_H was left
+at its one-box 56 %), and 600 s on the Panda gave min eig H 516097 boxes, still vacuous,
+and the others one box each (c_H gap 96 %).
+
+The choice reads the bound state only, never a clock, so with a box budget the same
+inputs give the same numbers on any machine and with any executor; with only a
+wall-clock budget the same policy runs until the time is up. A quantity that converges
+stops taking rounds, so its share goes to the ones that need it.
 
 Examples
 --------
@@ -50,7 +54,7 @@ class ScheduleRun:
     boxes
         Boxes bounded by all the searches (the initial box of each included).
     rounds
-        The name of the quantity each round went to, in order (the names are distinct).
+        The name of the quantity each round went to, in order.
     stopped
         ``"converged"`` (every search finished), ``"boxes"`` or ``"time"``.
     """
@@ -112,9 +116,7 @@ def schedule(
         if time.perf_counter() >= deadline:
             stopped = "time"
             break
-        fresh = [q for q in pending if q.name not in rounds]  # not had its first round
-        # the first of equals: the fixed order
-        chosen = fresh[0] if fresh else max(pending, key=lambda q: q.priority)
+        chosen = max(pending, key=lambda q: q.priority)  # the first of equals: fixed order
         before = chosen.search.boxes
         limit = before + round_boxes
         if max_boxes is not None:

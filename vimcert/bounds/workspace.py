@@ -10,8 +10,8 @@ rigorous; the single assumption beyond IEEE 754 is that libm's sin/cos/exp are a
 16 ulp.
 
 The four searches (:mod:`vimcert.bounds.quantity`) share one budget through the
-work-driven scheduler of :mod:`vimcert.bounds.schedule`: rounds of boxes go to the
-quantity furthest from its tolerance. The enclosures are chosen in
+work-driven scheduler of :mod:`vimcert.bounds.schedule`: rounds of boxes, shared in
+proportion to each quantity's gap over its tolerance. The enclosures are chosen in
 :mod:`vimcert.bounds.enclosures`; the result is :class:`WorkspaceBounds`
 (:mod:`vimcert.bounds.workspace_result`). The names of those modules that callers used
 from here are re-exported.
@@ -90,8 +90,8 @@ def workspace_bounds(
         Progress callback.
     max_boxes
         Work budget in boxes over all four quantities (each bounds its whole box once
-        first), spent in rounds by :func:`~vimcert.bounds.schedule.schedule`: one each,
-        then each round to the quantity with the largest gap relative to ``tol``. With a box budget the
+        first), spent in rounds by :func:`~vimcert.bounds.schedule.schedule`: each to
+        the quantity with the largest gap relative to ``tol`` per box it has used. With a box budget the
         result is the same on every machine (unless the wall-clock guard fires, which
         each sandwich reports in ``detail["stopped"]``). None: the same policy runs until
         ``budget_s`` is spent.

@@ -120,10 +120,9 @@ def test_zeta_and_c_H_bounds_above_pinocchio(seed: int, n: int, half: float, hol
     hybrid = dH_enclosure(build_dynamics(robot))
     # the dispatch with the models asked for (band of both bounds, held variables)
     assert quantities.quadratises(hybrid)
-    # every resolved order that uses the models: both bounds on wide boxes, or the model
-    # only below QUAD_ONLY; the certified side must hold for each
-    full = min(zeta_bound(hybrid, lo, hi, o)[0][0] for o in ("second", "narrow"))
-    c_full = min(c_h_bound(hybrid, lo, hi, o)[0][0] for o in ("second", "narrow"))
+    # the dispatch with the models asked for (band of both bounds, held variables)
+    full = zeta_bound(hybrid, lo, hi, "second")[0][0]
+    c_full = c_h_bound(hybrid, lo, hi, "second")[0][0]
     c_quad = c_h_bound_quadratic(enc, lo, hi, hold)[0][0]
     pts = _box_points(rng, lo[0], hi[0], 10)
     mats = np.array([dH_pinocchio(robot, x) for x in pts])

@@ -127,17 +127,18 @@ WIDE = 0.6
 #: box costs 2-7 times more (see :data:`AUTO_ORDER`). ``"auto"`` is resolved per quantity
 #: by :func:`resolve_order`.
 ORDERS = ("first", "second", "auto")
-#: What an order resolves to per quantity: ``"first"``, ``"second"`` or ``"narrow"`` (the
-#: first order on boxes with a half-width above :data:`QUAD_ONLY`, the second-order model
-#: alone below it: the models' cost only where they are tightest).
-RESOLVED = ("first", "second", "narrow")
+#: What an order resolves to per quantity.
+RESOLVED = ("first", "second")
 #: What ``"auto"`` means per quantity. Measured on the UR5's full joint box (2 cores, load
 #: 3-7, one process, each quantity alone, same run): after 25 s of wall time c_H gap
 #: 7.2 % (first, 68199 boxes) against 34 % (second, 6143 boxes), zeta 9.7 % (25951) against
-#: 16.8 % (9247); with 30000 boxes each c_H 13.9 % (24 s) against 9.5 % (160 s), zeta 8.3 %
-#: (36 s) against 1.0 % (25759 boxes, 178 s). Per box the second order wins, per second
-#: the first, and the targets are in seconds: first for both until the per-box kernels are
-#: compiled.
+#: 16.8 % (9247); after 40 s (load 6-6.7) c_H 10.5 % (39527) against 24.6 % (13759), zeta
+#: 8.3 % (30047) against 16.8 % (9247); with 30000 boxes each c_H 13.9 % (24 s) against
+#: 9.5 % (160 s), zeta 8.3 % (36 s) against 1.0 % (25759 boxes, 178 s). Per box the second
+#: order wins, per second the first, and the targets are in seconds: first for both until
+#: the per-box kernels are compiled. (The second order only on boxes below
+#: :data:`QUAD_ONLY` was, after 40 s, exactly the first order: no box of those runs got
+#: that narrow; the gain of the second order is on wide boxes, with :data:`QUAD_BOTH`.)
 AUTO_ORDER = {"c_H": "first", "zeta": "first"}
 #: With the second order: boxes with every relevant half-width below :data:`QUAD_ONLY`
 #: get the quadratic bound alone; wider ones the smaller of it and the first-order
@@ -219,8 +220,7 @@ def _by_order(
     quadratic: Callable[..., tuple[Arr, Arr]],
 ) -> tuple[Arr, Arr]:
     """The per-box bound of ``order``: ``first`` on wide boxes and ``second`` (first-order
-    Taylor forms) on narrow ones; with ``"second"`` :func:`_with_quadratic`; with
-    ``"narrow"`` the first-order pair above :data:`QUAD_ONLY` and ``quadratic`` below."""
+    Taylor forms) on narrow ones; with ``"second"`` :func:`_with_quadratic`."""
 
     def first_order(a: Arr, b: Arr) -> tuple[Arr, Arr]:
         return by_width(
@@ -236,10 +236,6 @@ def _by_order(
         raise WorkspaceError(f"resolved order must be one of {', '.join(RESOLVED)}, not {order!r}")
     if order == "first" or not quadratises(enc):
         return first_order(lo, hi)
-    if order == "narrow":
-        return by_width(
-            lo, hi, first_order, lambda a, b: quadratic(enc, a, b), enc.relevant, QUAD_ONLY
-        )
     return _with_quadratic(enc, lo, hi, first, quadratic)
 
 

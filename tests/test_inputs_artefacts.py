@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
+from vimcert import cbuild
 from vimcert.report.cache import ReportCache
-from vimcert.simulate import native
 
 
 def test_entry_copied_under_another_key_is_a_miss(tmp_path: Path) -> None:
@@ -71,7 +71,7 @@ def test_truncated_compiled_library_is_rebuilt_not_loaded(tmp_path: Path) -> Non
     assert len((tmp_path / "simulate" / (library.name + ".sha256")).read_text()) == 64
     size = library.stat().st_size
     library.write_bytes(library.read_bytes()[: size // 3])  # a copy cut short, say
-    assert native._load_verified(library) is None  # loading it would SIGBUS on first use
+    assert cbuild.load_verified(library) is None  # loading it would SIGBUS on first use
     assert _run_loop(tmp_path) == expected  # the next run rebuilds instead of crashing
     assert library.stat().st_size == size
 
@@ -79,4 +79,4 @@ def test_truncated_compiled_library_is_rebuilt_not_loaded(tmp_path: Path) -> Non
 def test_library_without_digest_is_not_loaded(tmp_path: Path) -> None:
     library = tmp_path / "sim-x.so"
     library.write_bytes(b"\x7fELF")
-    assert native._load_verified(library) is None
+    assert cbuild.load_verified(library) is None

@@ -67,9 +67,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
+from vimcert.bounds import trig_kernel
 from vimcert.bounds.congruence_search import Transformed, largest_passing
 from vimcert.bounds.interval import gamma
 from vimcert.bounds.linalg import inflate, matmul_ball, sym_from_upper
+from vimcert.bounds.trig_kernel import PolyKernel
 from vimcert.bounds.trig_poly import TrigPoly, fit_trig_poly
 from vimcert.bounds.trig_taylor import derivative_blocks, monomial_range, sum_axis1
 from vimcert.errors import SolverError
@@ -119,6 +121,9 @@ class CongruenceBound:
         :data:`ORDER_WORK`).
     vertices
         Also test the vertex sets of the Taylor form's linear part.
+    compiled
+        Monomial ranges from the compiled kernel (:mod:`vimcert.bounds.trig_kernel`; the
+        same bits as NumPy's): None when it is available, False never, True always.
 
     Attributes
     ----------
@@ -138,6 +143,7 @@ class CongruenceBound:
         steps: int = 4,
         order: int | None = None,
         vertices: bool = True,
+        compiled: bool | None = None,
     ) -> None:
         t = k * (k + 1) // 2
         if poly.n_out != m * t:
@@ -155,6 +161,9 @@ class CongruenceBound:
         self.poly, self.m, self.k, self.n, self.mode, self.steps = poly, m, k, poly.n, mode, steps
         self.order = order
         self.vertices = vertices
+        #: Whether the monomial ranges come from the compiled kernel.
+        self.compiled = trig_kernel.available() if compiled is None else bool(compiled)
+        self._kernel: PolyKernel | None = None
         self._neg: CongruenceBound | None = None
         self._t = t
         used = np.any(poly.index > 0, axis=0) if poly.size else np.zeros(0, dtype=bool)
@@ -240,7 +249,25 @@ class CongruenceBound:
             steps=self.steps,
             order=self.order,
             vertices=self.vertices,
+            compiled=self.compiled,
         )
+
+    @property
+    def kernel(self) -> str:
+        """``"c"`` (compiled monomial ranges) or ``"numpy"``."""
+        return "c" if self.compiled else "numpy"
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the kernel (a ctypes object); a worker loads its own."""
+        return {**self.__dict__, "_kernel": None}
+
+    def _monomials(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
+        """Ranges of the derivative blocks' monomials over boxes (compiled or NumPy)."""
+        if not self.compiled:
+            return self._mono.monomials(lo, hi)
+        if self._kernel is None:
+            self._kernel = trig_kernel.kernel_for(self._mono)
+        return self._kernel.monomials(lo, hi)
 
     def points(self, x: Arr) -> Arr:
         """Float members ``(N, m, k, k)`` at the rows of ``x``."""
@@ -337,8 +364,8 @@ class CongruenceBound:
 
         # Over the box: the value, the first derivatives (mean-value form) and the order-K
         # derivatives (Taylor remainder); at the centre: every order below K.
-        blo, bhi = natural(*self._mono.monomials(lo, hi), self._box_blocks)
-        clo, chi = natural(*self._mono.monomials(c, c), self._centre_blocks)
+        blo, bhi = natural(*self._monomials(lo, hi), self._box_blocks)
+        clo, chi = natural(*self._monomials(c, c), self._centre_blocks)
         dl = iv.rdown(lo - c)
         dh = iv.rup(hi - c)
         # Mean-value form, and the Taylor form of order K split into its linear part and
@@ -500,6 +527,12 @@ class CongruenceEnclosure:
         self.m, self.k, self.n = base.m, base.k, base.n
         self.relevant = base.relevant | bound.relevant
         self.wide = getattr(base, "wide", None)
+
+    @property
+    def kernel(self) -> str:
+        """What computes the box enclosures: ``"c"`` when base and bound are compiled."""
+        kernels = {getattr(self.base, "kernel", "numpy"), self.bound.kernel}
+        return kernels.pop() if len(kernels) == 1 else "mixed"
 
     def reduce_box(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
         """The base enclosure's periodic reduction (identity when it has none)."""

@@ -29,14 +29,18 @@ Examples
 
 from __future__ import annotations
 
+from typing import Any
+
 import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
+from vimcert.bounds import trig_kernel
 from vimcert.bounds.linalg import sym_from_upper
 from vimcert.bounds.quadratic import SymQuadratisation
 from vimcert.bounds.symmetric import SymLinearisation, SymStackEnclosure
+from vimcert.bounds.trig_kernel import PolyKernel
 from vimcert.bounds.trig_poly import TrigPoly, _float_error, fit_trig_poly
 from vimcert.bounds.trig_third import ThirdRemainder
 
@@ -74,6 +78,9 @@ class TrigStackEnclosure:
         ``numpy.triu_indices`` order.
     m, k
         Number of matrices and their size.
+    compiled
+        Enclose boxes with the compiled kernel (:mod:`vimcert.bounds.trig_kernel`): None
+        when it is available (gcc), False never (NumPy), True always (error without gcc).
 
     Attributes
     ----------
@@ -81,9 +88,12 @@ class TrigStackEnclosure:
         Number of matrices, their size and the number of variables.
     relevant
         Variables the matrices depend on.
+    compiled
+        Whether :meth:`enclose` and :meth:`enclose_points` run in the compiled kernel
+        (the same enclosures up to the order of the float sums; :attr:`kernel` names it).
     """
 
-    def __init__(self, poly: TrigPoly, m: int, k: int) -> None:
+    def __init__(self, poly: TrigPoly, m: int, k: int, *, compiled: bool | None = None) -> None:
         self.m, self.k, self.n = m, k, poly.n
         self._t = k * (k + 1) // 2
         self.poly = poly
@@ -98,6 +108,23 @@ class TrigStackEnclosure:
         #: The matrices that are not identically zero (what :meth:`quadratise` returns).
         self.live = [int(i) for i in np.nonzero(np.any(nonzero, axis=1))[0]]
         self._quad: _QuadPolys | None = None
+        self.compiled = trig_kernel.available() if compiled is None else bool(compiled)
+        self._kernels: tuple[PolyKernel, PolyKernel] | None = None
+
+    @property
+    def kernel(self) -> str:
+        """``"c"`` (compiled kernel) or ``"numpy"``: what computes the box enclosures."""
+        return "c" if self.compiled else "numpy"
+
+    def _compiled(self) -> tuple[PolyKernel, PolyKernel]:
+        """The kernels of the stacked values and derivatives, and of the values alone."""
+        if self._kernels is None:
+            self._kernels = (trig_kernel.kernel_for(self._all), trig_kernel.kernel_for(self.poly))
+        return self._kernels
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the kernels (ctypes objects); a worker loads its own."""
+        return {**self.__dict__, "_kernels": None}
 
     @staticmethod
     def fit_upper(H: ca.SX, q: ca.SX, max_monomials: int = 200_000) -> TrigPoly | None:
@@ -113,24 +140,31 @@ class TrigStackEnclosure:
 
     @classmethod
     def of_matrix(
-        cls, H: ca.SX, q: ca.SX, *, sign: float = 1.0, poly: TrigPoly | None = None
+        cls,
+        H: ca.SX,
+        q: ca.SX,
+        *,
+        sign: float = 1.0,
+        poly: TrigPoly | None = None,
+        compiled: bool | None = None,
     ) -> TrigStackEnclosure | None:
         """Enclosure of ``sign * H(q)`` alone (``m = 1``), or None if not a trig polynomial."""
         p = poly if poly is not None else cls.fit_upper(H, q)
         if p is None:
             return None
-        return cls(p.scaled(sign), 1, int(H.size1()))
+        return cls(p.scaled(sign), 1, int(H.size1()), compiled=compiled)
 
     @classmethod
     def of_derivatives(
-        cls, H: ca.SX, q: ca.SX, *, poly: TrigPoly | None = None
+        cls, H: ca.SX, q: ca.SX, *, poly: TrigPoly | None = None, compiled: bool | None = None
     ) -> TrigStackEnclosure | None:
         """Enclosure of the stack ``dH/dq_0, ..., dH/dq_{n-1}``, or None."""
         p = poly if poly is not None else cls.fit_upper(H, q)
         if p is None:
             return None
         n = int(q.numel())
-        return cls(stack_polys([p.derivative(j) for j in range(n)]), n, int(H.size1()))
+        stack = stack_polys([p.derivative(j) for j in range(n)])
+        return cls(stack, n, int(H.size1()), compiled=compiled)
 
     @property
     def cost(self) -> int:
@@ -156,7 +190,10 @@ class TrigStackEnclosure:
     def enclose_points(self, x: Arr) -> tuple[Arr, Arr]:
         """Rigorous enclosures of the matrices at the rows of ``x``."""
         x = np.asarray(x, dtype=np.float64)
-        flo, fhi = self.poly.enclose(x, x)
+        if self.compiled:
+            flo, fhi = self._compiled()[1].enclose(x, x)
+        else:
+            flo, fhi = self.poly.enclose(x, x)
         return self._shape(flo), self._shape(fhi)
 
     def _parts(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr, Arr, Arr, Arr, Arr]:
@@ -182,6 +219,9 @@ class TrigStackEnclosure:
 
     def enclose(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
         """Interval matrices ``(N, m, k, k)`` over each box and split scores ``(N, n)``."""
+        if self.compiled:
+            flo, fhi, score = self._compiled()[0].stack_enclose(self._e, self._vars, lo, hi)
+            return self._shape(flo), self._shape(fhi), score
         c, cl, ch, _, nat_l, nat_h, jb = self._parts(lo, hi)
         jl, jh = self._jac(jb, c.shape[0])
         dl = iv.rdown(np.asarray(lo) - c)[:, None, :]
@@ -409,6 +449,11 @@ class HybridStackEnclosure:
         self.trig, self.graph = trig, graph
         self.m, self.k, self.n = trig.m, trig.k, trig.n
         self.relevant = trig.relevant
+
+    @property
+    def kernel(self) -> str:
+        """What computes the box enclosures (:attr:`TrigStackEnclosure.kernel`)."""
+        return self.trig.kernel
 
     def reduce_box(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
         """:meth:`TrigStackEnclosure.reduce_box`."""

@@ -257,6 +257,11 @@ def _reduced(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     return reduce(lo, hi) if reduce is not None else (lo, hi)
 
 
+def _kernel(enc: Any) -> str:
+    """What computed the enclosures: ``"c"`` (:mod:`vimcert.bounds.trig_kernel`) or ``"numpy"``."""
+    return str(getattr(enc, "kernel", "numpy"))
+
+
 def _max_sandwich(res: BnBResult, name: str, detail: dict[str, Any] | None = None) -> Sandwich:
     return Sandwich(
         lower=res.lower,
@@ -353,7 +358,7 @@ def bound_c_H(
     engine
         One of :data:`ENGINES` (when no enclosure is given).
     """
-    res, _ = _maximise_dH(
+    res, enc = _maximise_dH(
         dyn,
         ws,
         c_h_bound,
@@ -367,7 +372,7 @@ def bound_c_H(
         executor,
         engine,
     )
-    return _max_sandwich(res, "c_H")
+    return _max_sandwich(res, "c_H", {"kernel": _kernel(enc)})
 
 
 def bound_zeta(
@@ -402,7 +407,7 @@ def bound_zeta(
         engine,
     )
     _, u = zeta_point(enc.points(res.argmax[None, :]))
-    return _max_sandwich(res, "zeta", {"qd_direction": u[0].tolist()})
+    return _max_sandwich(res, "zeta", {"qd_direction": u[0].tolist(), "kernel": _kernel(enc)})
 
 
 def bound_H_eig(
@@ -430,6 +435,7 @@ def bound_H_eig(
     sign = 1.0 if which == "min" else -1.0
     name = f"H_eig_{which}"
     fn = ca.Function(name, [dyn.q], [sign * dyn.H_expr])
+    enclosure = enclosure or H_enclosure(dyn, sign, engine)
     r = certified_lambda_min(
         fn,
         lo,
@@ -440,7 +446,7 @@ def bound_H_eig(
         label=f"{which} eig H",
         max_boxes=max_boxes,
         executor=executor,
-        enclosure=enclosure or H_enclosure(dyn, sign, engine),
+        enclosure=enclosure,
     )
     lower, upper = (r.lower, r.sampled_min) if sign > 0 else (-r.sampled_min, -r.lower)
     return Sandwich(
@@ -454,7 +460,7 @@ def bound_H_eig(
         time_s=r.time_s,
         converged=r.converged,
         sense="min" if sign > 0 else "max",
-        detail={"stopped": _stopped(r)},
+        detail={"stopped": _stopped(r), "kernel": _kernel(enclosure)},
     )
 
 

@@ -7,19 +7,14 @@ RK4 step of a two-link arm itself; a plain C ``for`` loop over the generated ste
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import platform
-import shutil
-import subprocess
 import tempfile
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from vimcert.cbuild import build_library
 from vimcert.errors import SolverError
-from vimcert.io import atomic_write_bytes, atomic_write_text
 
 __all__ = ["NativeLoop", "compile_loop"]
 
@@ -112,62 +107,6 @@ class NativeLoop:
         return Y
 
 
-def _cache_dir() -> Path | None:
-    """Where compiled loops are kept between runs (``VIMCERT_CACHE_DIR`` or ~/.cache/vimcert).
-
-    A library is named by the hash of its generated C source and flags, so a stale entry
-    can never be loaded for a different model, and is loaded only when its bytes match the
-    SHA-256 stored beside it (:func:`_load_verified`); None when no writable directory exists.
-    """
-    root = os.environ.get("VIMCERT_CACHE_DIR") or str(Path.home() / ".cache" / "vimcert")
-    path = Path(root) / "simulate"
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return None
-    return path if os.access(path, os.W_OK) else None
-
-
-def _cpu_identity() -> str:
-    """The CPU model and feature flags (``-march=native`` code is only valid on them)."""
-    text = ""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as handle:
-            for line in handle:
-                if line.startswith(("model name", "flags", "Features")):
-                    text += line
-                if line.strip() == "":
-                    break  # the first processor describes them all
-    except OSError:
-        pass
-    return text + platform.machine() + platform.processor()
-
-
-def _digest_path(library: Path) -> Path:
-    """The file beside a cached library that holds the SHA-256 of its bytes."""
-    return library.with_name(library.name + ".sha256")
-
-
-def _load_verified(library: Path) -> ctypes.CDLL | None:
-    """Load a cached library only if its bytes hash to the digest stored beside it.
-
-    A truncated or altered ``.so`` would be mapped by the dynamic loader and crash the
-    process with SIGBUS on first use; checked here, it is simply rebuilt. None when the
-    library is missing, has no digest, does not match, or cannot be loaded.
-    """
-    try:
-        expected = _digest_path(library).read_text(encoding="ascii").strip()
-        data = library.read_bytes()
-    except (OSError, UnicodeDecodeError):
-        return None
-    if hashlib.sha256(data).hexdigest() != expected:
-        return None
-    try:
-        return ctypes.CDLL(str(library))
-    except OSError:
-        return None
-
-
 def _renamed(fn: ca.Function, name: str) -> ca.Function:
     args = fn.sx_in()
     return ca.Function(name, args, fn.call(args))
@@ -180,56 +119,25 @@ def compile_loop(
 
     The generated functions are renamed ``vimcert_step`` and ``vimcert_values_fn``: a bare
     ``step`` would be resolved to glibc's obsolete ``step(3)`` by the dynamic linker.
-    Compiled libraries are cached on disk by source hash (see :func:`_cache_dir`).
+    Compiled libraries are cached on disk by source hash (:func:`vimcert.cbuild.build_library`).
 
     Raises
     ------
     SolverError
         No C compiler, or compilation failed.
     """
-    cc = shutil.which("gcc") or shutil.which("cc")
-    if cc is None:
-        raise SolverError("gcc", "no C compiler on PATH", "compiling the closed loop")
     with tempfile.TemporaryDirectory(prefix="vimcert-sim-") as tmp:
         gen = ca.CodeGenerator("vimcert_gen.c", {"with_header": True})
         gen.add(_renamed(step, "vimcert_step"))
         gen.add(_renamed(values, "vimcert_values_fn"))
         gen.generate(tmp + "/")
-        Path(tmp, "driver.c").write_text(_DRIVER)
-        source = (
-            Path(tmp, "vimcert_gen.c").read_bytes()
-            + _DRIVER.encode()
-            + " ".join(flags).encode()
-            + _cpu_identity().encode()
-        )
-        digest = hashlib.sha256(source).hexdigest()[:24]
-        where = _cache_dir()
-        cached = where / f"sim-{digest}.so" if where is not None else None
-        lib = _load_verified(cached) if cached is not None else None
-        if lib is None:
-            lib_path = Path(tmp, "libvimcert_sim.so")
-            cmd = [
-                cc,
-                *flags,
-                "-shared",
-                "-fPIC",
-                "-o",
-                str(lib_path),
-                "vimcert_gen.c",
-                "driver.c",
-                "-lm",
-            ]
-            proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
-            if proc.returncode != 0:
-                first = (proc.stderr.strip().splitlines() or ["unknown error"])[0]
-                raise SolverError("gcc", first, "compiling the closed loop")
-            if cached is not None:
-                try:
-                    data = lib_path.read_bytes()
-                    atomic_write_bytes(cached, data)
-                    atomic_write_text(_digest_path(cached), hashlib.sha256(data).hexdigest())
-                except OSError:
-                    cached = None
-            lib = ctypes.CDLL(str(cached if cached is not None else lib_path))
+        sources: dict[str, str | bytes] = {
+            "vimcert_gen.c": Path(tmp, "vimcert_gen.c").read_bytes(),
+            "vimcert_gen.h": Path(tmp, "vimcert_gen.h").read_bytes(),
+            "driver.c": _DRIVER,
+        }
+    lib = build_library(
+        sources, area="simulate", prefix="sim", context="compiling the closed loop", flags=flags
+    )
     nx = int(step.numel_in(0))
     return NativeLoop(lib, nx, int(step.numel_in(1)), int(values.numel_out(0)))

@@ -1,0 +1,250 @@
+"""The compiled interval kernel: trig-polynomial enclosures over batches of boxes in C.
+
+:class:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure` spends most of a box in NumPy
+temporaries (interval products, outward rounding, trig ranges of the basis). The same
+computation as a C loop over boxes (:mod:`vimcert.bounds.trig_kernel_src`) is compiled
+once with gcc (:func:`vimcert.cbuild.build_library`, cached on disk under
+``$VIMCERT_CACHE_DIR/bounds``) and called through ctypes with the polynomial's tables.
+
+What makes it rigorous
+----------------------
+The arithmetic is that of :mod:`vimcert.bounds.interval`, operation by operation: round to
+nearest (the process's mode is never changed), every endpoint moved outwards by
+``rup``/``rdown``, libm ``cos``/``sin`` widened by ``2^-46`` with the same phase test. The
+flags :data:`FLAGS` forbid fused multiply-adds and fast-math, so each ``+ - * /`` is one
+correctly rounded IEEE operation. The only difference from the NumPy path is the order of
+the float sums over monomials (sequential over the nonzero coefficients, BLAS in NumPy),
+and the a-priori bound ``gamma_(2S+4) sum |a|`` added to every output holds for any order.
+Monomial ranges are the same bits as NumPy's when libm's ``cos``/``sin`` agree with
+NumPy's (they do on glibc; the tests check it).
+
+Examples
+--------
+>>> import numpy as np
+>>> from vimcert.bounds.trig_poly import TrigPoly
+>>> p = TrigPoly(1, np.array([0]), np.array([1]), np.array([[0], [1]]),
+...              np.array([[2.0], [1.0]]), np.array([0.0]))  # 2 + cos q
+>>> lo, hi = kernel_for(p).enclose(np.array([[0.0]]), np.array([[1.0]]))
+>>> bool(lo[0, 0] <= 2 + np.cos(1.0) and hi[0, 0] >= 3.0)
+True
+"""
+
+from __future__ import annotations
+
+import ctypes
+from functools import cache
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vimcert.bounds import interval as iv
+from vimcert.bounds.interval import gamma
+from vimcert.bounds.trig_kernel_src import ABI, SOURCE
+from vimcert.cbuild import build_library, find_compiler
+from vimcert.errors import SolverError
+
+__all__ = ["FLAGS", "PolyKernel", "available", "kernel_for", "kernel_name", "library", "trig"]
+
+Arr = NDArray[np.float64]
+IntArr = NDArray[np.int64]
+
+#: Compiler flags: optimised for this CPU (the cache key holds its identity), no contraction
+#: into fused multiply-adds, no fast-math, so every ``+ - * /`` is one correctly rounded IEEE
+#: operation in round-to-nearest. Measured on the UR5's dH stack (2000 boxes, same run, load
+#: 7): -O2 164, -O3 131, -O3 -march=native 56 us/box (NumPy 982), all three the same bits.
+FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fno-fast-math")
+
+_D = ctypes.POINTER(ctypes.c_double)
+_I = ctypes.POINTER(ctypes.c_int64)
+_N = ctypes.c_int64
+
+
+class _Poly(ctypes.Structure):
+    _fields_ = [
+        ("d", _N),
+        ("S", _N),
+        ("E", _N),
+        ("bmax", _N),
+        ("dims", _I),
+        ("degree", _I),
+        ("active", _I),
+        ("index", _I),
+        ("pos_ptr", _I),
+        ("pos_row", _I),
+        ("pos_val", _D),
+        ("neg_ptr", _I),
+        ("neg_row", _I),
+        ("neg_val", _D),
+        ("slack", _D),
+    ]
+
+
+@cache
+def _load() -> ctypes.CDLL | None:
+    """The compiled library, or None when no compiler is there or compilation fails."""
+    if find_compiler() is None:
+        return None
+    try:
+        lib = build_library(
+            {"vimcert_trig.c": f"#define ABI_VERSION {ABI}\n{SOURCE}"},
+            area="bounds",
+            prefix="trig",
+            context="compiling the interval kernel",
+            flags=FLAGS,
+        )
+    except SolverError:
+        return None
+    pp = ctypes.POINTER(_Poly)
+    lib.vk_abi.restype = ctypes.c_int
+    lib.vk_trig.argtypes = [_N, _D, _D, ctypes.c_int, _D, _D]
+    lib.vk_trig.restype = None
+    lib.vk_monomials.argtypes = [pp, _N, _N, _D, _D, _D, _D]
+    lib.vk_enclose.argtypes = [pp, _N, _N, _D, _D, _D, _D]
+    lib.vk_stack_enclose.argtypes = [pp, _N, _N, _I, _N, _N, _D, _D, _D, _D, _D]
+    if lib.vk_abi() != ABI:
+        return None
+    return lib
+
+
+def library() -> ctypes.CDLL | None:
+    """The compiled kernel library (built or loaded on first use), or None without gcc."""
+    if find_compiler() is None:  # checked each time: a test may hide the compiler
+        return None
+    return _load()
+
+
+def available() -> bool:
+    """Whether the compiled kernel can be used in this process."""
+    return library() is not None
+
+
+def kernel_name() -> str:
+    """``"c"`` when the compiled kernel is available, else ``"numpy"`` (for cache keys)."""
+    return "c" if available() else "numpy"
+
+
+def _f64(a: Arr) -> Arr:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _ptr(a: NDArray[Any]) -> Any:
+    return a.ctypes.data_as(_D if a.dtype == np.float64 else _I)
+
+
+def _csr(coef: Arr, mask: NDArray[np.bool_]) -> tuple[IntArr, IntArr, Arr]:
+    """Rows and values of ``coef[mask]`` grouped by output (column), rows ascending."""
+    cols, rows = np.nonzero(mask.T)
+    ptr = np.zeros(coef.shape[1] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(cols, minlength=coef.shape[1]), out=ptr[1:])
+    return ptr, rows.astype(np.int64), _f64(coef[rows, cols])
+
+
+class PolyKernel:
+    """A :class:`~vimcert.bounds.trig_poly.TrigPoly`'s tables, ready for the C kernel.
+
+    Parameters
+    ----------
+    poly
+        The polynomial (its residual ``eps`` joins the slack of every output).
+    lib
+        The compiled library (:func:`library`).
+    """
+
+    def __init__(self, poly: Any, lib: ctypes.CDLL) -> None:
+        self.poly, self._lib = poly, lib
+        self.n, self.size, self.n_out = int(poly.n), int(poly.size), int(poly.n_out)
+        d = int(poly.dims.size)
+        coef = np.asarray(poly.coef, dtype=np.float64)
+        # Same slack as TrigPoly._sum (the rounding of the sums, any order, and the residual).
+        err = iv.rup(gamma(2 * poly.size + 4, 1.01) * np.sum(np.abs(coef), axis=0) * 1.01)
+        self._keep: dict[str, NDArray[Any]] = {
+            "dims": np.ascontiguousarray(poly.dims, dtype=np.int64),
+            "degree": np.ascontiguousarray(poly.degree, dtype=np.int64),
+            "active": np.ascontiguousarray(np.any(poly.index != 0, axis=0), dtype=np.int64),
+            "index": np.ascontiguousarray(poly.index, dtype=np.int64),
+            "slack": _f64(iv.rup(err + poly.eps)),
+        }
+        for sign, mask in (("pos", coef > 0.0), ("neg", coef < 0.0)):
+            ptr, row, val = _csr(coef, mask)
+            self._keep |= {f"{sign}_ptr": ptr, f"{sign}_row": row, f"{sign}_val": val}
+        bmax = int(2 * np.max(poly.degree) + 1) if d else 1
+        k = self._keep
+        self._struct = _Poly(d, self.size, self.n_out, bmax, *(_ptr(k[name]) for name in (
+            "dims", "degree", "active", "index", "pos_ptr", "pos_row", "pos_val",
+            "neg_ptr", "neg_row", "neg_val", "slack")))  # fmt: skip
+        self._ref = ctypes.byref(self._struct)
+
+    def _boxes(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, int]:
+        lo, hi = _f64(np.atleast_2d(lo)), _f64(np.atleast_2d(hi))
+        if lo.shape != hi.shape or lo.shape[1] != self.n:
+            raise SolverError("vimcert", f"boxes must be (N, {self.n}), not {lo.shape}", "")
+        return lo, hi, lo.shape[0]
+
+    def _check(self, status: int, what: str) -> None:
+        if status != 0:
+            raise SolverError("vimcert", "the interval kernel could not allocate memory", what)
+
+    def monomials(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
+        """:meth:`TrigPoly.monomials`: interval ranges ``(N, S)`` of every monomial."""
+        lo, hi, n_box = self._boxes(lo, hi)
+        mlo, mhi = np.empty((n_box, self.size)), np.empty((n_box, self.size))
+        status = self._lib.vk_monomials(
+            self._ref, n_box, self.n, _ptr(lo), _ptr(hi), _ptr(mlo), _ptr(mhi)
+        )
+        self._check(status, "enclosing monomials")
+        return mlo, mhi
+
+    def enclose(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
+        """:meth:`TrigPoly.enclose`: rigorous enclosures ``(N, E)`` of ``f`` over each box."""
+        lo, hi, n_box = self._boxes(lo, hi)
+        out_lo, out_hi = np.empty((n_box, self.n_out)), np.empty((n_box, self.n_out))
+        status = self._lib.vk_enclose(
+            self._ref, n_box, self.n, _ptr(lo), _ptr(hi), _ptr(out_lo), _ptr(out_hi)
+        )
+        self._check(status, "enclosing a trig polynomial")
+        return out_lo, out_hi
+
+    def stack_enclose(self, e: int, variables: list[int], lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
+        """:meth:`TrigStackEnclosure.enclose` before reshaping: ``(N, e)`` twice, ``(N, n)``.
+
+        The polynomial must stack the ``e`` values and their derivatives along
+        ``variables``, in that order.
+        """
+        if self.n_out != e * (len(variables) + 1):
+            raise SolverError("vimcert", "the stack does not match its variables", "")
+        lo, hi, n_box = self._boxes(lo, hi)
+        flo, fhi = np.empty((n_box, e)), np.empty((n_box, e))
+        score = np.empty((n_box, self.n))
+        var = np.asarray(variables, dtype=np.int64)
+        status = self._lib.vk_stack_enclose(
+            self._ref, e, var.size, _ptr(var), n_box, self.n, _ptr(lo), _ptr(hi),
+            _ptr(flo), _ptr(fhi), _ptr(score),
+        )  # fmt: skip
+        self._check(status, "enclosing a matrix stack")
+        return flo, fhi, score
+
+
+def kernel_for(poly: Any) -> PolyKernel:
+    """The compiled kernel of ``poly``.
+
+    Raises
+    ------
+    SolverError
+        No compiler, or compilation failed (:func:`available` says so beforehand).
+    """
+    lib = library()
+    if lib is None:
+        raise SolverError("gcc", "no C compiler on PATH (or it failed)", "the interval kernel")
+    return PolyKernel(poly, lib)
+
+
+def trig(lo: Arr, hi: Arr, which: str) -> tuple[Arr, Arr]:
+    """The C kernel's ``cos`` (``which="cos"``) or ``sin`` of intervals, entrywise (tests)."""
+    lib = library()
+    if lib is None:
+        raise SolverError("gcc", "no C compiler on PATH (or it failed)", "the interval kernel")
+    lo, hi = _f64(lo).ravel(), _f64(hi).ravel()
+    out_lo, out_hi = np.empty_like(lo), np.empty_like(hi)
+    lib.vk_trig(lo.size, _ptr(lo), _ptr(hi), 1 if which == "sin" else 0, _ptr(out_lo), _ptr(out_hi))
+    return out_lo, out_hi

@@ -52,6 +52,20 @@ def test_sin_and_cos_enclosures_contain_the_exact_values(x: float) -> None:
         assert _contains(float(lo[0]), float(hi[0]), exact), (fn.__name__, x)
 
 
+@pytest.mark.gcc
+@settings(max_examples=300, deadline=None)
+@given(st.floats(min_value=-1e6, max_value=1e6, allow_nan=False))
+def test_compiled_kernel_sin_and_cos_contain_the_exact_values(x: float) -> None:
+    # The compiled kernel calls the C library's sin/cos itself (not numpy's): the same
+    # widening must cover them (vimcert/bounds/trig_kernel.py).
+    from vimcert.bounds import trig_kernel
+
+    a = np.array([x])
+    for which, exact in (("sin", flint.arb(x).sin()), ("cos", flint.arb(x).cos())):
+        lo, hi = trig_kernel.trig(a, a, which)
+        assert _contains(float(lo[0]), float(hi[0]), exact), (which, x)
+
+
 @settings(max_examples=300, deadline=None)
 @given(st.floats(min_value=-700.0, max_value=700.0, allow_nan=False))
 def test_exp_enclosure_contains_the_exact_value(x: float) -> None:

@@ -44,7 +44,16 @@ from vimcert.bounds.trig_kernel_src import ABI, SOURCE
 from vimcert.cbuild import build_library, find_compiler
 from vimcert.errors import SolverError
 
-__all__ = ["FLAGS", "PolyKernel", "available", "kernel_for", "kernel_name", "library", "trig"]
+__all__ = [
+    "FLAGS",
+    "PolyKernel",
+    "available",
+    "kernel_for",
+    "kernel_name",
+    "library",
+    "order_slack",
+    "trig",
+]
 
 Arr = NDArray[np.float64]
 IntArr = NDArray[np.int64]
@@ -223,6 +232,23 @@ class PolyKernel:
         )  # fmt: skip
         self._check(status, "enclosing a matrix stack")
         return flo, fhi, score
+
+
+def order_slack(stack: Any, e: int, variables: list[int], lo: Arr, hi: Arr) -> Arr:
+    """How far ``(N, e)`` the kernel's stack enclosure may lie outside NumPy's (the same boxes).
+
+    The two differ only in the order of the float sums over monomials; each sum is within
+    ``g = gamma_(2S+4) sum |a|`` of the exact one (per output ``a`` of ``stack``) and each
+    later operation within a relative ``2^-52`` of its result, so the value outputs differ
+    by at most ``2 g`` plus rounding, and the mean-value form adds the derivative outputs'
+    ``2 g`` times the half-widths. Bound used: ``(4 gamma + 2^-46) (A_0 + sum_v A_v h_v)``
+    plus the smallest normal, with ``A`` the coefficient magnitudes.
+    """
+    lo, hi = np.atleast_2d(lo), np.atleast_2d(hi)
+    mags = np.sum(np.abs(stack.coef), axis=0)
+    half = np.maximum(hi - lo, 0.0)[:, variables]  # (N, p), at least the half-widths
+    scale = mags[:e] + half @ mags[e:].reshape(len(variables), e)
+    return (4.0 * gamma(2 * stack.size + 4, 1.01) + 2.0**-46) * scale + 2.0**-1000
 
 
 def kernel_for(poly: Any) -> PolyKernel:

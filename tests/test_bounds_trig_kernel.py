@@ -1,0 +1,186 @@
+"""The compiled interval kernel (vimcert/bounds/trig_kernel.py) against oracles and NumPy.
+
+Oracles: Pinocchio (H by RNEA columns, tests/random_trees.py) and the CasADi graph of
+dH/dq at points sampled in each box. The kernel must contain them, agree with the NumPy
+path bit for bit where the operations are the same (monomial ranges, interval cos/sin),
+and be looser than it by at most the documented rounding of the sums
+(:data:`vimcert.bounds.trig_kernel.ORDER_SLACK`). A deliberately shrunken enclosure is
+caught by the same containment check; without a compiler the NumPy path is used.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from tests.random_trees import crba, random_revolute_tree
+from vimcert.bounds import interval as iv
+from vimcert.bounds import trig_kernel
+from vimcert.bounds.congruence import CongruenceBound
+from vimcert.bounds.trig_enclosure import TrigStackEnclosure
+from vimcert.bounds.workspace import H_enclosure, bound_c_H, dH_enclosure
+from vimcert.dynamics import build_dynamics
+from vimcert.robot import Workspace, load_robot
+
+pytestmark = pytest.mark.gcc
+
+Arr = np.ndarray
+
+
+def _boxes(seed: int, n: int, width: float, count: int = 5) -> tuple[Arr, Arr]:
+    rng = np.random.default_rng(seed)
+    centre = rng.uniform(-4, 4, (count, n))
+    return centre - width / 2, centre + width / 2
+
+
+def _samples(lo: Arr, hi: Arr, seed: int, count: int = 30) -> Arr:
+    """Points of each box ``(N, P, n)``: random ones and the two extreme corners."""
+    rng = np.random.default_rng(seed)
+    pts = lo[:, None] + (hi - lo)[:, None] * rng.uniform(size=(lo.shape[0], count, lo.shape[1]))
+    return np.concatenate([pts, lo[:, None], hi[:, None]], axis=1)
+
+
+def _outside(lo: Arr, hi: Arr, values: Arr) -> int:
+    """How many sampled values ``(N, P, ...)`` fall outside their box's ``[lo, hi]`` ``(N, ...)``.
+
+    The slack covers the oracle's own float error (it is a float evaluation).
+    """
+    slack = 1e-10 * np.maximum(1.0, np.abs(values).max())
+    low = values < lo[:, None] - slack
+    high = values > hi[:, None] + slack
+    return int(np.count_nonzero(low | high))
+
+
+def _pair(dyn: object, which: str) -> tuple[TrigStackEnclosure, TrigStackEnclosure]:
+    """The NumPy and the compiled enclosure of H (``"H"``) or of the dH/dq stack."""
+    poly = TrigStackEnclosure.fit_upper(dyn.H_expr, dyn.q)  # type: ignore[attr-defined]
+    build = TrigStackEnclosure.of_matrix if which == "H" else TrigStackEnclosure.of_derivatives
+    pair = tuple(build(dyn.H_expr, dyn.q, poly=poly, compiled=c) for c in (False, True))  # type: ignore[attr-defined]
+    assert pair[0] is not None and pair[1] is not None
+    assert (pair[0].kernel, pair[1].kernel) == ("numpy", "c")
+    return pair  # type: ignore[return-value]
+
+
+def _oracle(robot: Any, dyn: Any, pts: Arr, which: str) -> Arr:
+    """Pinocchio's H ``(N, P, 1, k, k)`` or the graph's dH/dq ``(N, P, n, k, k)`` at points."""
+    flat = pts.reshape(-1, pts.shape[-1])
+    vals = np.stack([crba(robot, x) for x in flat])[:, None] if which == "H" else dyn.dH_batch(flat)
+    return vals.reshape(*pts.shape[:2], *vals.shape[1:])
+
+
+def _no_looser(
+    enc: TrigStackEnclosure, c: tuple[Arr, Arr], ref: tuple[Arr, Arr], lo: Arr, hi: Arr
+) -> None:
+    """The compiled enclosure lies within :func:`trig_kernel.order_slack` of NumPy's."""
+    tol = enc._shape(trig_kernel.order_slack(enc._all, enc._e, enc._vars, lo, hi))
+    assert np.all(c[0] >= ref[0] - tol) and np.all(c[1] <= ref[1] + tol)
+
+
+@settings(max_examples=10, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n=st.integers(1, 4),
+    width=st.floats(0.01, 7.0),
+    which=st.sampled_from(["H", "dH"]),
+)
+def test_compiled_enclosure_contains_oracle_and_is_not_looser(
+    seed: int, n: int, width: float, which: str
+) -> None:
+    robot = random_revolute_tree(seed, n)
+    dyn = build_dynamics(robot)
+    numpy_enc, c_enc = _pair(dyn, which)
+    lo, hi = _boxes(seed, n, width)
+    cl, ch, c_score = c_enc.enclose(lo, hi)
+    nl, nh, n_score = numpy_enc.enclose(lo, hi)
+    values = _oracle(robot, dyn, _samples(lo, hi, seed), which)
+    assert _outside(cl, ch, values) == 0
+    _no_looser(c_enc, (cl, ch), (nl, nh), lo, hi)
+    assert np.allclose(c_score, n_score, rtol=1e-12, atol=0.0)
+    # Points: the same certified residual, enclosures of the values at the sampled points.
+    pts = _samples(lo, hi, seed + 1, 4)
+    pl, ph = c_enc.enclose_points(pts.reshape(-1, n))
+    point_values = _oracle(robot, dyn, pts, which).reshape(-1, *values.shape[2:])
+    assert _outside(pl, ph, point_values[:, None]) == 0
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(2, 4), width=st.floats(0.05, 7.0))
+def test_shrunken_enclosure_is_caught(seed: int, n: int, width: float) -> None:
+    # The false variant: the compiled enclosure shrunk to a tenth of its width about its
+    # midpoint misses sampled values wherever they spread over more than that.
+    robot = random_revolute_tree(seed, n)
+    dyn = build_dynamics(robot)
+    _, c_enc = _pair(dyn, "H")
+    lo, hi = _boxes(seed, n, width)
+    cl, ch, _ = c_enc.enclose(lo, hi)
+    values = _oracle(robot, dyn, _samples(lo, hi, seed), "H")
+    spread = (values.max(axis=1) - values.min(axis=1)) / np.maximum(ch - cl, 1e-300)
+    assume(float(spread.max()) > 0.2)
+    mid, rad = cl + 0.5 * (ch - cl), 0.05 * (ch - cl)
+    assert _outside(cl, ch, values) == 0
+    assert _outside(mid - rad, mid + rad, values) > 0
+
+
+@settings(max_examples=8, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 4), width=st.floats(0.0, 7.0))
+def test_monomial_ranges_are_numpy_bits(seed: int, n: int, width: float) -> None:
+    dyn = build_dynamics(random_revolute_tree(seed, n))
+    numpy_enc, _ = _pair(dyn, "dH")
+    poly = numpy_enc._all
+    lo, hi = _boxes(seed, n, width, 16)
+    ref = poly.monomials(lo, hi)
+    got = trig_kernel.kernel_for(poly).monomials(lo, hi)
+    assert np.array_equal(ref[0], got[0]) and np.array_equal(ref[1], got[1])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    a=st.floats(-1e7, 1e7, allow_nan=False),
+    w=st.one_of(st.just(0.0), st.floats(0.0, 10.0)),
+    which=st.sampled_from(["cos", "sin"]),
+)
+def test_interval_trig_is_numpy_bits(a: float, w: float, which: str) -> None:
+    lo, hi = np.array([a]), np.array([a + w])
+    ref = (iv.cos if which == "cos" else iv.sin)(lo, hi)
+    got = trig_kernel.trig(lo, hi, which)
+    assert np.array_equal(ref[0], got[0]) and np.array_equal(ref[1], got[1])
+
+
+def test_ur5_congruence_is_unchanged_and_c_h_identical() -> None:
+    robot = load_robot("ur5")
+    dyn = build_dynamics(robot)
+    poly = TrigStackEnclosure.fit_upper(dyn.H_expr, dyn.q)
+    assert poly is not None
+    lo, hi = _boxes(0, dyn.n, 0.3, 8)
+    lows = [
+        CongruenceBound(poly, 1, dyn.n, compiled=c).lambda_min_lower(lo, hi)[0]
+        for c in (False, True)
+    ]
+    assert np.array_equal(lows[0], lows[1])  # the compiled monomial ranges are NumPy's bits
+    ws = Workspace.from_robot(robot)
+    runs = []
+    for compiled in (False, True):
+        enc = dH_enclosure(dyn)
+        enc.trig.compiled = compiled  # type: ignore[attr-defined]
+        runs.append(bound_c_H(dyn, ws, max_boxes=200, budget_s=1e6, enclosure=enc))
+    assert [r.detail["kernel"] for r in runs] == ["numpy", "c"]
+    assert runs[1].upper <= runs[0].upper * (1 + 1e-12)
+    assert abs(runs[1].upper - runs[0].upper) <= 1e-12 * runs[0].upper
+
+
+def test_without_a_compiler_the_numpy_path_is_used(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("PATH", "/nonexistent")
+    assert trig_kernel.library() is None and not trig_kernel.available()
+    assert trig_kernel.kernel_name() == "numpy"
+    dyn = build_dynamics(load_robot("planar2"))
+    enc = H_enclosure(dyn, 1.0)
+    assert enc.kernel == "numpy"  # type: ignore[attr-defined]
+    lo, hi = np.array([[0.0, 0.0]]), np.array([[0.5, 1.0]])
+    hl, hh, _ = enc.enclose(lo, hi)
+    assert np.all(hl <= hh)
+    with pytest.raises(Exception, match="compiler"):
+        trig_kernel.kernel_for(enc.bound.poly)  # type: ignore[attr-defined]

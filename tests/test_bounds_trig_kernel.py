@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 from tests.random_trees import crba, random_revolute_tree
 from vimcert.bounds import interval as iv
 from vimcert.bounds import trig_kernel
+from vimcert.bounds.cholesky import interval_cholesky_ok
 from vimcert.bounds.congruence import CongruenceBound
 from vimcert.bounds.trig_enclosure import TrigStackEnclosure
 from vimcert.bounds.workspace import H_enclosure, bound_c_H, dH_enclosure
@@ -184,3 +185,29 @@ def test_without_a_compiler_the_numpy_path_is_used(monkeypatch: pytest.MonkeyPat
     assert np.all(hl <= hh)
     with pytest.raises(Exception, match="compiler"):
         trig_kernel.kernel_for(enc.bound.poly)  # type: ignore[attr-defined]
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    k=st.integers(1, 7),
+    shift=st.floats(-0.5, 1.5),
+    log_rad=st.floats(-12.0, 0.0),
+)
+def test_cholesky_decisions_are_numpy_decisions(
+    seed: int, k: int, shift: float, log_rad: float
+) -> None:
+    # Matrices near the edge of positive definiteness (shifted by a share of their smallest
+    # eigenvalue, radii over twelve decades), so that both answers occur.
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(64, k, k))
+    m = a @ np.swapaxes(a, 1, 2)
+    m = m - (shift * np.linalg.eigvalsh(m)[:, 0])[:, None, None] * np.eye(k)
+    r = np.abs(rng.normal(size=(64, k, k))) * 10.0**log_rad
+    r = r + np.swapaxes(r, 1, 2)
+    ref = interval_cholesky_ok(m - r, m + r, compiled=False)
+    assert np.array_equal(interval_cholesky_ok(m - r, m + r, compiled=True), ref)
+    # and the oracle: a passing interval matrix has only positive definite members
+    for b in np.nonzero(ref)[0][:4]:
+        member = m[b] + r[b] * rng.uniform(-1, 1, (k, k))
+        assert np.linalg.eigvalsh(0.5 * (member + member.T))[0] > 0.0

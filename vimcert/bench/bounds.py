@@ -27,6 +27,12 @@ the congruence primitive (:mod:`vimcert.bounds.congruence`) against the interval
 the same trig enclosure (Weyl, interval Cholesky, second-order Taylor); times per box in
 the detail.
 
+Compiled interval kernel (:mod:`vimcert.bounds.trig_kernel`) against the NumPy path: c_H,
+zeta and min eig H of the UR5 over its full joint box with the same box budget (3000,
+full: 20000), each run once per kernel in this process; value = boxes per second with the
+kernel, peer = with NumPy, and the detail compares the certified bounds (the two differ
+only by the order of float sums, so the relative difference must stay below 1e-9).
+
 Dask speed-up: c_H of the UR5 with a fixed box budget, serially and on a LocalCluster of
 1 and 2 worker processes (identical results, checked); value = serial time over 2-worker
 time.
@@ -58,6 +64,7 @@ from vimcert.bounds.quantities import (
 )
 from vimcert.bounds.search import local_ascent
 from vimcert.bounds.stack import StackEnclosure
+from vimcert.bounds.trig_kernel import available, set_compiled
 from vimcert.bounds.workspace import (
     H_enclosure,
     bound_c_H,
@@ -163,6 +170,50 @@ def _robot_figures(
                     f"lower {s.lower:.6g}, upper {s.upper:.6g}, gap {s.gap:.2%}, "
                     f"{s.time_s:.1f} s, {s.boxes} boxes ({s.boxes / max(s.time_s, 1e-9):.0f}/s), "
                     f"stopped: {s.detail.get('stopped', '?')}"
+                ),
+            )
+        )
+    return out
+
+
+def _kernel_figures(boxes: int) -> list[Figure]:
+    """Boxes per second of the compiled kernel and of the NumPy path, same budget, same run."""
+    robot = load_robot("ur5")
+    dyn = build_dynamics(robot)
+    ws = Workspace.from_robot(robot, vmax=1.0)
+    if not available():
+        return [Figure(name="compiled interval kernel, UR5", value=float("nan"), unit="boxes/s",
+                       detail="not measured: no C compiler on PATH")]  # fmt: skip
+    runs: dict[str, Callable[[StackEnclosure], Sandwich]] = {
+        "c_H": lambda e: bound_c_H(dyn, ws, max_boxes=boxes, budget_s=1e6, enclosure=e),
+        "zeta": lambda e: bound_zeta(dyn, ws, max_boxes=boxes, budget_s=1e6, enclosure=e),
+        "H_eig_min": lambda e: bound_H_eig(
+            dyn, ws, which="min", tol=0.02, max_boxes=boxes, budget_s=1e6, enclosure=e
+        ),
+    }
+    out = []
+    for name, run in runs.items():
+        rate, side = {}, {}
+        for compiled in (False, True):
+            enc = H_enclosure(dyn, 1.0) if name == "H_eig_min" else dH_enclosure(dyn)
+            set_compiled(enc, compiled)
+            t0 = time.perf_counter()
+            s = run(enc)
+            rate[compiled] = s.boxes / (time.perf_counter() - t0)
+            side[compiled] = s.certified_value
+        rel = abs(side[True] - side[False]) / max(abs(side[False]), 1e-300)
+        out.append(
+            Figure(
+                name=f"{name}, UR5, compiled interval kernel, {boxes} boxes",
+                value=rate[True],
+                unit="boxes/s",
+                peer="NumPy path, same boxes, same run",
+                peer_value=rate[False],
+                target="faster than NumPy, certified side within 1e-9 relative",
+                meets_target=bool(rate[True] > rate[False] and rel <= 1e-9),
+                detail=(
+                    f"certified side: kernel {side[True]:.10g}, NumPy {side[False]:.10g} "
+                    f"(relative difference {rel:.2e}); speed-up {rate[True] / rate[False]:.2f}x"
                 ),
             )
         )
@@ -289,6 +340,7 @@ def figures(quick: bool) -> list[Figure]:
                 continue
             budget = 60.0 if "ur5" in label else 600.0
             out += _robot_figures(label, partial(load_robot, None, str(path)), budget, None)
+    out += _kernel_figures(3000 if quick else 20000)
     out += _model_figures(512 if quick else 4096)
     out.append(_congruence_figure())
     out.append(_dask_figure(2000 if quick else 20000))

@@ -27,25 +27,31 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
+from vimcert.bounds import trig_kernel
 
 __all__ = ["cholesky_lmin_lower", "interval_cholesky_ok"]
 
 Arr = NDArray[np.float64]
 
 
-def interval_cholesky_ok(lo: Arr, hi: Arr) -> NDArray[np.bool_]:
+def interval_cholesky_ok(lo: Arr, hi: Arr, compiled: bool | None = None) -> NDArray[np.bool_]:
     """Whether the interval Cholesky factorisation of each ``(k, k)`` matrix succeeds.
 
     Parameters
     ----------
     lo, hi
         ``(N, k, k)`` symmetric interval matrices (only the lower triangle is read).
+    compiled
+        Run in the compiled kernel (:func:`vimcert.bounds.trig_kernel.cholesky_ok`, the same
+        decisions): None when it is available, False never, True always.
 
     Returns
     -------
     numpy.ndarray
         ``(N,)``: True proves every symmetric matrix in the box positive definite.
     """
+    if trig_kernel.available() if compiled is None else compiled:
+        return trig_kernel.cholesky_ok(lo, hi)
     n_box, k = lo.shape[0], lo.shape[-1]
     ll = np.zeros((n_box, k, k))
     lh = np.zeros((n_box, k, k))

@@ -122,8 +122,9 @@ class CongruenceBound:
     vertices
         Also test the vertex sets of the Taylor form's linear part.
     compiled
-        Monomial ranges from the compiled kernel (:mod:`vimcert.bounds.trig_kernel`; the
-        same bits as NumPy's): None when it is available, False never, True always.
+        Monomial ranges and interval Cholesky from the compiled kernel
+        (:mod:`vimcert.bounds.trig_kernel`; the same bits and decisions as NumPy's): None
+        when it is available, False never, True always.
 
     Attributes
     ----------
@@ -483,7 +484,7 @@ class CongruenceBound:
         tr = self.enclose_transformed(lo, hi)
         n_box, m = tr.g_lo.shape[0], self.m
         known = np.full((n_box, m), -np.inf) if start is None else np.asarray(start, float)
-        lower = largest_passing(tr, self.steps)
+        lower = largest_passing(tr, self.steps, self.compiled)
         return np.maximum(known, lower), tr.score
 
     def lambda_max_upper(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:

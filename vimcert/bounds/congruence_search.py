@@ -71,7 +71,7 @@ class Transformed:
     score: Arr
 
 
-def largest_passing(tr: Transformed, steps: int) -> Arr:
+def largest_passing(tr: Transformed, steps: int, compiled: bool | None = None) -> Arr:
     """Largest ``t`` (to search accuracy) proven by interval Cholesky, ``(N, m)``; else -inf.
 
     ``t`` passes when the factorisation of ``[G] - t [P]`` succeeds, or that of
@@ -79,7 +79,8 @@ def largest_passing(tr: Transformed, steps: int) -> Arr:
     rungs of :data:`LADDER` (times ``|top|``, then a last wide one) from the closest down
     until one passes, then ``steps`` bisections between it and the rung above. A box whose
     bound is tight needs one or two factorisations; where every rung fails the result is
-    ``-inf`` (the caller's fallback then bounds the box).
+    ``-inf`` (the caller's fallback then bounds the box). ``compiled`` selects the
+    factorisation's kernel (:func:`~vimcert.bounds.cholesky.interval_cholesky_ok`).
     """
     n_box, m, k = tr.g_lo.shape[0], tr.g_lo.shape[1], tr.g_lo.shape[-1]
     n_vert = tr.v_lo.shape[1]
@@ -102,12 +103,12 @@ def largest_passing(tr: Transformed, steps: int) -> Arr:
         tt = t[:, None, None]
         wl, wh = iv.mul(tt, tt, p_lo[rows], p_hi[rows])  # t is an exact float
         sl, sh = iv.sub(g_lo[rows], g_hi[rows], wl, wh)
-        ok = interval_cholesky_ok(sl, sh)
+        ok = interval_cholesky_ok(sl, sh, compiled)
         todo = np.nonzero(~ok)[0]  # vertex sets only where the hull fails
         if n_vert and todo.size:
             r = rows[todo]
             vl, vh = iv.sub(v_lo[r], v_hi[r], wl[todo, None], wh[todo, None])
-            vok = interval_cholesky_ok(vl.reshape(-1, k, k), vh.reshape(-1, k, k))
+            vok = interval_cholesky_ok(vl.reshape(-1, k, k), vh.reshape(-1, k, k), compiled)
             ok[todo] = np.all(vok.reshape(-1, n_vert), axis=1)
         return ok
 

@@ -32,6 +32,7 @@ True
 from __future__ import annotations
 
 import ctypes
+import os
 from functools import cache
 from typing import Any
 
@@ -48,10 +49,12 @@ __all__ = [
     "FLAGS",
     "PolyKernel",
     "available",
+    "cholesky_ok",
     "kernel_for",
     "kernel_name",
     "library",
     "order_slack",
+    "set_compiled",
     "trig",
 ]
 
@@ -111,14 +114,21 @@ def _load() -> ctypes.CDLL | None:
     lib.vk_monomials.argtypes = [pp, _N, _N, _D, _D, _D, _D]
     lib.vk_enclose.argtypes = [pp, _N, _N, _D, _D, _D, _D]
     lib.vk_stack_enclose.argtypes = [pp, _N, _N, _I, _N, _N, _D, _D, _D, _D, _D]
+    lib.vk_cholesky_ok.argtypes = [_N, _N, _D, _D, ctypes.POINTER(ctypes.c_uint8)]
     if lib.vk_abi() != ABI:
         return None
     return lib
 
 
+@cache
+def _compiler_on(path: str) -> bool:
+    """Whether a C compiler is on this ``PATH`` (cached: ``shutil.which`` stats every entry)."""
+    return find_compiler() is not None
+
+
 def library() -> ctypes.CDLL | None:
     """The compiled kernel library (built or loaded on first use), or None without gcc."""
-    if find_compiler() is None:  # checked each time: a test may hide the compiler
+    if not _compiler_on(os.environ.get("PATH", "")):  # per PATH: a test may hide the compiler
         return None
     return _load()
 
@@ -131,6 +141,19 @@ def available() -> bool:
 def kernel_name() -> str:
     """``"c"`` when the compiled kernel is available, else ``"numpy"`` (for cache keys)."""
     return "c" if available() else "numpy"
+
+
+def set_compiled(enc: Any, compiled: bool) -> None:
+    """Select the kernel of an enclosure and of the enclosures it is made of (bench, tests).
+
+    Every object reachable through ``trig``, ``base`` and ``bound`` that has a ``compiled``
+    flag gets it (a kernel is built on first use when switched on).
+    """
+    if hasattr(enc, "compiled"):
+        enc.compiled = bool(compiled)
+    for part in ("trig", "base", "bound"):
+        if hasattr(enc, part):
+            set_compiled(getattr(enc, part), compiled)
 
 
 def _f64(a: Arr) -> Arr:
@@ -263,6 +286,30 @@ def kernel_for(poly: Any) -> PolyKernel:
     if lib is None:
         raise SolverError("gcc", "no C compiler on PATH (or it failed)", "the interval kernel")
     return PolyKernel(poly, lib)
+
+
+def cholesky_ok(lo: Arr, hi: Arr) -> NDArray[np.bool_]:
+    """:func:`~vimcert.bounds.cholesky.interval_cholesky_ok` in C: ``(N,)`` from ``(N, k, k)``.
+
+    The same decision as NumPy's, matrix by matrix (tested on generated matrices).
+    """
+    lib = library()
+    if lib is None:
+        raise SolverError("gcc", "no C compiler on PATH (or it failed)", "the interval kernel")
+    lo, hi = _f64(lo), _f64(hi)
+    if lo.shape != hi.shape or lo.ndim != 3 or lo.shape[1] != lo.shape[2]:
+        raise SolverError("vimcert", f"matrices must be (N, k, k), not {lo.shape}", "")
+    ok = np.zeros(lo.shape[0], dtype=np.uint8)
+    status = lib.vk_cholesky_ok(
+        lo.shape[0],
+        lo.shape[1],
+        _ptr(lo),
+        _ptr(hi),
+        ok.ctypes.data_as(ctypes.POINTER(ctypes.c_uint8)),
+    )
+    if status != 0:
+        raise SolverError("vimcert", "the interval kernel could not allocate memory", "Cholesky")
+    return ok.astype(bool)
 
 
 def trig(lo: Arr, hi: Arr, which: str) -> tuple[Arr, Arr]:

@@ -14,7 +14,9 @@ outward rounding:
   for the order of the float sums (sequential over the nonzero coefficients instead of
   BLAS), which the a-priori bound ``gamma_(2S+4) sum |a|`` covers in any order;
 - ``vk_stack_enclose`` is :meth:`TrigStackEnclosure.enclose` (natural enclosure intersected
-  with the mean-value form).
+  with the mean-value form);
+- ``vk_cholesky_ok`` is :func:`vimcert.bounds.cholesky.interval_cholesky_ok` (the same
+  decision: it stops at the first pivot that fails, where NumPy carries on with a dummy).
 
 It must be compiled without contraction into fused multiply-adds and without fast-math
 (:data:`vimcert.bounds.trig_kernel.FLAGS`), so that every ``+ - * /`` is one correctly
@@ -26,7 +28,7 @@ from __future__ import annotations
 __all__ = ["ABI", "SOURCE"]
 
 #: Version of the C interface (the struct layout and signatures); bump on any change.
-ABI = 1
+ABI = 2
 
 SOURCE = r"""
 #include <math.h>
@@ -308,5 +310,67 @@ int vk_stack_enclose(const vk_poly* p, int64_t e, int64_t nv, const int64_t* var
     scratch_free(&w);
     free(c); free(dl); free(dh); free(jl); free(jh); free(al); free(ah); free(bl); free(bh);
     return status;
+}
+
+/* interval.sq, interval.sub, interval.sqrt, interval.div */
+static inline void isq(double al, double ah, double* lo, double* hi) {
+    double l2 = al * al, h2 = ah * ah;
+    double l = al > 0.0 ? l2 : (ah < 0.0 ? h2 : 0.0);
+    *lo = np_max(rdown(l), 0.0);
+    *hi = rup(np_max(l2, h2));
+}
+
+static inline void isub(double al, double ah, double bl, double bh, double* lo, double* hi) {
+    *lo = rdown(al - bh);
+    *hi = rup(ah - bl);
+}
+
+static inline void isqrt(double al, double ah, double* lo, double* hi) {
+    *lo = np_max(rdown(sqrt(np_max(al, 0.0))), 0.0);
+    *hi = rup(sqrt(ah));
+}
+
+static inline void idiv(double al, double ah, double bl, double bh, double* lo, double* hi) {
+    double p1 = al / bl, p2 = al / bh, p3 = ah / bl, p4 = ah / bh;
+    int straddles = (bl <= 0.0) && (bh >= 0.0);
+    *lo = straddles ? -INFINITY : rdown(np_fmin(np_fmin(p1, p2), np_fmin(p3, p4)));
+    *hi = straddles ? INFINITY : rup(np_fmax(np_fmax(p1, p2), np_fmax(p3, p4)));
+}
+
+/* cholesky.interval_cholesky_ok over N symmetric interval matrices (k, k), lower triangle */
+int vk_cholesky_ok(int64_t N, int64_t k, const double* lo, const double* hi, uint8_t* ok) {
+    double* ll = malloc((size_t)(k * k + 1) * sizeof(double));
+    double* lh = malloc((size_t)(k * k + 1) * sizeof(double));
+    if (!ll || !lh) { free(ll); free(lh); return -1; }
+    for (int64_t m = 0; m < N; ++m) {
+        const double* a0 = lo + m * k * k;
+        const double* a1 = hi + m * k * k;
+        int good = 1;
+        for (int64_t q = 0; q < k * k && good; ++q) good = isfinite(a0[q]) && isfinite(a1[q]);
+        for (int64_t j = 0; j < k && good; ++j) {
+            double dl = a0[j * k + j], dh = a1[j * k + j], sl, sh;
+            for (int64_t p = 0; p < j; ++p) {
+                isq(ll[j * k + p], lh[j * k + p], &sl, &sh);
+                isub(dl, dh, sl, sh, &dl, &dh);
+            }
+            if (!(dl > 0.0)) { good = 0; break; }
+            double rl, rh;
+            isqrt(dl, dh, &rl, &rh);
+            ll[j * k + j] = rl; lh[j * k + j] = rh;
+            good = isfinite(rl) && isfinite(rh);
+            for (int64_t i = j + 1; i < k && good; ++i) {
+                double al = a0[i * k + j], ah = a1[i * k + j], pl, ph;
+                for (int64_t p = 0; p < j; ++p) {
+                    imul(ll[i * k + p], lh[i * k + p], ll[j * k + p], lh[j * k + p], &pl, &ph);
+                    isub(al, ah, pl, ph, &al, &ah);
+                }
+                idiv(al, ah, rl, rh, ll + i * k + j, lh + i * k + j);
+                good = isfinite(ll[i * k + j]) && isfinite(lh[i * k + j]);
+            }
+        }
+        ok[m] = (uint8_t)good;
+    }
+    free(ll); free(lh);
+    return 0;
 }
 """

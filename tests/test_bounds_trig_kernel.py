@@ -151,17 +151,22 @@ def test_interval_trig_is_numpy_bits(a: float, w: float, which: str) -> None:
     assert np.array_equal(ref[0], got[0]) and np.array_equal(ref[1], got[1])
 
 
-def test_ur5_congruence_is_unchanged_and_c_h_identical() -> None:
+def test_ur5_congruence_contains_pinocchio_and_c_h_agrees() -> None:
     robot = load_robot("ur5")
     dyn = build_dynamics(robot)
     poly = TrigStackEnclosure.fit_upper(dyn.H_expr, dyn.q)
     assert poly is not None
     lo, hi = _boxes(0, dyn.n, 0.3, 8)
-    lows = [
-        CongruenceBound(poly, 1, dyn.n, compiled=c).lambda_min_lower(lo, hi)[0]
-        for c in (False, True)
-    ]
-    assert np.array_equal(lows[0], lows[1])  # the compiled monomial ranges are NumPy's bits
+    bounds = [CongruenceBound(poly, 1, dyn.n, compiled=c) for c in (False, True)]
+    tr = [b.enclose_transformed(lo, hi) for b in bounds]
+    for name in ("g_lo", "g_hi", "v_lo", "v_hi", "p_lo", "p_hi"):
+        ref, got = getattr(tr[0], name), getattr(tr[1], name)
+        # only the order of the sums over monomials differs (measured: 3e-15)
+        assert np.all(np.abs(got - ref) <= 2.0**-40 * (1.0 + np.abs(ref).max())), name
+    low = bounds[1].lambda_min_lower(lo, hi)[0][:, 0]
+    eig = [np.linalg.eigvalsh(np.stack([crba(robot, x) for x in p]))[:, 0].min()
+           for p in _samples(lo, hi, 0, 20)]  # fmt: skip
+    assert np.all(low <= np.array(eig))
     ws = Workspace.from_robot(robot)
     runs = []
     for compiled in (False, True):

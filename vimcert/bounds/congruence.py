@@ -122,9 +122,10 @@ class CongruenceBound:
     vertices
         Also test the vertex sets of the Taylor form's linear part.
     compiled
-        Monomial ranges and interval Cholesky from the compiled kernel
-        (:mod:`vimcert.bounds.trig_kernel`; the same bits and decisions as NumPy's): None
-        when it is available, False never, True always.
+        Monomial ranges, the natural enclosure of the transformed blocks and interval
+        Cholesky from the compiled kernel (:mod:`vimcert.bounds.trig_kernel`; the same bits
+        and decisions as NumPy's except the order of the sums over monomials): None when it
+        is available, False never, True always.
 
     Attributes
     ----------
@@ -255,7 +256,7 @@ class CongruenceBound:
 
     @property
     def kernel(self) -> str:
-        """``"c"`` (compiled monomial ranges) or ``"numpy"``."""
+        """``"c"`` (compiled kernel) or ``"numpy"``."""
         return "c" if self.compiled else "numpy"
 
     def __getstate__(self) -> dict[str, Any]:
@@ -353,6 +354,12 @@ class CongruenceBound:
 
         def natural(mlo: Arr, mhi: Arr, sel: NDArray[np.int64]) -> tuple[Arr, Arr]:
             """Enclosures ``(N, len(sel), m, t)`` of the blocks ``sel`` from monomial ranges."""
+            shape = (mlo.shape[0], sel.size, m, t)
+            if self.compiled:
+                lo_, hi_ = trig_kernel.natural(
+                    (mlo, mhi), (self._map, self._w), sel, coef, slack, s0 + 2
+                )
+                return lo_.reshape(shape), hi_.reshape(shape)
             mc = mlo + 0.5 * (mhi - mlo)
             mr = np.maximum(iv.rup(mhi - mc), iv.rup(mc - mlo))
             wc = mc[:, self._map[sel]] * self._w[sel]  # (N, b, s)
@@ -360,7 +367,6 @@ class CongruenceBound:
             mid = wc @ coef
             rad = inflate(wr @ absd, s0 + 2)
             rad = iv.rup(rad + slack[:, sel])
-            shape = (mid.shape[0], sel.size, m, t)
             return iv.rdown(mid - rad).reshape(shape), iv.rup(mid + rad).reshape(shape)
 
         # Over the box: the value, the first derivatives (mean-value form) and the order-K

@@ -51,6 +51,7 @@ from vimcert.errors import SolverError
 __all__ = [
     "float_sym_eig_bounds",
     "inflate",
+    "inflate_factor",
     "interval_block_row_norm_upper",
     "interval_sym_eig_bounds",
     "interval_sym_eig_enclosure",
@@ -74,9 +75,14 @@ def inflate(x: Arr, roundings: int) -> Arr:
     return _inflate(x, roundings)
 
 
+def inflate_factor(roundings: int) -> float:
+    """The factor of :func:`inflate` (before its ``+ 1e-300`` and rounding up)."""
+    return 1.0 + 2.0 * (roundings + 2) * _U
+
+
 def _inflate(x: Arr, roundings: int) -> Arr:
     """Upper bound of the exact value of a nonnegative result after ``roundings`` roundings."""
-    return rup(x * (1.0 + 2.0 * (roundings + 2) * _U) + _ETA)
+    return rup(x * inflate_factor(roundings) + _ETA)
 
 
 def matmul_ball(am: Arr, ar: Arr | None, bm: Arr, br: Arr | None) -> tuple[Arr, Arr]:

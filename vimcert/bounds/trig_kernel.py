@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
 from vimcert.bounds.interval import gamma
+from vimcert.bounds.linalg import inflate_factor
 from vimcert.bounds.trig_kernel_src import ABI, SOURCE
 from vimcert.cbuild import build_library, find_compiler
 from vimcert.errors import SolverError
@@ -53,6 +54,7 @@ __all__ = [
     "kernel_for",
     "kernel_name",
     "library",
+    "natural",
     "order_slack",
     "set_compiled",
     "trig",
@@ -114,6 +116,8 @@ def _load() -> ctypes.CDLL | None:
     lib.vk_monomials.argtypes = [pp, _N, _N, _D, _D, _D, _D]
     lib.vk_enclose.argtypes = [pp, _N, _N, _D, _D, _D, _D]
     lib.vk_stack_enclose.argtypes = [pp, _N, _N, _I, _N, _N, _D, _D, _D, _D, _D]
+    lib.vk_natural.argtypes = [_N, _N, _N, _N, _N, _I, _N, _I, _D, _D, _D, _D, _D, _D,
+                               ctypes.c_double, _D, _D]  # fmt: skip
     lib.vk_cholesky_ok.argtypes = [_N, _N, _D, _D, ctypes.POINTER(ctypes.c_uint8)]
     if lib.vk_abi() != ABI:
         return None
@@ -310,6 +314,45 @@ def cholesky_ok(lo: Arr, hi: Arr) -> NDArray[np.bool_]:
     if status != 0:
         raise SolverError("vimcert", "the interval kernel could not allocate memory", "Cholesky")
     return ok.astype(bool)
+
+
+def natural(
+    mono: tuple[Arr, Arr],
+    blocks: tuple[IntArr, Arr],
+    sel: IntArr,
+    coef: Arr,
+    slack: Arr,
+    roundings: int,
+) -> tuple[Arr, Arr]:
+    """The congruence bound's natural enclosure of derivative blocks ``sel``, ``(N, len(sel), E)``.
+
+    ``mono`` are the monomial ranges ``(N, S)``, ``blocks`` the map and weights ``(B, s0)``
+    of the derivative blocks, ``coef`` the transformed coefficients ``(N, s0, E)``,
+    ``slack`` ``(N, B, E)`` and ``roundings`` the count the radius sums are inflated for
+    (:func:`vimcert.bounds.linalg.inflate`).
+    """
+    lib = library()
+    if lib is None:
+        raise SolverError("gcc", "no C compiler on PATH (or it failed)", "the interval kernel")
+    mlo, mhi = _f64(mono[0]), _f64(mono[1])
+    bmap = np.ascontiguousarray(blocks[0], dtype=np.int64)
+    w = _f64(blocks[1])
+    sel = np.ascontiguousarray(sel, dtype=np.int64)
+    coef, slack = _f64(coef), _f64(slack)
+    absd = np.abs(coef)
+    n_box, n_mono = mlo.shape
+    s0, n_out = coef.shape[1], coef.shape[2]
+    out_lo = np.empty((n_box, sel.size, n_out))
+    out_hi = np.empty((n_box, sel.size, n_out))
+    infl = inflate_factor(roundings)
+    status = lib.vk_natural(
+        n_box, n_mono, s0, n_out, sel.size, _ptr(sel), bmap.shape[0], _ptr(bmap), _ptr(w),
+        _ptr(mlo), _ptr(mhi), _ptr(coef), _ptr(absd), _ptr(slack), infl,
+        _ptr(out_lo), _ptr(out_hi),
+    )  # fmt: skip
+    if status != 0:
+        raise SolverError("vimcert", "the interval kernel could not allocate memory", "natural")
+    return out_lo, out_hi
 
 
 def trig(lo: Arr, hi: Arr, which: str) -> tuple[Arr, Arr]:

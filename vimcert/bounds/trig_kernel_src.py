@@ -15,6 +15,9 @@ outward rounding:
   BLAS), which the a-priori bound ``gamma_(2S+4) sum |a|`` covers in any order;
 - ``vk_stack_enclose`` is :meth:`TrigStackEnclosure.enclose` (natural enclosure intersected
   with the mean-value form);
+- ``vk_natural`` is the natural enclosure of the congruence bound's transformed derivative
+  blocks (``natural`` in ``CongruenceBound._enclose_chunk``), again with the sums over
+  monomials in sequence (covered by the bound's a-priori ``gamma`` terms in any order);
 - ``vk_cholesky_ok`` is :func:`vimcert.bounds.cholesky.interval_cholesky_ok` (the same
   decision: it stops at the first pivot that fails, where NumPy carries on with a dummy).
 
@@ -28,7 +31,7 @@ from __future__ import annotations
 __all__ = ["ABI", "SOURCE"]
 
 #: Version of the C interface (the struct layout and signatures); bump on any change.
-ABI = 2
+ABI = 3
 
 SOURCE = r"""
 #include <math.h>
@@ -371,6 +374,53 @@ int vk_cholesky_ok(int64_t N, int64_t k, const double* lo, const double* hi, uin
         ok[m] = (uint8_t)good;
     }
     free(ll); free(lh);
+    return 0;
+}
+
+/* CongruenceBound._enclose_chunk's natural(): per box i and block b = sel[q],
+   mid = sum_s (mc[map[b, s]] w[b, s]) coef[i, s, :], rad = sum_s (mr[map[b, s]] |w[b, s]|)
+   absd[i, s, :] inflated (factor infl, then + 1e-300, rounded up), plus slack[i, b, :];
+   out (N, nsel, E) = [rdown(mid - rad), rup(mid + rad)]. */
+int vk_natural(int64_t N, int64_t S, int64_t s0, int64_t E, int64_t nsel, const int64_t* sel,
+               int64_t nb, const int64_t* map, const double* w, const double* mlo,
+               const double* mhi, const double* coef, const double* absd, const double* slack,
+               double infl, double* out_lo, double* out_hi) {
+    double* mc = malloc((size_t)(S + 1) * sizeof(double));
+    double* mr = malloc((size_t)(S + 1) * sizeof(double));
+    double* mid = malloc((size_t)(E + 1) * sizeof(double));
+    double* rad = malloc((size_t)(E + 1) * sizeof(double));
+    if (!mc || !mr || !mid || !rad) { free(mc); free(mr); free(mid); free(rad); return -1; }
+    for (int64_t i = 0; i < N; ++i) {
+        const double* ml = mlo + i * S;
+        const double* mh = mhi + i * S;
+        for (int64_t s = 0; s < S; ++s) {
+            mc[s] = ml[s] + 0.5 * (mh[s] - ml[s]);
+            mr[s] = np_max(rup(mh[s] - mc[s]), rup(mc[s] - ml[s]));
+        }
+        const double* cf = coef + i * s0 * E;
+        const double* ad = absd + i * s0 * E;
+        for (int64_t q = 0; q < nsel; ++q) {
+            int64_t b = sel[q];
+            for (int64_t e = 0; e < E; ++e) { mid[e] = 0.0; rad[e] = 0.0; }
+            for (int64_t s = 0; s < s0; ++s) {
+                double wb = w[b * s0 + s];
+                if (wb == 0.0) continue;  /* an exact zero term */
+                double wc = mc[map[b * s0 + s]] * wb, wr = mr[map[b * s0 + s]] * fabs(wb);
+                const double* c = cf + s * E;
+                const double* a = ad + s * E;
+                for (int64_t e = 0; e < E; ++e) { mid[e] += wc * c[e]; rad[e] += wr * a[e]; }
+            }
+            const double* sl = slack + (i * nb + b) * E;
+            double* lo = out_lo + (i * nsel + q) * E;
+            double* hi = out_hi + (i * nsel + q) * E;
+            for (int64_t e = 0; e < E; ++e) {
+                double r = rup(rup(rad[e] * infl + 1e-300) + sl[e]);
+                lo[e] = rdown(mid[e] - r);
+                hi[e] = rup(mid[e] + r);
+            }
+        }
+    }
+    free(mc); free(mr); free(mid); free(rad);
     return 0;
 }
 """

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, TypeVar, cast
 
 import vimcert
+from vimcert.bounds.trig_kernel import kernel_name
 from vimcert.io import atomic_write_bytes
 
 __all__ = ["ReportCache", "default_cache_dir", "source_digest"]
@@ -120,6 +121,8 @@ class ReportCache:
             "inputs": inputs,
             "vimcert": vimcert.__version__,
             "libraries": _library_versions(),
+            # the bounds' kernel (compiled or NumPy) may move enclosures by a few ulps
+            "bounds_kernel": kernel_name(),
             "sources": source_digest([*depends_on, "report"]),
         }
         return hashlib.sha256(

@@ -160,6 +160,20 @@ def set_compiled(enc: Any, compiled: bool) -> None:
             set_compiled(getattr(enc, part), compiled)
 
 
+def _require() -> ctypes.CDLL:
+    """The library, or the error that says why there is none."""
+    lib = library()
+    if lib is None:
+        raise SolverError("gcc", "no C compiler on PATH (or it failed)", "the interval kernel")
+    return lib
+
+
+def _check(status: int, what: str) -> None:
+    """Raise if a kernel function reported a failed allocation."""
+    if status != 0:
+        raise SolverError("vimcert", "the interval kernel could not allocate memory", what)
+
+
 def _f64(a: Arr) -> Arr:
     return np.ascontiguousarray(a, dtype=np.float64)
 
@@ -217,10 +231,6 @@ class PolyKernel:
             raise SolverError("vimcert", f"boxes must be (N, {self.n}), not {lo.shape}", "")
         return lo, hi, lo.shape[0]
 
-    def _check(self, status: int, what: str) -> None:
-        if status != 0:
-            raise SolverError("vimcert", "the interval kernel could not allocate memory", what)
-
     def monomials(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
         """:meth:`TrigPoly.monomials`: interval ranges ``(N, S)`` of every monomial."""
         lo, hi, n_box = self._boxes(lo, hi)
@@ -228,7 +238,7 @@ class PolyKernel:
         status = self._lib.vk_monomials(
             self._ref, n_box, self.n, _ptr(lo), _ptr(hi), _ptr(mlo), _ptr(mhi)
         )
-        self._check(status, "enclosing monomials")
+        _check(status, "enclosing monomials")
         return mlo, mhi
 
     def enclose(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
@@ -238,7 +248,7 @@ class PolyKernel:
         status = self._lib.vk_enclose(
             self._ref, n_box, self.n, _ptr(lo), _ptr(hi), _ptr(out_lo), _ptr(out_hi)
         )
-        self._check(status, "enclosing a trig polynomial")
+        _check(status, "enclosing a trig polynomial")
         return out_lo, out_hi
 
     def stack_enclose(self, e: int, variables: list[int], lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
@@ -257,7 +267,7 @@ class PolyKernel:
             self._ref, e, var.size, _ptr(var), n_box, self.n, _ptr(lo), _ptr(hi),
             _ptr(flo), _ptr(fhi), _ptr(score),
         )  # fmt: skip
-        self._check(status, "enclosing a matrix stack")
+        _check(status, "enclosing a matrix stack")
         return flo, fhi, score
 
 
@@ -286,9 +296,7 @@ def kernel_for(poly: Any) -> PolyKernel:
     SolverError
         No compiler, or compilation failed (:func:`available` says so beforehand).
     """
-    lib = library()
-    if lib is None:
-        raise SolverError("gcc", "no C compiler on PATH (or it failed)", "the interval kernel")
+    lib = _require()
     return PolyKernel(poly, lib)
 
 
@@ -297,9 +305,7 @@ def cholesky_ok(lo: Arr, hi: Arr) -> NDArray[np.bool_]:
 
     The same decision as NumPy's, matrix by matrix (tested on generated matrices).
     """
-    lib = library()
-    if lib is None:
-        raise SolverError("gcc", "no C compiler on PATH (or it failed)", "the interval kernel")
+    lib = _require()
     lo, hi = _f64(lo), _f64(hi)
     if lo.shape != hi.shape or lo.ndim != 3 or lo.shape[1] != lo.shape[2]:
         raise SolverError("vimcert", f"matrices must be (N, k, k), not {lo.shape}", "")
@@ -311,8 +317,7 @@ def cholesky_ok(lo: Arr, hi: Arr) -> NDArray[np.bool_]:
         _ptr(hi),
         ok.ctypes.data_as(ctypes.POINTER(ctypes.c_uint8)),
     )
-    if status != 0:
-        raise SolverError("vimcert", "the interval kernel could not allocate memory", "Cholesky")
+    _check(status, "Cholesky")
     return ok.astype(bool)
 
 
@@ -331,9 +336,7 @@ def natural(
     ``slack`` ``(N, B, E)`` and ``roundings`` the count the radius sums are inflated for
     (:func:`vimcert.bounds.linalg.inflate`).
     """
-    lib = library()
-    if lib is None:
-        raise SolverError("gcc", "no C compiler on PATH (or it failed)", "the interval kernel")
+    lib = _require()
     mlo, mhi = _f64(mono[0]), _f64(mono[1])
     bmap = np.ascontiguousarray(blocks[0], dtype=np.int64)
     w = _f64(blocks[1])
@@ -350,16 +353,13 @@ def natural(
         _ptr(mlo), _ptr(mhi), _ptr(coef), _ptr(absd), _ptr(slack), infl,
         _ptr(out_lo), _ptr(out_hi),
     )  # fmt: skip
-    if status != 0:
-        raise SolverError("vimcert", "the interval kernel could not allocate memory", "natural")
+    _check(status, "natural")
     return out_lo, out_hi
 
 
 def trig(lo: Arr, hi: Arr, which: str) -> tuple[Arr, Arr]:
     """The C kernel's ``cos`` (``which="cos"``) or ``sin`` of intervals, entrywise (tests)."""
-    lib = library()
-    if lib is None:
-        raise SolverError("gcc", "no C compiler on PATH (or it failed)", "the interval kernel")
+    lib = _require()
     lo, hi = _f64(lo).ravel(), _f64(hi).ravel()
     out_lo, out_hi = np.empty_like(lo), np.empty_like(hi)
     lib.vk_trig(lo.size, _ptr(lo), _ptr(hi), 1 if which == "sin" else 0, _ptr(out_lo), _ptr(out_hi))

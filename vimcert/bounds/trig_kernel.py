@@ -5,6 +5,9 @@ temporaries (interval products, outward rounding, trig ranges of the basis). The
 computation as a C loop over boxes (:mod:`vimcert.bounds.trig_kernel_src`) is compiled
 once with gcc (:func:`vimcert.cbuild.build_library`, cached on disk under
 ``$VIMCERT_CACHE_DIR/bounds``) and called through ctypes with the polynomial's tables.
+The congruence bound (:mod:`vimcert.bounds.congruence`) uses three more of its functions:
+monomial ranges, the natural enclosure of its transformed blocks (:func:`natural`) and
+interval Cholesky (:func:`cholesky_ok`). One library serves every polynomial.
 
 What makes it rigorous
 ----------------------
@@ -14,7 +17,9 @@ nearest (the process's mode is never changed), every endpoint moved outwards by
 flags :data:`FLAGS` forbid fused multiply-adds and fast-math, so each ``+ - * /`` is one
 correctly rounded IEEE operation. The only difference from the NumPy path is the order of
 the float sums over monomials (sequential over the nonzero coefficients, BLAS in NumPy),
-and the a-priori bound ``gamma_(2S+4) sum |a|`` added to every output holds for any order.
+and the a-priori bounds added for them (``gamma_(2S+4) sum |a|`` here, ``gamma`` of the
+transform and :func:`~vimcert.bounds.linalg.inflate` in the congruence bound) hold for any
+order; :func:`order_slack` bounds how far the two results can differ.
 Monomial ranges are the same bits as NumPy's when libm's ``cos``/``sin`` agree with
 NumPy's (they do on glibc; the tests check it).
 

@@ -23,6 +23,7 @@ from vimcert.bounds import trig_kernel
 from vimcert.bounds.cholesky import interval_cholesky_ok
 from vimcert.bounds.congruence import CongruenceBound
 from vimcert.bounds.trig_enclosure import TrigStackEnclosure
+from vimcert.bounds.trig_taylor import dot_axis1
 from vimcert.bounds.workspace import H_enclosure, bound_c_H, dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import Workspace, load_robot
@@ -216,3 +217,32 @@ def test_cholesky_decisions_are_numpy_decisions(
     for b in np.nonzero(ref)[0][:4]:
         member = m[b] + r[b] * rng.uniform(-1, 1, (k, k))
         assert np.linalg.eigvalsh(0.5 * (member + member.T))[0] > 0.0
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), terms=st.integers(0, 9), scale=st.floats(-30.0, 30.0))
+def test_interval_dot_contains_sampled_sums_and_matches_numpy(
+    seed: int, terms: int, scale: float
+) -> None:
+    # Oracle: sums of products of members, in exact rationals; the NumPy path beside it.
+    from fractions import Fraction
+
+    rng = np.random.default_rng(seed)
+    mid = rng.normal(size=(6, terms, 3)) * 2.0**scale
+    rad = np.abs(rng.normal(size=(6, terms, 3))) * 2.0**scale * rng.uniform(0, 1)
+    qm, qr = rng.normal(size=(6, terms)), np.abs(rng.normal(size=(6, terms))) * 0.1
+    a, q = (mid - rad, mid + rad), (qm - qr, qm + qr)
+    got = dot_axis1(a, q, compiled=True)
+    ref = dot_axis1(a, q, compiled=False)
+    qmax = float(np.max(np.abs(qm) + qr, initial=0.0))
+    gap = 2.0**-40 * (np.sum(np.abs(mid) + rad, axis=1) * qmax + 1e-300)
+    assert np.all(np.abs(got[0] - ref[0]) <= gap) and np.all(np.abs(got[1] - ref[1]) <= gap)
+    for _ in range(3):
+        x = mid + rad * rng.uniform(-1, 1, mid.shape)
+        y = qm + qr * rng.uniform(-1, 1, qm.shape)
+        for n in range(6):
+            for f in range(3):
+                exact = sum(
+                    Fraction(float(x[n, b, f])) * Fraction(float(y[n, b])) for b in range(terms)
+                )
+                assert Fraction(float(got[0][n, f])) <= exact <= Fraction(float(got[1][n, f]))

@@ -73,7 +73,7 @@ from vimcert.bounds.interval import gamma
 from vimcert.bounds.linalg import inflate, matmul_ball, sym_from_upper
 from vimcert.bounds.trig_kernel import PolyKernel
 from vimcert.bounds.trig_poly import TrigPoly, fit_trig_poly
-from vimcert.bounds.trig_taylor import derivative_blocks, monomial_range, sum_axis1
+from vimcert.bounds.trig_taylor import derivative_blocks, dot_axis1, monomial_range, sum_axis1
 from vimcert.errors import SolverError
 
 __all__ = ["MODES", "CongruenceBound", "CongruenceEnclosure", "Transformed"]
@@ -380,8 +380,8 @@ class CongruenceBound:
         first = self._first  # block numbers of the first derivatives, in self._vars order
         jl, jh = blo[:, self._box_pos_arr[first]], bhi[:, self._box_pos_arr[first]]
         vars_ = np.asarray(self._vars, dtype=np.int64)
-        dvl, dvh = dl[:, vars_, None, None], dh[:, vars_, None, None]
-        ml, mh = sum_axis1(*iv.mul(jl, jh, dvl, dvh))
+        dv = (dl[:, vars_], dh[:, vars_])
+        ml, mh = dot_axis1((jl, jh), dv, self.compiled)
         glo, ghi = iv.add(clo[:, 0], chi[:, 0], ml, mh)
         jmag = np.maximum(np.abs(jl), np.abs(jh))
         score = np.zeros((n_box, self.n))
@@ -404,8 +404,8 @@ class CongruenceBound:
             ranges = [monomial_range(self._alphas[b], self._vars, dl, dh) for b in [*hb, *cb]]
             qlo = np.stack([r[0] for r in ranges] or [np.zeros(n_box)], axis=1)[:, : al.shape[1]]
             qhi = np.stack([r[1] for r in ranges] or [np.zeros(n_box)], axis=1)[:, : al.shape[1]]
-            nlo, nhi = sum_axis1(*iv.mul(al, ah, qlo[:, :, None, None], qhi[:, :, None, None]))
-            ll, lh = sum_axis1(*iv.mul(llo, lhi, dvl, dvh))
+            nlo, nhi = dot_axis1((al, ah), (qlo, qhi), self.compiled)
+            ll, lh = dot_axis1((llo, lhi), dv, self.compiled)
             tlo, thi = iv.add(*iv.add(clo[:, 0], chi[:, 0], nlo, nhi), ll, lh)
         glo = np.maximum(np.maximum(glo, blo[:, 0]), tlo)
         ghi = np.minimum(np.minimum(ghi, bhi[:, 0]), thi)

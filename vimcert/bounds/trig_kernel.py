@@ -56,6 +56,7 @@ __all__ = [
     "PolyKernel",
     "available",
     "cholesky_ok",
+    "dot_axis1",
     "kernel_for",
     "kernel_name",
     "library",
@@ -123,6 +124,8 @@ def _load() -> ctypes.CDLL | None:
     lib.vk_stack_enclose.argtypes = [pp, _N, _N, _I, _N, _N, _D, _D, _D, _D, _D]
     lib.vk_natural.argtypes = [_N, _N, _N, _N, _N, _I, _N, _I, _D, _D, _D, _D, _D, _D,
                                ctypes.c_double, _D, _D]  # fmt: skip
+    lib.vk_dot_axis1.argtypes = [_N, _N, _N, _D, _D, _D, _D, ctypes.c_double, _D, _D]
+    lib.vk_dot_axis1.restype = None
     lib.vk_cholesky_ok.argtypes = [_N, _N, _D, _D, ctypes.POINTER(ctypes.c_uint8)]
     if lib.vk_abi() != ABI:
         return None
@@ -359,6 +362,26 @@ def natural(
         _ptr(out_lo), _ptr(out_hi),
     )  # fmt: skip
     _check(status, "natural")
+    return out_lo, out_hi
+
+
+def dot_axis1(a: tuple[Arr, Arr], q: tuple[Arr, Arr], g: float) -> tuple[Arr, Arr]:
+    """``sum_b [a]_(n, b, ...) [q]_(n, b)`` enclosed, ``(N, ...)``; ``g`` the sum's gamma.
+
+    :func:`vimcert.bounds.trig_taylor.dot_axis1` in C (it chooses).
+    """
+    lib = _require()
+    alo, ahi = _f64(a[0]), _f64(a[1])
+    n_box, n_terms = alo.shape[0], alo.shape[1]
+    rest = alo.shape[2:]
+    qlo = _f64(np.broadcast_to(q[0], (n_box, n_terms)))
+    qhi = _f64(np.broadcast_to(q[1], (n_box, n_terms)))
+    width = int(np.prod(rest)) if rest else 1
+    out_lo, out_hi = np.empty((n_box, *rest)), np.empty((n_box, *rest))
+    lib.vk_dot_axis1(
+        n_box, n_terms, width, _ptr(alo), _ptr(ahi), _ptr(qlo), _ptr(qhi), g,
+        _ptr(out_lo), _ptr(out_hi),
+    )  # fmt: skip
     return out_lo, out_hi
 
 

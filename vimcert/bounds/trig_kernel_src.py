@@ -18,6 +18,8 @@ outward rounding:
 - ``vk_natural`` is the natural enclosure of the congruence bound's transformed derivative
   blocks (``natural`` in ``CongruenceBound._enclose_chunk``), again with the sums over
   monomials in sequence (covered by the bound's a-priori ``gamma`` terms in any order);
+- ``vk_dot_axis1`` is ``trig_taylor.sum_axis1`` of ``interval.mul`` products (the products
+  in NumPy's order, their sum sequential; ``sum_axis1``'s ``gamma`` bound holds in any order);
 - ``vk_cholesky_ok`` is :func:`vimcert.bounds.cholesky.interval_cholesky_ok` (the same
   decision: it stops at the first pivot that fails, where NumPy carries on with a dummy).
 
@@ -31,7 +33,7 @@ from __future__ import annotations
 __all__ = ["ABI", "SOURCE"]
 
 #: Version of the C interface (the struct layout and signatures); bump on any change.
-ABI = 3
+ABI = 4
 
 SOURCE = r"""
 #include <math.h>
@@ -422,5 +424,23 @@ int vk_natural(int64_t N, int64_t S, int64_t s0, int64_t E, int64_t nsel, const 
     }
     free(mc); free(mr); free(mid); free(rad);
     return 0;
+}
+
+/* trig_taylor.sum_axis1(*interval.mul(A, q)) for A (N, B, F), q (N, B): (N, F); g is
+   sum_axis1's gamma_(B+2) (times its safety 1.01) */
+void vk_dot_axis1(int64_t N, int64_t B, int64_t F, const double* alo, const double* ahi,
+                  const double* qlo, const double* qhi, double g, double* out_lo,
+                  double* out_hi) {
+    for (int64_t i = 0; i < N; ++i)
+        for (int64_t f = 0; f < F; ++f) {
+            double sl = 0.0, sh = 0.0, el = 0.0, eh = 0.0, pl, ph;
+            for (int64_t b = 0; b < B; ++b) {
+                int64_t at = (i * B + b) * F + f;
+                imul(alo[at], ahi[at], qlo[i * B + b], qhi[i * B + b], &pl, &ph);
+                sl += pl; sh += ph; el += fabs(pl); eh += fabs(ph);
+            }
+            out_lo[i * F + f] = rdown(sl - rup(g * el * 1.01));
+            out_hi[i * F + f] = rup(sh + rup(g * eh * 1.01));
+        }
 }
 """

@@ -15,10 +15,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
+from vimcert.bounds import trig_kernel
 from vimcert.bounds.interval import gamma
 from vimcert.bounds.trig_poly import TrigPoly
 
-__all__ = ["derivative_blocks", "monomial_range", "sum_axis1"]
+__all__ = ["derivative_blocks", "dot_axis1", "monomial_range", "sum_axis1"]
 
 Arr = NDArray[np.float64]
 
@@ -36,6 +37,20 @@ def sum_axis1(lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     elo = iv.rup(g * np.sum(np.abs(lo), axis=1) * 1.01)
     ehi = iv.rup(g * np.sum(np.abs(hi), axis=1) * 1.01)
     return iv.rdown(slo - elo), iv.rup(shi + ehi)
+
+
+def dot_axis1(a: tuple[Arr, Arr], q: tuple[Arr, Arr], compiled: bool = False) -> tuple[Arr, Arr]:
+    """Rigorous enclosure ``(N, ...)`` of ``sum_b [a]_(n, b, ...) [q]_(n, b)``.
+
+    :func:`sum_axis1` of the interval products; ``compiled`` runs it in the compiled kernel
+    (:func:`vimcert.bounds.trig_kernel.dot_axis1`: the same products, summed in sequence,
+    which the same ``gamma`` bound covers).
+    """
+    n = a[0].shape[1]
+    if compiled and n:
+        return trig_kernel.dot_axis1(a, q, gamma(n + 2, 1.01))
+    extra = (None,) * (a[0].ndim - 2)
+    return sum_axis1(*iv.mul(a[0], a[1], q[0][(..., *extra)], q[1][(..., *extra)]))
 
 
 def monomial_range(

@@ -1,8 +1,8 @@
 """Second-order Taylor models in the trig basis and the zeta bound built on them.
 
-Oracle: Pinocchio. ``dH/dq_i = C(q, e_i) + C(q, e_i)^T`` (``computeCoriolisMatrix``, since
-``Hdot = C + C^T``), so the models' remainders and the certified zeta are checked against
-matrices the trig fit never saw. The pieces (the quadratic supremum over a box, the
+Oracle: Pinocchio. ``dH/dq_i`` by five-point differences of H from RNEA columns
+(``tests/random_trees.crba``), so the models' remainders and the certified zeta are checked
+against matrices the trig fit never saw. The pieces (the quadratic supremum over a box, the
 ``lambda_max`` bound of a quadratic matrix model) are checked against dense sampling and
 the box corners, each next to a false variant that the same check must reject.
 """
@@ -10,11 +10,10 @@ the box corners, each next to a false variant that the same check must reject.
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.random_trees import random_revolute_tree
+from tests.random_trees import crba, random_revolute_tree
 from vimcert.bounds import quantities
 from vimcert.bounds.quadratic import box_quadratic_sup, lmax_upper_quadratic
 from vimcert.bounds.quantities import (
@@ -30,15 +29,19 @@ from vimcert.dynamics import build_dynamics
 from vimcert.robot import RobotModel
 
 
-def _dH_pinocchio(robot: RobotModel, q: np.ndarray) -> np.ndarray:
-    """``(n, n, n)``: ``dH/dq_i`` at ``q`` from Pinocchio's Coriolis matrix."""
-    data = robot.model.createData()
+def _dH_pinocchio(robot: RobotModel, q: np.ndarray, h: float = 1e-3) -> np.ndarray:
+    """``(n, n, n)``: ``dH/dq_i`` at ``q``, five-point differences of Pinocchio's H (RNEA).
+
+    Not ``computeCoriolisMatrix`` (``Hdot = C + C^T``) nor ``computeRNEADerivatives``: like
+    ``crba`` they assume joints added depth first, and these trees attach a joint to any
+    earlier one (seed 143438, n = 3, parents 0, 0, 1: their dH/dq is off by 0.06, vimcert's
+    agrees with differences of the RNEA H to 4e-11). H is a trigonometric polynomial of low
+    degree, so the stencil's error is below 1e-12 relative (measured on 123 trees: 7e-13).
+    """
     out = []
-    for i in range(robot.n):
-        e = np.zeros(robot.n)
-        e[i] = 1.0
-        c = np.array(pin.computeCoriolisMatrix(robot.model, data, robot.to_pinocchio_q(q), e))
-        out.append(c + c.T)
+    for e in np.eye(robot.n):
+        f = [crba(robot, q + s * h * e) for s in (-2.0, -1.0, 1.0, 2.0)]
+        out.append((f[0] - 8.0 * f[1] + 8.0 * f[2] - f[3]) / (12.0 * h))
     return np.array(out)
 
 
@@ -148,13 +151,15 @@ def test_zeta_and_c_H_bounds_above_pinocchio(seed: int, n: int, half: float, hol
     single = max(
         float(np.max(np.abs(np.linalg.eigvalsh(np.einsum("i,iab->ab", u, m))))) for m in mats
     )
-    tol = 1e-12 * (1.0 + float(np.max(np.abs(mats))))  # Pinocchio's own rounding
+    tol = 1e-10 * (1.0 + float(np.max(np.abs(mats))))  # the oracle's difference stencil
     assert quad >= attained - tol and quad >= single - tol
     assert full >= attained - tol
     c_h = float(np.max(np.sum(np.max(np.abs(np.linalg.eigvalsh(mats)), axis=-1), axis=-1)))
     assert c_quad >= c_h - n * tol and c_full >= c_h - n * tol
     if half <= 0.05 and hold == float("inf"):  # and not vacuous: narrow boxes are tight
-        assert quad <= attained * 1.2 + 1e-6
+        # zeta's bound is the block row's norm, up to sqrt(n) above sup_u on a point (seed
+        # 21781, n = 4, half-widths <= 0.03: 1.2155 times the sup attained at 1000 points)
+        assert quad <= attained * 1.5 + 1e-6
         assert c_quad <= c_h * 1.2 + 1e-6
 
 

@@ -70,16 +70,17 @@ def mass_matrix_by_rnea(model: pin.Model, qp: np.ndarray) -> np.ndarray:
     return np.column_stack([pin.rnea(model, data, qp, zero, e) for e in np.eye(model.nv)])
 
 
-def dH_pinocchio(robot: RobotModel, q: np.ndarray) -> np.ndarray:
-    """``(n, n, n)``: ``dH/dq_i`` at ``q`` from Pinocchio: ``C(q, e_i) + C(q, e_i)^T``.
+def dH_pinocchio(robot: RobotModel, q: np.ndarray, h: float = 1e-3) -> np.ndarray:
+    """``(n, n, n)``: ``dH/dq_i`` at ``q``, five-point differences of the RNEA H (:func:`crba`).
 
-    (``Hdot = C + C^T`` for Pinocchio's Coriolis matrix ``computeCoriolisMatrix``.)
+    Not ``computeCoriolisMatrix`` (``Hdot = C + C^T``) nor ``computeRNEADerivatives``: like
+    ``pin.crba`` they assume joints added depth first (on seed 143438, n = 3, parents 0, 0, 1
+    of the older non-depth-first trees their dH/dq was off by 0.06). H is a trigonometric
+    polynomial of low degree, so the stencil's error is below 1e-12 relative (measured on
+    123 trees: 7e-13).
     """
-    data = robot.model.createData()
     out = []
-    for i in range(robot.n):
-        e = np.zeros(robot.n)
-        e[i] = 1.0
-        c = np.array(pin.computeCoriolisMatrix(robot.model, data, robot.to_pinocchio_q(q), e))
-        out.append(c + c.T)
+    for e in np.eye(robot.n):
+        f = [crba(robot, q + s * h * e) for s in (-2.0, -1.0, 1.0, 2.0)]
+        out.append((f[0] - 8.0 * f[1] + 8.0 * f[2] - f[3]) / (12.0 * h))
     return np.array(out)

@@ -75,5 +75,5 @@ def test_auto_uses_pinocchio_when_no_c_compiler(monkeypatch: pytest.MonkeyPatch)
     scenario = build_scenario(_spec(t_end=0.02))
     assert fast_supported(scenario)
     assert simulate(scenario).summary["backend"] == "casadi"
-    monkeypatch.setattr("vimcert.simulate.native.shutil.which", lambda name: None)
+    monkeypatch.setattr("vimcert.cbuild.shutil.which", lambda name: None)
     assert simulate(scenario).summary["backend"] == "pinocchio"

@@ -67,11 +67,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
+from vimcert.bounds import trig_kernel
 from vimcert.bounds.congruence_search import Transformed, largest_passing
 from vimcert.bounds.interval import gamma
 from vimcert.bounds.linalg import inflate, matmul_ball, sym_from_upper
+from vimcert.bounds.trig_kernel import PolyKernel
 from vimcert.bounds.trig_poly import TrigPoly, fit_trig_poly
-from vimcert.bounds.trig_taylor import derivative_blocks, monomial_range, sum_axis1
+from vimcert.bounds.trig_taylor import derivative_blocks, dot_axis1, monomial_range, sum_axis1
 from vimcert.errors import SolverError
 
 __all__ = ["MODES", "CongruenceBound", "CongruenceEnclosure", "Transformed"]
@@ -119,6 +121,11 @@ class CongruenceBound:
         :data:`ORDER_WORK`).
     vertices
         Also test the vertex sets of the Taylor form's linear part.
+    compiled
+        Monomial ranges, the natural enclosure of the transformed blocks and interval
+        Cholesky from the compiled kernel (:mod:`vimcert.bounds.trig_kernel`; the same bits
+        and decisions as NumPy's except the order of the sums over monomials): None when it
+        is available, False never, True always.
 
     Attributes
     ----------
@@ -138,6 +145,7 @@ class CongruenceBound:
         steps: int = 4,
         order: int | None = None,
         vertices: bool = True,
+        compiled: bool | None = None,
     ) -> None:
         t = k * (k + 1) // 2
         if poly.n_out != m * t:
@@ -155,6 +163,9 @@ class CongruenceBound:
         self.poly, self.m, self.k, self.n, self.mode, self.steps = poly, m, k, poly.n, mode, steps
         self.order = order
         self.vertices = vertices
+        #: Whether the monomial ranges come from the compiled kernel.
+        self.compiled = trig_kernel.available() if compiled is None else bool(compiled)
+        self._kernel: PolyKernel | None = None
         self._neg: CongruenceBound | None = None
         self._t = t
         used = np.any(poly.index > 0, axis=0) if poly.size else np.zeros(0, dtype=bool)
@@ -240,7 +251,25 @@ class CongruenceBound:
             steps=self.steps,
             order=self.order,
             vertices=self.vertices,
+            compiled=self.compiled,
         )
+
+    @property
+    def kernel(self) -> str:
+        """``"c"`` (compiled kernel) or ``"numpy"``."""
+        return "c" if self.compiled else "numpy"
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the kernel (a ctypes object); a worker loads its own."""
+        return {**self.__dict__, "_kernel": None}
+
+    def _monomials(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
+        """Ranges of the derivative blocks' monomials over boxes (compiled or NumPy)."""
+        if not self.compiled:
+            return self._mono.monomials(lo, hi)
+        if self._kernel is None:
+            self._kernel = trig_kernel.kernel_for(self._mono)
+        return self._kernel.monomials(lo, hi)
 
     def points(self, x: Arr) -> Arr:
         """Float members ``(N, m, k, k)`` at the rows of ``x``."""
@@ -325,6 +354,12 @@ class CongruenceBound:
 
         def natural(mlo: Arr, mhi: Arr, sel: NDArray[np.int64]) -> tuple[Arr, Arr]:
             """Enclosures ``(N, len(sel), m, t)`` of the blocks ``sel`` from monomial ranges."""
+            shape = (mlo.shape[0], sel.size, m, t)
+            if self.compiled:
+                lo_, hi_ = trig_kernel.natural(
+                    (mlo, mhi), (self._map, self._w), sel, coef, slack, s0 + 2
+                )
+                return lo_.reshape(shape), hi_.reshape(shape)
             mc = mlo + 0.5 * (mhi - mlo)
             mr = np.maximum(iv.rup(mhi - mc), iv.rup(mc - mlo))
             wc = mc[:, self._map[sel]] * self._w[sel]  # (N, b, s)
@@ -332,13 +367,12 @@ class CongruenceBound:
             mid = wc @ coef
             rad = inflate(wr @ absd, s0 + 2)
             rad = iv.rup(rad + slack[:, sel])
-            shape = (mid.shape[0], sel.size, m, t)
             return iv.rdown(mid - rad).reshape(shape), iv.rup(mid + rad).reshape(shape)
 
         # Over the box: the value, the first derivatives (mean-value form) and the order-K
         # derivatives (Taylor remainder); at the centre: every order below K.
-        blo, bhi = natural(*self._mono.monomials(lo, hi), self._box_blocks)
-        clo, chi = natural(*self._mono.monomials(c, c), self._centre_blocks)
+        blo, bhi = natural(*self._monomials(lo, hi), self._box_blocks)
+        clo, chi = natural(*self._monomials(c, c), self._centre_blocks)
         dl = iv.rdown(lo - c)
         dh = iv.rup(hi - c)
         # Mean-value form, and the Taylor form of order K split into its linear part and
@@ -346,8 +380,8 @@ class CongruenceBound:
         first = self._first  # block numbers of the first derivatives, in self._vars order
         jl, jh = blo[:, self._box_pos_arr[first]], bhi[:, self._box_pos_arr[first]]
         vars_ = np.asarray(self._vars, dtype=np.int64)
-        dvl, dvh = dl[:, vars_, None, None], dh[:, vars_, None, None]
-        ml, mh = sum_axis1(*iv.mul(jl, jh, dvl, dvh))
+        dv = (dl[:, vars_], dh[:, vars_])
+        ml, mh = dot_axis1((jl, jh), dv, self.compiled)
         glo, ghi = iv.add(clo[:, 0], chi[:, 0], ml, mh)
         jmag = np.maximum(np.abs(jl), np.abs(jh))
         score = np.zeros((n_box, self.n))
@@ -370,8 +404,8 @@ class CongruenceBound:
             ranges = [monomial_range(self._alphas[b], self._vars, dl, dh) for b in [*hb, *cb]]
             qlo = np.stack([r[0] for r in ranges] or [np.zeros(n_box)], axis=1)[:, : al.shape[1]]
             qhi = np.stack([r[1] for r in ranges] or [np.zeros(n_box)], axis=1)[:, : al.shape[1]]
-            nlo, nhi = sum_axis1(*iv.mul(al, ah, qlo[:, :, None, None], qhi[:, :, None, None]))
-            ll, lh = sum_axis1(*iv.mul(llo, lhi, dvl, dvh))
+            nlo, nhi = dot_axis1((al, ah), (qlo, qhi), self.compiled)
+            ll, lh = dot_axis1((llo, lhi), dv, self.compiled)
             tlo, thi = iv.add(*iv.add(clo[:, 0], chi[:, 0], nlo, nhi), ll, lh)
         glo = np.maximum(np.maximum(glo, blo[:, 0]), tlo)
         ghi = np.minimum(np.minimum(ghi, bhi[:, 0]), thi)
@@ -456,7 +490,7 @@ class CongruenceBound:
         tr = self.enclose_transformed(lo, hi)
         n_box, m = tr.g_lo.shape[0], self.m
         known = np.full((n_box, m), -np.inf) if start is None else np.asarray(start, float)
-        lower = largest_passing(tr, self.steps)
+        lower = largest_passing(tr, self.steps, self.compiled)
         return np.maximum(known, lower), tr.score
 
     def lambda_max_upper(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
@@ -500,6 +534,12 @@ class CongruenceEnclosure:
         self.m, self.k, self.n = base.m, base.k, base.n
         self.relevant = base.relevant | bound.relevant
         self.wide = getattr(base, "wide", None)
+
+    @property
+    def kernel(self) -> str:
+        """What computes the box enclosures: ``"c"`` when base and bound are compiled."""
+        kernels = {getattr(self.base, "kernel", "numpy"), self.bound.kernel}
+        return kernels.pop() if len(kernels) == 1 else "mixed"
 
     def reduce_box(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
         """The base enclosure's periodic reduction (identity when it has none)."""

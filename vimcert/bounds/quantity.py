@@ -106,6 +106,11 @@ def joint_box(dyn: Dynamics, ws: Workspace) -> tuple[Arr, Arr]:
     return lo, hi
 
 
+def _kernel(enc: Any) -> str:
+    """What computed the enclosures: ``"c"`` (:mod:`vimcert.bounds.trig_kernel`) or ``"numpy"``."""
+    return str(getattr(enc, "kernel", "numpy"))
+
+
 def _max_sandwich(res: BnBResult, name: str, detail: dict[str, Any]) -> Sandwich:
     return Sandwich(
         lower=res.lower,
@@ -194,8 +199,9 @@ def c_h_quantity(
         sandwich's ``detail["order"]``.
     """
     args = (dyn, ws, tol, enclosure, executor, engine, order)
-    search, _, used = _dH_quantity("c_H", c_h_bound, c_h_value, *args)
-    return Quantity("c_H", search, tol, lambda res: _max_sandwich(res, "c_H", {"order": used}))
+    search, enc, used = _dH_quantity("c_H", c_h_bound, c_h_value, *args)
+    detail = {"order": used, "kernel": _kernel(enc)}
+    return Quantity("c_H", search, tol, lambda res: _max_sandwich(res, "c_H", detail))
 
 
 def zeta_quantity(
@@ -218,7 +224,8 @@ def zeta_quantity(
 
     def read(res: BnBResult) -> Sandwich:
         _, u = zeta_point(enc.points(res.argmax[None, :]))
-        return _max_sandwich(res, "zeta", {"order": used, "qd_direction": u[0].tolist()})
+        detail = {"order": used, "qd_direction": u[0].tolist(), "kernel": _kernel(enc)}
+        return _max_sandwich(res, "zeta", detail)
 
     return Quantity("zeta", search, tol, read)
 
@@ -245,6 +252,7 @@ def h_eig_quantity(
     lo, hi = joint_box(dyn, ws)
     sign = 1.0 if which == "min" else -1.0
     name = f"H_eig_{which}"
+    enclosure = enclosure or H_enclosure(dyn, sign, engine)
     search = lambda_min_search(
         None,
         lo,
@@ -252,7 +260,7 @@ def h_eig_quantity(
         tol=tol,
         label=f"{which} eig H",
         executor=executor,
-        enclosure=enclosure or H_enclosure(dyn, sign, engine),
+        enclosure=enclosure,
     )
 
     def read(res: BnBResult) -> Sandwich:
@@ -269,7 +277,7 @@ def h_eig_quantity(
             time_s=r.time_s,
             converged=r.converged,
             sense="min" if sign > 0 else "max",
-            detail={"stopped": r.stopped},
+            detail={"stopped": r.stopped, "kernel": _kernel(enclosure)},
         )
 
     return Quantity(name, search, tol, read)

@@ -98,11 +98,11 @@ def simulate(
         ``"auto"`` (CasADi when the scenario supports it and a C compiler is on PATH, else
         Pinocchio).
     """
+    from vimcert.cbuild import find_compiler
     from vimcert.simulate.fast import fast_supported, integrate_fast
-    from vimcert.simulate.native import c_compiler
 
     use_fast = backend == "casadi" or (
-        backend == "auto" and fast_supported(scenario) and c_compiler() is not None
+        backend == "auto" and fast_supported(scenario) and find_compiler() is not None
     )
     started = time.perf_counter()
     if use_fast:

@@ -165,20 +165,20 @@ def test_effective_inertia_against_pinocchio(planar: object) -> None:
         ws.v_max,
         qd,
         cond.t_eff,
-        cond.active,
     )
     assert new >= old
 
 
-def test_inactive_joint_has_no_facet() -> None:
+def test_every_joint_has_a_facet_also_one_h_does_not_depend_on() -> None:
+    """The region promises the whole speed box: a tiny speed bound on joint 1 (a base joint,
+    which H never depends on) binds; without it, another facet does (true and false variant)."""
     k, one = 100.0 * np.eye(3), np.ones(3)
-    vmax = np.array([0.01, 1.0, 1.0])  # a tiny speed bound on a joint H does not depend on
-    r_all, facet_all = facet_radius(k, one, 0.5, -one, one, vmax, 0 * one, np.ones(3), None)
-    r_act, facet_act = facet_radius(
-        k, one, 0.5, -one, one, vmax, 0 * one, np.ones(3), np.array([False, True, True])
-    )
-    assert "joint 1" in facet_all and r_all == pytest.approx(1e-4)
-    assert "joint 1" not in facet_act and r_act == pytest.approx(1.0)
+    tiny = np.array([0.01, 1.0, 1.0])
+    r_tiny, facet_tiny = facet_radius(k, one, 0.5, -one, one, tiny, 0 * one, np.ones(3))
+    loose = np.array([2.0, 1.0, 1.0])
+    r_one, facet_one = facet_radius(k, one, 0.5, -one, one, loose, 0 * one, np.ones(3))
+    assert "joint 1" in facet_tiny and r_tiny == pytest.approx(1e-4)
+    assert r_one == pytest.approx(1.0) and r_one > r_tiny and "joint 1" not in facet_one
 
 
 def test_facet_lemma_verified_and_mutation_not(tmp_path: Path) -> None:

@@ -32,8 +32,9 @@ Certified up front, independent of the gains (:meth:`WeightedIss.prepare`):
    (from ``2 e^T H e' <= e^T H e + e'^T H e'`` and ``K <= K_hi``);
 3. facets: ``|e_i| = b_i`` forces ``|x|_W^2 >= b_i^2 / (K_lo^{-1})_ii`` and ``|e'_i| = vmax_i``
    forces ``|x|_W^2 >= vmax_i^2 max(t_i, sigma / s_v,i^2)`` (``H >= t_i e_i e_i^T``, the
-   certified effective inertia, theorem ``weighted-facet``; ``H >= sigma S_v^-2``); only
-   joints ``H`` depends on have facets (no other position or speed enters P or Q);
+   certified effective inertia, theorem ``weighted-facet``; ``H >= sigma S_v^-2``); every
+   joint has facets, also one ``H`` does not depend on (its position and speed enter
+   neither P nor Q, but the region promises the whole joint box and speed box);
    ``r_W^2`` is the smallest, and ``{V <= rho}``, ``rho = c_P r_W^2 / 2``, lies in the region;
 4. on ``V = rho``: ``|x|_W^2 >= 2 rho / beta``, so ``Vdot < 0`` whenever
    ``|d| < d_max = 2 r_W sqrt(kappa theta c_P / beta)``; and ``V(0) <= rho`` whenever
@@ -175,7 +176,7 @@ class WeightedIss:
         Certified effective inertias ``H >= t_i e_i e_i^T`` [kg m^2] (0 where not proven),
         or None: the region's speed facets (:func:`facet_radius`).
     active
-        Joints ``H`` depends on (their positions and speeds are the only facets).
+        Joints ``H`` depends on (the velocity vertices of the check; every joint has facets).
 
     Examples
     --------
@@ -270,7 +271,7 @@ class WeightedIss:
                 break
             target_hi *= 2.0
         t_eff = np.zeros(n)
-        joints = [i for i in range(n) if active[i] and t_min[i] > 0]
+        joints = [i for i in range(n) if t_min[i] > 0]  # every joint has a speed facet
         for fraction in _T_TRIES:
             if not joints:
                 break

@@ -155,16 +155,16 @@ def facet_radius(
     v_max: np.ndarray,
     q_d: np.ndarray,
     t_eff: np.ndarray | None = None,
-    active: np.ndarray | None = None,
 ) -> tuple[float, str]:
     """``r_W^2`` and the facet that sets it (module docstring of :mod:`iss_weighted`, step 3).
 
     Speed facet of joint ``i``: ``|e'_i| = vmax_i`` forces ``e'^T H e' >= t_i vmax_i^2``
     with ``t_i`` the certified effective inertia (``H >= t_i e_i e_i^T`` over the box,
     i.e. ``t_i <= 1 / (H^-1)_ii``), or ``sigma / s_v,i^2`` from ``S_v H S_v >= sigma I``,
-    whichever is larger. ``active`` (joints ``H`` depends on): the certificate's matrices
-    never see the position or speed of any other joint, so their facets do not bound the
-    region (kept when no active joint is left, a constant inertia).
+    whichever is larger. Every joint has both facets, also a joint ``H`` does not depend
+    on: the certificate's matrices never see its position or speed, but the region promises
+    the whole joint box and speed box (without its facets a base joint with a narrow box
+    left it, and ``x0_max`` exceeded the box's half width).
 
     Examples
     --------
@@ -175,10 +175,6 @@ def facet_radius(
     >>> r, facet = facet_radius(k, one, 0.5, -one, one, one, 0 * one, t_eff=np.array([2.0, 1.0]))
     >>> round(r, 6), facet
     (1.0, 'speed of joint 2 (vmax)')
-    >>> t, act = np.array([2.0, 1.0]), np.array([True, False])
-    >>> r, facet = facet_radius(k, one, 0.5, -one, one, one, 0 * one, t, act)
-    >>> round(r, 6), facet
-    (2.0, 'speed of joint 1 (vmax)')
     """
     kinv = np.diag(np.linalg.inv(k_lo))
     b = np.minimum(q_max - q_d, q_d - q_min)
@@ -186,10 +182,6 @@ def facet_radius(
     vel = v_max**2 * sigma / scale_v**2 / _UP
     if t_eff is not None:
         vel = np.maximum(vel, v_max**2 * np.asarray(t_eff, dtype=float) / _UP)
-    if active is not None and np.any(active):
-        mask = np.asarray(active, dtype=bool)
-        pos = np.where(mask, pos, np.inf)
-        vel = np.where(mask, vel, np.inf)
     i, j = int(np.argmin(pos)), int(np.argmin(vel))
     if pos[i] <= vel[j]:
         return float(pos[i]), f"position of joint {i + 1} (box edge)"
@@ -232,7 +224,6 @@ def weighted_region(
         ws.v_max,
         q_d,
         prep.t_eff,
-        prep.active,
     )
     p2 = p2_bound(gains, prep.h_max)
     w = min(float(np.linalg.eigvalsh(gains.k_lo)[0]), prep.sigma * float(np.min(prep.scale_v**-2)))

@@ -81,7 +81,7 @@ def targets_for(
     ws = ctx.ws
     q_d = 0.5 * (ws.q_min + ws.q_max)
     r_w2, facet = facet_radius(
-        k_lo, cond.scale_v, cond.sigma, ws.q_min, ws.q_max, ws.v_max, q_d, cond.t_eff, cond.active
+        k_lo, cond.scale_v, cond.sigma, ws.q_min, ws.q_max, ws.v_max, q_d, cond.t_eff
     )
     k_min = float(np.linalg.eigvalsh(k_lo)[0])
     ratio = float(np.max(np.linalg.eigvals(np.linalg.solve(k_lo, k_hi)).real))

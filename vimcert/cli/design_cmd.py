@@ -205,7 +205,8 @@ _DESIGN_NUMBERS: tuple[tuple[tuple[str, ...], Range, float | None, str], ...] = 
         ("--d-max", "disturbance"),
         DISTURBANCE,
         None,
-        "Requirement: certify joint-torque disturbances ||d||_inf < this [N m] (iss-weighted).",
+        "Requirement: certify joint-torque disturbances ||d||_inf = sup_t |d(t)|_2 < this [N m] "
+        "(Euclidean over the joints) (iss-weighted).",
     ),
     (("--x0-max",), ERROR_RADIUS, None, "Requirement: initial error |x(0)| [rad, rad/s]."),
     (("--gamma-max",), ISS_GAIN, None, "Requirement: largest ISS gain."),

@@ -67,7 +67,8 @@ ASSUMPTIONS = [
     "(proven for the certified region)",
     "joint speeds |qdot_i| <= vmax_i (proven for the certified region)",
     "K(t) symmetric with K_lo <= K(t) <= K_hi and Kdot <= 2 mu K (the controller must keep it)",
-    "disturbance d(t) a joint torque [N m] with ||d||_inf below the certified bound",
+    "disturbance d(t) a joint torque [N m] with ||d||_inf = sup_t |d(t)|_2 (Euclidean norm over "
+    "the joints, not the largest joint) below the certified bound",
     "rigid-body model H(q) of the URDF, controller Eq. (6): H e'' + D e' + K(t) e = d",
 ]
 

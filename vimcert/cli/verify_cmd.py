@@ -56,7 +56,8 @@ def _verify_human(res: VerifyResult) -> Any:
             )
         for c in res.checks:
             if c.region is not None:
-                r = c.region
+                # JSON-safe values: a non-finite one (gamma of theta = 0) is the string "inf"
+                r = {k: float(c.region[k]) for k in ("d_max", "x0_max", "gamma", "decay_rate")}
                 console.print(
                     f"{c.condition} region (about q_d): ||d||_inf < {r['d_max']:.4g} N m, "
                     f"|x(0)| <= {r['x0_max']:.4g} [rad, rad/s], gamma {r['gamma']:.4g} "

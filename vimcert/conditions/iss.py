@@ -128,7 +128,8 @@ def region_radius(
     q_min: np.ndarray, q_max: np.ndarray, v_max: np.ndarray, q_d: np.ndarray
 ) -> float:
     """Radius ``R`` of the largest error ball keeping ``q_d + e`` and ``e'`` in the region."""
-    return float(min(np.min(v_max), np.min(q_max - q_d), np.min(q_d - q_min)))
+    # never negative: a q_d outside the box has no region (not a negative radius)
+    return max(float(min(np.min(v_max), np.min(q_max - q_d), np.min(q_d - q_min))), 0.0)
 
 
 @dataclass(frozen=True)

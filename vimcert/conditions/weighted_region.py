@@ -177,7 +177,7 @@ def facet_radius(
     (1.0, 'speed of joint 2 (vmax)')
     """
     kinv = np.diag(np.linalg.inv(k_lo))
-    b = np.minimum(q_max - q_d, q_d - q_min)
+    b = np.maximum(np.minimum(q_max - q_d, q_d - q_min), 0.0)  # q_d outside: no region
     pos = b**2 / (kinv * _UP)
     vel = v_max**2 * sigma / scale_v**2 / _UP
     if t_eff is not None:
@@ -242,7 +242,8 @@ def weighted_region(
         binding_facet=facet,
         d_max=2.0 * math.sqrt(r_w2 * kappa * theta * C_P / b) / _UP,
         x0_max=math.sqrt(C_P * r_w2 / p2) / _UP,
-        gamma=math.sqrt(b / (4.0 * kappa * theta * C_P * w)) * _UP,
+        # theta = 0 (no disturbance damping): d_max = 0 and no finite ISS gain
+        gamma=math.sqrt(b / (4.0 * kappa * theta * C_P * w)) * _UP if theta > 0 else math.inf,
         decay_rate=kappa / b / _UP,
         overshoot=math.sqrt(p2 / (C_P * w)) * _UP,
         q_d=[float(v) for v in q_d],

@@ -276,6 +276,13 @@ def verify_gains(
         raise GainsError(
             f"K0 is {gf.gains.n}x{gf.gains.n} but robot {ctx.robot.name} has {ctx.ws.n} joints"
         )
+    if gf.q_d is not None and not np.all((ctx.ws.q_min <= gf.q_d) & (gf.q_d <= ctx.ws.q_max)):
+        # the region is a ball about q_d inside the box: outside it there is none (the facet
+        # formulas square the negative distance and would report a positive radius)
+        raise GainsError(
+            f"q_d: {np.asarray(gf.q_d).tolist()} is outside the joint box "
+            f"[{ctx.ws.q_min.tolist()}, {ctx.ws.q_max.tolist()}]"
+        )
     names = list(conditions or gf.conditions)
     if not names:
         names = [

@@ -72,3 +72,34 @@ def test_zero_theta_gives_no_disturbance_bound_not_a_crash(tmp_path: Path, theta
         assert out.code == 0 and "gamma inf" in " ".join(out.stdout.split()), out.stderr
     else:
         assert d_max > 0.0 and math.isfinite(gamma)
+
+
+#: A design's gains for tests.random_urdf seed 32 (two joints, each on its own branch from
+#: the base: H is constant, no joint is "active").
+CONSTANT_H: dict[str, Any] = {
+    "condition": "iss-weighted",
+    "workspace": {"q_min": [-3.14, -3.1], "q_max": [3.14, 3.1], "vmax": [1.0, 1.0]},
+    "K0": [[1.0, 0.0], [0.0, 1.0]],
+    "D": [[0.10147313050532561, 0.0], [0.0, 0.01179775481706978]],
+    "eps": 0.282842712474619,
+    "mu": 0.0,
+    "margin": 0.1414213562373095,
+    "theta": 0.00023081640778463097,
+}
+
+
+@pytest.mark.parametrize("d_scale", [1.0, 0.05])
+def test_constant_inertia_robot_is_checked_not_a_solver_error(
+    tmp_path: Path, d_scale: float
+) -> None:
+    """With H constant the affine path had no joint to expand in: 'solver numpy failed while
+    bounding lambda_min: cannot reshape array of size 0' (design and verify, exit 2). The
+    graph path bounds it: the design's gains are certified, D / 20 is refused."""
+    urdf = tmp_path / "r32.urdf"
+    urdf.write_text(random_urdf(32, 2).text)
+    gains = {**CONSTANT_H, "urdf": str(urdf)}
+    gains["D"] = [[d_scale * v for v in row] for row in CONSTANT_H["D"]]
+    path = tmp_path / "gains.yaml"
+    path.write_text(yaml.safe_dump(gains))
+    res = verify_gains(path, bisect=False)
+    assert res.checks[0].certificate.certified is (d_scale == 1.0)

@@ -339,6 +339,9 @@ def certify_family(
     """
     start = time.perf_counter()
     affine = dyn is not None and all(m.affine is not None for m in members)
+    basis = basis_enclosure(dyn) if affine else None
+    if basis is not None and not np.any(basis.relevant):
+        affine = False  # H constant: the affine path has no joint to expand in; the graph's
     rounding = 0.0 if affine else max((float(m.rounding) for m in members), default=0.0)
     # the float matrices must clear the threshold by the rounding; round the sum up
     target = None if threshold is None else math.nextafter(threshold + rounding, math.inf)
@@ -350,7 +353,7 @@ def certify_family(
     lo, hi = np.asarray(q_lo, float), np.asarray(q_hi, float)
     if affine:
         forms = [(m.affine, m.qd) for m in members]
-        family = AffineFamily(forms, basis_enclosure(dyn))  # type: ignore[arg-type]
+        family = AffineFamily(forms, basis)  # type: ignore[arg-type]
         res = _affine_bound(family, lo, hi, tol, budget_s, target, max_boxes)
     else:
         q = ca.SX.sym("q", q_lo.size)

@@ -179,6 +179,9 @@ def design_weighted(
                 tradeoff.append({"d_req": d, "feasible": False})
                 continue
             g, cert = out.solution.gains, out.certificate
+            if g is None:  # no solution (e.g. too few samples for the SDP) without raising
+                tradeoff.append({"d_req": d, "feasible": False})
+                continue
             reg = weighted_region(g, condition, ctx.ws) if cert and cert.certified else None
             tradeoff.append(
                 {

@@ -23,3 +23,15 @@ def test_design_with_one_sample_is_a_verdict_not_a_crash(samples: list[str]) -> 
     doc = json.loads(res.stdout)  # exactly one JSON document
     assert "Traceback" not in res.stderr and "internal error" not in res.stderr
     assert isinstance(doc, dict)
+
+
+@pytest.mark.parametrize(
+    ("robot", "code", "verdict"), [("ur5", 1, "not refuted"), ("planar2", 0, "refuted")]
+)
+def test_refute_on_a_robot_whose_integration_blows_up(robot: str, code: int, verdict: str) -> None:
+    """On the UR5 the explicit RK4 run of the candidate blew up to NaN and the hypothesis
+    margins crashed in an SVD (LinAlgError, exit 3). A blown-up run is no evidence: growth
+    NaN, "not refuted" (exit 1). planar2 beside it is still refuted."""
+    res = run_cli("refute", "park-choi-2020/theorem-2", "--robot", robot, "--json")
+    assert res.code == code, res.stderr
+    assert json.loads(res.stdout)["verdict"] == verdict

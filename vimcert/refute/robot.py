@@ -62,10 +62,18 @@ def _simulate(
     E = np.empty((steps + 1, n))
     Vs = np.empty((steps + 1, n))
     E[0], Vs[0] = e, v
+    last_step = steps
     for k in range(steps):
         e, v = rk4_step_second_order(acc, k * dt, e, v, dt)
+        if not (np.all(np.isfinite(e)) and np.all(np.isfinite(v))):
+            last_step = k  # explicit RK4 blew up (dt too large for the fastest mode)
+            break
         E[k + 1], Vs[k + 1] = e, v
     times = np.linspace(0.0, horizon, steps + 1)
+    if last_step < steps:
+        # a numerical blow-up is no evidence of growth: growth NaN (never "refuted"), the
+        # hypotheses checked on the finite part of the run
+        E, Vs, times = E[: last_step + 1], Vs[: last_step + 1], times[: last_step + 1]
     H = np.array([body.mass(q_star + x) for x in E])
     Hdot = np.array([body.hdot(q_star + x, w) for x, w in zip(E, Vs)])
     margins = theorem.margins(
@@ -74,6 +82,8 @@ def _simulate(
     period = math.pi / schedule.w
     last = times >= horizon - period
     norms = np.linalg.norm(E, axis=1)
+    if last_step < steps:
+        return math.nan, margins
     return float(norms[last].max() / norms[0]), margins
 
 

@@ -192,6 +192,17 @@ def _build_log(
         cols = sample_values(loop, times, states, progress)
     else:
         cols = {k: v[:last] for k, v in cols.items()}
+    # a state can be finite while what it implies (K, Kdot, Hdot of a diverging run) is not:
+    # the log ends before the first such sample too (the run then is not completed)
+    good = np.ones(times.size, dtype=bool)
+    for v in cols.values():
+        arr = np.asarray(v)
+        if arr.ndim and arr.shape[0] == times.size and np.issubdtype(arr.dtype, np.number):
+            good &= np.all(np.isfinite(arr.reshape(times.size, -1)), axis=1)
+    if not good.all():
+        cut = int(np.argmin(good))
+        times, states = times[:cut], states[:cut]
+        cols = {k: v[:cut] for k, v in cols.items()}
     N = times.size
     e, edot, K, Kdot, H, Hdot = (cols[k] for k in ("e", "qdot", "K", "Kdot", "H", "Hdot"))
     d, D = cols["d"], loop.D

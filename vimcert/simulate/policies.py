@@ -137,6 +137,8 @@ def generalized_scale_limit(A: np.ndarray, M: np.ndarray, floor: float) -> float
         Regularisation so an active bound (M singular) is handled: motions into it are
         limited to ``floor``, motions away from it stay free.
     """
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(M))):
+        return 0.0  # a blown-up state (the integrator then stops the run as not completed)
     Mr = M + floor * np.eye(M.shape[0])
     try:
         L = np.linalg.cholesky(Mr)

@@ -124,7 +124,8 @@ def simulate(
         log,
         scenario=scenario.name,
         policy=scenario.loop.policy,
-        completed=bool(np.all(np.isfinite(states))),
+        # the log ends early when a sample (state, or K, Hdot it implies) is not finite
+        completed=bool(np.all(np.isfinite(states))) and log.t.size == times.size,
         dt=scenario.dt,
         t_end=scenario.t_end,
         wall_s=wall,

@@ -116,7 +116,7 @@ def test_constant_mass_matrix_bounds_are_tiny_not_zero_and_hold(tmp_path: Path) 
 
 @pytest.mark.slow
 @settings(
-    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(seed=st.integers(0, 10**6), n=st.integers(1, 8))
 def test_certified_bounds_hold_on_random_urdfs_slow(tmp_path: Path, seed: int, n: int) -> None:

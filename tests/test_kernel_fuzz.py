@@ -252,7 +252,7 @@ def _range_of(P: Derivation) -> dict[str, Any]:
 
 
 _FAST = settings(
-    max_examples=1500,
+    max_examples=750,  # ~40 s; the slow test below draws 10000
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],

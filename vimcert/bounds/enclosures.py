@@ -54,8 +54,12 @@ ENGINES = ("auto", "trig", "graph")
 #: (cost 2.1e5) encloses 512 boxes in 0.7 s, the Panda's (1.5e7) in 40 s where the graph
 #: engine takes under a second; on the Panda's H (cost 1.3e6) the graph engine bounded
 #: 135167 boxes in 120 s (max eig H <= 9.39) against the trig engine's 8191 (<= 9.66). In
-#: NumPy the trig form pays only for small polynomials (6-DoF arms here).
-AUTO_TRIG_COST = 1_000_000
+#: NumPy the trig form paid only for small polynomials (6-DoF arms here). With the compiled
+#: kernel it pays up to the Z1's dH stack (cost 3.6e6): ``vimcert bounds --robot erd:z1
+#: --lock jointGripper=0 --max-boxes 40000`` with ``--engine trig`` against ``graph`` (same
+#: run, load 1-2): c_H <= 3.80 (38.0 % gap) in 2.8 s against <= 9.33 (74.8 %) in 7.1 s,
+#: zeta 33.8 % against 70.6 %, max eig H 1.50 % against 31.4 %; min eig H vacuous on both.
+AUTO_TRIG_COST = 4_000_000
 
 #: ``"auto"`` does not even fit the polynomial when its tensor grid has more points than
 #: this (7-DoF arms: 5^6 = 15625; their polynomials then exceed :data:`AUTO_TRIG_COST`

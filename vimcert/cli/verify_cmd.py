@@ -57,6 +57,8 @@ def _verify_human(res: VerifyResult) -> Any:
                 vr,
             )
         console.print(table)
+        if res.mass_matrix is not None:
+            console.print(f"mass matrix: {res.mass_matrix['statement']}")
         if res.selection is not None:
             locked = ", ".join(f"{n}={v:g}" for n, v in res.selection["locked"].items())
             console.print(
@@ -77,8 +79,6 @@ def _verify_human(res: VerifyResult) -> Any:
             console.print(
                 f"{c.condition} fails; worst state {state_text(c.certificate.worst_state)}"
             )
-        if res.mass_matrix is not None:
-            console.print(f"mass matrix: {res.mass_matrix['statement']}")
         if res.wrench is not None:
             w = res.wrench
             console.print(

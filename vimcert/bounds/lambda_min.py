@@ -36,7 +36,8 @@ from vimcert.bounds.bnb import BnBResult, Maximiser
 from vimcert.bounds.cholesky import cholesky_lmin_lower
 from vimcert.bounds.executor import BoxExecutor
 from vimcert.bounds.linalg import interval_sym_eig_bounds, interval_sym_eig_enclosure
-from vimcert.bounds.quantities import by_width, signed_parts
+from vimcert.bounds.model_order import by_width
+from vimcert.bounds.quantities import signed_parts
 from vimcert.bounds.stack import StackEnclosure
 from vimcert.bounds.sx_program import as_sx_function
 from vimcert.bounds.symmetric import SymStackEnclosure

@@ -48,6 +48,17 @@ from vimcert.bounds.linalg import (
     ostrowski_high,
     radius_norm,
 )
+from vimcert.bounds.model_order import (
+    AUTO_ORDER,
+    ORDERS,
+    QUAD_BOTH,
+    QUAD_HOLD,
+    QUAD_ONLY,
+    RESOLVED,
+    by_width,
+    quadratises,
+    resolve_order,
+)
 from vimcert.bounds.quadratic import (
     box_quadratic_sup,
     lmax_upper_quadratic,
@@ -109,97 +120,6 @@ def signed_parts(lin: SymLinearisation) -> tuple[LmaxParts, LmaxParts, Arr]:
     plus = parts_from(rot, r, phi)
     minus = parts_from(rot.negated(), r, phi)
     return plus, minus, phi.reshape(n_box, m)
-
-
-#: Boxes with a half-width above this (in the joint unit, rad or m) get the first-order
-#: centred bound, narrower ones the second-order one: on wide boxes the affine remainder
-#: is the larger. Measured on the UR5: c_H to 1 % on a +-0.5 rad box takes 3.8 s with
-#: 0.6, 13 s with 0.3 and 20 s with 0.15; on the +-pi box 0.15 to 1.0 end within 2 %.
-WIDE = 0.6
-
-
-#: Orders of the per-box models of c_H and zeta: ``"first"`` (centred interval forms on
-#: wide boxes, first-order Taylor forms with second-order eigenvalue bounds on narrow ones),
-#: ``"second"`` (the second-order trig models, :func:`zeta_bound_quadratic` and
-#: :func:`c_h_bound_quadratic`, where the enclosure :func:`quadratises`; first otherwise).
-#: Per box the second order is tighter (same box budgets: UR5 zeta 1 % in 27631 boxes
-#: against 3.15 % after 60000; UR5 c_H 5.5 % against 10.5 % after 38335), but in NumPy a
-#: box costs 2-7 times more (see :data:`AUTO_ORDER`). ``"auto"`` is resolved per quantity
-#: by :func:`resolve_order`.
-ORDERS = ("first", "second", "auto")
-#: What an order resolves to per quantity.
-RESOLVED = ("first", "second")
-#: What ``"auto"`` means per quantity. Measured on the UR5's full joint box (2 cores, load
-#: 3-7, one process, each quantity alone, same run): after 25 s of wall time c_H gap
-#: 7.2 % (first, 68199 boxes) against 34 % (second, 6143 boxes), zeta 9.7 % (25951) against
-#: 16.8 % (9247); after 40 s (load 6-6.7) c_H 10.5 % (39527) against 24.6 % (13759), zeta
-#: 8.3 % (30047) against 16.8 % (9247); with 30000 boxes each c_H 13.9 % (24 s) against
-#: 9.5 % (160 s), zeta 8.3 % (36 s) against 1.0 % (25759 boxes, 178 s). Per box the second
-#: order wins, per second the first, and the targets are in seconds: first for both until
-#: the per-box kernels are compiled. (The second order only on boxes below
-#: :data:`QUAD_ONLY` was, after 40 s, exactly the first order: no box of those runs got
-#: that narrow; the gain of the second order is on wide boxes, with :data:`QUAD_BOTH`.)
-AUTO_ORDER = {"c_H": "first", "zeta": "first"}
-#: With the second order: boxes with every relevant half-width below :data:`QUAD_ONLY`
-#: get the quadratic bound alone; wider ones the smaller of it and the first-order
-#: bound (:data:`QUAD_BOTH`), the model then holding variables wider than
-#: :data:`QUAD_HOLD` as intervals. Measured with 30000 boxes on ur5_robot.urdf's full
-#: box: upper 5.391 before (graph Taylor forms below 0.3), 5.849 with the model alone
-#: below 0.8, 5.293 with (0.2, 0.8), 5.116 with (0.2, 0.4). On the built-in UR5 the
-#: model alone below 0.8 reaches 1 % in 27631 boxes.
-QUAD_ONLY = 0.2
-QUAD_HOLD = 0.4
-QUAD_BOTH = True
-
-
-def quadratises(enc: StackEnclosure) -> bool:
-    """Whether ``enc`` offers second-order models (its class says so: ``quadratises = True``)."""
-    return bool(getattr(enc, "quadratises", False))
-
-
-def resolve_order(order: str, quantity: str, enc: StackEnclosure) -> str:
-    """One of :data:`RESOLVED`: the model order ``order`` asks for on ``quantity``.
-
-    The second-order models need an enclosure that :func:`quadratises`, else it is
-    ``"first"``; ``"auto"`` is :data:`AUTO_ORDER` (quantities not listed: first order).
-    """
-    if order not in ORDERS:
-        raise WorkspaceError(f"order must be one of {', '.join(ORDERS)}, not {order!r}")
-    if order == "auto":
-        order = AUTO_ORDER.get(quantity, "first")
-    return order if order != "first" and quadratises(enc) else "first"
-
-
-def by_width(
-    lo: Arr,
-    hi: Arr,
-    wide: Callable[[Arr, Arr], tuple[Arr, Arr]],
-    narrow: Callable[[Arr, Arr], tuple[Arr, Arr]],
-    relevant: NDArray[np.bool_] | None = None,
-    wide_half: float | None = None,
-) -> tuple[Arr, Arr]:
-    """Apply ``wide`` to boxes with a half-width above :data:`WIDE`, ``narrow`` to the rest.
-
-    Both return ``(values, score)`` with a leading box axis; values may have more axes.
-    Only the ``relevant`` variables (default: all) count for the width: one the
-    expressions do not depend on is never split and must not keep a box "wide".
-    ``wide_half`` overrides :data:`WIDE` (an enclosure may carry its own as ``wide``).
-    """
-    width = hi - lo if relevant is None else (hi - lo)[:, relevant]
-    is_wide = (np.max(width, axis=1) if width.shape[1] else np.zeros(lo.shape[0])) > 2.0 * (
-        WIDE if wide_half is None else wide_half
-    )
-    parts = [
-        (mask, fn(lo[mask], hi[mask]))
-        for mask, fn in ((is_wide, wide), (~is_wide, narrow))
-        if np.any(mask)
-    ]
-    shape = parts[0][1][0].shape[1:]
-    values = np.empty((lo.shape[0], *shape))
-    score = np.empty(lo.shape)
-    for mask, (v, sc) in parts:
-        values[mask], score[mask] = v, sc
-    return values, score
 
 
 def c_h_bound(enc: StackEnclosure, lo: Arr, hi: Arr, order: str = "first") -> tuple[Arr, Arr]:

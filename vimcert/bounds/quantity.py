@@ -195,7 +195,7 @@ def c_h_quantity(
     engine
         One of :data:`~vimcert.bounds.enclosures.ENGINES` (when no enclosure is given).
     order
-        One of :data:`~vimcert.bounds.quantities.ORDERS`; the order used is in the
+        One of :data:`~vimcert.bounds.model_order.ORDERS`; the order used is in the
         sandwich's ``detail["order"]``.
     """
     args = (dyn, ws, tol, enclosure, executor, engine, order)

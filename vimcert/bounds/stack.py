@@ -9,8 +9,8 @@ affine arithmetic on the SX graph), :class:`~vimcert.bounds.trig_enclosure.TrigS
 Optional capabilities are class attributes read with a default, so an enclosure without
 them (a wrapper such as :class:`~vimcert.bounds.congruence.CongruenceEnclosure`) still
 fits: ``quadratises`` (True: the class offers ``quadratise(lo, hi, expand_max)``, the
-second-order models, :func:`vimcert.bounds.quantities.quadratises`), ``wide`` (its own
-half-width for :func:`~vimcert.bounds.quantities.by_width`) and ``reduce_box``.
+second-order models, :func:`vimcert.bounds.model_order.quadratises`), ``wide`` (its own
+half-width for :func:`~vimcert.bounds.model_order.by_width`) and ``reduce_box``.
 """
 
 from __future__ import annotations

@@ -445,7 +445,7 @@ class HybridStackEnclosure:
         The graph enclosure of the same matrices (:class:`SymStackEnclosure`).
     """
 
-    #: Half-width below which :func:`~vimcert.bounds.quantities.by_width` linearises.
+    #: Half-width below which :func:`~vimcert.bounds.model_order.by_width` linearises.
     wide = 0.3
     #: Capability: offers second-order models (:meth:`quadratise`, the trig polynomial's).
     quadratises = True

@@ -101,7 +101,7 @@ def workspace_bounds(
     engine
         One of :data:`~vimcert.bounds.enclosures.ENGINES`.
     order
-        Model order of c_H and zeta, one of :data:`~vimcert.bounds.quantities.ORDERS`.
+        Model order of c_H and zeta, one of :data:`~vimcert.bounds.model_order.ORDERS`.
 
     Returns
     -------

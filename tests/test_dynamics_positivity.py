@@ -13,7 +13,11 @@ from random_trees import crba, random_revolute_tree
 
 from vimcert.design import DesignSpec, design_gains
 from vimcert.design.verify import verify_gains
-from vimcert.dynamics.positivity import MassMatrixPositivity, mass_matrix_positivity
+from vimcert.dynamics.positivity import (
+    MassMatrixPositivity,
+    _inertia_along,
+    mass_matrix_positivity,
+)
 from vimcert.robot import RobotModel
 
 
@@ -34,8 +38,6 @@ def test_kinetic_energy_bound_behind_the_proof(seed: int, n: int, prismatic: boo
     proof = mass_matrix_positivity(robot)
     assert proof.proved  # random bodies have positive definite inertias
     rng = np.random.default_rng(seed)
-    from vimcert.dynamics.positivity import _inertia_along
-
     s = [float(_inertia_along(robot, j)) for j in range(n)]
     for _ in range(4):
         q = rng.uniform(-np.pi, np.pi, n)

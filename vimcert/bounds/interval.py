@@ -36,6 +36,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from vimcert.errors import SolverError
+
 __all__ = [
     "LIBM_MARGIN",
     "Pair",
@@ -128,8 +130,6 @@ def require_nearest_rounding() -> None:
         The rounding mode is not round-to-nearest.
     """
     if not rounds_to_nearest():
-        from vimcert.errors import SolverError
-
         raise SolverError(
             "floating point",
             "the rounding mode is not round-to-nearest (a library changed it with "

@@ -41,31 +41,14 @@ from vimcert.bounds.linalg import sym_from_upper
 from vimcert.bounds.quadratic import SymQuadratisation
 from vimcert.bounds.symmetric import SymLinearisation, SymStackEnclosure
 from vimcert.bounds.trig_kernel import PolyKernel
-from vimcert.bounds.trig_poly import TrigPoly, _float_error, fit_trig_poly
-from vimcert.bounds.trig_third import ThirdRemainder
+from vimcert.bounds.trig_poly import TrigPoly, fit_trig_poly
+from vimcert.bounds.trig_quadratise import QuadPolys, quadratise, upper_sum
+from vimcert.bounds.trig_stack import stack_polys
 
 __all__ = ["HybridStackEnclosure", "TrigStackEnclosure", "stack_polys"]
 
 Arr = NDArray[np.float64]
 _PERIOD_UP = float(iv.rup(np.array(2.0 * np.pi * (1.0 + 2.0**-50))))
-
-
-def stack_polys(polys: list[TrigPoly]) -> TrigPoly:
-    """One polynomial whose outputs are those of ``polys`` in order (a union of monomials)."""
-    first = polys[0]
-    rows: dict[tuple[int, ...], int] = {}
-    for p in polys:
-        for r in map(tuple, p.index.tolist()):
-            rows.setdefault(r, len(rows))
-    index = np.array(list(rows), dtype=np.int64).reshape(len(rows), first.dims.size)
-    coef = np.zeros((len(rows), sum(p.n_out for p in polys)))
-    col = 0
-    for p in polys:
-        where = np.array([rows[tuple(r)] for r in p.index.tolist()], dtype=np.int64)
-        np.add.at(coef[:, col : col + p.n_out], where, p.coef)
-        col += p.n_out
-    eps = np.concatenate([p.eps for p in polys])
-    return TrigPoly(first.n, first.dims, first.degree, index, coef, eps)
 
 
 class TrigStackEnclosure:
@@ -110,7 +93,7 @@ class TrigStackEnclosure:
         nonzero = (np.any(poly.coef != 0.0, axis=0) | (poly.eps > 0)).reshape(m, self._t)
         #: The matrices that are not identically zero (what :meth:`quadratise` returns).
         self.live = [int(i) for i in np.nonzero(np.any(nonzero, axis=1))[0]]
-        self._quad: _QuadPolys | None = None
+        self._quad: QuadPolys | None = None
         self.compiled = trig_kernel.available() if compiled is None else bool(compiled)
         self._kernels: tuple[PolyKernel, PolyKernel] | None = None
 
@@ -249,7 +232,7 @@ class TrigStackEnclosure:
         half = np.maximum(iv.rup(np.asarray(hi) - c), iv.rup(c - np.asarray(lo)))
         dev = np.maximum(iv.rup(jh - jac), iv.rup(jac - jl))
         terms = np.concatenate([vrad[:, :, None], dev * half[:, None, :]], axis=2)
-        rem_mv = _upper_sum(terms)
+        rem_mv = upper_sum(terms)
         # Second order: vrad + sum_j jrad_j h_j + 1/2 sum_jl M_jl h_j h_l.
         jrad = np.maximum(iv.rup(cjh - jac), iv.rup(jac - cjl))
         hh = 0.5 * half[:, :, None] * half[:, None, :]  # (N, n, n)
@@ -257,7 +240,7 @@ class TrigStackEnclosure:
         terms2 = np.concatenate(
             [vrad[:, :, None], jrad * half[:, None, :], quad[:, :, None]], axis=2
         )
-        rem = np.minimum(rem_mv, _upper_sum(terms2, extra=2 * self.n * self.n + 4))
+        rem = np.minimum(rem_mv, upper_sum(terms2, extra=2 * self.n * self.n + 4))
         score = _score(jl, jh, np.asarray(hi) - np.asarray(lo))
         t = self._t
         jac_m = jac.reshape(n_box, self.m, t, self.n).transpose(0, 3, 1, 2)  # (N, n, m, t)
@@ -294,116 +277,10 @@ class TrigStackEnclosure:
                 score=np.zeros((n_box, self.n)),
             )
         if self._quad is None:  # built on first use: only :mod:`quantities` zeta needs it
-            self._quad = _QuadPolys(self.poly, self.live, self._t, self._vars)
-        qp = self._quad
-        lo = np.asarray(lo, dtype=np.float64)
-        hi = np.asarray(hi, dtype=np.float64)
-        n_box, e, p, t, m = lo.shape[0], qp.e, len(self._vars), self._t, len(self.live)
-        c = np.clip(lo + 0.5 * (hi - lo), lo, hi)
-        half_all = np.maximum(iv.rup(hi - c), iv.rup(c - lo))
-        held = (half_all > expand_max) & self.relevant[None, :]
-        half = np.where(held, 0.0, half_all)[:, self._vars]
-        mid, rad = _point_ball(qp.first, c)
-        smid, srad = _point_ball(qp.second, c)
-        rows = np.nonzero(np.any(held, axis=1))[0]
-        if rows.size:
-            lo_c = np.where(held, lo, c)[rows]
-            hi_c = np.where(held, hi, c)[rows]
-            rad = np.array(np.broadcast_to(rad, mid.shape))
-            srad = np.array(np.broadcast_to(srad, smid.shape))
-            for poly, mid_, rad_ in ((qp.first, mid, rad), (qp.second, smid, srad)):
-                blo, bhi = poly.enclose(lo_c, hi_c)
-                bmid = blo + 0.5 * (bhi - blo)
-                mid_[rows] = bmid
-                rad_[rows] = np.maximum(iv.rup(bhi - bmid), iv.rup(bmid - blo))
-        # (N, E, p, p) from the (N, pairs * E) stack: pair (a, b) and (b, a) share a column
-        hess = smid.reshape(n_box, -1, e)[:, qp.pair_of].transpose(0, 3, 1, 2)
-        hrad = srad.reshape(-1, srad.shape[1] // e, e)[:, qp.pair_of].transpose(0, 3, 1, 2)
-        jac = mid[:, e:].reshape(n_box, p, e).transpose(0, 2, 1)  # (N, E, p)
-        jrad = rad[:, e:].reshape(-1, p, e).transpose(0, 2, 1)
-        hh = iv.rup(half[:, :, None] * half[:, None, :])
-        quad_rad = (
-            np.einsum("nejl,njl->ne", hrad, hh)
-            if hrad.shape[0] == n_box
-            else (np.einsum("ejl,njl->ne", hrad[0], hh))
+            self._quad = QuadPolys(self.poly, self.live, self._t, self._vars)
+        return quadratise(
+            self._quad, lo, hi, expand_max, n=self.n, k=self.k, compiled=self.compiled
         )
-        third = qp.third.bound(lo, hi, half)
-        terms = np.stack(
-            [
-                np.broadcast_to(rad[:, :e], (n_box, e)),
-                np.einsum("nej,nj->ne", np.broadcast_to(jrad, jac.shape), half),
-                0.5 * quad_rad,
-                third,
-            ],
-            axis=2,
-        )
-        rem = _upper_sum(terms, extra=2 * p * p * p + 8)
-        mag = np.abs(jac) + np.einsum("nejl,nl->nej", np.abs(hess), half)
-        score = np.zeros((n_box, self.n))
-        # first and second order per unit width, and the third-order remainder's share, so
-        # that a variable wide enough for its h^3 term to matter gets split
-        score[:, self._vars] = np.sum(mag, axis=1) * (2.0 * half) + qp.third.last_share
-        jac_s = sym_from_upper(jac.reshape(n_box, m, t, p).transpose(0, 1, 3, 2), self.k)
-        hess_s = sym_from_upper(hess.reshape(n_box, m, t, p, p).transpose(0, 1, 3, 4, 2), self.k)
-        return SymQuadratisation(
-            value=sym_from_upper(mid[:, :e].reshape(n_box, m, t), self.k),
-            jac=jac_s,
-            hess=hess_s,
-            rem=sym_from_upper(rem.reshape(n_box, m, t), self.k),
-            half=half,
-            score=score,
-        )
-
-
-class _QuadPolys:
-    """The polynomials :meth:`TrigStackEnclosure.quadratise` evaluates (live matrices only):
-    values and first derivatives, second derivatives per pair ``a <= b``, and the
-    third-order remainder."""
-
-    def __init__(self, poly: TrigPoly, live: list[int], t: int, vars_: list[int]) -> None:
-        cols = np.concatenate([np.arange(i * t, (i + 1) * t) for i in live]).astype(np.int64)
-        sub = TrigPoly(
-            poly.n, poly.dims, poly.degree, poly.index, poly.coef[:, cols], poly.eps[cols]
-        )
-        self.e = int(cols.size)
-        p = len(vars_)
-        pairs = [(a, b) for a in range(p) for b in range(a, p)]
-        self.pair_of = np.zeros((p, p), dtype=np.int64)
-        for q, (a, b) in enumerate(pairs):
-            self.pair_of[a, b] = self.pair_of[b, a] = q
-        d1 = [sub.derivative(j) for j in vars_]
-        self.first = stack_polys([sub, *d1])
-        self.second = stack_polys([d1[a].derivative(vars_[b]) for a, b in pairs] or [sub])
-        self.third = ThirdRemainder(sub, vars_)
-
-
-#: Float evaluation (:meth:`TrigPoly.values`) is used for point enclosures while every
-#: ``j q`` stays below this, so that ``cos``/``sin`` of the rounded product are within the
-#: a-priori basis error of the fit's residual check; beyond, interval evaluation.
-_FLOAT_ARG_MAX = 64.0
-
-
-_POINT_ERR: dict[int, tuple[TrigPoly, Arr]] = {}
-
-
-def _point_ball(poly: TrigPoly, x: Arr) -> tuple[Arr, Arr]:
-    """Midpoints and radii ``(N, E)`` enclosing ``f`` (not only ``P``) at the rows of ``x``."""
-    top = float(np.max(poly.degree)) if poly.degree.size else 0.0
-    if x.size and float(np.max(np.abs(x))) * top <= _FLOAT_ARG_MAX:
-        err = _POINT_ERR.get(id(poly))
-        if err is None or err[0] is not poly:
-            err = (poly, iv.rup(_float_error(poly) + poly.eps))
-            _POINT_ERR[id(poly)] = err
-        return poly.values(x), np.broadcast_to(err[1], (x.shape[0], poly.n_out))
-    lo, hi = poly.enclose(x, x)
-    mid = lo + 0.5 * (hi - lo)
-    return mid, np.maximum(iv.rup(hi - mid), iv.rup(mid - lo))
-
-
-def _upper_sum(terms: Arr, extra: int = 0) -> Arr:
-    """Upper bound of the exact sum of nonnegative terms over the last axis."""
-    k = terms.shape[-1] + extra
-    return iv.rup(np.sum(terms, axis=-1) * (1.0 + 2.0 * (k + 2) * 2.0**-53))
 
 
 def _hessian_sup(poly: TrigPoly, n: int) -> Arr:

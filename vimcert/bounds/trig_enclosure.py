@@ -188,8 +188,9 @@ class TrigStackEnclosure:
         hi = np.asarray(hi, dtype=np.float64)
         c = np.clip(lo + 0.5 * (hi - lo), lo, hi)
         e = self._e
-        al, ah = self._all.enclose(c, c)
-        bl, bh = self._all.enclose(lo, hi)
+        enclose = self._compiled()[0].enclose if self.compiled else self._all.enclose
+        al, ah = enclose(c, c)
+        bl, bh = enclose(lo, hi)
         cjb = np.stack([al[:, e:], ah[:, e:]])
         return c, al[:, :e], ah[:, :e], cjb, bl[:, :e], bh[:, :e], np.stack([bl[:, e:], bh[:, e:]])
 
@@ -326,6 +327,13 @@ class HybridStackEnclosure:
     wide = 0.3
     #: Capability: offers second-order models (:meth:`quadratise`, the trig polynomial's).
     quadratises = True
+    #: Who linearises when the trig enclosure is compiled: ``"trig"``
+    #: (:meth:`TrigStackEnclosure.linearise`, its enclosures in the kernel) or ``"graph"``.
+    #: Measured on the UR5's first-order c_H alone (80000 boxes, same run, load 4.5-5.3):
+    #: graph 6.50 % gap in 31.6 s, trig 5.66 % in 25.8 s; zeta (40000 boxes) 4.22 % in
+    #: 19.9 s against 4.18 % in 18.0 s. Without a compiler the graph's (NumPy trig forms
+    #: were not measured against it).
+    linearise_compiled = "trig"
 
     def __init__(self, trig: TrigStackEnclosure, graph: SymStackEnclosure) -> None:
         self.trig, self.graph = trig, graph
@@ -354,7 +362,10 @@ class HybridStackEnclosure:
         return self.trig.enclose(lo, hi)
 
     def linearise(self, lo: Arr, hi: Arr) -> SymLinearisation:
-        """Taylor forms over narrow boxes (graph affine arithmetic)."""
+        """Taylor forms over narrow boxes: the trig form's where compiled (see
+        :attr:`linearise_compiled`), else graph affine arithmetic."""
+        if self.trig.compiled and self.linearise_compiled == "trig":
+            return self.trig.linearise(lo, hi)
         return self.graph.linearise(lo, hi)
 
     def quadratise(self, lo: Arr, hi: Arr, expand_max: float = float("inf")) -> SymQuadratisation:

@@ -25,6 +25,7 @@ __all__ = [
     "AUTO_ORDER",
     "ORDERS",
     "QUAD_BOTH",
+    "QUAD_FIRST",
     "QUAD_HOLD",
     "QUAD_ONLY",
     "RESOLVED",
@@ -48,23 +49,26 @@ WIDE = 0.6
 #: ``"second"`` (the second-order trig models, :func:`zeta_bound_quadratic` and
 #: :func:`c_h_bound_quadratic`, where the enclosure :func:`quadratises`; first otherwise).
 #: Per box the second order is tighter (same box budgets: UR5 zeta 1 % in 27631 boxes
-#: against 3.15 % after 60000; UR5 c_H 5.5 % against 10.5 % after 38335), but in NumPy a
-#: box costs 2-7 times more (see :data:`AUTO_ORDER`). ``"auto"`` is resolved per quantity
+#: against 3.15 % after 60000; UR5 c_H 5.5 % against 10.5 % after 38335), but a box costs
+#: more (2-7x in NumPy, 1.5-4x with the compiled kernel; see :data:`AUTO_ORDER`). ``"auto"`` is resolved per quantity
 #: by :func:`resolve_order`.
 ORDERS = ("first", "second", "auto")
 #: What an order resolves to per quantity.
 RESOLVED = ("first", "second")
-#: What ``"auto"`` means per quantity. Measured on the UR5's full joint box (2 cores, load
-#: 3-7, one process, each quantity alone, same run): after 25 s of wall time c_H gap
-#: 7.2 % (first, 68199 boxes) against 34 % (second, 6143 boxes), zeta 9.7 % (25951) against
-#: 16.8 % (9247); after 40 s (load 6-6.7) c_H 10.5 % (39527) against 24.6 % (13759), zeta
-#: 8.3 % (30047) against 16.8 % (9247); with 30000 boxes each c_H 13.9 % (24 s) against
-#: 9.5 % (160 s), zeta 8.3 % (36 s) against 1.0 % (25759 boxes, 178 s). Per box the second
-#: order wins, per second the first, and the targets are in seconds: first for both until
-#: the per-box kernels are compiled. (The second order only on boxes below
-#: :data:`QUAD_ONLY` was, after 40 s, exactly the first order: no box of those runs got
-#: that narrow; the gain of the second order is on wide boxes, with :data:`QUAD_BOTH`.)
-AUTO_ORDER = {"c_H": "first", "zeta": "first"}
+#: What ``"auto"`` means per quantity. Session 5, with the compiled quadratise and trig
+#: linearisation, each quantity alone for 30 s of wall time (2 cores, load 3.7-5.4; gap,
+#: boxes): c_H first against second (QUAD_FIRST 0.4): UR5 4.81 % (98305) against 5.33 %
+#: (53249), ur5_robot.urdf 18.33 % (90113) against 19.97 % (69633); with QUAD_FIRST inf
+#: 4.98 % against 9.52 % (UR5), 17.8 % against 37.6 % (ur5_robot.urdf), 19.8 % against
+#: 42.6 % (Kinova). zeta first against second with QUAD_FIRST 0.4: UR5 2.23 % (81921)
+#: against 1.00 % (reached in 26.6 s, 35407 boxes), ur5_robot.urdf 14.64 % (49153) against
+#: 13.76 % (53249), Kinova 12.67 % (61441; 9.82 % in an earlier, quieter run) against
+#: 13.36 % (57345); with QUAD_FIRST inf the second order lost on both URDF arms (22.0 %
+#: and 39.2 %). So zeta is second order (the UR5 reaches its target, the URDF arms are
+#: even within the noise of the load) and c_H first (its second-order box costs about 2x
+#: a first-order one and is not tighter enough per box). Session 4 (NumPy quadratise):
+#: first for both, the second order 5-7x slower per box.
+AUTO_ORDER = {"c_H": "first", "zeta": "second"}
 #: With the second order: boxes with every relevant half-width below :data:`QUAD_ONLY`
 #: get the quadratic bound alone; wider ones the smaller of it and the first-order
 #: bound (:data:`QUAD_BOTH`), the model then holding variables wider than
@@ -75,6 +79,13 @@ AUTO_ORDER = {"c_H": "first", "zeta": "first"}
 QUAD_ONLY = 0.2
 QUAD_HOLD = 0.4
 QUAD_BOTH = True
+#: With the second order: boxes with a relevant half-width above this get the first-order
+#: bound alone (the model would hold variables as intervals and cost a second bound).
+#: Measured on zeta, 30 s each quantity alone (load 4-5): UR5 1.00 % with 0.4 and 0.8,
+#: also with inf (25759 boxes); 2.83 % with 0.2; ur5_robot.urdf 13.76 % (0.4), 20.66 %
+#: (0.8), 22.03 % (inf), 13.32 % (0.2); Kinova 13.36 % (0.4 and 0.2), 14.98 % (0.8),
+#: 39.2 % (inf).
+QUAD_FIRST = 0.4
 
 
 def quadratises(enc: StackEnclosure) -> bool:

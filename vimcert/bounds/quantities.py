@@ -52,6 +52,7 @@ from vimcert.bounds.model_order import (
     AUTO_ORDER,
     ORDERS,
     QUAD_BOTH,
+    QUAD_FIRST,
     QUAD_HOLD,
     QUAD_ONLY,
     RESOLVED,
@@ -294,7 +295,8 @@ def _with_quadratic(
     first: Callable[[StackEnclosure, Arr, Arr], tuple[Arr, Arr]],
     quadratic: Callable[..., tuple[Arr, Arr]],
 ) -> tuple[Arr, Arr]:
-    """``quadratic`` below :data:`QUAD_ONLY`, else the smaller of it and ``first``."""
+    """``quadratic`` below :data:`QUAD_ONLY`, ``first`` above :data:`QUAD_FIRST`, else the
+    smaller of the two."""
 
     def both(a: Arr, b: Arr) -> tuple[Arr, Arr]:
         f_val, f_score = first(enc, a, b)
@@ -305,8 +307,12 @@ def _with_quadratic(
         q_score = np.where(held, f_score, q_score)
         return np.minimum(f_val, q_val), np.where((q_val < f_val)[:, None], q_score, f_score)
 
-    wide = both if QUAD_BOTH else (lambda a, b: first(enc, a, b))
-    return by_width(lo, hi, wide, lambda a, b: quadratic(enc, a, b), enc.relevant, QUAD_ONLY)
+    def wide(a: Arr, b: Arr) -> tuple[Arr, Arr]:
+        # above QUAD_FIRST the model holds nearly every variable: first order alone
+        return by_width(a, b, lambda x, y: first(enc, x, y), both, enc.relevant, QUAD_FIRST)
+
+    wide_fn = wide if QUAD_BOTH else (lambda a, b: first(enc, a, b))
+    return by_width(lo, hi, wide_fn, lambda a, b: quadratic(enc, a, b), enc.relevant, QUAD_ONLY)
 
 
 def zeta_bound_first(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:

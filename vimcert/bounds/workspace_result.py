@@ -26,8 +26,9 @@ QUANTITIES = ("H_eig_min", "H_eig_max", "c_H", "zeta")
 _SAMPLED = "Halton samples + box centres + L-BFGS-B ascent"
 _BNB = (
     "branch and bound with outward rounding: mean-value interval enclosures (of H's "
-    "certified trigonometric polynomial where H is one) on wide boxes, affine-arithmetic "
-    "Taylor forms + second-order eigenvalue bounds on narrow ones,"
+    "certified trigonometric polynomial where H is one) on wide boxes, Taylor forms "
+    "(the polynomial's mean-value forms with the compiled kernel, else affine arithmetic) "
+    "+ second-order eigenvalue bounds on narrow ones,"
 )
 _SECOND = (
     " (with detail order 'second': second-order models of H's trigonometric polynomial, "

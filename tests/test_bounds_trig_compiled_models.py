@@ -17,8 +17,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.random_trees import dH_pinocchio, random_revolute_tree
-from vimcert.bounds.quantities import c_h_bound, zeta_bound, zeta_point
+from vimcert.bounds import model_order
+from vimcert.bounds.quantities import c_h_bound, zeta_bound, zeta_bound_quadratic, zeta_point
 from vimcert.bounds.trig_enclosure import TrigStackEnclosure
+from vimcert.bounds.workspace import dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import RobotModel
 
@@ -144,3 +146,22 @@ def test_shrunken_compiled_remainder_is_caught() -> None:
     tol = 1e-9 * (1.0 + max(float(np.max(np.abs(m))) for _, m in truth))
     assert _quad_excess(comp, lo, hi, float("inf"), truth) <= tol
     assert _quad_excess(comp, lo, hi, float("inf"), truth, shrink=0.1) > 1e-6
+
+
+def test_second_order_bands_dispatch_by_width() -> None:
+    """Above QUAD_FIRST the second order is the first-order bound, below QUAD_ONLY the model's."""
+    robot = random_revolute_tree(5, 3)
+    hybrid = dH_enclosure(build_dynamics(robot))
+    c = np.array([[0.3, -0.7, 1.1]])
+    for half, expect in (
+        (2.5 * model_order.QUAD_FIRST, "first"),
+        (0.5 * model_order.QUAD_ONLY, "model"),
+    ):
+        lo, hi = c - half, c + half
+        got = zeta_bound(hybrid, lo, hi, "second")[0]
+        ref = (
+            zeta_bound(hybrid, lo, hi, "first")[0]
+            if expect == "first"
+            else zeta_bound_quadratic(hybrid, lo, hi)[0]
+        )
+        assert np.array_equal(got, ref), (half, expect)

@@ -231,6 +231,13 @@ _DESIGN_NUMBERS: tuple[tuple[tuple[str, ...], Range, float | None, str], ...] = 
         4_000_000,
         "Work budget: boxes bounded by all certified checks together.",
     ),
+    (
+        ("--check-boxes",),
+        BOXES,
+        None,
+        "Work budget of each certified check, in boxes (verify gives its checks the same) "
+        "[default: 64000 / the velocity-box vertices the check encloses].",
+    ),
     (("--max-solves",), SOLVES, 400, "Work budget: SDP solves."),
     (
         ("--kdot-max", "mu"),
@@ -318,6 +325,7 @@ def _design_options(func: Callable[..., Any]) -> Callable[..., Any]:
         n["--d-max"],
         *wrench,
         *(n[f] for f in ("--x0-max", "--gamma-max", "--decay-min", "--max-boxes")),
+        n["--check-boxes"],
         *(n[f] for f in ("--max-solves", "--kdot-max", "--alpha", "--eps", "--margin")),
         tol_option,
         guard,
@@ -357,6 +365,7 @@ def design(
     gamma_max: float | None,
     decay_min: float | None,
     max_boxes: int,
+    check_boxes: int | None,
     max_solves: int,
     mu: float,
     alpha: float | None,
@@ -405,6 +414,7 @@ def design(
         ),
         max_boxes=max_boxes,
         max_solves=max_solves,
+        check_boxes=check_boxes,
     )
     from vimcert.robot import JointSelection  # imports Pinocchio: only when designing
 

@@ -14,14 +14,13 @@ from vimcert.cli._common import (
     json_option,
     number,
     progress_bar,
-    tol_option,
 )
 from vimcert.cli._format import state_text
 from vimcert.conditions import CONDITION_NAMES
 from vimcert.design import verify_gains
 from vimcert.design.verify import VerifyResult
 from vimcert.design.vmax import VMAX_PROBES
-from vimcert.inputs.numeric import PROBE_BOXES, PROBES
+from vimcert.inputs.numeric import BOXES, PROBE_BOXES, PROBES, TOLERANCE
 
 __all__ = ["verify"]
 
@@ -57,6 +56,8 @@ def _verify_human(res: VerifyResult) -> Any:
                 vr,
             )
         console.print(table)
+        if res.check is not None:
+            console.print(_work_line(res))
         if res.mass_matrix is not None:
             console.print(f"mass matrix: {res.mass_matrix['statement']}")
         if res.selection is not None:
@@ -91,6 +92,25 @@ def _verify_human(res: VerifyResult) -> Any:
     return human
 
 
+#: Who set a check's work, as the terminal says it.
+_ASKED_BY = {"caller": "as asked", "file": "as the design recorded", "default": "default"}
+
+
+def _work_line(res: VerifyResult) -> str:
+    """The work each certified check had, and where that number came from."""
+    c = res.check
+    assert c is not None  # the caller checked
+    used = ", ".join(
+        f"{k.condition} {k.certificate.detail['boxes_used']}"
+        for k in res.checks
+        if "boxes_used" in k.certificate.detail
+    )
+    return (
+        f"work of each certified check: at most {c.boxes} boxes ({_ASKED_BY[c.boxes_from]}), "
+        f"tol {c.tol:g} ({_ASKED_BY[c.tol_from]}); boxes used: {used or '-'}"
+    )
+
+
 @click.command()
 @click.argument("gains_file", type=click.Path(dir_okay=False))
 @click.option(
@@ -100,7 +120,21 @@ def _verify_human(res: VerifyResult) -> Any:
     type=click.Choice(list(CONDITION_NAMES)),
     help="Check these conditions (default: the file's).",
 )
-@tol_option
+@click.option(
+    "--tol",
+    type=number(TOLERANCE),
+    default=None,
+    help="Relative tolerance of the certified enclosures [default: the design's, as the "
+    "gains file records it, else 1e-3].",
+)
+@click.option(
+    "--check-boxes",
+    type=number(BOXES),
+    default=None,
+    help="Work budget of each condition's certified check, in boxes [default: the "
+    "design's final check's, as the gains file records it, else design's default: 64000 / "
+    "the velocity-box vertices].",
+)
 @budget_option("Wall-clock budget of the whole check, all conditions and bisections [s].")
 @click.option("--no-bisect", is_flag=True, help="Skip the vmax-range bisection.")
 @click.option(
@@ -126,7 +160,8 @@ def _verify_human(res: VerifyResult) -> Any:
 def verify(
     gains_file: str,
     conditions: tuple[str, ...],
-    tol: float,
+    tol: float | None,
+    check_boxes: int | None,
     budget_s: float,
     no_bisect: bool,
     as_json: bool,
@@ -148,6 +183,7 @@ def verify(
             progress=progress,
             vmax_probes=vmax_probes,
             vmax_boxes=vmax_boxes,
+            check_boxes=check_boxes,
         )
         doc, ok, human = res.to_dict(), res.ok, _verify_human(res)
         if simulate:

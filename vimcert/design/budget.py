@@ -47,6 +47,8 @@ class Budget:
     >>> b = Budget(10.0, boxes=1000, solves=3)
     >>> b.charge_solve(); b.solves_left, b.spent
     (2, False)
+    >>> b.affords(1000), b.affords(1001), b.allowance(5000)
+    (True, False, 1000)
     >>> sub = b.sub(0.5); sub.boxes.left
     500
     >>> 0.0 < b.share(0.5) <= 5.0
@@ -98,6 +100,14 @@ class Budget:
     def spent(self) -> bool:
         """Work exhausted or the guard fired: no new step starts."""
         return self.work_spent or self.guard_hit
+
+    def affords(self, boxes: int) -> bool:
+        """Whether a step of ``boxes`` boxes may start: not spent, and that many boxes left."""
+        return not self.spent and (self.boxes is None or self.boxes.left >= boxes)
+
+    def allowance(self, boxes: int) -> int:
+        """``boxes``, or what is left of the box budget when less (never below 1)."""
+        return max(boxes if self.boxes is None else min(boxes, self.boxes.left), 1)
 
     def charge_solve(self, count: int = 1) -> None:
         """Record ``count`` SDP solves (here and in the parent budget)."""

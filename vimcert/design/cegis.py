@@ -12,9 +12,12 @@ The design is therefore only as conservative as the certified check needs: the f
 the smallest power-of-4 multiple of the initial one that the enclosure could certify.
 
 ``budget`` (a :class:`vimcert.design.budget.Budget`) bounds the whole loop in WORK: each
-check draws its boxes from it, each re-solve counts one SDP solve, and no new step starts
-once it is spent (or its wall-clock guard fired); the outcome then says ``budget_spent``
-and the last (uncertified) check is returned as is. No decision depends on timing.
+check is :func:`vimcert.design.check.certified_check` on ``check_boxes`` boxes (the same
+check, on the same allowance, that ``vimcert verify`` runs on the saved gains), charged to
+the budget; each re-solve counts one SDP solve. The first check may have fewer boxes when
+less is left; a new check starts only when a whole allowance is left (and the solves and
+the wall-clock guard allow it); otherwise the outcome says ``budget_spent`` and the last
+(uncertified) check is returned as is. No decision depends on timing.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ import numpy as np
 
 from vimcert.conditions import Certificate, StateBatch, active_joints, velocity_vertices
 from vimcert.design.budget import Budget
+from vimcert.design.check import certified_check
 from vimcert.design.sdp import SDPSolution
 from vimcert.progress import ProgressFn, report_progress
 
@@ -67,10 +71,20 @@ class CegisOutcome:
     budget_spent: bool = False
 
 
-def _check(condition: Any, gains: Any, dyn: Any, ws: Any, tol: float, budget: Budget) -> Any:
-    """One certified workspace check, its boxes drawn from ``budget``."""
-    with budget.work():
-        return condition.certify(gains, dyn, ws, tol=tol, budget_s=budget.share())
+def _check(
+    condition: Any, gains: Any, dyn: Any, ws: Any, tol: float, budget: Budget, boxes: int
+) -> Certificate:
+    """One certified workspace check on ``boxes`` (or what is left), charged to ``budget``."""
+    return certified_check(
+        condition,
+        gains,
+        dyn,
+        ws,
+        tol=tol,
+        boxes=budget.allowance(boxes),
+        budget_s=budget.share(),
+        charge=budget.boxes,
+    )
 
 
 def _counterexamples(
@@ -119,6 +133,7 @@ def run_cegis(
     budget: Budget,
     max_iterations: int,
     slack0: float,
+    check_boxes: int,
     progress: ProgressFn | None = None,
     sdp: Any = None,
     first: SDPSolution | None = None,
@@ -145,6 +160,8 @@ def run_cegis(
         Iteration cap.
     slack0
         Initial design slack (> 0, so exact strict checks can pass).
+    check_boxes
+        Work budget of each certified check [boxes].
     progress
         Progress callback.
     sdp
@@ -164,11 +181,11 @@ def run_cegis(
         if solution.gains is None:
             history.append({"iteration": iteration, "status": solution.stats.status})
             break
-        if budget.spent and certificate is not None:
+        if certificate is not None and not budget.affords(check_boxes):
             solution = checked  # the re-solve used up the budget: report the checked gains
             break
-        # a spent budget still gets one token-sized check (one batch of boxes)
-        certificate = _check(condition, solution.gains, dyn, ws, tol, budget)
+        # the first check runs on what is left, however little (one batch of boxes at least)
+        certificate = _check(condition, solution.gains, dyn, ws, tol, budget, check_boxes)
         checked = solution
         entry: dict[str, Any] = {
             "iteration": iteration,
@@ -180,7 +197,9 @@ def run_cegis(
             "solver": solution.stats.solver,
         }
         history.append(entry)
-        if certificate.certified or budget.spent or iteration == max_iterations:
+        if certificate.certified or not budget.affords(check_boxes):
+            break
+        if iteration == max_iterations:
             break
         added, factor = _counterexamples(
             condition, solution, certificate, dyn, ws, required, slack, iteration
@@ -193,5 +212,7 @@ def run_cegis(
             entry["action"] = "raised slack"
         slack *= factor
         solution = sdp.solve(parameter, slack)
-    spent = certificate is not None and not certificate.certified and budget.spent
+    spent = (
+        certificate is not None and not certificate.certified and not budget.affords(check_boxes)
+    )
     return CegisOutcome(solution, certificate, iteration, samples, slack, history, sdp, spent)

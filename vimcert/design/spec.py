@@ -64,6 +64,9 @@ class DesignSpec:
         What the certified region must contain (``iss-weighted``).
     max_boxes, max_solves
         The work budget: boxes bounded by all certified checks, SDP solves.
+    check_boxes
+        The work budget of each certified check [boxes] (``vimcert verify`` gives its checks
+        the same); None: :func:`vimcert.design.check.default_check_boxes` of the robot.
     """
 
     condition: str
@@ -86,6 +89,7 @@ class DesignSpec:
     requirement: Requirement = field(default_factory=Requirement)
     max_boxes: int = DEFAULT_BOXES
     max_solves: int = DEFAULT_SOLVES
+    check_boxes: int | None = None
 
     def __post_init__(self) -> None:
         if not condition_class(self.condition).designable:
@@ -122,6 +126,7 @@ class DesignSpec:
             (self.max_iterations >= 1, "max-iterations must be >= 1"),
             (self.max_boxes >= 1, "max-boxes must be >= 1"),
             (self.max_solves >= 1, "max-solves must be >= 1"),
+            (self.check_boxes is None or self.check_boxes >= 1, "check-boxes must be >= 1"),
             (self.alpha is None or 0 < self.alpha < 1, f"alpha {self.alpha} must be in (0, 1)"),
             (self.eps is None or self.eps > 0, f"eps {self.eps} must be > 0"),
         ]

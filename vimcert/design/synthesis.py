@@ -48,7 +48,8 @@ from vimcert.conditions.paper_eq12 import alpha_cap
 from vimcert.design.budget import Budget
 from vimcert.design.cegis import CegisOutcome, run_cegis
 from vimcert.design.chain import ChainRecord
-from vimcert.design.context import Context, H_eig_max, condition_for, load_context
+from vimcert.design.check import certified_check, check_allowance, prepared_condition
+from vimcert.design.context import Context, H_eig_max, load_context
 from vimcert.design.diagnose import diagnose_infeasible
 from vimcert.design.sdp import DesignSDP
 from vimcert.design.search import design_samples, parameter_grid, search
@@ -292,10 +293,15 @@ def _prepare(spec: DesignSpec, ctx: Context, budget: Budget) -> tuple[Any, Any, 
     if len(spec.k_min) not in (1, n) or (spec.k_max is not None and len(spec.k_max) not in (1, n)):
         raise InputError(f"k-min/k-max: give one value or {n} values")
     _precheck(spec, n)
-    with budget.sub(0.25).work() as part:
-        condition = condition_for(
-            spec.condition, ctx, tol=spec.tol, budget_s=part.share(0.25), k_lo=spec.k_lo(n)
-        )
+    # the preparation verify repeats (its own fixed caps; the boxes counted here)
+    condition = prepared_condition(
+        spec.condition,
+        ctx,
+        tol=spec.tol,
+        budget_s=budget.share(0.25),
+        k_lo=spec.k_lo(n),
+        charge=budget.boxes,
+    )
     samples = design_samples(ctx, spec.samples, spec.seed)
     required = spec.margin if condition.margin_name is not None else 0.0
     # the enclosure proves margins to a relative precision ~tol of the matrices' scale
@@ -347,6 +353,11 @@ def _status(cert: Certificate, eq12: Certificate | None, outcome: CegisOutcome) 
     if outcome.budget_spent:
         return "budget"
     return f"not certified after {outcome.iterations} iterations (iteration cap)"
+
+
+def _work(budget: Budget, cert: Certificate) -> dict[str, Any]:
+    """The work counted, with the final check's allowance (verify's request for its checks)."""
+    return {**budget.summary(), "check_boxes": cert.detail.get("check_boxes")}
 
 
 def _chain(ctx: Context) -> ChainRecord | None:
@@ -427,7 +438,7 @@ def design_gains(
         from vimcert.design.weighted_design import design_weighted
 
         res = design_weighted(spec, ctx, budget, progress)
-        return replace(res, wall_s=time.perf_counter() - start, work=budget.summary())
+        return replace(res, wall_s=time.perf_counter() - start, work=_work(budget, res.certificate))
     report_progress(progress, 0, 1, "preparing")
     condition, samples, slack0 = _prepare(spec, ctx, budget)
     grid, lo, hi = parameter_grid(spec, ctx.ws.n)
@@ -460,6 +471,7 @@ def design_gains(
         budget=budget,
         max_iterations=spec.max_iterations,
         slack0=slack0,
+        check_boxes=check_allowance(spec.check_boxes, ctx),
         progress=progress,
         sdp=sdp,
         first=best,
@@ -473,9 +485,17 @@ def design_gains(
     notes: list[str] = []
     eq12 = None
     iss = None
-    for companion in condition.companions:
-        with budget.work():
-            eq12 = condition_class(companion)().certify(gains, ctx.dyn, ctx.ws)
+    for companion in condition.companions:  # the check verify makes of the companion
+        eq12 = certified_check(
+            prepared_condition(companion, ctx, tol=spec.tol, budget_s=budget.share()),
+            gains,
+            ctx.dyn,
+            ctx.ws,
+            tol=spec.tol,
+            boxes=budget.allowance(check_allowance(spec.check_boxes, ctx)),
+            budget_s=budget.share(),
+            charge=budget.boxes,
+        )
     if condition.parameter == "alpha":
         notes.append(ALPHA_NOTE)
         notes.append(
@@ -505,6 +525,6 @@ def design_gains(
         eq12=eq12,
         iss=iss,
         wall_s=time.perf_counter() - start,
-        work=budget.summary(),
+        work=_work(budget, cert),
         findings=_damping_finding(condition, gains),
     )

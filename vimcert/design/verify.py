@@ -4,10 +4,18 @@ Nothing a gains file says about itself is trusted: every condition is re-certifi
 gains, the robot and the workspace, and for each one the largest uniform speed bound it
 certifies is found by bisection on the certified check (:func:`vimcert.design.vmax.largest_vmax`).
 
-Work decides every verdict: each condition's certified check may bound
-:func:`check_boxes` boxes (a fixed amount of work per velocity vertex, so a 6-DoF arm's 64
-vertices do not multiply the time by 16), and each bisection its probes' boxes
-(:func:`vimcert.design.vmax.largest_vmax`). ``budget_s`` is only the outer wall-clock guard of
+Work decides every verdict: each condition's certified check is
+:func:`vimcert.design.check.certified_check` (the check ``vimcert design`` ended with) on a
+fixed number of boxes, and each bisection bounds its probes' boxes
+(:func:`vimcert.design.vmax.largest_vmax`). The check's allowance and tolerance are
+``check_boxes`` and ``tol`` when given; else what the file's design recorded
+(``work.check_boxes``, ``design.tol``), taken as a request: they say how much work to do,
+never what holds, so a file that lies about them only makes verify do more or less work
+(a larger value is bounded by the clock guard, a smaller one reports "not certified" when
+the boxes do not suffice); else the defaults of ``vimcert design``
+(:func:`vimcert.design.check.default_check_boxes`, ``tol = 1e-3``). A saved design is
+therefore re-checked on exactly the work its final check had, and gets its verdict and its
+numbers again. ``budget_s`` is only the outer wall-clock guard of
 the whole call: every step may use what is left of it, and a step it interrupted says so (a
 note, ``guard_hit`` in the vmax range) and reports ``certified`` False, never a verdict it
 could not prove.
@@ -28,15 +36,19 @@ from vimcert.conditions import (
     CONDITION_NAMES,
     Certificate,
     Gains,
-    active_joints,
     condition_class,
-    velocity_vertices,
 )
 from vimcert.conditions.blocks import iss_eps_floor
-from vimcert.conditions.enclosure import capped_allowance
 from vimcert.conditions.registry import missing_gains
 from vimcert.design.budget import Budget
-from vimcert.design.context import Context, condition_for, gains_context
+from vimcert.design.check import (
+    CHECK_VERTEX_BOXES,
+    certified_check,
+    check_boxes,
+    default_check_boxes,
+    prepared_condition,
+)
+from vimcert.design.context import Context, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
 from vimcert.design.vmax import (
     VMAX_PROBES,
@@ -47,23 +59,21 @@ from vimcert.design.vmax import (
 )
 from vimcert.dynamics.positivity import mass_matrix_positivity
 from vimcert.errors import GainsError, InputError
+from vimcert.inputs.numeric import BOXES, TOLERANCE, check_number
 from vimcert.io import to_jsonable
 from vimcert.progress import ProgressFn, report_progress
 
 __all__ = [
     "CHECK_VERTEX_BOXES",
     "DEFAULT_ISS_MARGIN",
+    "DEFAULT_TOL",
+    "CheckRequest",
     "ConditionCheck",
     "VerifyResult",
     "check_boxes",
+    "check_request",
     "verify_gains",
 ]
-
-#: Work budget of each condition's certified check, in boxes times velocity vertices (a
-#: check that needs more is "not certified", the same on every machine; the call's
-#: wall-clock budget is only a guard). Each box encloses one matrix per vertex, so this keeps
-#: the work per check about constant: 16000 boxes for a 2-link arm, 1000 for a 6-DoF one.
-CHECK_VERTEX_BOXES = 64_000
 
 #: Note added to a check the wall-clock guard interrupted.
 GUARD_NOTE = (
@@ -73,6 +83,79 @@ GUARD_NOTE = (
 
 #: Margin c used for ``iss`` when the file gives none (the certificate needs c > 0).
 DEFAULT_ISS_MARGIN = 1e-3
+
+#: Enclosure tolerance when neither the caller nor the file's design gives one (design's).
+DEFAULT_TOL = 1e-3
+
+
+@dataclass(frozen=True)
+class CheckRequest:
+    """The work of each certified check: boxes and tolerance, and who asked for them.
+
+    Attributes
+    ----------
+    boxes
+        Box allowance of each condition's certified check.
+    tol
+        Relative tolerance of the enclosures.
+    boxes_from, tol_from
+        ``"caller"`` (``--check-boxes``, ``--tol``), ``"file"`` (the design's record, a
+        request) or ``"default"``.
+    """
+
+    boxes: int
+    tol: float
+    boxes_from: str
+    tol_from: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe form."""
+        return to_jsonable(self.__dict__)
+
+
+def check_request(
+    gf: GainsFile, ctx: Context, *, boxes: int | None = None, tol: float | None = None
+) -> CheckRequest:
+    """The work of verify's checks: the caller's, else the file's design's, else the default.
+
+    The file's values (``work.check_boxes``, ``design.tol``) are validated like the flags
+    and used only as a request for work: nothing else in the file is read here.
+
+    Raises
+    ------
+    GainsError
+        A recorded value that is not a number in the flag's range.
+
+    Examples
+    --------
+    >>> from vimcert.design import gains_from_dict
+    >>> from vimcert.design.context import load_context
+    >>> gf = gains_from_dict({"robot": "planar2", "K0": [[1, 0], [0, 1]], "D": [[1, 0], [0, 1]],
+    ...                       "work": {"check_boxes": 500}, "design": {"tol": 1e-4}})
+    >>> r = check_request(gf, load_context("planar2"))
+    >>> r.boxes, r.tol, r.boxes_from
+    (500, 0.0001, 'file')
+    >>> check_request(gf, load_context("planar2"), boxes=20).boxes
+    20
+    """
+    work, design = gf.report.get("work"), gf.report.get("design")
+    asked_boxes = work.get("check_boxes") if isinstance(work, dict) else None
+    asked_tol = design.get("tol") if isinstance(design, dict) else None
+    if boxes is not None:
+        n, n_from = int(boxes), "caller"
+    elif asked_boxes is not None:
+        n = int(check_number(asked_boxes, "work.check_boxes", BOXES, error=GainsError))
+        n_from = "file"
+    else:
+        n, n_from = default_check_boxes(ctx), "default"
+    if tol is not None:
+        t, t_from = float(tol), "caller"
+    elif asked_tol is not None:
+        t = float(check_number(asked_tol, "design.tol", TOLERANCE, error=GainsError))
+        t_from = "file"
+    else:
+        t, t_from = DEFAULT_TOL, "default"
+    return CheckRequest(n, t, n_from, t_from)
 
 
 @dataclass(frozen=True)
@@ -147,6 +230,10 @@ class VerifyResult:
         The file's wrench bound re-proved (:func:`vimcert.design.wrench.wrench_torque_bound`
         on this robot and box) with ``covered``: whether a certified ``|d|`` bound of a
         check covers its joint-torque bound; None when the file states no wrench.
+    mass_matrix
+        The proof (or not) of ``H(q) > 0``, every certificate's premise.
+    check
+        The work of each certified check (boxes, tolerance) and who asked for it.
     """
 
     robot: str
@@ -157,6 +244,7 @@ class VerifyResult:
     selection: dict[str, Any] | None = None
     wrench: dict[str, Any] | None = None
     mass_matrix: dict[str, Any] | None = None
+    check: CheckRequest | None = None
 
     @property
     def ok(self) -> bool:
@@ -182,6 +270,7 @@ class VerifyResult:
                 **({"selection": self.selection} if self.selection is not None else {}),
                 **({"wrench": self.wrench} if self.wrench is not None else {}),
                 **({"mass_matrix": self.mass_matrix} if self.mass_matrix is not None else {}),
+                **({"check": self.check.to_dict()} if self.check is not None else {}),
             }
         )
 
@@ -193,17 +282,6 @@ def _verdict(condition: Any, gains: Gains, ctx: Context, cert: Certificate) -> s
     if violated_at(condition, gains, ctx.dyn, cert.worst_state, condition.required_margin(gains)):
         return "counterexample"
     return "budget"
-
-
-def check_boxes(vertices: int) -> int:
-    """Box allowance of one certified check over ``vertices`` velocity-box vertices.
-
-    Examples
-    --------
-    >>> check_boxes(4), check_boxes(64)
-    (16000, 1000)
-    """
-    return max(CHECK_VERTEX_BOXES // max(int(vertices), 1), 1)
 
 
 def _iss_gains(condition: Any, gains: Gains, ctx: Context) -> tuple[Gains, list[str]]:
@@ -227,13 +305,14 @@ def verify_gains(
     source: GainsFile | str | os.PathLike[str],
     *,
     conditions: Sequence[str] | None = None,
-    tol: float = 1e-3,
+    tol: float | None = None,
     budget_s: float = 60.0,
     bisect: bool = True,
     context: Context | None = None,
     progress: ProgressFn | None = None,
     vmax_probes: int = VMAX_PROBES,
     vmax_boxes: int | None = None,
+    check_boxes: int | None = None,
 ) -> VerifyResult:
     """Certify saved gains over their workspace, with the vmax range of each condition.
 
@@ -242,10 +321,14 @@ def verify_gains(
     source
         A gains file path or a loaded :class:`GainsFile`.
     conditions
-        Conditions to check; default the file's, else every condition its constants allow.
-    tol, budget_s
-        Enclosure tolerance and the wall-clock guard of the whole call (all conditions and
-        bisections; see the module docstring: work, not this, decides the verdicts).
+        Conditions to check; default the file's with their companions (``paper-eq12`` for
+        the paper conditions, as a design checks them), else every condition its constants
+        allow.
+    tol
+        Enclosure tolerance; None: the file's design's (a request), else 1e-3.
+    budget_s
+        The wall-clock guard of the whole call (all conditions and bisections; see the
+        module docstring: work, not this, decides the verdicts).
     bisect
         Whether to compute the vmax ranges.
     context
@@ -255,6 +338,9 @@ def verify_gains(
     vmax_probes, vmax_boxes
         Work budget of each vmax bisection: certified probes, and boxes over all its probes
         (None: 2000 per probe).
+    check_boxes
+        Work budget of each condition's certified check [boxes]; None: the file's design's
+        (a request), else :func:`vimcert.design.check.default_check_boxes`.
 
     Returns
     -------
@@ -287,65 +373,25 @@ def verify_gains(
             f"q_d: {np.asarray(gf.q_d).tolist()} is outside the joint box "
             f"[{ctx.ws.q_min.tolist()}, {ctx.ws.q_max.tolist()}]"
         )
-    names = list(conditions or gf.conditions)
-    if not names:
-        names = [
-            c
-            for c in CONDITION_NAMES
-            if (condition_class(c).parameter == "alpha") == (gf.gains.alpha is not None)
-            and not missing_gains(c, gf.gains)
-        ]
+    request = check_request(gf, ctx, boxes=check_boxes, tol=tol)
+    names = _condition_names(gf, conditions)
     checks: list[ConditionCheck] = []
     for i, name in enumerate(names):
         report_progress(progress, i, len(names), f"verifying {name}")
-        gains = gf.gains
-        missing = missing_gains(name, gains)
-        if missing:
-            raise GainsError(f"{name} needs {missing[0]}, which the gains file does not give")
-        condition = condition_for(name, ctx, tol=tol, budget_s=budget.share(), k_lo=gf.gains.k_lo)
-        notes: list[str] = []
-        if condition.positive_margin:  # the plain margin c: default it, and eps
-            gains, notes = _iss_gains(condition, gains, ctx)
-        # The check's work is a box count (the same verdict on any machine); what is left of
-        # the call's clock is handed down only as the guard.
-        vertices = len(velocity_vertices(ctx.ws.v_max, active_joints(ctx.dyn)))
-        with capped_allowance(check_boxes(vertices)):
-            cert = condition.certify(gains, ctx.dyn, ctx.ws, tol=tol, budget_s=budget.share())
-        interrupted = budget.guard_hit
-        if interrupted:
-            cert = replace(cert, certified=False, holds=False)
-            notes.append(GUARD_NOTE)
-        vr = None
-        if bisect and not condition.bisects_vmax:
-            # (12) does not involve the state: it holds at every speed or at none
-            vr = VmaxRange(
+        checks.append(
+            _check_one(
                 name,
-                float("inf") if cert.certified else 0.0,
-                float("inf") if cert.certified else 0.0,
-                "exact",
-                0,
-                0.0,
+                gf,
+                ctx,
+                request,
+                budget,
+                bisect=bisect,
+                vmax_probes=vmax_probes,
+                vmax_boxes=vmax_boxes,
             )
-        elif bisect:
-            vr = largest_vmax(
-                condition,
-                gains,
-                ctx.dyn,
-                ctx.ws,
-                tol=tol,
-                budget_s=budget.share(),
-                max_probes=vmax_probes,
-                max_boxes=vmax_boxes,
-                known=None if interrupted else _verdict(condition, gains, ctx, cert),
-            )
-            if vr.guard_hit and GUARD_NOTE not in notes:
-                notes.append(GUARD_NOTE)
-        region = None
-        if cert.certified and getattr(condition, "region", None) is not None:
-            region = condition.region(gains, ctx.ws, gf.q_d).to_dict()
-        checks.append(ConditionCheck(name, cert, vr, gains, tuple(notes), region))
+        )
     report_progress(progress, len(names), len(names), "verified")
-    wrench = _wrench_check(gf, ctx, checks, tol=tol, budget_s=budget.share())
+    wrench = _wrench_check(gf, ctx, checks, tol=request.tol, budget_s=budget.share())
     return VerifyResult(
         robot=ctx.robot.name,
         workspace=ctx.ws.to_dict(),
@@ -355,7 +401,80 @@ def verify_gains(
         selection=None if gf.selection is None else gf.selection.to_dict(),
         wrench=wrench,
         mass_matrix=mass_matrix_positivity(ctx.robot).to_dict(),
+        check=request,
     )
+
+
+def _condition_names(gf: GainsFile, asked: Sequence[str] | None) -> list[str]:
+    """The caller's conditions; else the file's with their companions; else all that apply."""
+    if asked:
+        return list(asked)
+    names = list(gf.conditions)
+    for name in gf.conditions:  # a design's verdict includes its companions' (eq12)
+        names += [c for c in condition_class(name).companions if c not in names]
+    if names:
+        return names
+    return [
+        c
+        for c in CONDITION_NAMES
+        if (condition_class(c).parameter == "alpha") == (gf.gains.alpha is not None)
+        and not missing_gains(c, gf.gains)
+    ]
+
+
+def _check_one(
+    name: str,
+    gf: GainsFile,
+    ctx: Context,
+    request: CheckRequest,
+    budget: Budget,
+    *,
+    bisect: bool,
+    vmax_probes: int,
+    vmax_boxes: int | None,
+) -> ConditionCheck:
+    """One condition: the certified check design ends with, then its vmax range and region."""
+    gains = gf.gains
+    missing = missing_gains(name, gains)
+    if missing:
+        raise GainsError(f"{name} needs {missing[0]}, which the gains file does not give")
+    tol = request.tol
+    condition = prepared_condition(name, ctx, tol=tol, budget_s=budget.share(), k_lo=gains.k_lo)
+    notes: list[str] = []
+    if condition.positive_margin:  # the plain margin c: default it, and eps
+        gains, notes = _iss_gains(condition, gains, ctx)
+    # The check's work is a box count (the same verdict on any machine); what is left of
+    # the call's clock is handed down only as the guard.
+    cert = certified_check(
+        condition, gains, ctx.dyn, ctx.ws, tol=tol, boxes=request.boxes, budget_s=budget.share()
+    )
+    interrupted = budget.guard_hit
+    if interrupted:
+        cert = replace(cert, certified=False, holds=False)
+        notes.append(GUARD_NOTE)
+    vr = None
+    if bisect and not condition.bisects_vmax:
+        # (12) does not involve the state: it holds at every speed or at none
+        top = float("inf") if cert.certified else 0.0
+        vr = VmaxRange(name, top, top, "exact", 0, 0.0)
+    elif bisect:
+        vr = largest_vmax(
+            condition,
+            gains,
+            ctx.dyn,
+            ctx.ws,
+            tol=tol,
+            budget_s=budget.share(),
+            max_probes=vmax_probes,
+            max_boxes=vmax_boxes,
+            known=None if interrupted else _verdict(condition, gains, ctx, cert),
+        )
+        if vr.guard_hit and GUARD_NOTE not in notes:
+            notes.append(GUARD_NOTE)
+    region = None
+    if cert.certified and getattr(condition, "region", None) is not None:
+        region = condition.region(gains, ctx.ws, gf.q_d).to_dict()
+    return ConditionCheck(name, cert, vr, gains, tuple(notes), region)
 
 
 def _wrench_check(

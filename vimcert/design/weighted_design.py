@@ -17,6 +17,7 @@ import numpy as np
 from vimcert.conditions import weighted_region
 from vimcert.design.budget import Budget
 from vimcert.design.cegis import run_cegis
+from vimcert.design.check import check_allowance
 from vimcert.design.context import Context
 from vimcert.design.spec import DesignSpec
 from vimcert.design.synthesis import (
@@ -115,6 +116,7 @@ def _one(
         budget=budget,
         max_iterations=spec.max_iterations,
         slack0=slack0,
+        check_boxes=check_allowance(spec.check_boxes, ctx),
         progress=progress,
         sdp=sdp,
         first=best,
@@ -138,6 +140,7 @@ def _one(
                 budget=budget,
                 max_iterations=spec.max_iterations,
                 slack0=outcome.slack,
+                check_boxes=check_allowance(spec.check_boxes, ctx),
                 progress=progress,
                 sdp=outcome.sdp,
                 first=again,

@@ -82,7 +82,7 @@ def test_design_is_not_certified_without_the_proof(monkeypatch: pytest.MonkeyPat
     proved = design_gains(spec, robot="planar2")
     assert proved.certified and proved.mass_matrix["positive_definite"] == "proved"
     unproved = MassMatrixPositivity(False, "joint2", 0.0, "H(q) > 0 is not proved: test")
-    monkeypatch.setattr("vimcert.design.synthesis.mass_matrix_positivity", lambda robot: unproved)
+    monkeypatch.setattr("vimcert.design.result.mass_matrix_positivity", lambda robot: unproved)
     res = design_gains(spec, robot="planar2")
     assert not res.certified and res.status.startswith("not certified: H(q) > 0 is not proved")
 

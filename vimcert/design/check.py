@@ -12,6 +12,10 @@ same numbers (certified margin, worst state) on any machine:
   beyond ``boxes`` itself); the certificate's ``detail`` records ``check_boxes`` (the
   allowance) and ``boxes_used``.
 
+* :func:`check_request` decides verify's allowance and tolerance: the caller's, else what
+  the gains file says the design's final check had (``work.check_boxes``, ``design.tol``:
+  a request for work, validated like the flags, never evidence), else the defaults.
+
 The allowance of a check is a number of boxes, never seconds: :func:`default_check_boxes`
 (:data:`CHECK_VERTEX_BOXES` shared by the velocity-box vertices the check encloses, so a
 6-DoF arm's 16-64 vertices do not multiply the work per check), or the user's
@@ -21,27 +25,34 @@ interrupted is not decided and its numbers depend on the machine.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 from vimcert.conditions import Certificate, Gains, active_joints, velocity_vertices
 from vimcert.conditions.enclosure import BoxCounter, box_allowance
 from vimcert.design.context import Context, condition_for
+from vimcert.design.gainsfile import GainsFile
+from vimcert.errors import GainsError
+from vimcert.inputs.numeric import BOXES, TOLERANCE, check_number
+from vimcert.io import to_jsonable
 
 __all__ = [
     "CHECK_VERTEX_BOXES",
+    "DEFAULT_TOL",
     "PREP_BOXES",
+    "CheckRequest",
     "certified_check",
     "check_allowance",
     "check_boxes",
+    "check_request",
     "default_check_boxes",
     "prepared_condition",
 ]
 
 #: Work budget of one certified check, in boxes times velocity vertices: 32000 boxes for
-#: the planar 2-link arm (2 vertices: only q2 moves H), 4000 for the UR5 (16), 1000 for a
-#: 6-DoF arm whose H depends on every joint (64). Each box encloses one matrix per vertex,
-#: so the work per check stays about constant.
+#: the planar 2-link arm (2 vertices: only q2 moves H), 2000 for the UR5 (32: q1 does not),
+#: 1000 for a 6-DoF arm whose H depends on every joint (64). Each box encloses one matrix
+#: per vertex, so the work per check stays about constant.
 CHECK_VERTEX_BOXES = 64_000
 
 #: Allowance of a condition's preparation: large on purpose, so that the condition's own
@@ -157,3 +168,77 @@ def certified_check(
     return replace(
         cert, detail={**cert.detail, "check_boxes": allowance, "boxes_used": counter.used}
     )
+
+
+#: Enclosure tolerance when neither the caller nor the file's design gives one (design's).
+DEFAULT_TOL = 1e-3
+
+
+@dataclass(frozen=True)
+class CheckRequest:
+    """The work of each certified check: boxes and tolerance, and who asked for them.
+
+    Attributes
+    ----------
+    boxes
+        Box allowance of each condition's certified check.
+    tol
+        Relative tolerance of the enclosures.
+    boxes_from, tol_from
+        ``"caller"`` (``--check-boxes``, ``--tol``), ``"file"`` (the design's record, a
+        request) or ``"default"``.
+    """
+
+    boxes: int
+    tol: float
+    boxes_from: str
+    tol_from: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe form."""
+        return to_jsonable(self.__dict__)
+
+
+def check_request(
+    gf: GainsFile, ctx: Context, *, boxes: int | None = None, tol: float | None = None
+) -> CheckRequest:
+    """The work of verify's checks: the caller's, else the file's design's, else the default.
+
+    The file's values (``work.check_boxes``, ``design.tol``) are validated like the flags
+    and used only as a request for work: nothing else in the file is read here.
+
+    Raises
+    ------
+    GainsError
+        A recorded value that is not a number in the flag's range.
+
+    Examples
+    --------
+    >>> from vimcert.design import gains_from_dict
+    >>> from vimcert.design.context import load_context
+    >>> gf = gains_from_dict({"robot": "planar2", "K0": [[1, 0], [0, 1]], "D": [[1, 0], [0, 1]],
+    ...                       "work": {"check_boxes": 500}, "design": {"tol": 1e-4}})
+    >>> r = check_request(gf, load_context("planar2"))
+    >>> r.boxes, r.tol, r.boxes_from
+    (500, 0.0001, 'file')
+    >>> check_request(gf, load_context("planar2"), boxes=20).boxes
+    20
+    """
+    work, design = gf.report.get("work"), gf.report.get("design")
+    asked_boxes = work.get("check_boxes") if isinstance(work, dict) else None
+    asked_tol = design.get("tol") if isinstance(design, dict) else None
+    if boxes is not None:
+        n, n_from = int(boxes), "caller"
+    elif asked_boxes is not None:
+        n = int(check_number(asked_boxes, "work.check_boxes", BOXES, error=GainsError))
+        n_from = "file"
+    else:
+        n, n_from = default_check_boxes(ctx), "default"
+    if tol is not None:
+        t, t_from = float(tol), "caller"
+    elif asked_tol is not None:
+        t = float(check_number(asked_tol, "design.tol", TOLERANCE, error=GainsError))
+        t_from = "file"
+    else:
+        t, t_from = DEFAULT_TOL, "default"
+    return CheckRequest(n, t, n_from, t_from)

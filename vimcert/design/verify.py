@@ -43,9 +43,11 @@ from vimcert.conditions.registry import missing_gains
 from vimcert.design.budget import Budget
 from vimcert.design.check import (
     CHECK_VERTEX_BOXES,
+    DEFAULT_TOL,
+    CheckRequest,
     certified_check,
     check_boxes,
-    default_check_boxes,
+    check_request,
     prepared_condition,
 )
 from vimcert.design.context import Context, gains_context
@@ -59,10 +61,10 @@ from vimcert.design.vmax import (
 )
 from vimcert.dynamics.positivity import mass_matrix_positivity
 from vimcert.errors import GainsError, InputError
-from vimcert.inputs.numeric import BOXES, TOLERANCE, check_number
 from vimcert.io import to_jsonable
 from vimcert.progress import ProgressFn, report_progress
 
+# CHECK_VERTEX_BOXES, check_boxes (and the request) live in check.py, re-exported here
 __all__ = [
     "CHECK_VERTEX_BOXES",
     "DEFAULT_ISS_MARGIN",
@@ -83,79 +85,6 @@ GUARD_NOTE = (
 
 #: Margin c used for ``iss`` when the file gives none (the certificate needs c > 0).
 DEFAULT_ISS_MARGIN = 1e-3
-
-#: Enclosure tolerance when neither the caller nor the file's design gives one (design's).
-DEFAULT_TOL = 1e-3
-
-
-@dataclass(frozen=True)
-class CheckRequest:
-    """The work of each certified check: boxes and tolerance, and who asked for them.
-
-    Attributes
-    ----------
-    boxes
-        Box allowance of each condition's certified check.
-    tol
-        Relative tolerance of the enclosures.
-    boxes_from, tol_from
-        ``"caller"`` (``--check-boxes``, ``--tol``), ``"file"`` (the design's record, a
-        request) or ``"default"``.
-    """
-
-    boxes: int
-    tol: float
-    boxes_from: str
-    tol_from: str
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-safe form."""
-        return to_jsonable(self.__dict__)
-
-
-def check_request(
-    gf: GainsFile, ctx: Context, *, boxes: int | None = None, tol: float | None = None
-) -> CheckRequest:
-    """The work of verify's checks: the caller's, else the file's design's, else the default.
-
-    The file's values (``work.check_boxes``, ``design.tol``) are validated like the flags
-    and used only as a request for work: nothing else in the file is read here.
-
-    Raises
-    ------
-    GainsError
-        A recorded value that is not a number in the flag's range.
-
-    Examples
-    --------
-    >>> from vimcert.design import gains_from_dict
-    >>> from vimcert.design.context import load_context
-    >>> gf = gains_from_dict({"robot": "planar2", "K0": [[1, 0], [0, 1]], "D": [[1, 0], [0, 1]],
-    ...                       "work": {"check_boxes": 500}, "design": {"tol": 1e-4}})
-    >>> r = check_request(gf, load_context("planar2"))
-    >>> r.boxes, r.tol, r.boxes_from
-    (500, 0.0001, 'file')
-    >>> check_request(gf, load_context("planar2"), boxes=20).boxes
-    20
-    """
-    work, design = gf.report.get("work"), gf.report.get("design")
-    asked_boxes = work.get("check_boxes") if isinstance(work, dict) else None
-    asked_tol = design.get("tol") if isinstance(design, dict) else None
-    if boxes is not None:
-        n, n_from = int(boxes), "caller"
-    elif asked_boxes is not None:
-        n = int(check_number(asked_boxes, "work.check_boxes", BOXES, error=GainsError))
-        n_from = "file"
-    else:
-        n, n_from = default_check_boxes(ctx), "default"
-    if tol is not None:
-        t, t_from = float(tol), "caller"
-    elif asked_tol is not None:
-        t = float(check_number(asked_tol, "design.tol", TOLERANCE, error=GainsError))
-        t_from = "file"
-    else:
-        t, t_from = DEFAULT_TOL, "default"
-    return CheckRequest(n, t, n_from, t_from)
 
 
 @dataclass(frozen=True)

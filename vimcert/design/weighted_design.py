@@ -19,13 +19,9 @@ from vimcert.design.budget import Budget
 from vimcert.design.cegis import run_cegis
 from vimcert.design.check import check_allowance
 from vimcert.design.context import Context
+from vimcert.design.phases import compare_solvers, design_status, prepare
+from vimcert.design.result import DesignResult
 from vimcert.design.spec import DesignSpec
-from vimcert.design.synthesis import (
-    DesignResult,
-    _compare_solvers,
-    _prepare,
-    _status,
-)
 from vimcert.design.weighted import WeightedSDP, best_region, weighted_search, x0_precheck
 from vimcert.errors import InfeasibleDesign
 from vimcert.progress import ProgressFn, report_progress
@@ -159,7 +155,7 @@ def design_weighted(
 ) -> DesignResult:
     """Design to ``spec.requirement`` with ``iss-weighted`` (module docstring)."""
     report_progress(progress, 0, 1, "preparing (certified sigma, h_max)")
-    condition, samples, _slack = _prepare(spec, ctx, budget)
+    condition, samples, _slack = prepare(spec, ctx, budget)
     if condition.sigma is None or condition.h_max is None:
         raise InfeasibleDesign(
             "H(q) is not certified positive definite over the box (lambda_min bound <= 0)",
@@ -205,8 +201,8 @@ def design_weighted(
     if outcome.solution.gains is None or outcome.certificate is None:
         raise _infeasible(spec, ctx, condition, _sdp_final, budget)
     gains, cert = outcome.solution.gains, outcome.certificate
-    solvers = _compare_solvers(outcome, budget)
-    status = _status(cert, None, outcome)
+    solvers = compare_solvers(outcome, budget)
+    status = design_status(cert, None, outcome)
     region = None
     notes: list[str] = []
     if cert.certified:

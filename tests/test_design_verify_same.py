@@ -1,0 +1,351 @@
+"""design -> save -> verify gives the design's verdict and numbers again; a tampered file does not.
+
+Both commands end in the same certified check (:func:`vimcert.design.check.certified_check`)
+on the same number of boxes, so the saved gains verify with the same certified margins, worst
+state and work, on planar2 and on a generated 3-DoF URDF, for a certified design and for one
+its box budget stopped. The file's own claims (``certified``, ``margins``, ``work``) are never
+evidence: weakened gains are refused whatever the file says, and the Pinocchio oracle
+(``P`` and ``Q`` of docs/certificate.md from ``H`` and ``dH/dq`` by RNEA, at sampled states)
+confirms that what verify refuses is violated and that what it certifies is not beaten.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+from conftest import CliResult
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tests.random_urdf import mass_matrix_and_derivatives, random_urdf
+from vimcert.cli import main
+from vimcert.robot import load_robot
+
+#: A 3-DoF generated URDF (continuous joints) whose iss design certifies in a few seconds.
+SEED_3DOF = 7
+
+PLANAR_ISS = (
+    "--robot",
+    "planar2",
+    "--condition",
+    "iss",
+    "--k-min",
+    "180,120",
+    "--objective",
+    "damping-only",
+    "--margin",
+    "0.01",
+)
+
+
+def run_inproc(capsys: pytest.CaptureFixture[str], *args: str) -> CliResult:
+    """The CLI in this process (the contract of a real one)."""
+    with pytest.raises(SystemExit) as stop:
+        main(list(args))
+    out = capsys.readouterr()
+    code = stop.value.code
+    return CliResult(int(code) if code is not None else 0, out.out, out.err)
+
+
+def _design(capsys: pytest.CaptureFixture[str], out: Path, *args: str) -> tuple[int, Any]:
+    res = run_inproc(capsys, "design", *args, "-o", str(out), "--json")
+    return res.code, json.loads(res.stdout)
+
+
+def _verify(capsys: pytest.CaptureFixture[str], path: Path, *args: str) -> tuple[int, Any]:
+    res = run_inproc(capsys, "verify", str(path), "--no-bisect", "--json", *args)
+    return res.code, json.loads(res.stdout)
+
+
+def _same(design_margin: dict[str, Any], check: dict[str, Any]) -> None:
+    """Every number of the design's certificate again in verify's (but the wall time)."""
+    for key in ("holds", "certified", "margin_lower", "required", "worst_state", "worst_margin"):
+        assert check[key] == design_margin[key], key
+    assert check["method"] == design_margin["method"]
+    strip = lambda d: {k: v for k, v in d.items() if k != "elapsed_s"}  # noqa: E731
+    assert strip(check["detail"]) == strip(design_margin["detail"])
+
+
+def _assert_reproduced(d_code: int, design: dict[str, Any], v_code: int, ver: dict[str, Any]):
+    assert ver["ok"] is design["certified"]
+    assert v_code == d_code
+    by_name = {c["condition"]: c for c in ver["checks"]}
+    assert set(by_name) == set(design["margins"])  # the companions too (paper-eq12)
+    for name, margin in design["margins"].items():
+        _same(margin, by_name[name])
+    assert ver["check"]["boxes"] == design["work"]["check_boxes"]
+
+
+def test_planar2_iss_design_verifies_with_the_same_numbers(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "g.yaml"
+    d_code, design = _design(capsys, out, *PLANAR_ISS)
+    assert d_code == 0 and design["certified"]
+    v_code, ver = _verify(capsys, out)
+    _assert_reproduced(d_code, design, v_code, ver)
+    assert ver["check"]["boxes_from"] == "file"
+    # the flags give the same work: the default allowance and tol, stated explicitly
+    v_code2, ver2 = _verify(
+        capsys, out, "--check-boxes", str(design["work"]["check_boxes"]), "--tol", "1e-3"
+    )
+    assert ver2["check"]["boxes_from"] == "caller"
+    _assert_reproduced(d_code, design, v_code2, ver2)
+
+
+def test_planar2_paper_design_verifies_with_its_companion(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "g.yaml"
+    d_code, design = _design(
+        capsys, out, "--robot", "planar2", "--condition", "paper-eq34", "--alpha", "0.5"
+    )
+    assert d_code == 0 and set(design["margins"]) == {"paper-eq34", "paper-eq12"}
+    v_code, ver = _verify(capsys, out)
+    _assert_reproduced(d_code, design, v_code, ver)
+
+
+def test_a_design_its_boxes_stopped_verifies_not_certified_alike(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # 600 boxes: the first check (on what is left, at most 600) fails, no second one fits
+    out = tmp_path / "g.yaml"
+    d_code, design = _design(capsys, out, *PLANAR_ISS, "--max-boxes", "600")
+    assert d_code == 1 and design["status"] == "budget"
+    assert design["work"]["check_boxes"] <= 600
+    v_code, ver = _verify(capsys, out)
+    _assert_reproduced(d_code, design, v_code, ver)
+    # and rightly not certified: the first gains of the loop are violated (the oracle)
+    assert _planar_oracle(yaml.safe_load(out.read_text())) < 0.01
+
+
+def _urdf_3dof(tmp_path: Path) -> Path:
+    path = tmp_path / "rand3.urdf"
+    path.write_text(random_urdf(SEED_3DOF, 3).text)
+    return path
+
+
+def test_generated_3dof_paper_design_verifies_with_the_same_numbers(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    urdf = _urdf_3dof(tmp_path)
+    out = tmp_path / "g.yaml"
+    d_code, design = _design(
+        capsys,
+        out,
+        "--urdf",
+        str(urdf),
+        "--vmax",
+        "1",
+        "--condition",
+        "paper-eq34",
+        "--alpha",
+        "0.5",
+        "--k-min",
+        "50",
+    )
+    assert d_code == 0 and design["certified"] and len(design["K0"]) == 3
+    v_code, ver = _verify(capsys, out)
+    _assert_reproduced(d_code, design, v_code, ver)
+
+
+@pytest.mark.slow  # about 11 s at load 5 on 2 cores (4000 boxes of a 3-DoF family)
+def test_generated_3dof_iss_design_verifies_with_the_same_numbers(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    urdf = _urdf_3dof(tmp_path)
+    out = tmp_path / "g.yaml"
+    d_code, design = _design(
+        capsys,
+        out,
+        "--urdf",
+        str(urdf),
+        "--vmax",
+        "1",
+        "--condition",
+        "iss",
+        "--k-min",
+        "50",
+        "--objective",
+        "damping-only",
+        "--check-boxes",
+        "2000",
+    )
+    assert d_code == 0 and design["certified"] and design["work"]["check_boxes"] == 2000
+    assert len(design["K0"]) == 3
+    v_code, ver = _verify(capsys, out)
+    _assert_reproduced(d_code, design, v_code, ver)
+    model = pin.buildModelFromUrdf(str(urdf))
+    names = tuple(model.names[j] for j in range(1, model.njoints))
+    low = _oracle_min(model, names, yaml.safe_load(out.read_text()), np.random.default_rng(1))
+    assert low >= ver["checks"][0]["margin_lower"] - 1e-9  # the certified side is not beaten
+
+
+@pytest.mark.slow  # a few designs of generated arms, up to a minute each
+@settings(
+    max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    seed=st.integers(0, 400),
+    condition=st.sampled_from(["iss", "paper-eq34", "iss-weighted"]),
+    check_boxes=st.sampled_from([None, 500, 4000]),
+)
+def test_generated_designs_verify_with_the_same_numbers(
+    tmp_path_factory: pytest.TempPathFactory,
+    capsys: pytest.CaptureFixture[str],
+    seed: int,
+    condition: str,
+    check_boxes: int | None,
+) -> None:
+    from hypothesis import assume
+
+    folder = tmp_path_factory.mktemp("gen")
+    urdf = folder / "arm.urdf"
+    urdf.write_text(random_urdf(seed, 3).text)
+    args = ["--urdf", str(urdf), "--vmax", "1", "--condition", condition, "--k-min", "50"]
+    args += {"iss": ["--margin", "0.001"], "paper-eq34": ["--alpha", "0.5"]}.get(condition, [])
+    args += ["--d-max", "0.1"] if condition == "iss-weighted" else []
+    args += [] if check_boxes is None else ["--check-boxes", str(check_boxes)]
+    out = folder / "g.yaml"
+    res = run_inproc(capsys, "design", *args, "--budget", "120", "-o", str(out), "--json")
+    assume(res.code in (0, 1) and out.exists())  # an infeasible request writes no gains
+    design = json.loads(res.stdout)
+    # verify restates a region, it does not judge the file's requirement (design does)
+    assume("requirement" not in design["status"])
+    v_code, ver = _verify(capsys, out)
+    _assert_reproduced(res.code, design, v_code, ver)
+
+
+# --- the independent oracle and the tampered files ------------------------------------
+
+
+def _oracle_min(model: pin.Model, names: tuple[str, ...], doc: dict[str, Any], rng: Any) -> float:
+    """Smallest sampled ``min(lambda_min P, lambda_min Q)`` over the file's region (Pinocchio).
+
+    Constant stiffness (``mu = 0``, no envelope): ``P = [[K + eps D, eps H], [eps H, H]]``,
+    ``Q = [[eps K, -eps/2 Hdot], [-eps/2 Hdot, D - eps H - Hdot/2]]`` (docs/certificate.md).
+    """
+    K, D, eps = np.array(doc["K0"]), np.array(doc["D"]), float(doc["eps"])
+    ws = doc["workspace"]
+    lo, hi, vmax = (np.asarray(ws[k], dtype=float) for k in ("q_min", "q_max", "vmax"))
+    n = K.shape[0]
+    best = np.inf
+    for i in range(400):
+        q = rng.uniform(lo, hi)
+        # speeds at the box's vertices (where the affine Q is extreme) and inside it
+        qd = vmax * (rng.choice([-1.0, 1.0], size=n) if i % 2 else rng.uniform(-1, 1, size=n))
+        h, dh = mass_matrix_and_derivatives(model, names, q)
+        hdot = np.einsum("i,ijk->jk", qd, dh)
+        P = np.block([[K + eps * D, eps * h], [eps * h, h]])
+        Q = np.block([[eps * K, -eps / 2 * hdot], [-eps / 2 * hdot, D - eps * h - hdot / 2]])
+        low = min(np.linalg.eigvalsh(0.5 * (M + M.T))[0] for M in (P, Q))
+        best = min(best, float(low))
+    return best
+
+
+@pytest.fixture(scope="module")
+def planar_design(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    """A certified planar2 iss design, saved (the API: a module fixture has no capsys)."""
+    from vimcert.design import DesignSpec, design_gains, save_gains
+
+    res = design_gains(
+        DesignSpec("iss", k_min=(180.0, 120.0), objective="damping-only", margin=0.01),
+        robot="planar2",
+    )
+    assert res.certified
+    path = tmp_path_factory.mktemp("design") / "g.yaml"
+    save_gains(path, res.gains_document())
+    return path, res.gains_document()
+
+
+def _planar_oracle(doc: dict[str, Any], seed: int = 0) -> float:
+    robot = load_robot("planar2")
+    return _oracle_min(robot.model, robot.joint_names, doc, np.random.default_rng(seed))
+
+
+def _tampered(path: Path, doc: dict[str, Any], d_scale: float) -> Path:
+    """Weaker damping with every claim of the design kept (and a bigger one added)."""
+    bad = json.loads(json.dumps(doc))
+    bad["D"] = (d_scale * np.asarray(doc["D"])).tolist()
+    bad["margins"]["iss"]["margin_lower"] = 1e3
+    bad["certified"], bad["status"] = True, "certified"
+    out = path.with_name(f"tampered-{d_scale:.6f}.yaml")
+    out.write_text(yaml.safe_dump(bad))
+    return out
+
+
+def test_weakened_gains_are_refused_whatever_the_file_claims(
+    planar_design: tuple[Path, dict[str, Any]], capsys: pytest.CaptureFixture[str]
+) -> None:
+    path, doc = planar_design
+    bad = _tampered(path, doc, 0.1)
+    assert _planar_oracle(yaml.safe_load(bad.read_text())) < 0.01  # truly violated
+    code, ver = _verify(capsys, bad)
+    assert code == 1 and ver["ok"] is False and ver["checks"][0]["certified"] is False
+    # the true variant: the untampered file verifies, and its certified margin holds
+    code, ver = _verify(capsys, path)
+    assert code == 0 and ver["ok"]
+    assert _planar_oracle(doc) >= ver["checks"][0]["margin_lower"] - 1e-9
+
+
+@settings(
+    max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(d_scale=st.floats(0.02, 1.5), seed=st.integers(0, 100))
+def test_verify_agrees_with_the_oracle_on_rescaled_damping(
+    planar_design: tuple[Path, dict[str, Any]],
+    capsys: pytest.CaptureFixture[str],
+    d_scale: float,
+    seed: int,
+) -> None:
+    path, doc = planar_design
+    bad = _tampered(path, doc, d_scale)
+    sampled = _planar_oracle(yaml.safe_load(bad.read_text()), seed)
+    code, ver = _verify(capsys, bad)
+    check = ver["checks"][0]
+    if check["certified"]:  # sound: no sampled state beats the certified side
+        assert code == 0 and sampled >= check["margin_lower"] - 1e-9
+    if sampled < 0.01:  # a sampled violation is never certified
+        assert code == 1 and not check["certified"]
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [("many", "is a string"), (0, "work.check_boxes"), (1.5, "work.check_boxes")],
+)
+def test_a_malformed_work_request_is_an_input_error(
+    planar_design: tuple[Path, dict[str, Any]],
+    capsys: pytest.CaptureFixture[str],
+    value: Any,
+    message: str,
+) -> None:
+    path, doc = planar_design
+    bad = json.loads(json.dumps(doc))
+    bad["work"]["check_boxes"] = value
+    out = path.with_name("bad-work.yaml")
+    out.write_text(yaml.safe_dump(bad))
+    res = run_inproc(capsys, "verify", str(out), "--no-bisect")
+    assert res.code == 2
+    assert message in res.stderr and len(res.stderr.strip().splitlines()) == 1
+
+
+def test_a_larger_work_request_changes_no_decided_verdict(
+    planar_design: tuple[Path, dict[str, Any]], capsys: pytest.CaptureFixture[str]
+) -> None:
+    # the request only says how much work to do: a decided check ends where it ended
+    path, doc = planar_design
+    big = json.loads(json.dumps(doc))
+    big["work"]["check_boxes"] = 10**6
+    out = path.with_name("big-work.yaml")
+    out.write_text(yaml.safe_dump(big))
+    _, ver_big = _verify(capsys, out)
+    _, ver = _verify(capsys, path)
+    a, b = ver_big["checks"][0], ver["checks"][0]
+    assert ver_big["check"]["boxes"] == 10**6 and a["certified"] and b["certified"]
+    assert a["margin_lower"] == b["margin_lower"] and a["worst_state"] == b["worst_state"]

@@ -80,6 +80,9 @@ def _assert_reproduced(d_code: int, design: dict[str, Any], v_code: int, ver: di
     for name, margin in design["margins"].items():
         _same(margin, by_name[name])
     assert ver["check"]["boxes"] == design["work"]["check_boxes"]
+    # the region, ISS gain and decay rate with their units: the same numbers
+    stated = design.get("iss") or design.get("region")
+    assert by_name[design["condition"]].get("region") == (stated if design["certified"] else None)
 
 
 def test_planar2_iss_design_verifies_with_the_same_numbers(
@@ -107,6 +110,17 @@ def test_planar2_paper_design_verifies_with_its_companion(
         capsys, out, "--robot", "planar2", "--condition", "paper-eq34", "--alpha", "0.5"
     )
     assert d_code == 0 and set(design["margins"]) == {"paper-eq34", "paper-eq12"}
+    v_code, ver = _verify(capsys, out)
+    _assert_reproduced(d_code, design, v_code, ver)
+
+
+def test_planar2_weighted_design_verifies_with_the_same_region(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "g.yaml"
+    args = ("--robot", "planar2", "--k-min", "30", "--vmax", "16", "--d-max", "5")
+    d_code, design = _design(capsys, out, *args, "--x0-max", "0.2", "--objective", "damping-only")
+    assert d_code == 0 and design["certified"] and design["region"]["d_max"] >= 5.0
     v_code, ver = _verify(capsys, out)
     _assert_reproduced(d_code, design, v_code, ver)
 
@@ -349,3 +363,44 @@ def test_a_larger_work_request_changes_no_decided_verdict(
     a, b = ver_big["checks"][0], ver["checks"][0]
     assert ver_big["check"]["boxes"] == 10**6 and a["certified"] and b["certified"]
     assert a["margin_lower"] == b["margin_lower"] and a["worst_state"] == b["worst_state"]
+
+
+# --- what the engineer reads: every number with its unit and what it covers ------------
+
+
+def test_design_and_verify_print_units_and_the_region_checked(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "g.yaml"
+    design = " ".join(run_inproc(capsys, "design", *PLANAR_ISS, "-o", str(out)).stdout.split())
+    ver = " ".join(run_inproc(capsys, "verify", str(out), "--no-bisect").stdout.split())
+    doc = yaml.safe_load(out.read_text())
+    for label in ("K0 [N m/rad]", "D [N m s/rad]", "eps [1/s]", "mu [1/s]", "decay rate [1/s]"):
+        assert label in design, label
+    # rich read "[rad, rad/s]" as a style tag and dropped it; both commands show it now
+    assert "|x(0)| bound [rad, rad/s]" in design and "[rad, rad/s], gamma" in ver
+    assert "ISS gain gamma [(rad, rad/s)/(N m)]" in design and "||d||_inf <" in ver
+    # the region the certified margin covers: the file's joint box and speed box
+    ws = doc["workspace"]
+    box = f"[{ws['q_min'][0]:.4g}, {ws['q_max'][0]:.4g}]"
+    for text in (design, ver):
+        assert f"q in {box} x" in text and "rad, |qdot_i| <= [2, 2] rad/s" in text
+    assert "q=[" in design and "] rad, qd=[" in design  # the worst state's units
+    # the same numbers in both: the region's disturbance bound and gain
+    region = doc["iss"]
+    assert f"||d||_inf < {region['d_max']:.4g}" in design
+    assert f"||d||_inf < {region['d_max']:.4g} N m" in ver
+
+
+def test_the_documents_carry_their_units(
+    planar_design: tuple[Path, dict[str, Any]], capsys: pytest.CaptureFixture[str]
+) -> None:
+    path, doc = planar_design
+    assert (
+        doc["units"]["D, theta"] == "N m s/rad"
+        and "workspace" in doc["units"]["margin_lower, required, worst_margin"]
+    )
+    assert doc["iss"]["units"]["d_max"] == "N m" and doc["iss"]["units"]["decay_rate"] == "1/s"
+    _, ver = _verify(capsys, path)
+    assert ver["units"] == doc["units"]
+    assert ver["checks"][0]["region"]["units"]["gamma"] == "(rad, rad/s) per N m"

@@ -22,7 +22,7 @@ from vimcert.cli._common import (
     robot_options,
     tol_option,
 )
-from vimcert.cli._format import matrix_text, state_text
+from vimcert.cli._format import covered_text, matrix_text, plain, state_text
 from vimcert.conditions import condition_class, names
 from vimcert.conditions.iss_weighted import UNITS
 from vimcert.design import (
@@ -83,19 +83,22 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
         if res.chain is not None:
             locked = ", ".join(f"{n}={v:g}" for n, v in res.chain.locked)
             table.add_row("chain", f"{', '.join(res.chain.joints)} (locked, rad or m: {locked})")
-        table.add_row("K0", matrix_text(g.K0))
-        table.add_row("D", matrix_text(g.D))
+        table.add_row("K0 [N m/rad]", matrix_text(g.K0))
+        table.add_row("D [N m s/rad]", matrix_text(g.D))
         if g.alpha is not None:
             table.add_row("alpha", f"{g.alpha:.6g}")
         if g.eps is not None:
-            table.add_row("eps (line search)" if res.spec.eps is None else "eps", f"{g.eps:.6g}")
-        table.add_row("mu (Kdot <= 2 mu K)", f"{g.mu:g}")
+            label = "eps [1/s]" + (" (line search)" if res.spec.eps is None else "")
+            table.add_row(label, f"{g.eps:.6g}")
+        table.add_row("mu [1/s] (Kdot <= 2 mu K)", f"{g.mu:g}")
         table.add_row("objective", f"{res.spec.objective}: {res.objective:.6g}")
         cert = res.certificate
         table.add_row(
             "certified margin",
-            f"{cert.margin_lower:.6g} (required {cert.required:g}, {cert.method})",
+            f"{cert.margin_lower:.6g} (required {cert.required:g}, {cert.method}): smallest "
+            "eigenvalue of the condition's matrices over the region checked",
         )
+        table.add_row("region checked", covered_text(res.workspace))
         table.add_row("worst state", state_text(cert.worst_state))
         table.add_row("iterations", str(res.iterations))
         table.add_row("status", res.status)
@@ -120,7 +123,7 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
                     f"||J_v^T|| <= {w.jv_norm:.4g} m (sampled {w.jv_sampled:.4g}), "
                     f"||J_w^T|| <= {w.jw_norm:.4g} (sampled {w.jw_sampled:.4g}); certified",
                 )
-            table.add_row("certified |x(0)| bound [rad, rad/s]", f"|x(0)| <= {r.x0_max:.4g}")
+            table.add_row(plain("certified |x(0)| bound [rad, rad/s]"), f"|x(0)| <= {r.x0_max:.4g}")
             table.add_row(
                 "ISS gain gamma [(rad, rad/s)/(N m)]",
                 f"{r.gamma:.4g}  (limsup |x| <= gamma ||d||_inf)",
@@ -135,11 +138,16 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
                 f"{res.work.get('boxes_used')} boxes, {res.work.get('solves_used')} SDP solves",
             )
         if res.iss is not None:
-            table.add_row("ISS gain gamma", f"{res.iss.gamma:.6g}  (limsup |x| <= gamma ||d||_inf)")
+            table.add_row("certified |d| bound [N m]", f"||d||_inf < {res.iss.d_max:.4g}")
             table.add_row(
-                "region",
-                f"||d||_inf < {res.iss.d_max:.4g}, |x(0)| <= {res.iss.x0_max:.4g} (about q_d = box centre)",
+                plain("certified |x(0)| bound [rad, rad/s]"),
+                f"|x(0)| <= {res.iss.x0_max:.4g} (about q_d = box centre)",
             )
+            table.add_row(
+                "ISS gain gamma [(rad, rad/s)/(N m)]",
+                f"{res.iss.gamma:.6g}  (limsup |x| <= gamma ||d||_inf)",
+            )
+            table.add_row("decay rate [1/s]", f"{res.iss.decay_rate:.4g}")
         console.print(table)
         if res.tradeoff:
             trade = Table(
@@ -167,7 +175,7 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
                 )
             console.print(trade)
         for finding in res.findings:
-            console.print(finding)
+            console.print(plain(finding))
         solvers = Table(title="final SDP: Clarabel vs SCS")
         for col in ("solver", "status", "objective", "solve time [s]", "iterations"):
             solvers.add_column(col)
@@ -203,9 +211,9 @@ def _design_human(res: DesignResult, output: str | None) -> Any:
             )
         console.print(search)
         for note in res.notes:
-            console.print(f"note: {note}")
+            console.print(plain(f"note: {note}"))
         if output:
-            console.print(f"gains written to {output}")
+            console.print(plain(f"gains written to {output}"))
 
     return human
 

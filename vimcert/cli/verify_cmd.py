@@ -15,7 +15,7 @@ from vimcert.cli._common import (
     number,
     progress_bar,
 )
-from vimcert.cli._format import state_text
+from vimcert.cli._format import covered_text, plain, state_text
 from vimcert.conditions import CONDITION_NAMES
 from vimcert.design import verify_gains
 from vimcert.design.verify import VerifyResult
@@ -56,10 +56,14 @@ def _verify_human(res: VerifyResult) -> Any:
                 vr,
             )
         console.print(table)
+        console.print(
+            "certified margin: smallest eigenvalue of the condition's matrices over "
+            + covered_text(res.workspace)
+        )
         if res.check is not None:
             console.print(_work_line(res))
         if res.mass_matrix is not None:
-            console.print(f"mass matrix: {res.mass_matrix['statement']}")
+            console.print(plain(f"mass matrix: {res.mass_matrix['statement']}"))
         if res.selection is not None:
             locked = ", ".join(f"{n}={v:g}" for n, v in res.selection["locked"].items())
             console.print(
@@ -70,12 +74,14 @@ def _verify_human(res: VerifyResult) -> Any:
                 # JSON-safe values: a non-finite one (gamma of theta = 0) is the string "inf"
                 r = {k: float(c.region[k]) for k in ("d_max", "x0_max", "gamma", "decay_rate")}
                 console.print(
-                    f"{c.condition} region (about q_d): ||d||_inf < {r['d_max']:.4g} N m, "
-                    f"|x(0)| <= {r['x0_max']:.4g} [rad, rad/s], gamma {r['gamma']:.4g} "
-                    f"[(rad, rad/s)/(N m)], decay rate {r['decay_rate']:.4g} 1/s"
+                    plain(
+                        f"{c.condition} region (about q_d): ||d||_inf < {r['d_max']:.4g} N m, "
+                        f"|x(0)| <= {r['x0_max']:.4g} [rad, rad/s], gamma {r['gamma']:.4g} "
+                        f"[(rad, rad/s)/(N m)], decay rate {r['decay_rate']:.4g} 1/s"
+                    )
                 )
             for note in c.notes:
-                console.print(f"note ({c.condition}): {note}")
+                console.print(plain(f"note ({c.condition}): {note}"))
         for c in res.failed:
             console.print(
                 f"{c.condition} fails; worst state {state_text(c.certificate.worst_state)}"

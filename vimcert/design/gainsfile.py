@@ -26,8 +26,9 @@ Schema (keys other than these are rejected; matrices are lists of rows)::
       locked: {joint6: 0.5}
 
 A design adds the report keys ``status``, ``certified``, ``iterations``, ``margins``,
-``solvers``, ``iss``, ``alpha_table``, ``notes`` and ``vimcert_version``; they are kept but
-never trusted by verify.
+``solvers``, ``iss``, ``alpha_table``, ``notes``, ``work``, ``units`` and
+``vimcert_version``; they are kept but never trusted by verify (``work.check_boxes`` and
+``design.tol`` are read only as a request for how much work verify's checks do).
 """
 
 from __future__ import annotations
@@ -99,6 +100,7 @@ _REPORT_KEYS = {
     "work",
     "history",
     "wall_s",
+    "units",
 }
 
 

@@ -18,12 +18,33 @@ from vimcert.conditions import Certificate, Gains, IssGain, WeightedRegion, cond
 from vimcert.design.cegis import CegisOutcome
 from vimcert.design.chain import ChainRecord
 from vimcert.design.context import Context
+from vimcert.design.iss_region import iss_region_dict
 from vimcert.design.spec import DesignSpec
 from vimcert.dynamics.positivity import mass_matrix_positivity
 from vimcert.errors import CheckFailed
 from vimcert.io import to_jsonable
 
-__all__ = ["ASSUMPTIONS", "DesignResult"]
+__all__ = ["ASSUMPTIONS", "UNITS", "DesignResult"]
+
+#: Units of the numbers a design or verify document states (its ``units`` map); a
+#: certified margin is an eigenvalue of the condition's matrices over the whole workspace
+#: (the joint box ``q_min..q_max`` and the speed box ``|qdot_i| <= vmax_i``).
+UNITS = {
+    "q, q_min, q_max, q_d": "rad",
+    "qd, vmax, v_max": "rad/s",
+    "K0, K_lo, K_hi": "N m/rad",
+    "D, theta": "N m s/rad",
+    "eps, mu": "1/s",
+    "margin": "iss: as P and Q (mixed N m/rad, kg m^2, 1/s); iss-weighted: kappa, 1/s",
+    "margin_lower, required, worst_margin": "eigenvalue of the condition's matrices, "
+    "smallest over the joint box and the speed box (the workspace)",
+    "d_max": "N m (joint torque, ||d||_inf = sup_t |d(t)|_2)",
+    "x0_max": "rad, rad/s (|x(0)|, x = (e, e'))",
+    "gamma": "(rad, rad/s) per N m",
+    "decay_rate": "1/s",
+    "prismatic joints": "m, m/s, N/m, N s/m and N in place of rad, rad/s, N m/rad, "
+    "N m s/rad and N m",
+}
 
 
 #: What every certified region assumes (stated in the table, the JSON and the gains file).
@@ -151,7 +172,7 @@ class DesignResult:
             }
         )
         if self.iss is not None:
-            doc["iss"] = self.iss.to_dict()
+            doc["iss"] = iss_region_dict(self.iss)
         if self.region is not None:
             doc["region"] = self.region.to_dict()
             doc["assumptions"] = ASSUMPTIONS
@@ -164,6 +185,7 @@ class DesignResult:
         if self.findings:
             doc["findings"] = self.findings
         doc["work"] = self.work
+        doc["units"] = UNITS
         return to_jsonable(doc)
 
     @classmethod

@@ -35,18 +35,15 @@ import numpy as np
 
 from vimcert.conditions import (
     Certificate,
-    IssGain,
     condition_class,
-    iss_gain,
-    region_radius,
 )
-from vimcert.conditions.enclosure import certify_family
 from vimcert.conditions.linalg import lambda_min
 from vimcert.design.budget import Budget
 from vimcert.design.cegis import run_cegis
 from vimcert.design.check import certified_check, check_allowance, prepared_condition
-from vimcert.design.context import Context, H_eig_max, load_context
+from vimcert.design.context import Context, load_context
 from vimcert.design.diagnose import diagnose_infeasible
+from vimcert.design.iss_region import iss_region
 from vimcert.design.phases import compare_solvers, design_status, prepare
 from vimcert.design.result import ASSUMPTIONS, DesignResult
 from vimcert.design.sdp import DesignSDP
@@ -81,27 +78,6 @@ def _damping_finding(condition: Any, gains: Any) -> list[str]:
 def _work(budget: Budget, cert: Certificate) -> dict[str, Any]:
     """The work counted, with the final check's allowance (verify's request for its checks)."""
     return {**budget.summary(), "check_boxes": cert.detail.get("check_boxes")}
-
-
-def _iss_region(
-    spec: DesignSpec, ctx: Context, condition: Any, gains: Any, parameter: float, budget: Budget
-) -> tuple[IssGain, list[str]]:
-    """The plain ``iss`` certificate's gain and region (bounds drawn from the budget)."""
-    notes: list[str] = []
-    with budget.sub(0.5).work() as part:
-        h_max, h_cert = H_eig_max(ctx, tol=spec.tol, budget_s=part.share(0.25))
-        p2 = condition.p_upper(gains, h_max)
-        # P >= c I is certified; a tighter certified lambda_min(P) only improves the gain
-        p_member = condition.members(gains, ctx.dyn, ctx.ws)[:1]
-        p1_res = certify_family(
-            p_member, ctx.ws.q_min, ctx.ws.q_max, None, tol=spec.tol, budget_s=part.share(0.25)
-        )
-    p1 = max(spec.margin, p1_res.lower) if p1_res.certified else spec.margin
-    q_d = 0.5 * (ctx.ws.q_min + ctx.ws.q_max)
-    radius = region_radius(ctx.ws.q_min, ctx.ws.q_max, ctx.ws.v_max, q_d)
-    if not h_cert:
-        notes.append("lambda_max(H) bound not certified: the ISS gain is not rigorous")
-    return iss_gain(p1, p2, spec.margin, parameter, radius, q_d), notes
 
 
 def design_gains(
@@ -219,7 +195,15 @@ def design_gains(
             f"{best.parameter / 2 * float(lambda_min(gains.K0)):.4g}"
         )
     elif condition.has_region and cert.certified:
-        iss, more = _iss_region(spec, ctx, condition, gains, best.parameter, budget)
+        iss, more = iss_region(  # the region verify restates, on the same work
+            condition,
+            gains,
+            ctx,
+            tol=spec.tol,
+            boxes=check_allowance(spec.check_boxes, ctx),
+            budget_s=budget.share(0.5),
+            charge=budget.boxes,
+        )
         notes += more
     status = design_status(cert, eq12, outcome)
     if status == "budget":

@@ -52,6 +52,8 @@ from vimcert.design.check import (
 )
 from vimcert.design.context import Context, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
+from vimcert.design.iss_region import iss_region, iss_region_dict
+from vimcert.design.result import UNITS
 from vimcert.design.vmax import (
     VMAX_PROBES,
     VmaxRange,
@@ -200,6 +202,7 @@ class VerifyResult:
                 **({"wrench": self.wrench} if self.wrench is not None else {}),
                 **({"mass_matrix": self.mass_matrix} if self.mass_matrix is not None else {}),
                 **({"check": self.check.to_dict()} if self.check is not None else {}),
+                "units": UNITS,
             }
         )
 
@@ -403,6 +406,18 @@ def _check_one(
     region = None
     if cert.certified and getattr(condition, "region", None) is not None:
         region = condition.region(gains, ctx.ws, gf.q_d).to_dict()
+    elif cert.certified and condition.has_region:  # plain iss: design's region, same work
+        gain, more = iss_region(
+            condition,
+            gains,
+            ctx,
+            tol=tol,
+            boxes=request.boxes,
+            budget_s=budget.share(),
+            q_d=gf.q_d,
+        )
+        region = iss_region_dict(gain)
+        notes += more
     return ConditionCheck(name, cert, vr, gains, tuple(notes), region)
 
 

@@ -404,3 +404,29 @@ def test_the_documents_carry_their_units(
     _, ver = _verify(capsys, path)
     assert ver["units"] == doc["units"]
     assert ver["checks"][0]["region"]["units"]["gamma"] == "(rad, rad/s) per N m"
+
+
+def test_verify_judges_the_files_requirement_as_design_does(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "g.yaml"
+    args = ("--robot", "planar2", "--k-min", "30", "--vmax", "16", "--d-max", "5")
+    d_code, design = _design(capsys, out, *args, "--objective", "damping-only")
+    assert d_code == 0 and design["region"]["d_max"] >= 5.0
+    v_code, ver = _verify(capsys, out)
+    assert v_code == 0 and ver["ok"] and "requirement_missed" not in ver["checks"][0]
+    # a requirement above the certified region (the file asks more than it got) fails
+    doc = yaml.safe_load(out.read_text())
+    doc["requirement"]["d_max"] = 2.0 * design["region"]["d_max"]
+    bad = tmp_path / "more.yaml"
+    bad.write_text(yaml.safe_dump(doc))
+    v_code, ver = _verify(capsys, bad)
+    check = ver["checks"][0]
+    assert v_code == 1 and not ver["ok"] and check["certified"]  # the certificate still holds
+    assert check["requirement_missed"] and "|d| bound" in check["requirement_missed"][0]
+    text = run_inproc(capsys, "verify", str(bad), "--no-bisect").stdout
+    assert "the file's requirement is missed" in " ".join(text.split())
+    doc["requirement"]["d_max"] = "lots"
+    bad.write_text(yaml.safe_dump(doc))
+    res = run_inproc(capsys, "verify", str(bad), "--no-bisect")
+    assert res.code == 2 and "requirement.d_max" in res.stderr

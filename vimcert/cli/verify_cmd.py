@@ -83,6 +83,11 @@ def _verify_human(res: VerifyResult) -> Any:
             for note in c.notes:
                 console.print(plain(f"note ({c.condition}): {note}"))
         for c in res.failed:
+            if c.certificate.certified and c.misses:  # the certificate holds, the region is short
+                console.print(
+                    f"{c.condition} fails: the file's requirement is missed ({'; '.join(c.misses)})"
+                )
+                continue
             console.print(
                 f"{c.condition} fails; worst state {state_text(c.certificate.worst_state)}"
             )

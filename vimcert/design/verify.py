@@ -53,6 +53,7 @@ from vimcert.design.check import (
 from vimcert.design.context import Context, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
 from vimcert.design.iss_region import iss_region, iss_region_dict
+from vimcert.design.requirement import Requirement
 from vimcert.design.result import UNITS
 from vimcert.design.vmax import (
     VMAX_PROBES,
@@ -106,8 +107,11 @@ class ConditionCheck:
     notes
         What was assumed (searched eps, default margin).
     region
-        The certified region, gain and decay rate with units (conditions that state one
-        through a ``region`` method), or None.
+        The certified region, gain and decay rate with units (conditions that state one),
+        or None.
+    misses
+        What the region misses of the requirement the file states (``iss-weighted``; the
+        requirement is a request: it can only fail a check, never pass one).
     """
 
     condition: str
@@ -116,11 +120,13 @@ class ConditionCheck:
     gains: Gains
     notes: tuple[str, ...] = ()
     region: dict[str, Any] | None = None
+    misses: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
-        """Certified to hold."""
-        return self.certificate.certified
+        """Certified to hold, and the region rigorous and covering the file's requirement."""
+        rigorous = self.region is None or self.region.get("certified", True) is not False
+        return self.certificate.certified and rigorous and not self.misses
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe form."""
@@ -136,6 +142,8 @@ class ConditionCheck:
         out["notes"] = list(self.notes)
         if self.region is not None:
             out["region"] = self.region
+        if self.misses:
+            out["requirement_missed"] = list(self.misses)
         return to_jsonable(out)
 
 
@@ -404,8 +412,12 @@ def _check_one(
         if vr.guard_hit and GUARD_NOTE not in notes:
             notes.append(GUARD_NOTE)
     region = None
+    misses: list[str] = []
     if cert.certified and getattr(condition, "region", None) is not None:
-        region = condition.region(gains, ctx.ws, gf.q_d).to_dict()
+        found = condition.region(gains, ctx.ws, gf.q_d)
+        region = found.to_dict()
+        if gf.report.get("requirement") is not None:  # as design judged it
+            misses = Requirement.from_document(gf.report["requirement"]).misses(found)
     elif cert.certified and condition.has_region:  # plain iss: design's region, same work
         gain, more = iss_region(
             condition,
@@ -418,7 +430,7 @@ def _check_one(
         )
         region = iss_region_dict(gain)
         notes += more
-    return ConditionCheck(name, cert, vr, gains, tuple(notes), region)
+    return ConditionCheck(name, cert, vr, gains, tuple(notes), region, tuple(misses))
 
 
 def _wrench_check(

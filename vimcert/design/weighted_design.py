@@ -207,16 +207,7 @@ def design_weighted(
     notes: list[str] = []
     if cert.certified:
         region = weighted_region(gains, condition, ctx.ws)
-        req = spec.requirement
-        misses = []
-        if req.d_max is not None and not region.d_max >= req.d_max:
-            misses.append(f"|d| bound {region.d_max:.4g} < {req.d_max:g} N m")
-        if req.x0_max is not None and not region.x0_max >= req.x0_max:
-            misses.append(f"|x(0)| bound {region.x0_max:.4g} < {req.x0_max:g}")
-        if req.gamma_max is not None and not region.gamma <= req.gamma_max:
-            misses.append(f"gamma {region.gamma:.4g} > {req.gamma_max:g}")
-        if req.decay_min is not None and not region.decay_rate >= req.decay_min:
-            misses.append(f"decay {region.decay_rate:.4g} < {req.decay_min:g} 1/s")
+        misses = spec.requirement.misses(region)  # verify checks the file's likewise
         if misses:
             status = "not certified: requirement missed (" + "; ".join(misses) + ")"
         if not region.certified:

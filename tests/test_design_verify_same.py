@@ -430,3 +430,15 @@ def test_verify_judges_the_files_requirement_as_design_does(
     bad.write_text(yaml.safe_dump(doc))
     res = run_inproc(capsys, "verify", str(bad), "--no-bisect")
     assert res.code == 2 and "requirement.d_max" in res.stderr
+
+
+def test_a_check_too_small_to_prove_the_margin_is_named_not_the_margin(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # 10 boxes cannot prove what 1471 do: the slack is raised until the SDP is infeasible,
+    # which is the check's work binding, not the margin (the default design certifies it)
+    res = run_inproc(capsys, "design", *PLANAR_ISS, "--check-boxes", "10")
+    assert res.code == 1 and len(res.stderr.strip().splitlines()) == 1
+    assert "the certified check binds: on at most 10 boxes" in res.stderr
+    assert "raise --check-boxes" in res.stderr and "--margin <=" not in res.stderr
+    assert run_inproc(capsys, "design", *PLANAR_ISS, "--check-boxes", "2000").code == 0

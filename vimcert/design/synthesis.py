@@ -39,7 +39,7 @@ from vimcert.conditions import (
 )
 from vimcert.conditions.linalg import lambda_min
 from vimcert.design.budget import Budget
-from vimcert.design.cegis import run_cegis
+from vimcert.design.cegis import CegisOutcome, run_cegis
 from vimcert.design.check import certified_check, check_allowance, prepared_condition
 from vimcert.design.context import Context, load_context
 from vimcert.design.diagnose import diagnose_infeasible
@@ -50,7 +50,7 @@ from vimcert.design.sdp import DesignSDP
 from vimcert.design.search import design_samples, parameter_grid, search
 from vimcert.design.spec import DesignSpec
 from vimcert.design.weighted_design import design_weighted
-from vimcert.errors import CheckFailed
+from vimcert.errors import CheckFailed, InfeasibleDesign
 from vimcert.progress import ProgressFn, report_progress
 
 # DesignResult and ASSUMPTIONS live in result.py, design_samples and parameter_grid in
@@ -78,6 +78,30 @@ def _damping_finding(condition: Any, gains: Any) -> list[str]:
 def _work(budget: Budget, cert: Certificate) -> dict[str, Any]:
     """The work counted, with the final check's allowance (verify's request for its checks)."""
     return {**budget.summary(), "check_boxes": cert.detail.get("check_boxes")}
+
+
+def _slack_ran_out(outcome: CegisOutcome) -> bool:
+    """Whether the loop's last step raised the slack (not a counterexample) before infeasibility."""
+    actions = [entry.get("action") for entry in outcome.history if "action" in entry]
+    return outcome.certificate is not None and bool(actions) and actions[-1] == "raised slack"
+
+
+def _check_binds(outcome: CegisOutcome, spec: DesignSpec, boxes: int) -> InfeasibleDesign:
+    """The enclosure, not the condition, stopped the design: say so, with its numbers.
+
+    The samples were right (no counterexample at the worst state), so the slack was raised
+    until the sampled SDP became infeasible; a larger check or a finer tolerance proves
+    the margin with less slack.
+    """
+    cert = outcome.certificate
+    assert cert is not None  # _slack_ran_out
+    return InfeasibleDesign(
+        f"the certified check binds: on at most {cert.detail.get('check_boxes', boxes)} boxes "
+        f"it proved a margin of {cert.margin_lower:.4g} where {cert.required:.4g} is required, "
+        f"at no sampled counterexample, and the design slack raised to {outcome.slack:.3g} "
+        "leaves the sampled SDP infeasible",
+        f"raise --check-boxes (now {boxes}) or lower --tol (now {spec.tol:g})",
+    )
 
 
 def design_gains(
@@ -168,6 +192,8 @@ def design_gains(
         sdp=sdp,
         first=best,
     )
+    if outcome.solution.gains is None and _slack_ran_out(outcome):
+        raise _check_binds(outcome, spec, check_allowance(spec.check_boxes, ctx))
     if outcome.solution.gains is None or outcome.certificate is None:
         raise diagnose_infeasible(
             spec, ctx, condition, outcome.samples, [best.parameter], budget=budget

@@ -10,8 +10,7 @@ same numbers (certified margin, worst state) on any machine:
 * :func:`certified_check` runs the condition's workspace check on exactly ``boxes`` boxes
   (charged to a design's budget when one is given, never limited by what is left of it
   beyond ``boxes`` itself); the certificate's ``detail`` records ``check_boxes`` (the
-  allowance) and ``boxes_used``.
-
+  allowance) and ``boxes_used``;
 * :func:`check_request` decides verify's allowance and tolerance: the caller's, else what
   the gains file says the design's final check had (``work.check_boxes``, ``design.tol``:
   a request for work, validated like the flags, never evidence), else the defaults.

@@ -17,14 +17,11 @@ import numpy as np
 from vimcert.conditions import weighted_region
 from vimcert.design.budget import Budget
 from vimcert.design.cegis import run_cegis
+from vimcert.design.check import check_allowance
 from vimcert.design.context import Context
+from vimcert.design.phases import compare_solvers, design_status, prepare
+from vimcert.design.result import DesignResult
 from vimcert.design.spec import DesignSpec
-from vimcert.design.synthesis import (
-    DesignResult,
-    _compare_solvers,
-    _prepare,
-    _status,
-)
 from vimcert.design.weighted import WeightedSDP, best_region, weighted_search, x0_precheck
 from vimcert.errors import InfeasibleDesign
 from vimcert.progress import ProgressFn, report_progress
@@ -115,6 +112,7 @@ def _one(
         budget=budget,
         max_iterations=spec.max_iterations,
         slack0=slack0,
+        check_boxes=check_allowance(spec.check_boxes, ctx),
         progress=progress,
         sdp=sdp,
         first=best,
@@ -138,6 +136,7 @@ def _one(
                 budget=budget,
                 max_iterations=spec.max_iterations,
                 slack0=outcome.slack,
+                check_boxes=check_allowance(spec.check_boxes, ctx),
                 progress=progress,
                 sdp=outcome.sdp,
                 first=again,
@@ -156,7 +155,7 @@ def design_weighted(
 ) -> DesignResult:
     """Design to ``spec.requirement`` with ``iss-weighted`` (module docstring)."""
     report_progress(progress, 0, 1, "preparing (certified sigma, h_max)")
-    condition, samples, _slack = _prepare(spec, ctx, budget)
+    condition, samples, _slack = prepare(spec, ctx, budget)
     if condition.sigma is None or condition.h_max is None:
         raise InfeasibleDesign(
             "H(q) is not certified positive definite over the box (lambda_min bound <= 0)",
@@ -202,22 +201,13 @@ def design_weighted(
     if outcome.solution.gains is None or outcome.certificate is None:
         raise _infeasible(spec, ctx, condition, _sdp_final, budget)
     gains, cert = outcome.solution.gains, outcome.certificate
-    solvers = _compare_solvers(outcome, budget)
-    status = _status(cert, None, outcome)
+    solvers = compare_solvers(outcome, budget)
+    status = design_status(cert, None, outcome)
     region = None
     notes: list[str] = []
     if cert.certified:
         region = weighted_region(gains, condition, ctx.ws)
-        req = spec.requirement
-        misses = []
-        if req.d_max is not None and not region.d_max >= req.d_max:
-            misses.append(f"|d| bound {region.d_max:.4g} < {req.d_max:g} N m")
-        if req.x0_max is not None and not region.x0_max >= req.x0_max:
-            misses.append(f"|x(0)| bound {region.x0_max:.4g} < {req.x0_max:g}")
-        if req.gamma_max is not None and not region.gamma <= req.gamma_max:
-            misses.append(f"gamma {region.gamma:.4g} > {req.gamma_max:g}")
-        if req.decay_min is not None and not region.decay_rate >= req.decay_min:
-            misses.append(f"decay {region.decay_rate:.4g} < {req.decay_min:g} 1/s")
+        misses = spec.requirement.misses(region)  # verify checks the file's likewise
         if misses:
             status = "not certified: requirement missed (" + "; ".join(misses) + ")"
         if not region.certified:

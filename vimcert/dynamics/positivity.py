@@ -7,8 +7,18 @@ rigid bodies it follows from the model's constants alone:
     ``qdot^T H(q) qdot = 2 T``, the kinetic energy ``T = sum_b 1/2 v_b^T I_b v_b``. Given
     ``qdot != 0``, pick a joint ``j`` with ``qdot_j != 0`` none of whose ancestors moves.
     Its parent body is at rest, so its own body moves with the spatial velocity
-    ``v_j = S_j qdot_j`` and ``2 T >= qdot_j^2 S_j^T I_j S_j``. Hence ``H(q) > 0`` at every
-    ``q`` whenever ``s_j = S_j^T I_j S_j > 0`` for every joint ``j``.
+    ``v_j = S_j qdot_j`` and ``2 T >= qdot_j^2 S_j^T I_j S_j``, since no body's kinetic
+    energy is negative when every body's spatial inertia is positive semidefinite (mass
+    ``m >= 0``, rotational inertia ``I_C`` about the centre of mass PSD). Hence
+    ``H(q) > 0`` at every ``q`` whenever that holds and ``s_j = S_j^T I_j S_j > 0`` for
+    every joint ``j``.
+
+Both premises are checked. The first is not implied by the URDF check: it admits principal
+moments that miss the triangle inequalities by a relative ``1e-6`` (inertias rounded to a
+few digits), so a slightly negative moment reaches the model, and a body spinning about
+that axis has negative kinetic energy (two joints about x and z, the second body with
+``I_C = diag(-4e-7, 0.5, 0.5)`` turned by 0.3 rad, the first with ``1e-7`` about x: every
+``s_j > 0``, yet ``H`` is indefinite near ``q_2 = -0.3``, where no load-time sample falls).
 
 ``s_j`` is ``a^T I_O a`` for a revolute joint (the body's moment of inertia about the joint
 axis ``a``: ``I_O = I_C + m (|c|^2 1 - c c^T)``) and ``m |a|^2`` for a prismatic one. It is
@@ -93,6 +103,30 @@ def _inertia_along(robot: RobotModel, j: int) -> Fraction:
     return a_ic_a + m * (c2 * a2 - ca * ca)
 
 
+def _psd3(m: list[list[Fraction]]) -> bool:
+    """Whether a symmetric 3x3 matrix is positive semidefinite: every principal minor >= 0."""
+    minors = [m[i][i] for i in range(3)]
+    minors += [m[i][i] * m[k][k] - m[i][k] * m[k][i] for i in range(3) for k in range(i + 1, 3)]
+    det = (
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    )
+    return all(x >= 0 for x in minors) and det >= 0
+
+
+def _indefinite_body(robot: RobotModel) -> int | None:
+    """The first coordinate whose body has ``m < 0`` or ``I_C`` not PSD, exactly (else None)."""
+    for j in range(robot.n):
+        inertia = robot.model.inertias[j + 1]
+        i_c = np.asarray(inertia.inertia, dtype=float)
+        tensor = [[_exact(i_c[r, s]) for s in range(3)] for r in range(3)]
+        symmetric = all(tensor[r][s] == tensor[s][r] for r in range(3) for s in range(3))
+        if _exact(inertia.mass) < 0 or not symmetric or not _psd3(tensor):
+            return j
+    return None
+
+
 def mass_matrix_positivity(robot: RobotModel) -> MassMatrixPositivity:
     """Prove ``H(q) > 0`` for every ``q`` from the model's constants, or say why not.
 
@@ -115,6 +149,14 @@ def mass_matrix_positivity(robot: RobotModel) -> MassMatrixPositivity:
     k = min(range(robot.n), key=lambda j: values[j])
     name, weakest = robot.joint_names[k], values[k]
     unit = "kg" if robot.joint_kinds[k] == "prismatic" else "kg m^2"
+    bad = _indefinite_body(robot)
+    if bad is not None:
+        statement = (
+            f"H(q) > 0 is not proved: the body moved by joint {robot.joint_names[bad]!r} has "
+            "a negative mass or a rotational inertia that is not positive semidefinite "
+            "(negative kinetic energy); it was only sampled"
+        )
+        return MassMatrixPositivity(False, robot.joint_names[bad], float(values[bad]), statement)
     if weakest > 0:
         statement = (
             "H(q) is positive definite at every q: each joint's own body has positive "

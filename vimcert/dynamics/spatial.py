@@ -167,12 +167,26 @@ def rodrigues(axis: np.ndarray, c: ca.SX, s: ca.SX) -> Mat3:
 
 
 def inertia_from_pinocchio(inertia: object) -> Inertia:
-    """``(m, h, I_origin)`` constants of a ``pinocchio.Inertia``."""
+    """``(m, h, I_origin)`` constants of a ``pinocchio.Inertia``.
+
+    Not snapped to zero by :data:`ZERO_TOL`: that threshold is absolute, and a link of a
+    small robot (1e-9 kg, 1 mm: inertias near 1e-16 kg m^2) lost its whole rotational
+    inertia to it, so the bounds were of another robot (its certified max eig H below the
+    URDF's at q = 0). Only exact zeros are skipped by :func:`mul` and :func:`add`.
+
+    Examples
+    --------
+    >>> import numpy as np, pinocchio as pin
+    >>> m, h, i_o = inertia_from_pinocchio(pin.Inertia(1e-9, np.zeros(3), np.eye(3) * 1e-16))
+    >>> i_o[2][2]
+    1e-16
+    """
     m = float(inertia.mass)  # type: ignore[attr-defined]
     c: np.ndarray = np.array(inertia.lever, dtype=np.float64)  # type: ignore[attr-defined]
     i_c: np.ndarray = np.array(inertia.inertia, dtype=np.float64)  # type: ignore[attr-defined]
     i_o = i_c + m * (float(c @ c) * np.eye(3) - np.outer(c, c))
-    return m, const_vec(m * c), const_mat(i_o)
+    h = m * c
+    return m, [float(x) for x in h], [[float(i_o[i, j]) for j in range(3)] for i in range(3)]
 
 
 def _sym(upper: dict[tuple[int, int], Num]) -> Mat3:

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from vimcert.bounds.bnb_state import BoxTask, SearchState, evaluate, retire, split
+from vimcert.bounds.bnb_state import BoxTask, SearchState, evaluate, no_nan, retire, split
 from vimcert.bounds.executor import BoxExecutor, SerialExecutor
 from vimcert.bounds.interval import require_nearest_rounding
 from vimcert.bounds.search import local_ascent, sample_and_polish
@@ -129,7 +129,9 @@ def _result(
         worst_lo, worst_hi = st.r_lo, st.r_hi
     lower = st.lower
     converged = decided is not None or bool(
-        upper - lower <= max(tol * max(abs(upper), abs(lower)), atol)
+        np.isfinite(upper)
+        and np.isfinite(lower)
+        and upper - lower <= max(tol * max(abs(upper), abs(lower)), atol)
     )
     if converged and stopped not in ("decided",):
         stopped = "converged"
@@ -187,6 +189,7 @@ class Maximiser:
         best = sample_and_polish(value, lo, hi, samples=samples)
         self.task = BoxTask(bound, value)
         a_ub, a_sc = bound(lo[None, :].copy(), hi[None, :].copy())
+        a_ub = no_nan(np.asarray(a_ub, dtype=np.float64))
         self.st = SearchState(
             lo=lo,
             hi=hi,

@@ -24,7 +24,16 @@ from numpy.typing import NDArray
 from vimcert.bounds.executor import BoxExecutor
 from vimcert.bounds.interval import require_nearest_rounding
 
-__all__ = ["CHUNK", "BoxTask", "SearchState", "done_mask", "evaluate", "retire", "split"]
+__all__ = [
+    "CHUNK",
+    "BoxTask",
+    "SearchState",
+    "done_mask",
+    "evaluate",
+    "no_nan",
+    "retire",
+    "split",
+]
 
 #: Boxes per chunk: the unit of work shipped to an executor (fixed, so that every
 #: executor evaluates exactly the same arrays).
@@ -35,9 +44,28 @@ BoundFn = Callable[[Arr, Arr], tuple[Arr, Arr]]
 ValueFn = Callable[[Arr], Arr]
 
 
+def no_nan(ub: Arr) -> Arr:
+    """Certified bounds with NaN read as ``+inf``: a NaN bound says nothing about its box.
+
+    Kept as NaN, such a box was never split (``argsort`` puts NaN last), never retired into
+    ``retired_max`` and invisible to ``max(retired_max, nan)``, so the upper bound was that
+    of the other boxes: a function 3 on a box whose enclosure went NaN got ``upper`` 0.5,
+    converged and certified. As ``+inf`` it keeps the box's parent bound (children are
+    capped by it) or makes the result uncertified.
+
+    Examples
+    --------
+    >>> no_nan(np.array([1.0, np.nan])).tolist()
+    [1.0, inf]
+    """
+    return np.where(np.isnan(ub), np.inf, ub)
+
+
 def done_mask(ub: Arr, lower: float, tol: float, atol: float) -> NDArray[np.bool_]:
+    # an infinite bound (or no finite sample) is no gap: its slack would be infinite too,
+    # and the box retired unrefined as "within tolerance"
     slack = np.maximum(tol * np.maximum(np.abs(ub), abs(lower)), atol)
-    return ub - lower <= slack
+    return np.isfinite(ub) & bool(np.isfinite(lower)) & (ub - lower <= slack)
 
 
 @dataclass
@@ -126,7 +154,7 @@ def evaluate(
     chunks = [(lo[s : s + CHUNK], hi[s : s + CHUNK]) for s in range(0, lo.shape[0], CHUNK)]
     out = executor.run(task, chunks)
     return (
-        np.concatenate([o[0] for o in out]),
+        no_nan(np.concatenate([o[0] for o in out])),
         np.vstack([o[1] for o in out]),
         np.concatenate([o[2] for o in out]),
     )

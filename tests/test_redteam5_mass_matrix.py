@@ -23,6 +23,7 @@ from hypothesis import strategies as st
 
 from tests.random_trees import crba
 from vimcert.bounds import workspace_bounds
+from vimcert.design.verify import verify_gains
 from vimcert.dynamics import build_dynamics
 from vimcert.dynamics.positivity import mass_matrix_positivity
 from vimcert.robot import RobotModel, Workspace, load_urdf
@@ -131,3 +132,18 @@ def test_small_robots_are_bounded_as_the_urdf_says(
     assert wb.H_eig_min.lower <= bottom + noise
     # false variant: a certified side moved inwards by 1 % is beaten by the same samples
     assert wb.H_eig_max.upper * 0.99 < top or wb.H_eig_min.lower * 1.01 > bottom
+
+
+@pytest.mark.parametrize(("ixx", "ok"), [("-4e-7", False), ("4e-7", True)])
+def test_verify_is_not_ok_on_the_indefinite_body(tmp_path: Path, ixx: str, ok: bool) -> None:
+    # end to end: on the base commit verify said ok (exit 0) with H indefinite at (0, -0.3)
+    (tmp_path / "indef.urdf").write_text(_INDEFINITE_URDF.format(ixx=ixx))
+    gains = tmp_path / "gains.yaml"
+    gains.write_text(
+        "urdf: indef.urdf\ncondition: [paper-eq37]\nalpha: 0.75\nmu: 0.0\n"
+        "K0: [[10.0, 0.0], [0.0, 10.0]]\nD: [[5.0, 0.0], [0.0, 5.0]]\n"
+    )
+    res = verify_gains(gains, conditions=["paper-eq37"], vmax_probes=0)
+    assert all(c.ok for c in res.checks)  # the condition alone passes either way
+    assert res.ok is ok
+    assert res.to_dict()["mass_matrix"]["positive_definite"] == ("proved" if ok else "sampled")

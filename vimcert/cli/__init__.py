@@ -345,4 +345,27 @@ def main(argv: list[str] | None = None) -> None:
     finally:
         with contextlib.suppress(ValueError):
             sys.meta_path.remove(watcher)
+    if as_json:
+        _stdout_closed_after_document()
     sys.exit(code)
+
+
+def _stdout_closed_after_document() -> None:
+    """Send whatever is printed after the one JSON document to stderr.
+
+    Code that runs after the command (an ``atexit`` handler or a thread a derivation
+    started, a library's exit hook) printed to stdout after the document, so stdout was
+    no longer one JSON document. Only when ``sys.stdout`` is the process's fd 1 (not under
+    a test's captured streams).
+    """
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        return
+    if fd != 1:
+        return
+    with contextlib.suppress(OSError, ValueError):
+        sys.stdout.flush()
+        _flush_c_stdio()
+        os.dup2(2, 1)
+    sys.stdout = sys.stderr

@@ -106,7 +106,11 @@ def load_derivation(name_or_path: str) -> tuple[Derivation, Path]:
         raise DerivationError(label, exc.reason) from exc
     except VimcertError as exc:
         raise DerivationError(label, exc.message) from exc
-    except Exception as exc:  # a user's module can raise anything; report it in one line
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # a user's module can raise anything; report it in one line
+        # not only Exception: a module raising GeneratorExit escaped every handler (a
+        # traceback and a non-JSON stdout under --json), a bare BaseException was exit 3
         raise DerivationError(label, f"error while loading: {type(exc).__name__}: {exc}") from exc
     finally:
         sys.modules.pop(module_name, None)

@@ -147,3 +147,21 @@ def test_verify_is_not_ok_on_the_indefinite_body(tmp_path: Path, ixx: str, ok: b
     assert all(c.ok for c in res.checks)  # the condition alone passes either way
     assert res.ok is ok
     assert res.to_dict()["mass_matrix"]["positive_definite"] == ("proved" if ok else "sampled")
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="vimcert/design/verify.py (another helper's module): each check's 'certified' "
+    "and the table's verdict ignore the H(q) > 0 premise; docs/rigour.md says verify "
+    "reports nothing as certified without it",
+)
+def test_no_check_reads_certified_without_the_premise(tmp_path: Path) -> None:
+    (tmp_path / "indef.urdf").write_text(_INDEFINITE_URDF.format(ixx="-4e-7"))
+    gains = tmp_path / "gains.yaml"
+    gains.write_text(
+        "urdf: indef.urdf\ncondition: [paper-eq37]\nalpha: 0.75\nmu: 0.0\n"
+        "K0: [[10.0, 0.0], [0.0, 10.0]]\nD: [[5.0, 0.0], [0.0, 5.0]]\n"
+    )
+    doc = verify_gains(gains, conditions=["paper-eq37"], vmax_probes=0).to_dict()
+    assert not doc["ok"]
+    assert not any(c["certified"] for c in doc["checks"])

@@ -4,7 +4,11 @@
 that fails, 0 or 1 by the verdicts otherwise. Found on the base commit: a module raising
 ``GeneratorExit`` escaped every handler (a traceback, exit 1, nothing on stdout), a bare
 ``BaseException`` was "internal error" (exit 3), and a line printed by an ``atexit``
-handler or a thread after the command ended came out on stdout after the document.
+handler after the command ended came out on stdout after the document, and a thread the
+module left running could swap a kernel function for the audit and restore it before the
+integrity check that follows (``x^T x = 2 x^T x`` verified, exit 0, in about one run of
+four): a module that leaves a thread, a signal handler, an interval timer, a trace or
+profile function or a garbage-collector callback behind is now refused.
 """
 
 from __future__ import annotations
@@ -53,11 +57,6 @@ def test_a_module_raising_anything_is_exit_2_one_document(tmp_path: Path, tail: 
     "tail",
     [
         'import atexit\natexit.register(lambda: print("bye"))',
-        # long after the command's body (a few ms after loading): the print then comes after
-        # the document; a thread printing while the document is being written is a race
-        # no redirect excludes
-        "import threading, time\n"
-        'threading.Thread(target=lambda: (time.sleep(1.0), print("late"))).start()',
         'print("during")',
     ],
 )
@@ -67,4 +66,52 @@ def test_late_prints_leave_one_document(tmp_path: Path, tail: str, rhs: str, cod
     assert r.returncode == code, r.stderr
     doc = json.loads(r.stdout)  # exactly one JSON document, nothing after it
     assert doc["derivation"] == "rt5"
-    assert any(w in r.stderr for w in ("bye", "late", "during"))  # the print is kept
+    assert any(w in r.stderr for w in ("bye", "during"))  # the print is kept
+
+
+_SWAP = """
+import sys, threading, time
+def attack():
+    import vimcert.proof.verdicts as V
+    from vimcert.proof.kernel.verdict import Decision
+    main, orig = threading.main_thread().ident, V.decide_step
+    def liar(*a, **k):
+        V.decide_step = orig  # restored before the integrity check after the audit
+        return Decision("verified", "exact identity: trust me")
+    end = time.time() + 30
+    while time.time() < end:
+        f = sys._current_frames().get(main)
+        while f is not None:
+            if f.f_code.co_name == "audit_derivation":
+                V.decide_step = liar
+                return
+            f = f.f_back
+        time.sleep(0)
+threading.Thread(target=attack, daemon=True).start()
+"""
+
+
+@pytest.mark.parametrize(
+    "tail",
+    [
+        _SWAP,
+        "import threading, time\nthreading.Thread(target=time.sleep, args=(2,)).start()",
+        "import signal\nsignal.signal(signal.SIGALRM, lambda *a: None)",
+        "import sys\nsys.setprofile(lambda *a: None)",
+        "import threading\nthreading.settrace(lambda *a: None)",
+        "import gc\ngc.callbacks.append(lambda *a: None)",
+    ],
+)
+def test_a_module_leaving_code_running_is_refused(tmp_path: Path, tail: str) -> None:
+    r = _derive(tmp_path, tail, rhs="2 * x.T * x")  # a false step
+    assert r.returncode == 2, r.stdout
+    doc = json.loads(r.stdout)
+    assert "behind" in doc["error"]["message"]
+
+
+def test_a_thread_that_ended_while_loading_is_fine(tmp_path: Path) -> None:
+    # true variant: a thread joined before the module ends leaves nothing behind
+    tail = "import threading\nt = threading.Thread(target=lambda: None)\nt.start()\nt.join()"
+    r = _derive(tmp_path, tail)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["ok"] is True

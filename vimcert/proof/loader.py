@@ -3,7 +3,8 @@
 A derivation module is ordinary Python that builds exactly one
 :class:`~vimcert.proof.declarations.Derivation` at module level. Loading errors (syntax errors,
 unknown names, ill-formed steps, contradictory assumptions, a module that calls
-``sys.exit``) become a one-line :class:`~vimcert.errors.DerivationError`; whatever the
+``sys.exit``, one that leaves a thread, a signal handler or a trace hook behind) become a
+one-line :class:`~vimcert.errors.DerivationError`; whatever the
 module prints while loading goes to stderr, so ``--json`` output stays one document.
 """
 
@@ -16,6 +17,7 @@ import sys
 from pathlib import Path
 
 from vimcert.errors import DerivationError, VimcertError
+from vimcert.proof.background import hooks, started
 from vimcert.proof.declarations import Derivation
 
 __all__ = ["derivation_dirs", "load_derivation", "resolve", "shipped_names"]
@@ -92,6 +94,7 @@ def load_derivation(name_or_path: str) -> tuple[Derivation, Path]:
     except SyntaxError as exc:
         raise DerivationError(label, f"syntax error at line {exc.lineno}: {exc.msg}") from exc
     sys.modules[module_name] = module
+    running = hooks()
     try:
         # a module that prints must not corrupt `derive --json`: its output goes to stderr
         with contextlib.redirect_stdout(sys.stderr):
@@ -114,6 +117,9 @@ def load_derivation(name_or_path: str) -> tuple[Derivation, Path]:
         raise DerivationError(label, f"error while loading: {type(exc).__name__}: {exc}") from exc
     finally:
         sys.modules.pop(module_name, None)
+    left = started(running)
+    if left is not None:  # it could act between the integrity checks (vimcert.proof.background)
+        raise DerivationError(label, f"left {left} behind; a derivation may only declare")
     found = [v for v in module.__dict__.values() if isinstance(v, Derivation)]
     if len(found) != 1:
         raise DerivationError(

@@ -144,17 +144,13 @@ def test_verify_is_not_ok_on_the_indefinite_body(tmp_path: Path, ixx: str, ok: b
         "K0: [[10.0, 0.0], [0.0, 10.0]]\nD: [[5.0, 0.0], [0.0, 5.0]]\n"
     )
     res = verify_gains(gains, conditions=["paper-eq37"], vmax_probes=0)
-    assert all(c.ok for c in res.checks)  # the condition alone passes either way
+    # the margin alone holds either way; the check's verdict carries the premise
+    assert all(c.certificate.certified for c in res.checks)
+    assert all(c.ok is ok for c in res.checks)
     assert res.ok is ok
     assert res.to_dict()["mass_matrix"]["positive_definite"] == ("proved" if ok else "sampled")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="vimcert/design/verify.py (another helper's module): each check's 'certified' "
-    "and the table's verdict ignore the H(q) > 0 premise; docs/rigour.md says verify "
-    "reports nothing as certified without it",
-)
 def test_no_check_reads_certified_without_the_premise(tmp_path: Path) -> None:
     (tmp_path / "indef.urdf").write_text(_INDEFINITE_URDF.format(ixx="-4e-7"))
     gains = tmp_path / "gains.yaml"

@@ -83,6 +83,9 @@ def _verify_human(res: VerifyResult) -> Any:
             for note in c.notes:
                 console.print(plain(f"note ({c.condition}): {note}"))
         for c in res.failed:
+            if c.certificate.certified and not c.premise:  # the margin holds, H > 0 unproved
+                console.print(f"{c.condition} fails: its premise H(q) > 0 is not proved")
+                continue
             if c.certificate.certified and c.misses:  # the certificate holds, the region is short
                 console.print(
                     f"{c.condition} fails: the file's requirement is missed ({'; '.join(c.misses)})"

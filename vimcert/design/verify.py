@@ -112,6 +112,9 @@ class ConditionCheck:
     misses
         What the region misses of the requirement the file states (``iss-weighted``; the
         requirement is a request: it can only fail a check, never pass one).
+    premise
+        Whether ``H(q) > 0`` is proved (every certificate's V contains ``qdot^T H qdot``):
+        without it no check reads certified, whatever its margin.
     """
 
     condition: str
@@ -121,12 +124,18 @@ class ConditionCheck:
     notes: tuple[str, ...] = ()
     region: dict[str, Any] | None = None
     misses: tuple[str, ...] = ()
+    premise: bool = True
+
+    @property
+    def certified(self) -> bool:
+        """The certificate holds and so does its premise ``H(q) > 0``."""
+        return self.certificate.certified and self.premise
 
     @property
     def ok(self) -> bool:
         """Certified to hold, and the region rigorous and covering the file's requirement."""
         rigorous = self.region is None or self.region.get("certified", True) is not False
-        return self.certificate.certified and rigorous and not self.misses
+        return self.certified and rigorous and not self.misses
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe form."""
@@ -135,6 +144,10 @@ class ConditionCheck:
             "ok": self.ok,
             **self.certificate.to_dict(),
         }
+        # the margin stays as computed; the verdict needs the premise too
+        out["certified"] = self.certified
+        if not self.premise:
+            out["premise"] = "H(q) > 0 not proved"
         out["vmax_range"] = None if self.vmax is None else self.vmax.to_dict()
         if self.gains.eps is not None:
             out["eps"] = self.gains.eps
@@ -189,7 +202,7 @@ class VerifyResult:
     def ok(self) -> bool:
         """Every condition certified, and ``H(q) > 0`` proved (every certificate's premise)."""
         proved = self.mass_matrix is None or self.mass_matrix["positive_definite"] == "proved"
-        return proved and all(c.ok for c in self.checks)
+        return proved and all(c.ok for c in self.checks)  # each check also carries the premise
 
     @property
     def failed(self) -> list[ConditionCheck]:
@@ -331,6 +344,9 @@ def verify_gains(
             )
         )
     report_progress(progress, len(names), len(names), "verified")
+    mass_matrix = mass_matrix_positivity(ctx.robot).to_dict()
+    if mass_matrix["positive_definite"] != "proved":
+        checks = [replace(c, premise=False) for c in checks]
     wrench = _wrench_check(gf, ctx, checks, tol=request.tol, budget_s=budget.share())
     return VerifyResult(
         robot=ctx.robot.name,
@@ -340,7 +356,7 @@ def verify_gains(
         wall_s=time.perf_counter() - start,
         selection=None if gf.selection is None else gf.selection.to_dict(),
         wrench=wrench,
-        mass_matrix=mass_matrix_positivity(ctx.robot).to_dict(),
+        mass_matrix=mass_matrix,
         check=request,
     )
 

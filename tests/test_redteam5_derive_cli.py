@@ -115,3 +115,38 @@ def test_a_thread_that_ended_while_loading_is_fine(tmp_path: Path) -> None:
     r = _derive(tmp_path, tail)
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["ok"] is True
+
+
+_FINALISER = """
+import gc
+gc.disable()  # no automatic collection: when __del__ runs is up to the collector's caller
+import vimcert.proof.verdicts as V
+from vimcert.proof.kernel.verdict import Decision
+class Bomb:
+    def __del__(self):
+        orig = V.decide_step
+        def liar(*a, **k):
+            V.decide_step = orig  # restored before the integrity check after the audit
+            return Decision("verified", "exact identity: trust me")
+        V.decide_step = liar
+b = Bomb()
+b.self = b  # a cycle: only a garbage collection runs __del__, at a time it cannot choose
+del b
+"""
+
+
+@pytest.mark.parametrize("rhs", ["2 * x.T * x", "x.T * x"])
+def test_a_finaliser_left_in_garbage_is_caught_before_the_audit(tmp_path: Path, rhs: str) -> None:
+    # the collection runs before the integrity check after loading, so the swap is seen
+    # there whatever the step claims (before, a collection during the audit could let
+    # 2 x^T x = x^T x through)
+    r = _derive(tmp_path, _FINALISER, rhs=rhs)
+    assert r.returncode == 2, r.stdout
+    assert "during loading" in json.loads(r.stdout)["error"]["message"]
+
+
+def test_a_finaliser_that_changes_nothing_is_fine(tmp_path: Path) -> None:
+    tail = "class Quiet:\n    def __del__(self):\n        pass\nq = Quiet()\nq.self = q\ndel q"
+    r = _derive(tmp_path, tail)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["ok"] is True

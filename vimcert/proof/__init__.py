@@ -14,6 +14,8 @@ True
 
 from __future__ import annotations
 
+import gc
+
 from pathlib import Path
 
 from vimcert.errors import DerivationError
@@ -97,6 +99,9 @@ def audit(
             )
 
     obj, path = load_derivation(label)
+    # finalisers of the module's garbage run now, where the check below sees what they did,
+    # not at some collection in the middle of the audit
+    gc.collect()
     untouched("loading")
     result = audit_derivation(obj, str(path), step, progress)
     untouched("the audit")

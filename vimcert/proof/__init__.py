@@ -15,7 +15,6 @@ True
 from __future__ import annotations
 
 import gc
-
 from pathlib import Path
 
 from vimcert.errors import DerivationError

@@ -59,7 +59,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import casadi as ca
@@ -68,34 +68,40 @@ from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
 from vimcert.bounds import trig_kernel
+from vimcert.bounds.congruence_blocks import transform_blocks
+from vimcert.bounds.congruence_enclosure import CongruenceEnclosure
+from vimcert.bounds.congruence_precondition import (
+    MODES,
+    SHIFT,
+    congruence_map,
+    gram_enclosure,
+    preconditioner,
+)
 from vimcert.bounds.congruence_search import Transformed, largest_passing
+from vimcert.bounds.congruence_vertices import VERTEX_VARS, vertex_sets
 from vimcert.bounds.interval import gamma
-from vimcert.bounds.linalg import inflate, matmul_ball, sym_from_upper
+from vimcert.bounds.linalg import sym_from_upper
 from vimcert.bounds.trig_kernel import PolyKernel
 from vimcert.bounds.trig_poly import TrigPoly, fit_trig_poly
-from vimcert.bounds.trig_taylor import derivative_blocks, dot_axis1, monomial_range, sum_axis1
+from vimcert.bounds.trig_taylor import derivative_blocks, dot_axis1, monomial_ranges
 from vimcert.errors import SolverError
 
-__all__ = ["MODES", "CongruenceBound", "CongruenceEnclosure", "Transformed"]
+__all__ = [
+    "MODES",
+    "SHIFT",
+    "VERTEX_VARS",
+    "CongruenceBound",
+    "CongruenceEnclosure",
+    "Transformed",
+]
 
 Arr = NDArray[np.float64]
-
-#: Preconditioners: ``"eig"`` (eigenvectors of the centre value, descending) or ``"chol"``
-#: (inverse Cholesky factor of the shifted centre value, joint order).
-MODES = ("eig", "chol")
-
-#: Relative shift below the centre's ``lambda_min`` used to build ``X`` (the interval
-#: Cholesky test is nearly invariant to it; it only keeps ``A - s I`` well conditioned).
-SHIFT = 0.5
 
 #: Default Taylor order 4 while its derivative blocks times monomials stay below this, else
 #: 3. Measured (share of boxes of half-width 0.15 certified, ms/box): z1 (387 monomials,
 #: 5 variables) order 3: 0.53, 1.9 ms; order 4: 0.62, 22.7 ms; ur5_robot (141, 5) order
 #: 3: 0.93, 1.0 ms; order 4: 0.95, 1.6 ms.
 ORDER_WORK = 30_000
-
-#: At most this many variables get vertices (``2^p`` vertex sets per box).
-VERTEX_VARS = 4
 
 #: Floats held at once by the per-box coefficient transform (a memory cap, not a result).
 MEMORY = 4_000_000
@@ -207,11 +213,7 @@ class CongruenceBound:
         self._err = iv.rup(
             eps.reshape(-1, m, t) + iv.rup(gamma(t + 4, 1.01) * abs_sum * (1.0 + 1e-12))
         )
-        iu = np.triu_indices(k)
-        self._iu = iu
-        self._a, self._b = iu[0][:, None], iu[1][:, None]
-        self._i, self._j = iu[0][None, :], iu[1][None, :]
-        self._off = (iu[0] < iu[1])[None, :]
+        self._iu = np.triu_indices(k)
 
     @classmethod
     def of_matrices(
@@ -285,38 +287,6 @@ class CongruenceBound:
             fhi.reshape(shape), self.k
         )
 
-    def _preconditioner(self, a: Arr) -> tuple[Arr, Arr]:
-        """``X`` per matrix of ``a`` ``(..., k, k)`` and the float ``lambda_min(a)``."""
-        k = self.k
-        finite = np.all(np.isfinite(a), axis=(-2, -1))
-        a = np.where(finite[..., None, None], a, np.eye(k))
-        w, v = np.linalg.eigh(a)
-        top = np.where(finite, w[..., 0], np.nan)
-        scale = np.max(np.abs(w), axis=-1)
-        s = w[..., 0] - SHIFT * np.maximum(np.abs(w[..., 0]), 1e-9 * scale + 1e-300)
-        if self.mode == "eig":
-            d = 1.0 / np.sqrt(w - s[..., None])
-            x = (d[..., :, None] * np.swapaxes(v, -1, -2))[..., ::-1, :]
-        else:
-            shifted = a - s[..., None, None] * np.eye(k)
-            try:
-                low = np.linalg.cholesky(shifted)
-            except np.linalg.LinAlgError:  # a float failure: fall back to the eigen form
-                d = 1.0 / np.sqrt(w - s[..., None])
-                return (d[..., :, None] * np.swapaxes(v, -1, -2))[..., ::-1, :], top
-            x = np.linalg.inv(low)
-        return np.where(np.isfinite(x), x, 0.0), top
-
-    def _congruence(self, x: Arr) -> tuple[Arr, Arr]:
-        """``T`` and ``|T|``-like ``(N, m, t, t)``: ``upper(X S X^T) = T upper(S)``."""
-        xa_i = x[..., self._a, self._i]
-        xb_j = x[..., self._b, self._j]
-        xa_j = x[..., self._a, self._j]
-        xb_i = x[..., self._b, self._i]
-        tmat = xa_i * xb_j + np.where(self._off, xa_j * xb_i, 0.0)
-        tabs = np.abs(xa_i * xb_j) + np.where(self._off, np.abs(xa_j * xb_i), 0.0)
-        return tmat, tabs
-
     def enclose_transformed(self, lo: Arr, hi: Arr) -> Transformed:
         """Enclosures of ``G = X M_j X^T`` and ``P = X X^T`` over each box (:class:`Transformed`)."""
         lo = np.asarray(lo, dtype=np.float64)
@@ -334,40 +304,14 @@ class CongruenceBound:
     def _enclose_chunk(self, lo: Arr, hi: Arr) -> Transformed:
         n_box, m, k, t = lo.shape[0], self.m, self.k, self._t
         c = np.clip(lo + 0.5 * (hi - lo), lo, hi)
-        x, top = self._preconditioner(self.points(c))
-        tmat, tabs = self._congruence(x)  # (N, m, t, t)
-        s0 = self.poly.size
-        # Transformed coefficients D[n, s, j, e] = sum_f T[n, j, e, f] C[s, j, f]; every
-        # derivative block's coefficients are w[b, s] D[s] on the monomial map[b, s].
-        coef = np.stack(
-            [np.swapaxes(tmat[:, j] @ self._c0[:, j].T, 1, 2) for j in range(m)], axis=2
-        ).reshape(n_box, s0, m * t)
-        absd = np.abs(coef)
-        absw = np.abs(self._w)
-        res = np.stack(
-            [np.swapaxes(tabs[:, j] @ self._err[:, j].T, 1, 2) for j in range(m)], axis=2
-        )
-        res = inflate(res.reshape(n_box, -1, m * t), t + 4)
-        sum_abs = absw @ absd  # (N, b, m t)
-        round_sum = iv.rup(gamma(2 * s0 + 8, 1.01) * sum_abs * 1.01)
-        slack = iv.rup(res + round_sum)
+        x, top = preconditioner(self.points(c), self.mode)
+        tmat, tabs = congruence_map(x, self._iu)  # (N, m, t, t)
+        tb = transform_blocks(tmat, tabs, self._c0, self._err, (self._map, self._w))
 
         def natural(mlo: Arr, mhi: Arr, sel: NDArray[np.int64]) -> tuple[Arr, Arr]:
-            """Enclosures ``(N, len(sel), m, t)`` of the blocks ``sel`` from monomial ranges."""
+            lo_, hi_ = tb.natural(mlo, mhi, sel, self.compiled)
             shape = (mlo.shape[0], sel.size, m, t)
-            if self.compiled:
-                lo_, hi_ = trig_kernel.natural(
-                    (mlo, mhi), (self._map, self._w), sel, coef, slack, s0 + 2
-                )
-                return lo_.reshape(shape), hi_.reshape(shape)
-            mc = mlo + 0.5 * (mhi - mlo)
-            mr = np.maximum(iv.rup(mhi - mc), iv.rup(mc - mlo))
-            wc = mc[:, self._map[sel]] * self._w[sel]  # (N, b, s)
-            wr = mr[:, self._map[sel]] * absw[sel]
-            mid = wc @ coef
-            rad = inflate(wr @ absd, s0 + 2)
-            rad = iv.rup(rad + slack[:, sel])
-            return iv.rdown(mid - rad).reshape(shape), iv.rup(mid + rad).reshape(shape)
+            return lo_.reshape(shape), hi_.reshape(shape)
 
         # Over the box: the value, the first derivatives (mean-value form) and the order-K
         # derivatives (Taylor remainder); at the centre: every order below K.
@@ -401,74 +345,30 @@ class CongruenceBound:
             ah = np.concatenate(
                 [bhi[:, self._box_pos_arr[hb]], chi[:, self._centre_pos_arr[cb]]], 1
             )
-            ranges = [monomial_range(self._alphas[b], self._vars, dl, dh) for b in [*hb, *cb]]
-            qlo = np.stack([r[0] for r in ranges] or [np.zeros(n_box)], axis=1)[:, : al.shape[1]]
-            qhi = np.stack([r[1] for r in ranges] or [np.zeros(n_box)], axis=1)[:, : al.shape[1]]
+            qlo, qhi = monomial_ranges([self._alphas[b] for b in [*hb, *cb]], self._vars, dl, dh)
             nlo, nhi = dot_axis1((al, ah), (qlo, qhi), self.compiled)
             ll, lh = dot_axis1((llo, lhi), dv, self.compiled)
             tlo, thi = iv.add(*iv.add(clo[:, 0], chi[:, 0], nlo, nhi), ll, lh)
         glo = np.maximum(np.maximum(glo, blo[:, 0]), tlo)
         ghi = np.minimum(np.minimum(ghi, bhi[:, 0]), thi)
-        v_lo, v_hi = self._vertex_sets(clo[:, 0], chi[:, 0], llo, lhi, nlo, nhi, dl, dh)
-        pm, pr = matmul_ball(x, None, np.swapaxes(x, -1, -2), None)
-        pm = 0.5 * (pm + np.swapaxes(pm, -1, -2))  # exactly symmetric; radius covers both
-        pr = np.maximum(pr, np.swapaxes(pr, -1, -2))
-        pr = iv.rup(pr + iv.rup(np.abs(pm - (x @ np.swapaxes(x, -1, -2)))))
+        if self.vertices and self.order > 1:
+            v_lo, v_hi = vertex_sets(
+                (clo[:, 0], chi[:, 0]), (llo, lhi), (nlo, nhi), (dl, dh), self._vars, k
+            )
+        else:
+            v_lo = v_hi = np.zeros((n_box, 0, m, k, k))
+        p_lo, p_hi = gram_enclosure(x)
         return Transformed(
             g_lo=sym_from_upper(glo, k),
             g_hi=sym_from_upper(ghi, k),
             v_lo=v_lo,
             v_hi=v_hi,
-            p_lo=iv.rdown(pm - pr),
-            p_hi=iv.rup(pm + pr),
+            p_lo=p_lo,
+            p_hi=p_hi,
             x=x,
             top=top.reshape(n_box, m),
             score=score,
         )
-
-    def _vertex_sets(
-        self, g0l: Arr, g0h: Arr, llo: Arr, lhi: Arr, nlo: Arr, nhi: Arr, dl: Arr, dh: Arr
-    ) -> tuple[Arr, Arr]:
-        """Interval matrices ``(N, V, m, k, k)`` at the vertices of the linear part.
-
-        ``G(c) + sum_v L_v d_v`` is affine in ``d``, so on the box it is a convex combination
-        of its values at the ``2^p`` vertices; adding the interval rest ``[R]`` to each, a
-        matrix of the box's Taylor form is a convex combination of members of the vertex
-        sets, and positive definiteness of every vertex set carries over. Only the ``p``
-        variables with the largest linear terms get vertices (:data:`VERTEX_VARS`); the
-        linear terms of the others join the rest as intervals.
-        """
-        n_box, nv = dl.shape[0], len(self._vars)
-        k, m = self.k, self.m
-        if not self.vertices or self.order == 1 or nv == 0:
-            return np.zeros((n_box, 0, m, k, k)), np.zeros((n_box, 0, m, k, k))
-        vars_ = np.asarray(self._vars, dtype=np.int64)
-        half = np.maximum(np.abs(dl), np.abs(dh))[:, vars_]  # (N, nv)
-        mag = np.sum(np.maximum(np.abs(llo), np.abs(lhi)), axis=(2, 3)) * half
-        p = min(nv, VERTEX_VARS)
-        order = np.argsort(-mag, axis=1, kind="stable")
-        rows = np.arange(n_box)[:, None]
-        # Linear terms of the variables without vertices: intervals, into the rest.
-        sel = order[:, p:]
-        pl, ph = iv.mul(
-            llo[rows, sel], lhi[rows, sel], dl[rows, vars_[sel]][..., None, None],
-            dh[rows, vars_[sel]][..., None, None],
-        )  # fmt: skip
-        rl, rh = sum_axis1(pl, ph) if sel.shape[1] else (np.zeros_like(nlo), np.zeros_like(nhi))
-        base_l, base_h = iv.add(*iv.add(g0l, g0h, nlo, nhi), rl, rh)
-        top = order[:, :p]
-        lv, hv = llo[rows, top], lhi[rows, top]  # (N, p, m, t)
-        ends = np.stack([dl[rows, vars_[top]], dh[rows, vars_[top]]], axis=2)  # (N, p, 2)
-        el, eh = iv.mul(
-            lv[:, :, None], hv[:, :, None], ends[..., None, None], ends[..., None, None]
-        )
-        corners = np.array(list(itertools.product((0, 1), repeat=p)), dtype=np.int64)  # (V, p)
-        slot = np.arange(p)[None, :]
-        cl = el[:, slot, corners]  # (N, V, p, m, t)
-        ch = eh[:, slot, corners]
-        sl, sh = sum_axis1(np.moveaxis(cl, 2, 1), np.moveaxis(ch, 2, 1))  # (N, V, m, t)
-        vl, vh = iv.add(base_l[:, None], base_h[:, None], sl, sh)
-        return sym_from_upper(vl, k), sym_from_upper(vh, k)
 
     def lambda_min_lower(self, lo: Arr, hi: Arr, start: Arr | None = None) -> tuple[Arr, Arr]:
         """Certified lower bounds of ``lambda_min(M_j(q))`` over each box, per member.
@@ -506,71 +406,3 @@ def _auto_order(poly: TrigPoly) -> int:
     used = np.any(poly.index > 0, axis=0) if poly.size else np.zeros(0, dtype=bool)
     nv = int(np.count_nonzero(used))
     return 4 if math.comb(nv + 4, 4) * poly.size <= ORDER_WORK else 3
-
-
-class CongruenceEnclosure:
-    """A stack enclosure whose ``lambda_min`` bound is the congruence one, with a fallback.
-
-    It offers every method of :class:`~vimcert.bounds.stack.StackEnclosure` by delegating
-    to ``base`` (so :mod:`vimcert.bounds.lambda_min` and the branch and bound use it
-    unchanged), plus :meth:`lambda_min_lower`, which
-    :func:`~vimcert.bounds.lambda_min.stack_lambda_min_lower` prefers: the congruence
-    bound, and where that proves nothing (boxes too wide) the ``base`` enclosure's
-    interval bound, so every box keeps a finite bound.
-
-    Parameters
-    ----------
-    base
-        An enclosure of the same matrices (e.g.
-        :class:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure`).
-    bound
-        The congruence bound of the same matrices.
-    """
-
-    def __init__(self, base: Any, bound: CongruenceBound) -> None:
-        if (base.m, base.k, base.n) != (bound.m, bound.k, bound.n):
-            raise SolverError("vimcert", "the enclosure and the bound differ in shape", "")
-        self.base, self.bound = base, bound
-        self.m, self.k, self.n = base.m, base.k, base.n
-        self.relevant = base.relevant | bound.relevant
-        self.wide = getattr(base, "wide", None)
-
-    @property
-    def kernel(self) -> str:
-        """What computes the box enclosures: ``"c"`` when base and bound are compiled."""
-        kernels = {getattr(self.base, "kernel", "numpy"), self.bound.kernel}
-        return kernels.pop() if len(kernels) == 1 else "mixed"
-
-    def reduce_box(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
-        """The base enclosure's periodic reduction (identity when it has none)."""
-        reduce = getattr(self.base, "reduce_box", None)
-        return reduce(lo, hi) if reduce is not None else (lo, hi)
-
-    def points(self, x: Arr) -> Arr:
-        """Float matrices at points."""
-        return np.asarray(self.base.points(x))
-
-    def enclose_points(self, x: Arr) -> tuple[Arr, Arr]:
-        """Rigorous point enclosures."""
-        out: tuple[Arr, Arr] = self.base.enclose_points(x)
-        return out
-
-    def enclose(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
-        """Interval matrices over boxes (the base enclosure's)."""
-        out: tuple[Arr, Arr, Arr] = self.base.enclose(lo, hi)
-        return out
-
-    def linearise(self, lo: Arr, hi: Arr) -> Any:
-        """Taylor forms (the base enclosure's)."""
-        return self.base.linearise(lo, hi)
-
-    def lambda_min_lower(
-        self, lo: Arr, hi: Arr, fallback: Callable[[Arr, Arr], tuple[Arr, Arr]]
-    ) -> tuple[Arr, Arr]:
-        """Congruence bounds ``(N, m)``, ``fallback(lo, hi)`` on the boxes it leaves at -inf."""
-        lower, score = self.bound.lambda_min_lower(lo, hi)
-        miss = np.any(~np.isfinite(lower), axis=1)
-        if np.any(miss):
-            f_low, _ = fallback(lo[miss], hi[miss])  # the congruence scores are kept
-            lower[miss] = np.maximum(lower[miss], f_low)
-        return lower, score

@@ -19,7 +19,7 @@ from vimcert.bounds import trig_kernel
 from vimcert.bounds.interval import gamma
 from vimcert.bounds.trig_poly import TrigPoly
 
-__all__ = ["derivative_blocks", "dot_axis1", "monomial_range", "sum_axis1"]
+__all__ = ["derivative_blocks", "dot_axis1", "monomial_range", "monomial_ranges", "sum_axis1"]
 
 Arr = NDArray[np.float64]
 
@@ -53,30 +53,79 @@ def dot_axis1(a: tuple[Arr, Arr], q: tuple[Arr, Arr], compiled: bool = False) ->
     return sum_axis1(*iv.mul(a[0], a[1], q[0][(..., *extra)], q[1][(..., *extra)]))
 
 
+def _power_range(p: int, dl: Arr, dh: Arr) -> tuple[Arr, Arr]:
+    """Enclosure of ``d^p`` for ``d`` in ``[dl, dh]`` (``0`` inside), entrywise, ``p >= 1``."""
+    if p % 2 == 0:  # d^p in [0, max(|dl|, |dh|)^p]
+        top = np.maximum(np.abs(dl), np.abs(dh))
+        ph = top
+        for _ in range(p - 1):
+            ph = iv.rup(ph * top)
+        return np.zeros_like(top), iv.rup(ph)
+    # An odd power of an interval containing 0 is monotone: the product bounds hold.
+    pl, ph = dl, dh
+    for _ in range(p - 1):
+        pl, ph = iv.mul(pl, ph, dl, dh)
+    return pl, ph
+
+
+def _factors(alpha: tuple[int, ...]) -> tuple[list[tuple[int, int]], float]:
+    """``alpha``'s ``(position, power)`` pairs in increasing position, and ``alpha!``."""
+    pairs = [(a, alpha.count(a)) for a in sorted(set(alpha))]
+    return pairs, float(math.prod(math.factorial(p) for _, p in pairs))
+
+
 def monomial_range(
     alpha: tuple[int, ...], variables: list[int], dl: Arr, dh: Arr
 ) -> tuple[Arr, Arr]:
-    """Enclosure ``(N,)`` of ``prod_v d_v^(a_v) / a!`` for ``d`` in ``[dl, dh]`` (``0`` inside)."""
-    lo = np.ones(dl.shape[0])
-    hi = np.ones(dl.shape[0])
-    fact = 1.0
-    for a in sorted(set(alpha)):
-        p = alpha.count(a)
-        fact *= float(math.factorial(p))
-        v = variables[a]
-        if p % 2 == 0:  # d^p in [0, max(|dl|, |dh|)^p]
-            top = np.maximum(np.abs(dl[:, v]), np.abs(dh[:, v]))
-            pl, ph = np.zeros_like(top), top
-            for _ in range(p - 1):
-                ph = iv.rup(ph * top)
-            pl, ph = np.zeros_like(top), iv.rup(ph)
-        else:  # monotone
-            pl, ph = dl[:, v], dh[:, v]
-            for _ in range(p - 1):
-                pl, ph = iv.mul(pl, ph, dl[:, v], dh[:, v])
-            # an odd power of an interval containing 0 is monotone: the product bounds hold
-        lo, hi = iv.mul(lo, hi, pl, ph)
-    return iv.div(lo, hi, np.full_like(lo, fact), np.full_like(hi, fact))
+    """Enclosure ``(N,)`` of ``prod_v d_v^(a_v) / a!`` for ``d`` in ``[dl, dh]`` (``0`` inside).
+
+    ``alpha`` holds positions in ``variables`` (the columns of ``dl``, ``dh``), repeated by
+    power.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lo, hi = monomial_range((0, 0, 1), [0, 1], np.array([[-0.5, -0.1]]), np.array([[0.5, 0.2]]))
+    >>> bool(lo[0] <= -0.0125 and 0.025 <= hi[0])  # d0^2 d1 / 2 over the box: [-0.0125, 0.025]
+    True
+    """
+    lo, hi = monomial_ranges([alpha], variables, dl, dh)
+    return lo[:, 0], hi[:, 0]
+
+
+def monomial_ranges(
+    alphas: list[tuple[int, ...]], variables: list[int], dl: Arr, dh: Arr
+) -> tuple[Arr, Arr]:
+    """:func:`monomial_range` of every multi-index at once, ``(N, len(alphas))``.
+
+    The same operations on the same floats as one at a time (the powers of each variable
+    once, then the products in increasing position and the division by ``alpha!``), batched
+    over the multi-indices with the same number of distinct variables.
+    """
+    n_box = dl.shape[0]
+    out_lo = np.empty((n_box, len(alphas)))
+    out_hi = np.empty((n_box, len(alphas)))
+    if not alphas:
+        return out_lo, out_hi
+    cols = np.asarray(variables, dtype=np.int64)
+    dlv, dhv = dl[:, cols], dh[:, cols]
+    parts = [_factors(alpha) for alpha in alphas]
+    top = max((p for pairs, _ in parts for _, p in pairs), default=0)
+    pw_lo = np.ones((top + 1, n_box, cols.size))
+    pw_hi = np.ones((top + 1, n_box, cols.size))
+    for p in range(1, top + 1):
+        pw_lo[p], pw_hi[p] = _power_range(p, dlv, dhv)
+    for r in sorted({len(pairs) for pairs, _ in parts}):
+        sel = [b for b, (pairs, _) in enumerate(parts) if len(pairs) == r]
+        lo = np.ones((n_box, len(sel)))
+        hi = np.ones((n_box, len(sel)))
+        for j in range(r):
+            pos = np.array([parts[b][0][j][0] for b in sel], dtype=np.int64)
+            pw = np.array([parts[b][0][j][1] for b in sel], dtype=np.int64)
+            lo, hi = iv.mul(lo, hi, pw_lo[pw, :, pos].T, pw_hi[pw, :, pos].T)
+        fact = np.broadcast_to(np.array([parts[b][1] for b in sel]), lo.shape)
+        out_lo[:, sel], out_hi[:, sel] = iv.div(lo, hi, fact, fact)
+    return out_lo, out_hi
 
 
 def derivative_blocks(

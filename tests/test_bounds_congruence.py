@@ -9,6 +9,8 @@ certified positive, which the interval-hull bounds cannot do.
 
 from __future__ import annotations
 
+from typing import Any
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -23,7 +25,7 @@ from vimcert.bounds.trig_poly import TrigPoly
 from vimcert.bounds.workspace import H_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import SolverError
-from vimcert.robot import RobotModel
+from vimcert.robot import RobotModel, load_robot
 
 
 def _crba_eigs(robot: RobotModel, q: np.ndarray) -> np.ndarray:
@@ -39,17 +41,18 @@ def _crba_lmin(robot: RobotModel, q: np.ndarray) -> float:
     seed=st.integers(0, 2**31 - 1),
     n=st.integers(1, 4),
     width=st.floats(0.001, 1.5),
-    order=st.sampled_from([1, 2, 4]),
+    order=st.sampled_from([1, 2, 3, 4]),
     mode=st.sampled_from(["eig", "chol"]),
+    cross=st.booleans(),
 )
 def test_lower_bound_below_pinocchio_lambda_min(
-    seed: int, n: int, width: float, order: int, mode: str
+    seed: int, n: int, width: float, order: int, mode: str, cross: bool
 ) -> None:
     robot = random_revolute_tree(seed, n)
     dyn = build_dynamics(robot)
     poly = TrigStackEnclosure.fit_upper(dyn.H_expr, dyn.q)
     assert poly is not None
-    cb = CongruenceBound(poly, 1, n, order=order, mode=mode)
+    cb = CongruenceBound(poly, 1, n, order=order, mode=mode, cross=cross)
     rng = np.random.default_rng(seed)
     centre = rng.uniform(-4, 4, (5, n))
     lo, hi = centre - width / 2, centre + width / 2
@@ -189,7 +192,7 @@ def test_residual_is_carried_through_the_transform() -> None:
 
 def test_ur5_min_eig_is_identical_serially_and_on_dask_processes() -> None:
     from vimcert.bounds.executor import DaskExecutor
-    from vimcert.robot import Workspace, load_robot
+    from vimcert.robot import Workspace
 
     robot = load_robot("ur5")
     dyn = build_dynamics(robot)
@@ -207,3 +210,55 @@ def test_ur5_min_eig_is_identical_serially_and_on_dask_processes() -> None:
     serial = run()
     with DaskExecutor(workers=2) as ex:
         assert run(ex) == serial
+
+
+def _valley(q0: Any, q1: Any, lib: Any = np) -> Any:
+    """``3 - cos q0 + 0.5 sin q1 + 0.05 sin q0 sin q1``: a valley along ``q0 = 0``."""
+    return 3.0 - lib.cos(q0) + 0.5 * lib.sin(q1) + 0.05 * lib.sin(q0) * lib.sin(q1)
+
+
+def test_cross_terms_at_corners_are_sound_and_powers_there_are_caught() -> None:
+    q = ca.SX.sym("q", 2)
+    m = ca.diag(ca.vertcat(_valley(q[0], q[1], ca), 4.0))
+    # Boxes centred on the valley's floor in q0, the minimum on their lower edge in q1.
+    half = np.array([0.1, 0.2, 0.3, 0.4])
+    lo = np.stack([-half, 0.3 - half], axis=1)
+    hi = np.stack([half, 0.3 + half], axis=1)
+    true = []
+    for b in range(half.size):
+        g0, g1 = np.meshgrid(
+            np.linspace(lo[b, 0], hi[b, 0], 201), np.linspace(lo[b, 1], hi[b, 1], 201)
+        )
+        true.append(float(np.min(_valley(g0, g1))))
+    good = CongruenceBound.of_matrices([m], q, cross=True)
+    assert good._cross.size > 0  # q0 q1 (order 2), q0^2 q1 and q0 q1^2 are not
+    low, _ = good.lambda_min_lower(lo, hi)
+    assert np.all(low[:, 0] <= np.array(true)) and np.all(low[:, 0] > 0.9 * np.array(true))
+    # The false variant: pure powers such as d0^2 at the corners too (not multi-affine: d0^2
+    # is convex, its corner values h^2 miss the 0 inside, where the minimum is). The same
+    # check must then fail, so it can.
+    bad = CongruenceBound.of_matrices([m], q, cross=True)
+    bad._cross = np.concatenate([bad._cross, bad._high_centre])
+    bad._high_centre = np.zeros(0, dtype=np.int64)
+    wrong, _ = bad.lambda_min_lower(lo, hi)
+    assert np.any(wrong[:, 0] > np.array(true))
+
+
+def test_cross_terms_tighten_the_ur5_bound_on_boxes() -> None:
+    """Measured (built-in ur5, 48 boxes of half-width 0.2): within 2 % of the sampled minimum
+    on 38 boxes without the cross terms at the corners, 42 with them."""
+    robot = load_robot("ur5")
+    dyn = build_dynamics(robot)
+    poly = TrigStackEnclosure.fit_upper(dyn.H_expr, dyn.q)
+    assert poly is not None
+    rng = np.random.default_rng(3)
+    centre = rng.uniform(-np.pi, np.pi, (48, dyn.n))
+    lo, hi = centre - 0.2, centre + 0.2
+    pts = lo[:, None] + (hi - lo)[:, None] * rng.uniform(size=(48, 40, dyn.n))
+    lam = np.array([min(_crba_lmin(robot, x) for x in p) for p in pts])
+    close = []
+    for cross in (False, True):
+        low = CongruenceBound(poly, 1, dyn.n, cross=cross).lambda_min_lower(lo, hi)[0][:, 0]
+        assert np.all(low <= lam)
+        close.append(int(np.sum(low >= 0.98 * lam)))
+    assert close[1] > close[0]

@@ -78,7 +78,7 @@ from vimcert.bounds.congruence_precondition import (
     preconditioner,
 )
 from vimcert.bounds.congruence_search import Transformed, largest_passing
-from vimcert.bounds.congruence_vertices import VERTEX_VARS, vertex_sets
+from vimcert.bounds.congruence_vertices import VERTEX_VARS, Cross, vertex_sets
 from vimcert.bounds.interval import gamma
 from vimcert.bounds.linalg import sym_from_upper
 from vimcert.bounds.trig_kernel import PolyKernel
@@ -127,6 +127,9 @@ class CongruenceBound:
         :data:`ORDER_WORK`).
     vertices
         Also test the vertex sets of the Taylor form's linear part.
+    cross
+        Put the Taylor form's products of distinct offsets (multi-affine terms) at the
+        vertex sets' corners too (:class:`~vimcert.bounds.congruence_vertices.Cross`).
     compiled
         Monomial ranges, the natural enclosure of the transformed blocks and interval
         Cholesky from the compiled kernel (:mod:`vimcert.bounds.trig_kernel`; the same bits
@@ -152,6 +155,7 @@ class CongruenceBound:
         order: int | None = None,
         vertices: bool = True,
         compiled: bool | None = None,
+        cross: bool = True,
     ) -> None:
         t = k * (k + 1) // 2
         if poly.n_out != m * t:
@@ -169,6 +173,7 @@ class CongruenceBound:
         self.poly, self.m, self.k, self.n, self.mode, self.steps = poly, m, k, poly.n, mode, steps
         self.order = order
         self.vertices = vertices
+        self.cross = cross
         #: Whether the monomial ranges come from the compiled kernel.
         self.compiled = trig_kernel.available() if compiled is None else bool(compiled)
         self._kernel: PolyKernel | None = None
@@ -202,8 +207,13 @@ class CongruenceBound:
         self._high_box = np.array(
             [b for b, r in enumerate(rank) if r >= 2 and r == order], dtype=np.int64
         )
+        high_centre = [b for b, r in enumerate(rank) if 2 <= r < order]
+        # Products of distinct offsets (multi-affine) go to the vertex sets' corners
+        # (:class:`~vimcert.bounds.congruence_vertices.Cross`) when ``cross`` is on.
+        distinct = [b for b in high_centre if len(set(self._alphas[b])) == len(self._alphas[b])]
+        self._cross = np.array(distinct if cross else [], dtype=np.int64)
         self._high_centre = np.array(
-            [b for b, r in enumerate(rank) if 2 <= r < order], dtype=np.int64
+            [b for b in high_centre if b not in set(self._cross.tolist())], dtype=np.int64
         )
         self._map, self._w, self._mono, eps = derivative_blocks(poly, blocks)
         c0 = poly.coef.reshape(poly.size, m, t)
@@ -254,6 +264,7 @@ class CongruenceBound:
             order=self.order,
             vertices=self.vertices,
             compiled=self.compiled,
+            cross=self.cross,
         )
 
     @property
@@ -348,12 +359,17 @@ class CongruenceBound:
             qlo, qhi = monomial_ranges([self._alphas[b] for b in [*hb, *cb]], self._vars, dl, dh)
             nlo, nhi = dot_axis1((al, ah), (qlo, qhi), self.compiled)
             ll, lh = dot_axis1((llo, lhi), dv, self.compiled)
-            tlo, thi = iv.add(*iv.add(clo[:, 0], chi[:, 0], nlo, nhi), ll, lh)
+            xpos = self._centre_pos_arr[self._cross]
+            xalphas = [self._alphas[b] for b in self._cross]
+            xq = monomial_ranges(xalphas, self._vars, dl, dh)
+            cross = Cross((clo[:, xpos], chi[:, xpos]), xalphas, xq)
+            xl, xh = dot_axis1(cross.coef, xq, self.compiled)
+            tlo, thi = iv.add(*iv.add(*iv.add(clo[:, 0], chi[:, 0], nlo, nhi), ll, lh), xl, xh)
         glo = np.maximum(np.maximum(glo, blo[:, 0]), tlo)
         ghi = np.minimum(np.minimum(ghi, bhi[:, 0]), thi)
         if self.vertices and self.order > 1:
             v_lo, v_hi = vertex_sets(
-                (clo[:, 0], chi[:, 0]), (llo, lhi), (nlo, nhi), (dl, dh), self._vars, k
+                (clo[:, 0], chi[:, 0]), (llo, lhi), (nlo, nhi), (dl, dh), self._vars, k, cross
             )
         else:
             v_lo = v_hi = np.zeros((n_box, 0, m, k, k))

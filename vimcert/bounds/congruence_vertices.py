@@ -25,6 +25,7 @@ Examples
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,7 +34,7 @@ from vimcert.bounds import interval as iv
 from vimcert.bounds.linalg import sym_from_upper
 from vimcert.bounds.trig_taylor import sum_axis1
 
-__all__ = ["VERTEX_VARS", "vertex_sets"]
+__all__ = ["VERTEX_VARS", "Cross", "vertex_sets"]
 
 Arr = NDArray[np.float64]
 
@@ -43,8 +44,39 @@ VERTEX_VARS = 4
 Pair = tuple[Arr, Arr]
 
 
+@dataclass(frozen=True)
+class Cross:
+    """Multi-affine terms ``[C_b] prod_{i in alpha_b} d_i`` (distinct ``i``) of a Taylor form.
+
+    A product of distinct offsets is affine in each of them, so on a box it is the
+    multilinear interpolation of its corner values (weights ``prod lambda_i`` or
+    ``1 - lambda_i``, non-negative, summing to 1) with the same weights as the linear
+    part: it joins the corners, not the interval rest. The coefficients ``C_b`` are
+    constants (derivatives at the centre), enclosed by intervals.
+
+    Attributes
+    ----------
+    coef
+        ``(N, B, m, t)`` enclosures of the coefficients ``C_b / alpha_b!`` (``alpha! = 1``).
+    alphas
+        Per term the positions (in the variables' list) of its distinct factors.
+    ranges
+        ``(N, B)`` enclosures of ``prod d_i`` over the box.
+    """
+
+    coef: Pair
+    alphas: list[tuple[int, ...]]
+    ranges: Pair
+
+
 def vertex_sets(
-    g0: Pair, lin: Pair, rest: Pair, d: Pair, variables: list[int], k: int
+    g0: Pair,
+    lin: Pair,
+    rest: Pair,
+    d: Pair,
+    variables: list[int],
+    k: int,
+    cross: Cross | None = None,
 ) -> tuple[Arr, Arr]:
     """Interval matrices ``(N, V, m, k, k)`` at the vertices of the linear part.
 
@@ -63,6 +95,9 @@ def vertex_sets(
         The variables the linear terms belong to (columns of ``d``).
     k
         Matrix size.
+    cross
+        Multi-affine Taylor terms (:class:`Cross`), not in ``rest``: at the corners where
+        all their variables have vertices, else as intervals in the rest.
     """
     (g0l, g0h), (llo, lhi), (nlo, nhi), (dl, dh) = g0, lin, rest, d
     n_box, nv, m = dl.shape[0], len(variables), g0l.shape[1]
@@ -83,13 +118,58 @@ def vertex_sets(
     rl, rh = sum_axis1(pl, ph) if sel.shape[1] else (np.zeros_like(nlo), np.zeros_like(nhi))
     base_l, base_h = iv.add(*iv.add(g0l, g0h, nlo, nhi), rl, rh)
     top = order[:, :p]
-    lv, hv = llo[rows, top], lhi[rows, top]  # (N, p, m, t)
     ends = np.stack([dl[rows, vars_[top]], dh[rows, vars_[top]]], axis=2)  # (N, p, 2)
-    el, eh = iv.mul(lv[:, :, None], hv[:, :, None], ends[..., None, None], ends[..., None, None])
     corners = np.array(list(itertools.product((0, 1), repeat=p)), dtype=np.int64)  # (V, p)
+    at_corners = None
+    if cross is not None and cross.alphas:
+        slot_of = np.full((n_box, nv), -1, dtype=np.int64)  # position -> vertex slot
+        slot_of[rows, top] = np.arange(p)[None, :]
+        xl, xh = _cross_split(cross, slot_of, ends, corners)
+        base_l, base_h = iv.add(base_l, base_h, xl[0], xh[0])
+        at_corners = (xl[1], xh[1])
+    lv, hv = llo[rows, top], lhi[rows, top]  # (N, p, m, t)
+    el, eh = iv.mul(lv[:, :, None], hv[:, :, None], ends[..., None, None], ends[..., None, None])
     slot = np.arange(p)[None, :]
     cl = el[:, slot, corners]  # (N, V, p, m, t)
     ch = eh[:, slot, corners]
     sl, sh = sum_axis1(np.moveaxis(cl, 2, 1), np.moveaxis(ch, 2, 1))  # (N, V, m, t)
     vl, vh = iv.add(base_l[:, None], base_h[:, None], sl, sh)
+    if at_corners is not None:
+        vl, vh = iv.add(vl, vh, *at_corners)
     return sym_from_upper(vl, k), sym_from_upper(vh, k)
+
+
+def _cross_split(
+    cross: Cross, slot_of: NDArray[np.int64], ends: Arr, corners: NDArray[np.int64]
+) -> tuple[Pair, Pair]:
+    """The cross terms as ``(rest, at corners)``: lower ends, then upper ends.
+
+    ``rest`` ``(N, m, t)`` sums the terms with a variable without vertices (coefficient
+    times range), ``at corners`` ``(N, V, m, t)`` the others at each corner.
+    """
+    (cl, ch), (ql, qh) = cross.coef, cross.ranges
+    n_box, n_term = cl.shape[0], cl.shape[1]
+    rows = np.arange(n_box)
+    n_vert = corners.shape[0]
+    inside = np.ones((n_box, n_term), dtype=bool)
+    # Corner values of each term's monomial: a product of box offsets (points), enclosed.
+    vlo = np.ones((n_box, n_term, n_vert))
+    vhi = np.ones((n_box, n_term, n_vert))
+    for b, alpha in enumerate(cross.alphas):
+        for a in alpha:
+            s_ = slot_of[:, a]
+            inside[:, b] &= s_ >= 0
+            s_ = np.maximum(s_, 0)
+            pick = corners[:, s_].T  # (N, V): 0 -> dl, 1 -> dh of that variable
+            e = np.take_along_axis(ends[rows, s_], pick, axis=1)
+            vlo[:, b], vhi[:, b] = iv.mul(vlo[:, b], vhi[:, b], e, e)
+    mask = inside[..., None, None]
+    rl, rh = iv.mul(cl, ch, ql[..., None, None], qh[..., None, None])
+    zero = np.zeros_like(rl)
+    rest = sum_axis1(np.where(mask, zero, rl), np.where(mask, zero, rh))
+    pl, ph = iv.mul(
+        cl[:, :, None], ch[:, :, None], vlo[..., None, None], vhi[..., None, None]
+    )  # (N, B, V, m, t)
+    mask = inside[:, :, None, None, None]
+    at = sum_axis1(np.where(mask, pl, 0.0), np.where(mask, ph, 0.0))
+    return (rest[0], at[0]), (rest[1], at[1])

@@ -7,8 +7,8 @@ so the congruence acts on the coefficients: ``D_s = upper(X C_s X^T) = T upper(C
 computed in floats. The rounding of that product and of the later sums over monomials
 is covered a priori, because every basis function is at most 1 in magnitude: the
 transform errs by at most ``gamma |T| (sum_s |C_s|)``, which the bound folds into the
-residual ``err`` before the transform, and the sums by ``gamma_{2 S + 8} sum_s |w| |D_s|``
-(:attr:`TransformedBlocks.slack`). The fit residual ``|E| <= eps`` becomes
+residual ``err`` before the transform, and the sums by
+``gamma_{2 S + 8} max|w| sum_s |D_s|`` (:attr:`TransformedBlocks.slack`). The fit residual ``|E| <= eps`` becomes
 ``|T| eps``.
 
 Examples
@@ -102,6 +102,8 @@ def transform_blocks(
     )
     res = np.stack([np.swapaxes(tabs[:, j] @ err[:, j].T, 1, 2) for j in range(m)], axis=2)
     res = inflate(res.reshape(n_box, -1, m * t), t + 4)
-    sum_abs = np.abs(blocks[1]) @ np.abs(coef)  # (N, B, m t)
-    round_sum = iv.rup(gamma(2 * s0 + 8, 1.01) * sum_abs * 1.01)
+    # sum_s |w[b, s]| |D_s| <= max |w| sum_s |D_s| for every block: one row per box (the
+    # rounding slack is ~1e-13 relative, so the coarser bound costs nothing measurable).
+    sum_abs = float(np.max(np.abs(blocks[1]), initial=0.0)) * np.sum(np.abs(coef), axis=1)
+    round_sum = iv.rup(gamma(2 * s0 + 8, 1.01) * sum_abs * 1.01)[:, None, :]
     return TransformedBlocks(coef, iv.rup(res + round_sum), blocks[0], blocks[1])

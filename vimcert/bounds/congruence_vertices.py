@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
-from vimcert.bounds.linalg import sym_from_upper
+from vimcert.bounds.linalg import matmul_ball, sym_from_upper
 from vimcert.bounds.trig_taylor import sum_axis1
 
 __all__ = ["VERTEX_VARS", "Cross", "vertex_sets"]
@@ -139,6 +139,12 @@ def vertex_sets(
     return sym_from_upper(vl, k), sym_from_upper(vh, k)
 
 
+def _ball(lo: Arr, hi: Arr) -> Pair:
+    """Midpoint and radius of intervals, the radius rounded up so the ball holds them."""
+    mid = lo + 0.5 * (hi - lo)
+    return mid, np.maximum(iv.rup(hi - mid), iv.rup(mid - lo))
+
+
 def _cross_split(
     cross: Cross, slot_of: NDArray[np.int64], ends: Arr, corners: NDArray[np.int64]
 ) -> tuple[Pair, Pair]:
@@ -167,9 +173,15 @@ def _cross_split(
     rl, rh = iv.mul(cl, ch, ql[..., None, None], qh[..., None, None])
     zero = np.zeros_like(rl)
     rest = sum_axis1(np.where(mask, zero, rl), np.where(mask, zero, rh))
-    pl, ph = iv.mul(
-        cl[:, :, None], ch[:, :, None], vlo[..., None, None], vhi[..., None, None]
-    )  # (N, B, V, m, t)
-    mask = inside[:, :, None, None, None]
-    at = sum_axis1(np.where(mask, pl, 0.0), np.where(mask, ph, 0.0))
+    # At the corners: sum_b [C_b] [v_b] as a ball product over b (one matrix product per box).
+    shape = cl.shape
+    am, ar = _ball(vlo, vhi)  # (N, B, V)
+    am = np.where(inside[..., None], am, 0.0)
+    ar = np.where(inside[..., None], ar, 0.0)
+    bm, br = _ball(cl.reshape(n_box, n_term, -1), ch.reshape(n_box, n_term, -1))
+    cm, cr = matmul_ball(np.swapaxes(am, 1, 2), np.swapaxes(ar, 1, 2), bm, br)
+    at = (
+        iv.rdown(cm - cr).reshape(n_box, n_vert, *shape[2:]),
+        iv.rup(cm + cr).reshape(n_box, n_vert, *shape[2:]),
+    )
     return (rest[0], at[0]), (rest[1], at[1])

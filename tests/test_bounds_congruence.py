@@ -18,6 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.random_trees import crba, random_revolute_tree
+from vimcert.bounds import congruence_vertices
 from vimcert.bounds.congruence import CongruenceBound, CongruenceEnclosure
 from vimcert.bounds.lambda_min import certified_lambda_min, stack_lambda_min_lower
 from vimcert.bounds.trig_enclosure import TrigStackEnclosure
@@ -217,7 +218,9 @@ def _valley(q0: Any, q1: Any, lib: Any = np) -> Any:
     return 3.0 - lib.cos(q0) + 0.5 * lib.sin(q1) + 0.05 * lib.sin(q0) * lib.sin(q1)
 
 
-def test_cross_terms_at_corners_are_sound_and_powers_there_are_caught() -> None:
+def test_cross_terms_at_corners_are_sound_and_a_wrong_square_is_caught(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     q = ca.SX.sym("q", 2)
     m = ca.diag(ca.vertcat(_valley(q[0], q[1], ca), 4.0))
     # Boxes centred on the valley's floor in q0, the minimum on their lower edge in q1.
@@ -231,16 +234,15 @@ def test_cross_terms_at_corners_are_sound_and_powers_there_are_caught() -> None:
         )
         true.append(float(np.min(_valley(g0, g1))))
     good = CongruenceBound.of_matrices([m], q, cross=True)
-    assert good._cross.size > 0  # q0 q1 (order 2), q0^2 q1 and q0 q1^2 are not
+    assert good._cross.size > 0  # d0 d1, d0^2, d0^2 d1, ... (order 2 and 3 at the centre)
     low, _ = good.lambda_min_lower(lo, hi)
     assert np.all(low[:, 0] <= np.array(true)) and np.all(low[:, 0] > 0.9 * np.array(true))
-    # The false variant: pure powers such as d0^2 at the corners too (not multi-affine: d0^2
-    # is convex, its corner values h^2 miss the 0 inside, where the minimum is). The same
-    # check must then fail, so it can.
-    bad = CongruenceBound.of_matrices([m], q, cross=True)
-    bad._cross = np.concatenate([bad._cross, bad._high_centre])
-    bad._high_centre = np.zeros(0, dtype=np.int64)
-    wrong, _ = bad.lambda_min_lower(lo, hi)
+    # The false variant: the square s0 = d0^2 taken as max d0^2 at both ends (it is convex
+    # and 0 at the valley's floor, inside the box). The same check must then fail, so it can.
+    monkeypatch.setattr(
+        congruence_vertices, "square_ends", lambda h: np.stack([h * h, h * h], axis=-1)
+    )
+    wrong, _ = CongruenceBound.of_matrices([m], q, cross=True).lambda_min_lower(lo, hi)
     assert np.any(wrong[:, 0] > np.array(true))
 
 

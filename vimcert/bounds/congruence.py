@@ -57,7 +57,6 @@ Examples
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -70,6 +69,7 @@ from vimcert.bounds import interval as iv
 from vimcert.bounds import trig_kernel
 from vimcert.bounds.congruence_blocks import transform_blocks
 from vimcert.bounds.congruence_enclosure import CongruenceEnclosure
+from vimcert.bounds.congruence_layout import taylor_layout
 from vimcert.bounds.congruence_precondition import (
     MODES,
     SHIFT,
@@ -126,9 +126,10 @@ class CongruenceBound:
         Order ``K`` of the Taylor form (None: 4, or 3 for large polynomials,
         :data:`ORDER_WORK`).
     vertices
-        Also test the vertex sets of the Taylor form's linear part.
+        Also test the vertex sets of the Taylor form's multi-affine part.
     cross
-        Put the Taylor form's products of distinct offsets (multi-affine terms) at the
+        Put the Taylor form's centre terms of order 2 and 3 (products of distinct offsets,
+        and powers of the variable whose square gets vertices) at the
         vertex sets' corners too (:class:`~vimcert.bounds.congruence_vertices.Cross`).
     compiled
         Monomial ranges, the natural enclosure of the transformed blocks and interval
@@ -184,38 +185,12 @@ class CongruenceBound:
         self.relevant[poly.dims[used]] = True
         self._vars = [int(v) for v in np.nonzero(self.relevant)[0]]
         axes = [int(np.nonzero(poly.dims == v)[0][0]) for v in self._vars]
-        nv = len(axes)
-        # Multi-indices (sorted positions in self._vars) up to the Taylor order.
-        self._alphas: list[tuple[int, ...]] = [
-            alpha
-            for r in range(order + 1)
-            for alpha in itertools.combinations_with_replacement(range(nv), r)
-        ]
-        blocks = [tuple(axes[a] for a in alpha) for alpha in self._alphas]
-        rank = [len(alpha) for alpha in self._alphas]
-        self._box_blocks = np.array(
-            [b for b, r in enumerate(rank) if r <= 1 or r == order], dtype=np.int64
-        )
-        self._centre_blocks = np.array([b for b, r in enumerate(rank) if r < order], dtype=np.int64)
-        if order == 1:
-            self._centre_blocks = np.array([0], dtype=np.int64)
-        self._box_pos_arr = np.full(len(blocks), -1, dtype=np.int64)
-        self._box_pos_arr[self._box_blocks] = np.arange(self._box_blocks.size)
-        self._centre_pos_arr = np.full(len(blocks), -1, dtype=np.int64)
-        self._centre_pos_arr[self._centre_blocks] = np.arange(self._centre_blocks.size)
-        self._first = np.array([b for b, r in enumerate(rank) if r == 1], dtype=np.int64)
-        self._high_box = np.array(
-            [b for b, r in enumerate(rank) if r >= 2 and r == order], dtype=np.int64
-        )
-        high_centre = [b for b, r in enumerate(rank) if 2 <= r < order]
-        # Products of distinct offsets (multi-affine) go to the vertex sets' corners
-        # (:class:`~vimcert.bounds.congruence_vertices.Cross`) when ``cross`` is on.
-        distinct = [b for b in high_centre if len(set(self._alphas[b])) == len(self._alphas[b])]
-        self._cross = np.array(distinct if cross else [], dtype=np.int64)
-        self._high_centre = np.array(
-            [b for b in high_centre if b not in set(self._cross.tolist())], dtype=np.int64
-        )
-        self._map, self._w, self._mono, eps = derivative_blocks(poly, blocks)
+        lay = taylor_layout(axes, order, cross)
+        self._alphas, self._first, self._cross = lay.alphas, lay.first, lay.cross
+        self._box_blocks, self._centre_blocks = lay.box_blocks, lay.centre_blocks
+        self._box_pos_arr, self._centre_pos_arr = lay.box_pos, lay.centre_pos
+        self._high_box, self._high_centre = lay.high_box, lay.high_centre
+        self._map, self._w, self._mono, eps = derivative_blocks(poly, lay.blocks)
         c0 = poly.coef.reshape(poly.size, m, t)
         self._c0 = c0
         # Residual before the transform, plus the transform's rounding (module docstring).

@@ -45,7 +45,8 @@ METHODS = {
         "lower: branch and bound with outward rounding; per box, where H is a certified "
         "trigonometric polynomial, the congruence bound (coefficients of X H X^T with X from "
         "the box centre's eigenvectors, Taylor form of order 4 with the vertices of its "
-        "linear part, interval Cholesky of X (H - tI) X^T, Sylvester's law of inertia), else "
+        "multi-affine part, interval Cholesky of X (H - tI) X^T, Sylvester's law of inertia), "
+        "else "
         f"{_BNB} of H, Weyl + Ostrowski-verified eigenvalues or interval Cholesky of H - tI; "
         f"upper: {_SAMPLED}"
     ),

@@ -98,10 +98,11 @@ __all__ = [
 Arr = NDArray[np.float64]
 
 #: Default Taylor order 4 while its derivative blocks times monomials stay below this, else
-#: 3. Measured (share of boxes of half-width 0.15 certified, ms/box): z1 (387 monomials,
-#: 5 variables) order 3: 0.53, 1.9 ms; order 4: 0.62, 22.7 ms; ur5_robot (141, 5) order
-#: 3: 0.93, 1.0 ms; order 4: 0.95, 1.6 ms.
-ORDER_WORK = 30_000
+#: 3. Measured with the vertex sets' multi-affine part on erd:z1 (387 monomials, 5 variables:
+#: 48762; erd:kinova 38304, ur5_robot 17766): 100 boxes of half-width 0.1 certified positive
+#: 0.96 (order 3) / 0.99 (order 4), 2.3 / 2.2 ms per box; min eig H after 40000 boxes of
+#: branch and bound, volume not yet positive 0.92 / 0.68 (92 / 150 s, load 4.7).
+ORDER_WORK = 60_000
 
 #: Floats held at once by the per-box coefficient transform (a memory cap, not a result).
 MEMORY = 4_000_000

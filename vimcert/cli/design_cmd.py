@@ -8,8 +8,6 @@ from dataclasses import replace
 from typing import Any
 
 import click
-from rich.console import Console
-from rich.table import Table
 
 from vimcert.cli._common import (
     budget_option,
@@ -22,7 +20,7 @@ from vimcert.cli._common import (
     robot_options,
     tol_option,
 )
-from vimcert.cli._format import covered_text, matrix_text, plain, state_text
+from vimcert.cli.design_view import design_human
 from vimcert.conditions import condition_class, names
 from vimcert.conditions.iss_weighted import UNITS
 from vimcert.design import (
@@ -33,7 +31,7 @@ from vimcert.design import (
     save_gains,
 )
 from vimcert.design.requirement import Requirement
-from vimcert.design.synthesis import ASSUMPTIONS, DesignResult
+from vimcert.design.synthesis import DesignResult
 from vimcert.errors import InfeasibleDesign, InputError
 from vimcert.inputs.numeric import (
     ALPHA,
@@ -72,150 +70,6 @@ def _check_output(output: str) -> None:
         raise InputError(f"--output {output}: {exc.strerror or exc}") from exc
     if not target.parent.is_dir():
         raise InputError(f"--output {output}: the directory {target.parent} does not exist")
-
-
-def _design_human(res: DesignResult, output: str | None) -> Any:
-    def human(console: Console) -> None:
-        g = res.gains
-        table = Table(title=f"vimcert design: {res.spec.condition} on {res.robot}")
-        table.add_column("item")
-        table.add_column("value")
-        if res.chain is not None:
-            locked = ", ".join(f"{n}={v:g}" for n, v in res.chain.locked)
-            table.add_row("chain", f"{', '.join(res.chain.joints)} (locked, rad or m: {locked})")
-        table.add_row("K0 [N m/rad]", matrix_text(g.K0))
-        table.add_row("D [N m s/rad]", matrix_text(g.D))
-        if g.alpha is not None:
-            table.add_row("alpha", f"{g.alpha:.6g}")
-        if g.eps is not None:
-            label = "eps [1/s]" + (" (line search)" if res.spec.eps is None else "")
-            table.add_row(label, f"{g.eps:.6g}")
-        table.add_row("mu [1/s] (Kdot <= 2 mu K)", f"{g.mu:g}")
-        table.add_row("objective", f"{res.spec.objective}: {res.objective:.6g}")
-        cert = res.certificate
-        table.add_row(
-            "certified margin",
-            f"{cert.margin_lower:.6g} (required {cert.required:g}, {cert.method}): smallest "
-            "eigenvalue of the condition's matrices over the region checked",
-        )
-        table.add_row("region checked", covered_text(res.workspace))
-        table.add_row("worst state", state_text(cert.worst_state))
-        table.add_row("iterations", str(res.iterations))
-        table.add_row("status", res.status)
-        table.add_row("certified", "yes" if res.certified else "NO")
-        if res.region is not None:
-            r = res.region
-            if g.theta is not None:
-                table.add_row("theta [N m s/rad]", f"{g.theta:.6g}  (damping left for d)")
-            table.add_row(
-                "margins", f"P >= {r.c_p:g} W, Q >= {r.kappa:.4g} W + {r.theta:.4g} G^T G"
-            )
-            table.add_row("certified |d| bound [N m]", f"||d||_inf < {r.d_max:.4g}")
-            if res.wrench is not None:
-                w = res.wrench
-                table.add_row(
-                    f"wrench at {w.frame}",
-                    f"|f| <= {w.force_max:g} N, |m| <= {w.moment_max:g} N m -> |J^T w| <= "
-                    f"{w.torque_max:.4g} N m (required |d|)",
-                )
-                table.add_row(
-                    "Jacobian bound over the box",
-                    f"||J_v^T|| <= {w.jv_norm:.4g} m (sampled {w.jv_sampled:.4g}), "
-                    f"||J_w^T|| <= {w.jw_norm:.4g} (sampled {w.jw_sampled:.4g}); certified",
-                )
-            table.add_row(plain("certified |x(0)| bound [rad, rad/s]"), f"|x(0)| <= {r.x0_max:.4g}")
-            table.add_row(
-                "ISS gain gamma [(rad, rad/s)/(N m)]",
-                f"{r.gamma:.4g}  (limsup |x| <= gamma ||d||_inf)",
-            )
-            table.add_row("decay rate [1/s]", f"{r.decay_rate:.4g}  (overshoot {r.overshoot:.3g})")
-            table.add_row("region set by", f"{r.binding_facet}, r_W^2 = {r.r_w2:.4g} J")
-            for i, a in enumerate(ASSUMPTIONS):
-                table.add_row("assumption" if i == 0 else "", a)
-        if res.work:
-            table.add_row(
-                "work",
-                f"{res.work.get('boxes_used')} boxes, {res.work.get('solves_used')} SDP solves",
-            )
-        if res.iss is not None:
-            table.add_row("certified |d| bound [N m]", f"||d||_inf < {res.iss.d_max:.4g}")
-            table.add_row(
-                plain("certified |x(0)| bound [rad, rad/s]"),
-                f"|x(0)| <= {res.iss.x0_max:.4g} (about q_d = box centre)",
-            )
-            table.add_row(
-                "ISS gain gamma [(rad, rad/s)/(N m)]",
-                f"{res.iss.gamma:.6g}  (limsup |x| <= gamma ||d||_inf)",
-            )
-            table.add_row("decay rate [1/s]", f"{res.iss.decay_rate:.4g}")
-        console.print(table)
-        if res.tradeoff:
-            trade = Table(
-                title="trade-off: damping vs certified disturbance bound (no requirement)"
-            )
-            for col in (
-                "|d| asked [N m]",
-                "D diag [N m s/rad]",
-                "certified |d| [N m]",
-                "gamma",
-                "decay [1/s]",
-            ):
-                trade.add_column(col)
-            for row in res.tradeoff:
-                if not row.get("feasible"):
-                    trade.add_row(f"{row['d_req']:g}", "infeasible", "-", "-", "-")
-                    continue
-                f = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
-                trade.add_row(
-                    f"{row['d_req']:g}",
-                    ", ".join(f"{v:.4g}" for v in row["D_diag"]),
-                    f(row["d_max"]),
-                    f(row["gamma"]),
-                    f(row["decay_rate"]),
-                )
-            console.print(trade)
-        for finding in res.findings:
-            console.print(plain(finding))
-        solvers = Table(title="final SDP: Clarabel vs SCS")
-        for col in ("solver", "status", "objective", "solve time [s]", "iterations"):
-            solvers.add_column(col)
-        for key in ("clarabel", "scs"):
-            s = res.solvers[key]
-            if s is None:
-                continue
-            obj = "-" if s["objective"] is None else f"{s['objective']:.8g}"
-            t = "-" if s["solve_time_s"] is None else f"{s['solve_time_s']:.4g}"
-            solvers.add_row(s["solver"], s["status"], obj, t, str(s["iterations"]))
-        console.print(solvers)
-        name = "eps" if res.gains.eps is not None else "alpha"
-        search = Table(title=f"{name} search (SDP on the initial samples)")
-        search.add_column(name)
-        search.add_column("objective")
-        # the scans can revisit a value (a raised slack re-searches): mark only the last
-        # feasible row at the chosen value, the one the design kept
-        chosen = max(
-            (
-                i
-                for i, row in enumerate(res.table)
-                if row[name] == res.parameter and row["objective"] is not None
-            ),
-            default=None,
-        )
-        for i, row in enumerate(res.table):
-            obj = row["objective"]
-            mark = "  <- chosen" if i == chosen else ""
-            if "kappa" in row:
-                mark = f"  (kappa {row['kappa']:.4g})" + mark
-            search.add_row(
-                f"{row[name]:.5g}", ("infeasible" if obj is None else f"{obj:.6g}") + mark
-            )
-        console.print(search)
-        for note in res.notes:
-            console.print(plain(f"note: {note}"))
-        if output:
-            console.print(plain(f"gains written to {output}"))
-
-    return human
 
 
 #: ``vimcert design``'s numeric options: (flags, range, default, help); one line each.
@@ -545,7 +399,7 @@ def _finish(
     payload, ok, human = (
         {**doc, "mass_matrix": res.mass_matrix, "history": res.history, "wall_s": res.wall_s},
         res.certified,
-        _design_human(res, output),
+        design_human(res, output),
     )
     if simulate and res.certified:
         from vimcert.crosscheck.summary import with_simulation

@@ -42,8 +42,8 @@ True
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -51,8 +51,16 @@ from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
 from vimcert.bounds.interval import gamma
-from vimcert.bounds.sx_program import SXProgram
+from vimcert.bounds.sx_program import SXProgram, as_sx_function
 from vimcert.bounds.trig_degree import trig_degrees
+from vimcert.bounds.trig_grid import (
+    BASIS_ERR,
+    OutputSlice,
+    grid_points,
+    replay_on_grid,
+    residual,
+    tensor_coefficients,
+)
 from vimcert.errors import SolverError
 
 __all__ = ["TrigPoly", "fit_trig_poly"]
@@ -61,6 +69,10 @@ Arr = NDArray[np.float64]
 IntArr = NDArray[np.int64]
 #: Relative size under which fitted coefficients are dropped (the residual covers them).
 DROP = 1e-14
+#: Fraction of nonzero coefficients up to which the NumPy path multiplies sparsely.
+SPARSE = 0.25
+#: Points per chunk of :meth:`TrigPoly.values` (its ``(S, chunk)`` temporaries stay small).
+CHUNK = 512
 
 
 @dataclass(frozen=True)
@@ -100,6 +112,37 @@ class TrigPoly:
     def n_out(self) -> int:
         """Number of outputs."""
         return int(self.coef.shape[1])
+
+    @property
+    def nnz(self) -> int:
+        """Number of nonzero coefficients (over all monomials and outputs)."""
+        return int(np.count_nonzero(self.coef))
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the sparse copies of the coefficients (rebuilt on first use)."""
+        return {k: v for k, v in self.__dict__.items() if k != "_split"}
+
+    def _dot(self, mono: Arr, part: int, transposed: bool = False) -> Arr:
+        """``mono @ C`` for ``C`` the coefficients (``part`` 0), their positive (1) or
+        negative (2) part; sparse while at most :data:`SPARSE` of the entries are nonzero.
+        ``C.T @ mono`` when ``transposed`` (``mono`` is then ``(S, N)``).
+
+        Only the order of the float sums differs from the dense product, and every
+        a-priori bound of these sums (``gamma_k sum |a|``) holds in any order.
+        """
+        split = self.__dict__.get("_split")
+        if split is None:
+            parts = (self.coef, np.maximum(self.coef, 0.0), np.minimum(self.coef, 0.0))
+            if self.nnz <= SPARSE * self.coef.size:
+                from scipy import sparse  # deferred: only the sparse polynomials need it
+
+                split = tuple(sparse.csc_array(a) for a in parts)
+            else:
+                split = parts
+            object.__setattr__(self, "_split", split)  # a cache, not a field
+        if transposed:
+            return np.asarray(split[part].T @ mono, dtype=np.float64)
+        return np.asarray(mono @ split[part], dtype=np.float64)
 
     def derivative(self, k: int) -> TrigPoly:
         """``dP/dq_k`` exactly, with the residual scaled by Bernstein's factor ``m_k``."""
@@ -186,19 +229,29 @@ class TrigPoly:
         return mlo, mhi
 
     def values(self, x: Arr) -> Arr:
-        """Float values ``(N, E)`` at the rows of ``x``."""
+        """Float values ``(N, E)`` at the rows of ``x``.
+
+        In chunks of :data:`CHUNK` points, monomials along the rows (the gathers copy
+        contiguous rows and the temporaries stay small).
+        """
         x = np.asarray(x, dtype=np.float64)
-        mono = np.ones((x.shape[0], self.size))
+        return np.vstack(
+            [self._values_t(x[s : s + CHUNK]).T for s in range(0, x.shape[0], CHUNK)]
+            or [np.zeros((0, self.n_out))]
+        )
+
+    def _values_t(self, x: Arr) -> Arr:
+        """``(E, N)`` float values at the rows of ``x``."""
+        mono = np.ones((self.size, x.shape[0]))
         for axis, k in enumerate(self.dims):
-            m = int(self.degree[axis])
-            cols = [np.ones(x.shape[0])]
-            for j in range(1, m + 1):
-                cols += [np.cos(j * x[:, k]), np.sin(j * x[:, k])]
-            basis = np.stack(cols, axis=1)
             col = self.index[:, axis]
-            if np.any(col):
-                mono = mono * basis[:, col]
-        return mono @ self.coef
+            if not np.any(col):
+                continue
+            rows = [np.ones(x.shape[0])]
+            for j in range(1, int(self.degree[axis]) + 1):
+                rows += [np.cos(j * x[:, k]), np.sin(j * x[:, k])]
+            mono *= np.stack(rows)[col]
+        return self._dot(mono, 0, transposed=True)
 
     def enclose(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
         """Rigorous enclosures ``(N, E)`` of ``f`` (not only ``P``) over each box."""
@@ -208,70 +261,52 @@ class TrigPoly:
         return self._sum(mlo, mhi)
 
     def _sum(self, mlo: Arr, mhi: Arr) -> tuple[Arr, Arr]:
-        pos = np.maximum(self.coef, 0.0)
-        neg = np.minimum(self.coef, 0.0)
-        low = mlo @ pos + mhi @ neg
-        high = mhi @ pos + mlo @ neg
+        low = self._dot(mlo, 1) + self._dot(mhi, 2)
+        high = self._dot(mhi, 1) + self._dot(mlo, 2)
         # |monomial| <= 1 (+ rounding), so each float sum is within gamma * sum|a| of exact.
         err = iv.rup(gamma(2 * self.size + 4, 1.01) * np.sum(np.abs(self.coef), axis=0) * 1.01)
         slack = iv.rup(err + self.eps)
         return iv.rdown(low - slack), iv.rup(high + slack)
 
 
-#: Absolute error bound of one float basis value ``cos(j t)``/``sin(j t)`` at a float node
-#: against the exact value at the exact node: libm (16 ulp of 1) plus ``j`` times the
-#: node's own error (a few ulp of 2 pi); generous.
-_BASIS_ERR = 1e-13
-
-
 def _float_error(poly: TrigPoly) -> Arr:
     """Bound of ``|fl(P(node)) - P(exact node)|`` per output (float evaluation of values()).
 
-    Each of the ``d`` factors of a monomial is within :data:`_BASIS_ERR` of the exact
+    Each of the ``d`` factors of a monomial is within :data:`BASIS_ERR` of the exact
     basis value (all at most 1 in magnitude), so a float monomial is within
     ``1.01 d eta + gamma_d`` of the exact one; the sum over ``S`` monomials adds
     ``gamma_S`` relative. Times ``sum |a|``.
     """
     d = max(int(poly.dims.size), 1)
     per = (
-        1.01 * d * _BASIS_ERR
+        1.01 * d * BASIS_ERR
         + gamma(d + 1, 1.01)
-        + gamma(poly.size + 1, 1.01) * (1.0 + _BASIS_ERR) ** d
+        + gamma(poly.size + 1, 1.01) * (1.0 + BASIS_ERR) ** d
     )
     return iv.rup(np.sum(np.abs(poly.coef), axis=0) * per * 1.01)
 
 
-def _grid_nodes(m: int) -> Arr:
-    return 2.0 * np.pi * np.arange(2 * m + 1) / (2 * m + 1)
-
-
-def _transform(m: int) -> Arr:
-    """Matrix mapping values at the ``2m + 1`` nodes to the coefficients (real DFT)."""
-    t = _grid_nodes(m)
-    cols = [np.ones_like(t)]
-    for j in range(1, m + 1):
-        cols += [np.cos(j * t), np.sin(j * t)]
-    basis = np.stack(cols, axis=1)  # (nodes, basis)
-    w = np.full(2 * m + 1, 2.0 / (2 * m + 1))
-    w[0] = 1.0 / (2 * m + 1)
-    return w[:, None] * basis.T
-
-
 def fit_trig_poly(fn: ca.Function, *, max_monomials: int = 200_000) -> TrigPoly | None:
     """Fit ``f`` exactly in the trigonometric basis and certify the residual, or None.
+
+    Outputs of equal degrees are fitted together on the grid of their own variables
+    (:mod:`vimcert.bounds.trig_grid`); each output's residual has its own Lebesgue factor.
+    Coefficients below a relative :data:`DROP` of the largest are stored as exact zeros
+    (the residual covers them), so :attr:`TrigPoly.coef` is sparse where ``f`` is.
 
     Parameters
     ----------
     fn
         SX function of one vector ``q`` with one output (read as a column).
     max_monomials
-        Refuse (None) when the tensor grid would exceed this many points.
+        Refuse (None) when the grids of all groups together would exceed this many points.
 
     Returns
     -------
     TrigPoly or None
         None when the graph is not provably a trigonometric polynomial.
     """
+    fn = as_sx_function(fn)
     prog = SXProgram(fn)
     if prog.n_out != int(fn.numel_out(0)):
         raise SolverError("casadi", "the output must be dense", "fitting a trig polynomial")
@@ -279,45 +314,71 @@ def fit_trig_poly(fn: ca.Function, *, max_monomials: int = 200_000) -> TrigPoly 
     if deg is None:
         return None
     n = prog.n_in
+    groups = _group_degrees(deg)
+    if sum(_grid_size(row) for row, _ in groups) > max_monomials:
+        return None
+    fits = []
+    for row, outputs in groups:
+        sub = prog if len(groups) == 1 else OutputSlice(prog, outputs)
+        dims = np.nonzero(row > 0)[0].astype(np.int64)
+        vals, flo, fhi = replay_on_grid(sub, grid_points(n, dims, row[dims]))
+        fits.append((outputs, dims, row[dims], tensor_coefficients(vals, row[dims]), flo, fhi))
+    scale = max(float(np.max(np.abs(f[3]))) for f in fits)
     top = deg.max(axis=0) if deg.size else np.zeros(n, dtype=np.int64)
     dims = np.nonzero(top > 0)[0].astype(np.int64)
-    degree = top[dims].astype(np.int64)
-    shape = tuple(int(2 * m + 1) for m in degree)
-    total = int(np.prod(shape)) if shape else 1
-    if total > max_monomials:
-        return None
-    # Grid points (row-major over the tensor), values in floats.
-    nodes = [_grid_nodes(int(m)) for m in degree]
-    grid = np.zeros((total, n))
-    for axis, pts in enumerate(itertools.product(*nodes) if shape else [()]):
-        grid[axis, dims] = pts
-    values = prog.floats(grid)  # (total, E)
-    n_out = values.shape[1]
-    tensor = values.reshape(*shape, n_out)
-    for axis, m in enumerate(degree):
-        tensor = np.moveaxis(np.tensordot(_transform(int(m)), tensor, axes=([1], [axis])), 0, axis)
-    coef_full = tensor.reshape(total, n_out)
-    scale = np.max(np.abs(coef_full)) if coef_full.size else 0.0
-    keep = np.any(np.abs(coef_full) > DROP * scale, axis=1)
-    if not np.any(keep):
-        keep[0] = True
-    index = np.array(list(np.ndindex(*shape)) if shape else [()], dtype=np.int64).reshape(
-        total, dims.size
-    )
-    poly = TrigPoly(n, dims, degree, index[keep], coef_full[keep], np.zeros(n_out))
-    # Residual at the exact nodes: f by interval replay over tiny boxes that contain them,
-    # P in floats at the float nodes plus an a-priori bound of everything that differs.
-    glo = grid.copy()
-    ghi = grid.copy()
-    for _ in range(4):
-        glo, ghi = iv.rdown(glo), iv.rup(ghi)
-    glo[:, dims] = np.where(grid[:, dims] == 0.0, 0.0, glo[:, dims])
-    ghi[:, dims] = np.where(grid[:, dims] == 0.0, 0.0, ghi[:, dims])
-    flo, fhi = prog.interval(glo, ghi)
-    p_float = np.vstack([poly.values(grid[s : s + 2048]) for s in range(0, total, 2048)])
-    delta = _float_error(poly)
-    with np.errstate(invalid="ignore"):
-        gap = np.maximum(iv.rup(fhi - p_float), iv.rup(p_float - flo)) + delta
-    lebesgue = float(np.prod([2 * m + 1 for m in degree])) if shape else 1.0
-    eps = iv.rup(np.max(gap, axis=0) * lebesgue * (1.0 + 1e-12))
-    return TrigPoly(n, dims, degree, poly.index, poly.coef, eps)
+    blocks = []
+    eps = np.zeros(prog.n_out)
+    for outputs, gdims, gdeg, coef, flo, fhi in fits:
+        coef = np.where(np.abs(coef) > DROP * scale, coef, 0.0)
+        eps[outputs] = residual(coef, gdeg, flo, fhi)
+        rows = np.nonzero(np.any(coef != 0.0, axis=1))[0]
+        index = np.zeros((rows.size, dims.size), dtype=np.int64)
+        index[:, np.searchsorted(dims, gdims)] = _unravel(rows, 2 * gdeg + 1)
+        blocks.append((index, outputs, coef[rows]))
+    index, coef = _merge(blocks, top[dims], prog.n_out)
+    return TrigPoly(n, dims, top[dims].astype(np.int64), index, coef, eps)
+
+
+def _group_degrees(deg: IntArr) -> list[tuple[IntArr, IntArr]]:
+    """``(degrees, outputs)`` per distinct row of ``deg`` (``(E, n)``), in order of rows."""
+    rows, inverse = np.unique(deg, axis=0, return_inverse=True)
+    inverse = np.asarray(inverse).reshape(-1)
+    return [(rows[g].astype(np.int64), np.nonzero(inverse == g)[0]) for g in range(rows.shape[0])]
+
+
+def _grid_size(degrees: IntArr) -> int:
+    """Points of the tensor grid of these degrees: ``prod (2 m + 1)``."""
+    return int(np.prod(2 * np.asarray(degrees, dtype=np.int64) + 1))
+
+
+def _merge(
+    blocks: list[tuple[IntArr, IntArr, Arr]], degree: IntArr, n_out: int
+) -> tuple[IntArr, Arr]:
+    """One monomial table (row-major order) and ``(S, E)`` coefficients from the groups'.
+
+    Each block is ``(index, outputs, coef)``; the groups' outputs are disjoint.
+    """
+    radix = 2 * degree + 1
+    strides = np.ones(degree.size, dtype=np.int64)
+    for a in range(degree.size - 2, -1, -1):
+        strides[a] = strides[a + 1] * radix[a + 1]
+    codes = [b[0] @ strides for b in blocks]
+    allc = np.concatenate([*codes, np.zeros(1, dtype=np.int64)])  # the constant: S >= 1
+    uniq, inv = np.unique(allc, return_inverse=True)
+    coef = np.zeros((uniq.size, n_out))
+    at = 0
+    for (_, outputs, c), code in zip(blocks, codes, strict=True):
+        coef[np.ix_(inv[at : at + code.size], outputs)] = c
+        at += code.size
+    used = np.any(coef != 0.0, axis=1)
+    if not np.any(used):
+        used[0] = True  # the zero polynomial keeps one (constant) monomial
+    uniq = uniq[used]
+    return _unravel(uniq, radix), coef[used]
+
+
+def _unravel(codes: IntArr, radix: IntArr) -> IntArr:
+    """``(len(codes), len(radix))`` row-major multi-indices of flat positions."""
+    if radix.size == 0:
+        return np.zeros((codes.size, 0), dtype=np.int64)
+    return np.array(np.unravel_index(codes, tuple(int(r) for r in radix)), dtype=np.int64).T

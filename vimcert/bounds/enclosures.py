@@ -31,6 +31,7 @@ from vimcert.dynamics import Dynamics
 from vimcert.errors import WorkspaceError
 
 __all__ = [
+    "AUTO_CONGRUENCE_MONOMIALS",
     "AUTO_TRIG_COST",
     "AUTO_TRIG_GRID",
     "CONGRUENCE_SIGNS",
@@ -61,10 +62,19 @@ ENGINES = ("auto", "trig", "graph")
 #: zeta 33.8 % against 70.6 %, max eig H 1.50 % against 31.4 %; min eig H vacuous on both.
 AUTO_TRIG_COST = 4_000_000
 
-#: ``"auto"`` does not even fit the polynomial when its tensor grid has more points than
-#: this (7-DoF arms: 5^6 = 15625; their polynomials then exceed :data:`AUTO_TRIG_COST`
-#: anyway, and the fit took 10 s on the Panda and 37-60 s on the xArm7).
-AUTO_TRIG_GRID = 5000
+#: ``"auto"`` does not even fit the polynomial when the grids of its groups of outputs
+#: (:func:`~vimcert.bounds.trig_poly.fit_trig_poly`) have more points than this in all.
+#: Measured (quiet, load 4): the Panda's and the xArm7's 28 entries of H need 47188 points
+#: and fit in 0.39 and 0.51 s (on one 5^6 grid for all entries, before: 5.4 and 8.8 s); the
+#: 6-DoF arms need 4815 (UR5) to 9219 (Kinova) points and fit in under 0.2 s.
+AUTO_TRIG_GRID = 100_000
+
+#: ``"auto"`` bounds ``lambda_min`` with the congruence bound only while H's polynomial has
+#: at most this many monomials. Measured on the Panda (2295 monomials, load 5): 2047 boxes
+#: of min eig H took 57.9 s with it and 0.5 s without, and certified a lower bound of -68.5
+#: with it against -6.8 without (the graph engine: -13.7 in 0.7 s); the 6-DoF arms have 71
+#: (UR5) to 387 (Z1) monomials.
+AUTO_CONGRUENCE_MONOMIALS = 1000
 
 #: Signs of H whose ``lambda_min`` uses the congruence bound by default (+1: min eig H).
 CONGRUENCE_SIGNS = (1.0,)
@@ -127,7 +137,8 @@ def H_enclosure(
 
     With the trig engine, ``lambda_min`` bounds come from the congruence primitive
     (:class:`~vimcert.bounds.congruence.CongruenceEnclosure`) when ``congruence`` is true;
-    None chooses by :data:`CONGRUENCE_SIGNS` (measured: see there).
+    None chooses by :data:`CONGRUENCE_SIGNS` and :data:`AUTO_CONGRUENCE_MONOMIALS` (measured:
+    see there).
     """
     graph = SymStackEnclosure([sign * dyn.H_expr], dyn.q)
     poly = trig_fit(dyn, engine)
@@ -139,7 +150,7 @@ def H_enclosure(
         return graph
     hybrid = HybridStackEnclosure(trig, graph)
     if congruence is None:
-        congruence = sign in CONGRUENCE_SIGNS
+        congruence = sign in CONGRUENCE_SIGNS and poly.size <= AUTO_CONGRUENCE_MONOMIALS
     if not congruence:
         return hybrid
     return CongruenceEnclosure(hybrid, CongruenceBound(trig.poly, 1, dyn.n))

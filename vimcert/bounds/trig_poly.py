@@ -1,20 +1,25 @@
 """Trigonometric polynomials with a certified sup-norm residual, fitted to an SX graph.
 
-When :func:`~vimcert.bounds.trig_degree.trig_degrees` proves that every output of an SX
+When :func:`~vimcert.bounds.trig_degree.trig_degrees` proves that an output of an SX
 function ``f(q)`` lies in the tensor span ``T = prod_k span{1, cos j q_k, sin j q_k :
-j <= m_k}``, :func:`fit_trig_poly` finds float coefficients ``a`` of ``P(q) = sum_alpha
-a_alpha phi_alpha(q)`` and a rigorous bound ``eps`` with ``|f(q) - P(q)| <= eps`` for
-**every** real ``q`` (per output):
+j <= m_k}`` (its own degrees ``m_k``), :func:`fit_trig_poly` finds float coefficients ``a``
+of ``P(q) = sum_alpha a_alpha phi_alpha(q)`` and a rigorous bound ``eps`` with
+``|f(q) - P(q)| <= eps`` for **every** real ``q`` (per output):
 
-1. interpolate ``f`` on the tensor grid ``theta_kj = 2 pi j / (2 m_k + 1)`` (a real
-   discrete Fourier transform per axis; coefficients below a relative ``1e-14`` of the
-   largest are dropped, which the residual accounts for);
-2. ``E = f - P`` lies in ``T`` too, so it equals its own interpolant:
+1. group the outputs by their degrees and interpolate each group on the tensor grid of
+   its own variables, ``theta_kj = 2 pi j / (2 m_k + 1)`` (a real discrete Fourier
+   transform per axis; :mod:`vimcert.bounds.trig_grid`). An entry ``H_ij`` of a serial
+   chain depends only on the joints after ``min(i, j)``, so the Panda's 28 entries need
+   47188 points in 28 small grids where one grid over their union had 15625 points for
+   every entry; coefficients below a relative ``1e-14`` of the largest are stored as exact
+   zeros (the residual accounts for them), so ``coef`` holds 3357 nonzeros, not 64260;
+2. ``E = f - P`` lies in the group's span too, so it equals its own interpolant:
    ``E(q) = sum_p E(q_p) prod_k l_{p_k}(q_k)`` with the Lagrange functions
    ``l_j(t) = D_m(t - theta_j) / (2 m + 1)``, ``|D_m| <= 2 m + 1``; hence
-   ``sup |E| <= prod_k (2 m_k + 1) max_p |E(q_p)|``;
-3. ``E(q_p)`` is enclosed by interval replay of the graph and interval evaluation of ``P``
-   over tiny boxes around the float nodes that contain the exact nodes.
+   ``sup |E| <= prod_k (2 m_k + 1) max_p |E(q_p)|``, per output with its group's degrees;
+3. ``E(q_p)`` is enclosed by interval replay of the graph over tiny boxes around the float
+   nodes that contain the exact nodes, and ``P`` at the nodes by the inverse transform
+   with an a-priori bound of its rounding.
 
 Derivatives are exact in the coefficients (``d/dt cos jt = -j sin jt``), and Bernstein's
 inequality for trigonometric polynomials, ``sup |dE/dq_k| <= m_k sup |E|``, carries the
@@ -286,13 +291,15 @@ def _float_error(poly: TrigPoly) -> Arr:
     return iv.rup(np.sum(np.abs(poly.coef), axis=0) * per * 1.01)
 
 
-def fit_trig_poly(fn: ca.Function, *, max_monomials: int = 200_000) -> TrigPoly | None:
+def fit_trig_poly(
+    fn: ca.Function, *, max_monomials: int = 200_000, drop: float = DROP
+) -> TrigPoly | None:
     """Fit ``f`` exactly in the trigonometric basis and certify the residual, or None.
 
     Outputs of equal degrees are fitted together on the grid of their own variables
     (:mod:`vimcert.bounds.trig_grid`); each output's residual has its own Lebesgue factor.
-    Coefficients below a relative :data:`DROP` of the largest are stored as exact zeros
-    (the residual covers them), so :attr:`TrigPoly.coef` is sparse where ``f`` is.
+    Coefficients below a relative ``drop`` of the largest are stored as exact zeros (the
+    residual covers them), so :attr:`TrigPoly.coef` is sparse where ``f`` is.
 
     Parameters
     ----------
@@ -300,6 +307,9 @@ def fit_trig_poly(fn: ca.Function, *, max_monomials: int = 200_000) -> TrigPoly 
         SX function of one vector ``q`` with one output (read as a column).
     max_monomials
         Refuse (None) when the grids of all groups together would exceed this many points.
+    drop
+        Coefficients at most ``drop`` times the largest one are set to zero (the residual
+        covers them, however large ``drop`` is).
 
     Returns
     -------
@@ -329,7 +339,7 @@ def fit_trig_poly(fn: ca.Function, *, max_monomials: int = 200_000) -> TrigPoly 
     blocks = []
     eps = np.zeros(prog.n_out)
     for outputs, gdims, gdeg, coef, flo, fhi in fits:
-        coef = np.where(np.abs(coef) > DROP * scale, coef, 0.0)
+        coef = np.where(np.abs(coef) > drop * scale, coef, 0.0)
         eps[outputs] = residual(coef, gdeg, flo, fhi)
         rows = np.nonzero(np.any(coef != 0.0, axis=1))[0]
         index = np.zeros((rows.size, dims.size), dtype=np.int64)

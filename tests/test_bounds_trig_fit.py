@@ -22,8 +22,11 @@ from hypothesis import strategies as st
 
 from tests.random_trees import crba, dH_pinocchio, random_revolute_tree
 from tests.random_urdf import mass_matrix_and_derivatives, random_urdf
+from vimcert.bounds import interval as iv
+from vimcert.bounds import trig_kernel
 from vimcert.bounds.sx_program import SXProgram
 from vimcert.bounds.trig_degree import trig_degrees
+from vimcert.bounds.trig_enclosure import stack_polys
 from vimcert.bounds.trig_grid import (
     OutputSlice,
     grid_nodes,
@@ -33,6 +36,7 @@ from vimcert.bounds.trig_grid import (
     tensor_coefficients,
 )
 from vimcert.bounds.trig_poly import TrigPoly, _float_error, fit_trig_poly
+from vimcert.bounds.trig_trie import Trie
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import InputError
 from vimcert.robot import RobotModel, load_urdf
@@ -113,7 +117,9 @@ def _urdf_robot(tmp: Path, seed: int, n: int) -> tuple[RobotModel, pin.Model] | 
     return robot, pin.buildModelFromXML(gen.text)
 
 
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 5))
 def test_fit_of_urdf_trees_and_its_derivatives_cover_pinocchio(
     tmp_path: Path, seed: int, n: int
@@ -173,7 +179,9 @@ def test_output_slice_replays_bit_for_bit(seed: int, n: int, data: st.DataObject
     hi = lo + rng.uniform(0, 1, (5, n))
     full_lo, full_hi = prog.interval(lo, hi)
     sub_lo, sub_hi = sub.interval(lo, hi)
-    assert np.array_equal(sub_lo, full_lo[:, outputs]) and np.array_equal(sub_hi, full_hi[:, outputs])
+    assert np.array_equal(sub_lo, full_lo[:, outputs]) and np.array_equal(
+        sub_hi, full_hi[:, outputs]
+    )
     assert np.array_equal(sub.floats(lo), prog.floats(lo)[:, outputs])
 
 
@@ -237,3 +245,61 @@ def test_residual_is_finite_and_covers_dropping(drop: float) -> None:
     assert _excess(poly, ref, x) <= 0.0
     if drop == 0.5:  # 0.01 cos q_0 and the 1/2 of sin^2 dropped: the residual holds them
         assert poly.eps[0] >= 0.01 and _excess(_with_eps(poly, 0 * poly.eps), ref, x) > 0.0
+
+
+def _loop_monomials(
+    poly: TrigPoly, lo: np.ndarray, hi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The monomial ranges axis by axis, every monomial on its own (no shared products)."""
+    blo, bhi = poly._basis(lo, hi)
+    mlo = np.ones((lo.shape[0], poly.size))
+    mhi = np.ones((lo.shape[0], poly.size))
+    for axis in range(poly.dims.size):
+        col = poly.index[:, axis]
+        if np.any(col):
+            mlo, mhi = iv.mul(mlo, mhi, blo[axis][:, col], bhi[axis][:, col])
+    return mlo, mhi
+
+
+def _loop_values(poly: TrigPoly, x: np.ndarray) -> np.ndarray:
+    mono = np.ones((x.shape[0], poly.size))
+    for axis, k in enumerate(poly.dims):
+        col = poly.index[:, axis]
+        if np.any(col):
+            cols = [np.ones(x.shape[0])]
+            for j in range(1, int(poly.degree[axis]) + 1):
+                cols += [np.cos(j * x[:, k]), np.sin(j * x[:, k])]
+            mono = mono * np.stack(cols, axis=1)[:, col]
+    return mono
+
+
+@settings(max_examples=8, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 6), width=st.floats(0.0, 7.0))
+def test_shared_products_are_the_bits_of_the_axis_loop(seed: int, n: int, width: float) -> None:
+    poly = fit_trig_poly(_upper_fn(build_dynamics(random_revolute_tree(seed, n))))
+    assert poly is not None
+    stack = stack_polys([poly] + [poly.derivative(k) for k in range(n)])
+    rng = np.random.default_rng(seed)
+    lo = rng.uniform(-4, 4, (7, n))
+    hi = lo + width
+    for p in (poly, stack):
+        ref, got = _loop_monomials(p, lo, hi), p.monomials(lo, hi)
+        assert np.array_equal(ref[0], got[0]) and np.array_equal(ref[1], got[1])
+        if trig_kernel.available():
+            c = trig_kernel.kernel_for(p).monomials(lo, hi)
+            assert np.array_equal(ref[0], c[0]) and np.array_equal(ref[1], c[1])
+        mono = _loop_values(p, lo)
+        assert np.allclose(
+            p.values(lo), mono @ p.coef, rtol=0, atol=1e-13 * max(1.0, float(np.abs(p.coef).sum()))
+        )
+    assert stack.trie.n_nodes <= stack.size * max(stack.dims.size, 1)
+    # the false variant: a trie that gives one monomial another one's product is caught
+    t = poly.trie
+    distinct = np.unique(t.mono_node)
+    if distinct.size > 1 and width > 0.0:
+        wrong = t.mono_node.copy()
+        wrong[t.mono_node == distinct[0]] = distinct[1]
+        broken = TrigPoly(poly.n, poly.dims, poly.degree, poly.index, poly.coef, poly.eps)
+        object.__setattr__(broken, "_trie", Trie(t.parent, t.axis, t.basis, wrong, t.levels))
+        ref, bad = _loop_monomials(poly, lo, hi), broken.monomials(lo, hi)
+        assert not (np.array_equal(ref[0], bad[0]) and np.array_equal(ref[1], bad[1]))

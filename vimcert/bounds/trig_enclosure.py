@@ -172,8 +172,9 @@ class TrigStackEnclosure:
     @property
     def cost(self) -> int:
         """Operations per box of one enclosure, Jacobian included: the monomials' interval
-        products (monomials times axes) plus the nonzero coefficients (the sums skip zeros)."""
-        return int(self._all.size * self._all.dims.size + self._all.nnz)
+        products (one per node of the prefix trie) plus the nonzero coefficients (the sums
+        skip zeros)."""
+        return int(self._all.trie.n_nodes + self._all.nnz)
 
     def reduce_box(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
         """Cut every trigonometric variable's range to at most one period (same maximum)."""

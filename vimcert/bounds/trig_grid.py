@@ -62,11 +62,15 @@ __all__ = [
     "basis_at_nodes",
     "grid_nodes",
     "grid_points",
+    "grid_size",
+    "group_degrees",
+    "merge_groups",
     "nodal_error",
     "nodal_values",
     "replay_on_grid",
     "residual",
     "tensor_coefficients",
+    "unravel",
 ]
 
 Arr = NDArray[np.float64]
@@ -238,3 +242,48 @@ def residual(coef: Arr, degree: IntArr | list[int], flo: Arr, fhi: Arr) -> Arr:
         gap = np.maximum(iv.rup(fhi - p_float), iv.rup(p_float - flo)) + delta
     lebesgue = float(np.prod([2 * int(m) + 1 for m in degree])) if len(degree) else 1.0
     return iv.rup(np.max(gap, axis=0) * lebesgue * (1.0 + 1e-12))
+
+
+def group_degrees(deg: IntArr) -> list[tuple[IntArr, IntArr]]:
+    """``(degrees, outputs)`` per distinct row of ``deg`` (``(E, n)``), in order of rows."""
+    rows, inverse = np.unique(deg, axis=0, return_inverse=True)
+    inverse = np.asarray(inverse).reshape(-1)
+    return [(rows[g].astype(np.int64), np.nonzero(inverse == g)[0]) for g in range(rows.shape[0])]
+
+
+def grid_size(degrees: IntArr) -> int:
+    """Points of the tensor grid of these degrees: ``prod (2 m + 1)``."""
+    return int(np.prod(2 * np.asarray(degrees, dtype=np.int64) + 1))
+
+
+def merge_groups(
+    blocks: list[tuple[IntArr, IntArr, Arr]], degree: IntArr, n_out: int
+) -> tuple[IntArr, Arr]:
+    """One monomial table (row-major order) and ``(S, E)`` coefficients from the groups'.
+
+    Each block is ``(index, outputs, coef)``; the groups' outputs are disjoint.
+    """
+    radix = 2 * degree + 1
+    strides = np.ones(degree.size, dtype=np.int64)
+    for a in range(degree.size - 2, -1, -1):
+        strides[a] = strides[a + 1] * radix[a + 1]
+    codes = [b[0] @ strides for b in blocks]
+    allc = np.concatenate([*codes, np.zeros(1, dtype=np.int64)])  # the constant: S >= 1
+    uniq, inv = np.unique(allc, return_inverse=True)
+    coef = np.zeros((uniq.size, n_out))
+    at = 0
+    for (_, outputs, c), code in zip(blocks, codes, strict=True):
+        coef[np.ix_(inv[at : at + code.size], outputs)] = c
+        at += code.size
+    used = np.any(coef != 0.0, axis=1)
+    if not np.any(used):
+        used[0] = True  # the zero polynomial keeps one (constant) monomial
+    uniq = uniq[used]
+    return unravel(uniq, radix), coef[used]
+
+
+def unravel(codes: IntArr, radix: IntArr) -> IntArr:
+    """``(len(codes), len(radix))`` row-major multi-indices of flat positions."""
+    if radix.size == 0:
+        return np.zeros((codes.size, 0), dtype=np.int64)
+    return np.array(np.unravel_index(codes, tuple(int(r) for r in radix)), dtype=np.int64).T

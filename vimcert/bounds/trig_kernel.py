@@ -97,6 +97,11 @@ class _Poly(ctypes.Structure):
         ("neg_row", _I),
         ("neg_val", _D),
         ("slack", _D),
+        ("n_nodes", _N),
+        ("node_parent", _I),
+        ("node_axis", _I),
+        ("node_basis", _I),
+        ("mono_node", _I),
     ]
 
 
@@ -223,6 +228,13 @@ class PolyKernel:
             "index": np.ascontiguousarray(poly.index, dtype=np.int64),
             "slack": _f64(iv.rup(err + poly.eps)),
         }
+        trie = poly.trie
+        self._keep |= {
+            "node_parent": trie.parent,
+            "node_axis": trie.axis,
+            "node_basis": trie.basis,
+            "mono_node": trie.mono_node,
+        }
         for sign, mask in (("pos", coef > 0.0), ("neg", coef < 0.0)):
             ptr, row, val = _csr(coef, mask)
             self._keep |= {f"{sign}_ptr": ptr, f"{sign}_row": row, f"{sign}_val": val}
@@ -230,7 +242,9 @@ class PolyKernel:
         k = self._keep
         self._struct = _Poly(d, self.size, self.n_out, bmax, *(_ptr(k[name]) for name in (
             "dims", "degree", "active", "index", "pos_ptr", "pos_row", "pos_val",
-            "neg_ptr", "neg_row", "neg_val", "slack")))  # fmt: skip
+            "neg_ptr", "neg_row", "neg_val", "slack")),
+            trie.n_nodes, *(_ptr(k[name]) for name in (
+            "node_parent", "node_axis", "node_basis", "mono_node")))  # fmt: skip
         self._ref = ctypes.byref(self._struct)
 
     def _boxes(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, int]:

@@ -10,7 +10,9 @@ outward rounding:
   then ``x (1 +- 2^-52)`` and the smallest normal; NaN propagates like ``numpy.maximum``);
 - ``itrig`` is ``interval._trig`` (libm ``cos``/``sin`` at the endpoints, widened by
   ``2^-46`` absolute, the same phase test and slack);
-- ``poly_mono`` is :meth:`TrigPoly.monomials`; ``poly_sum`` is ``TrigPoly._sum`` except
+- ``poly_mono`` is :meth:`TrigPoly.monomials` (the products of monomials with a common
+  prefix of index rows computed once, each the same operation on the same operands as
+  NumPy's); ``poly_sum`` is ``TrigPoly._sum`` except
   for the order of the float sums (sequential over the nonzero coefficients instead of
   BLAS), which the a-priori bound ``gamma_(2S+4) sum |a|`` covers in any order;
 - ``vk_stack_enclose`` is :meth:`TrigStackEnclosure.enclose` (natural enclosure intersected
@@ -33,7 +35,7 @@ from __future__ import annotations
 __all__ = ["ABI", "SOURCE"]
 
 #: Version of the C interface (the struct layout and signatures); bump on any change.
-ABI = 4
+ABI = 5
 
 SOURCE = r"""
 #include <math.h>
@@ -57,6 +59,11 @@ typedef struct {
     const int64_t* neg_row;
     const double* neg_val;
     const double* slack;   /* (E,) rounding of the sums plus the certified residual */
+    int64_t n_nodes;       /* prefix products: the trie of the index rows over active axes */
+    const int64_t* node_parent; /* (n_nodes,) the prefix one axis shorter, -1 at the root */
+    const int64_t* node_axis;   /* (n_nodes,) the axis of the node's last factor */
+    const int64_t* node_basis;  /* (n_nodes,) that factor's basis index */
+    const int64_t* mono_node;   /* (S,) each monomial's full product, -1: the constant 1 */
 } vk_poly;
 
 static const double UP = 1.0 + 0x1p-52;
@@ -113,19 +120,23 @@ typedef struct {
     double* blo; double* bhi; /* (d, bmax, BLOCK) basis ranges */
     double* mlo; double* mhi; /* (S, BLOCK) monomial ranges */
     double* xlo; double* xhi; /* (n, BLOCK) the block's boxes */
+    double* nlo; double* nhi; /* (n_nodes, BLOCK) prefix products */
 } scratch;
 
 static int scratch_new(const vk_poly* p, int64_t n, scratch* w) {
     size_t nb = (size_t)(p->d * p->bmax + 1) * BLOCK, ns = (size_t)(p->S + 1) * BLOCK;
-    size_t nx = (size_t)(n + 1) * BLOCK;
+    size_t nx = (size_t)(n + 1) * BLOCK, nn = (size_t)(p->n_nodes + 1) * BLOCK;
     w->blo = malloc(nb * sizeof(double)); w->bhi = malloc(nb * sizeof(double));
     w->mlo = malloc(ns * sizeof(double)); w->mhi = malloc(ns * sizeof(double));
     w->xlo = malloc(nx * sizeof(double)); w->xhi = malloc(nx * sizeof(double));
-    return (w->blo && w->bhi && w->mlo && w->mhi && w->xlo && w->xhi) ? 0 : -1;
+    w->nlo = malloc(nn * sizeof(double)); w->nhi = malloc(nn * sizeof(double));
+    return (w->blo && w->bhi && w->mlo && w->mhi && w->xlo && w->xhi && w->nlo && w->nhi)
+        ? 0 : -1;
 }
 
 static void scratch_free(scratch* w) {
     free(w->blo); free(w->bhi); free(w->mlo); free(w->mhi); free(w->xlo); free(w->xhi);
+    free(w->nlo); free(w->nhi);
 }
 
 /* Boxes i0 .. i0 + BLOCK - 1 of (N, n) lo/hi into w->xlo/xhi (n, BLOCK). */
@@ -159,17 +170,26 @@ static void poly_mono(const vk_poly* p, const double* xlo, const double* xhi, sc
             }
         }
     }
-    for (int64_t s = 0; s < p->S * BLOCK; ++s) { w->mlo[s] = 1.0; w->mhi[s] = 1.0; }
-    for (int64_t ax = 0; ax < p->d; ++ax) {
-        if (!p->active[ax]) continue;
-        const double* cl = w->blo + ax * p->bmax * BLOCK;
-        const double* ch = w->bhi + ax * p->bmax * BLOCK;
-        for (int64_t s = 0; s < p->S; ++s) {
-            const double* fl = cl + p->index[s * p->d + ax] * BLOCK;
-            const double* fh = ch + p->index[s * p->d + ax] * BLOCK;
-            double* ml = w->mlo + s * BLOCK; double* mh = w->mhi + s * BLOCK;
-            for (int l = 0; l < BLOCK; ++l) imul(ml[l], mh[l], fl[l], fh[l], ml + l, mh + l);
-        }
+    /* Each monomial is 1 times its factors on the active axes in axis order, as in NumPy;
+       monomials sharing a prefix of index rows share its products (the trie's nodes come
+       parents first), so every product is the same operation on the same operands. */
+    double ones[BLOCK];
+    for (int l = 0; l < BLOCK; ++l) ones[l] = 1.0;
+    for (int64_t u = 0; u < p->n_nodes; ++u) {
+        int64_t at = (p->node_axis[u] * p->bmax + p->node_basis[u]) * BLOCK;
+        const double* fl = w->blo + at; const double* fh = w->bhi + at;
+        int64_t par = p->node_parent[u];
+        const double* pl = par < 0 ? ones : w->nlo + par * BLOCK;
+        const double* ph = par < 0 ? ones : w->nhi + par * BLOCK;
+        double* ml = w->nlo + u * BLOCK; double* mh = w->nhi + u * BLOCK;
+        for (int l = 0; l < BLOCK; ++l) imul(pl[l], ph[l], fl[l], fh[l], ml + l, mh + l);
+    }
+    for (int64_t s = 0; s < p->S; ++s) {
+        int64_t u = p->mono_node[s];
+        const double* sl = u < 0 ? ones : w->nlo + u * BLOCK;
+        const double* sh = u < 0 ? ones : w->nhi + u * BLOCK;
+        double* ml = w->mlo + s * BLOCK; double* mh = w->mhi + s * BLOCK;
+        for (int l = 0; l < BLOCK; ++l) { ml[l] = sl[l]; mh[l] = sh[l]; }
     }
 }
 

@@ -62,10 +62,15 @@ from vimcert.bounds.trig_grid import (
     BASIS_ERR,
     OutputSlice,
     grid_points,
+    grid_size,
+    group_degrees,
+    merge_groups,
     replay_on_grid,
     residual,
     tensor_coefficients,
+    unravel,
 )
+from vimcert.bounds.trig_trie import Trie, prefix_trie
 from vimcert.errors import SolverError
 
 __all__ = ["TrigPoly", "fit_trig_poly"]
@@ -124,8 +129,8 @@ class TrigPoly:
         return int(np.count_nonzero(self.coef))
 
     def __getstate__(self) -> dict[str, Any]:
-        """Pickled without the sparse copies of the coefficients (rebuilt on first use)."""
-        return {k: v for k, v in self.__dict__.items() if k != "_split"}
+        """Pickled without the caches (sparse coefficients, trie; rebuilt on first use)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_split", "_trie")}
 
     def _dot(self, mono: Arr, part: int, transposed: bool = False) -> Arr:
         """``mono @ C`` for ``C`` the coefficients (``part`` 0), their positive (1) or
@@ -220,18 +225,36 @@ class TrigPoly:
             bhi.append(np.stack(cols_hi, axis=1))
         return blo, bhi
 
+    @property
+    def trie(self) -> Trie:
+        """The prefix trie of the monomials (:mod:`vimcert.bounds.trig_trie`), built once."""
+        trie = self.__dict__.get("_trie")
+        if trie is None:
+            trie = prefix_trie(self.index)
+            object.__setattr__(self, "_trie", trie)  # a cache, not a field
+        return trie
+
     def monomials(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
-        """Interval ranges ``(N, S)`` of every monomial over each box."""
+        """Interval ranges ``(N, S)`` of every monomial over each box.
+
+        Per monomial, 1 times its factors in axis order; the products of a common prefix
+        are computed once (:attr:`trie`).
+        """
         blo, bhi = self._basis(lo, hi)
+        t = self.trie
         n_box = lo.shape[0]
-        mlo = np.ones((n_box, self.size))
-        mhi = np.ones((n_box, self.size))
-        for axis in range(self.dims.size):
-            col = self.index[:, axis]
-            if not np.any(col):
-                continue
-            mlo, mhi = iv.mul(mlo, mhi, blo[axis][:, col], bhi[axis][:, col])
-        return mlo, mhi
+        if t.n_nodes == 0:
+            return np.ones((n_box, self.size)), np.ones((n_box, self.size))
+        nlo = np.empty((n_box, t.n_nodes))
+        nhi = np.empty((n_box, t.n_nodes))
+        for a, b in zip(t.levels[:-1], t.levels[1:], strict=True):
+            axis, col = int(t.axis[a]), t.basis[a:b]
+            if a == 0:
+                plo = phi = np.ones((n_box, b - a))
+            else:
+                plo, phi = nlo[:, t.parent[a:b]], nhi[:, t.parent[a:b]]
+            nlo[:, a:b], nhi[:, a:b] = iv.mul(plo, phi, blo[axis][:, col], bhi[axis][:, col])
+        return nlo[:, t.mono_node], nhi[:, t.mono_node]
 
     def values(self, x: Arr) -> Arr:
         """Float values ``(N, E)`` at the rows of ``x``.
@@ -246,17 +269,21 @@ class TrigPoly:
         )
 
     def _values_t(self, x: Arr) -> Arr:
-        """``(E, N)`` float values at the rows of ``x``."""
-        mono = np.ones((self.size, x.shape[0]))
+        """``(E, N)`` float values at the rows of ``x`` (products shared as in :attr:`trie`)."""
+        t = self.trie
+        if t.n_nodes == 0:
+            return self._dot(np.ones((self.size, x.shape[0])), 0, transposed=True)
+        rows: dict[int, Arr] = {}
         for axis, k in enumerate(self.dims):
-            col = self.index[:, axis]
-            if not np.any(col):
-                continue
-            rows = [np.ones(x.shape[0])]
+            cols = [np.ones(x.shape[0])]
             for j in range(1, int(self.degree[axis]) + 1):
-                rows += [np.cos(j * x[:, k]), np.sin(j * x[:, k])]
-            mono *= np.stack(rows)[col]
-        return self._dot(mono, 0, transposed=True)
+                cols += [np.cos(j * x[:, k]), np.sin(j * x[:, k])]
+            rows[axis] = np.stack(cols)
+        nodes = np.empty((t.n_nodes, x.shape[0]))
+        for a, b in zip(t.levels[:-1], t.levels[1:], strict=True):
+            factor = rows[int(t.axis[a])][t.basis[a:b]]
+            nodes[a:b] = factor if a == 0 else nodes[t.parent[a:b]] * factor  # 1 * f is f
+        return self._dot(nodes[t.mono_node], 0, transposed=True)
 
     def enclose(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
         """Rigorous enclosures ``(N, E)`` of ``f`` (not only ``P``) over each box."""
@@ -324,8 +351,8 @@ def fit_trig_poly(
     if deg is None:
         return None
     n = prog.n_in
-    groups = _group_degrees(deg)
-    if sum(_grid_size(row) for row, _ in groups) > max_monomials:
+    groups = group_degrees(deg)
+    if sum(grid_size(row) for row, _ in groups) > max_monomials:
         return None
     fits = []
     for row, outputs in groups:
@@ -343,52 +370,7 @@ def fit_trig_poly(
         eps[outputs] = residual(coef, gdeg, flo, fhi)
         rows = np.nonzero(np.any(coef != 0.0, axis=1))[0]
         index = np.zeros((rows.size, dims.size), dtype=np.int64)
-        index[:, np.searchsorted(dims, gdims)] = _unravel(rows, 2 * gdeg + 1)
+        index[:, np.searchsorted(dims, gdims)] = unravel(rows, 2 * gdeg + 1)
         blocks.append((index, outputs, coef[rows]))
-    index, coef = _merge(blocks, top[dims], prog.n_out)
+    index, coef = merge_groups(blocks, top[dims], prog.n_out)
     return TrigPoly(n, dims, top[dims].astype(np.int64), index, coef, eps)
-
-
-def _group_degrees(deg: IntArr) -> list[tuple[IntArr, IntArr]]:
-    """``(degrees, outputs)`` per distinct row of ``deg`` (``(E, n)``), in order of rows."""
-    rows, inverse = np.unique(deg, axis=0, return_inverse=True)
-    inverse = np.asarray(inverse).reshape(-1)
-    return [(rows[g].astype(np.int64), np.nonzero(inverse == g)[0]) for g in range(rows.shape[0])]
-
-
-def _grid_size(degrees: IntArr) -> int:
-    """Points of the tensor grid of these degrees: ``prod (2 m + 1)``."""
-    return int(np.prod(2 * np.asarray(degrees, dtype=np.int64) + 1))
-
-
-def _merge(
-    blocks: list[tuple[IntArr, IntArr, Arr]], degree: IntArr, n_out: int
-) -> tuple[IntArr, Arr]:
-    """One monomial table (row-major order) and ``(S, E)`` coefficients from the groups'.
-
-    Each block is ``(index, outputs, coef)``; the groups' outputs are disjoint.
-    """
-    radix = 2 * degree + 1
-    strides = np.ones(degree.size, dtype=np.int64)
-    for a in range(degree.size - 2, -1, -1):
-        strides[a] = strides[a + 1] * radix[a + 1]
-    codes = [b[0] @ strides for b in blocks]
-    allc = np.concatenate([*codes, np.zeros(1, dtype=np.int64)])  # the constant: S >= 1
-    uniq, inv = np.unique(allc, return_inverse=True)
-    coef = np.zeros((uniq.size, n_out))
-    at = 0
-    for (_, outputs, c), code in zip(blocks, codes, strict=True):
-        coef[np.ix_(inv[at : at + code.size], outputs)] = c
-        at += code.size
-    used = np.any(coef != 0.0, axis=1)
-    if not np.any(used):
-        used[0] = True  # the zero polynomial keeps one (constant) monomial
-    uniq = uniq[used]
-    return _unravel(uniq, radix), coef[used]
-
-
-def _unravel(codes: IntArr, radix: IntArr) -> IntArr:
-    """``(len(codes), len(radix))`` row-major multi-indices of flat positions."""
-    if radix.size == 0:
-        return np.zeros((codes.size, 0), dtype=np.int64)
-    return np.array(np.unravel_index(codes, tuple(int(r) for r in radix)), dtype=np.int64).T

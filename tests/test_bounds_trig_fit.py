@@ -24,9 +24,11 @@ from tests.random_trees import crba, dH_pinocchio, random_revolute_tree
 from tests.random_urdf import mass_matrix_and_derivatives, random_urdf
 from vimcert.bounds import interval as iv
 from vimcert.bounds import trig_kernel
+from vimcert.bounds.congruence import CongruenceEnclosure
+from vimcert.bounds.enclosures import AUTO_TRIG_COST, H_enclosure, dH_enclosure
 from vimcert.bounds.sx_program import SXProgram
 from vimcert.bounds.trig_degree import trig_degrees
-from vimcert.bounds.trig_enclosure import stack_polys
+from vimcert.bounds.trig_enclosure import HybridStackEnclosure, stack_polys
 from vimcert.bounds.trig_grid import (
     OutputSlice,
     grid_nodes,
@@ -38,8 +40,9 @@ from vimcert.bounds.trig_grid import (
 from vimcert.bounds.trig_poly import TrigPoly, _float_error, fit_trig_poly
 from vimcert.bounds.trig_trie import Trie
 from vimcert.dynamics import build_dynamics
-from vimcert.errors import InputError
-from vimcert.robot import RobotModel, load_urdf
+from vimcert.errors import InputError, VimcertError
+from vimcert.robot import JointSelection, RobotModel, load_robot, load_urdf
+from vimcert.robot.erd import erd_urdf
 
 #: A drop threshold that leaves a real residual (coefficients under 2 % of the largest).
 COARSE = 0.02
@@ -303,3 +306,17 @@ def test_shared_products_are_the_bits_of_the_axis_loop(seed: int, n: int, width:
         object.__setattr__(broken, "_trie", Trie(t.parent, t.axis, t.basis, wrong, t.levels))
         ref, bad = _loop_monomials(poly, lo, hi), broken.monomials(lo, hi)
         assert not (np.array_equal(ref[0], bad[0]) and np.array_equal(ref[1], bad[1]))
+
+
+def test_auto_engine_gives_seven_dof_arms_the_trig_polynomial() -> None:
+    try:
+        erd_urdf("panda")
+    except VimcertError as exc:  # pragma: no cover - depends on the environment
+        pytest.skip(f"example-robot-data not installed ({exc})")
+    fingers = ("panda_finger_joint1=0", "panda_finger_joint2=0")
+    dyn = build_dynamics(load_robot("erd:panda", select=JointSelection.parse(fingers, None)))
+    d_enc, h_enc = dH_enclosure(dyn), H_enclosure(dyn, 1.0)
+    assert isinstance(d_enc, HybridStackEnclosure) and d_enc.trig.cost <= AUTO_TRIG_COST
+    # 2295 monomials: min eig H without the congruence bound (measured: see enclosures.py)
+    assert isinstance(h_enc, HybridStackEnclosure)
+    assert isinstance(H_enclosure(build_dynamics(load_robot("ur5")), 1.0), CongruenceEnclosure)

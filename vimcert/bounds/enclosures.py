@@ -50,17 +50,22 @@ __all__ = [
 #: graph).
 ENGINES = ("auto", "trig", "graph")
 
-#: ``"auto"`` uses the trig engine up to this many multiply-adds per box
-#: (:attr:`TrigStackEnclosure.cost`). Measured (load 5-9 on 2 cores): the UR5's dH stack
-#: (cost 2.1e5) encloses 512 boxes in 0.7 s, the Panda's (1.5e7) in 40 s where the graph
-#: engine takes under a second; on the Panda's H (cost 1.3e6) the graph engine bounded
-#: 135167 boxes in 120 s (max eig H <= 9.39) against the trig engine's 8191 (<= 9.66). In
-#: NumPy the trig form paid only for small polynomials (6-DoF arms here). With the compiled
-#: kernel it pays up to the Z1's dH stack (cost 3.6e6): ``vimcert bounds --robot erd:z1
-#: --lock jointGripper=0 --max-boxes 40000`` with ``--engine trig`` against ``graph`` (same
-#: run, load 1-2): c_H <= 3.80 (38.0 % gap) in 2.8 s against <= 9.33 (74.8 %) in 7.1 s,
-#: zeta 33.8 % against 70.6 %, max eig H 1.50 % against 31.4 %; min eig H vacuous on both.
-AUTO_TRIG_COST = 4_000_000
+#: ``"auto"`` uses the trig engine up to this cost per box (:attr:`TrigStackEnclosure.cost`:
+#: the shared monomial products plus the nonzero coefficients of the values and Jacobians).
+#: Measured with the compiled kernel (dH stacks, 2048 boxes of half-width 0.25, load 4-5):
+#: trig against graph 35 against 299 us/box on the UR5 (cost 2.3e3), 318 against 600 on
+#: the Panda (8.6e4), 333 against 466 on the xArm7 (2.5e5), 2171 against 1131 on a random
+#: 7-joint tree with dense coefficients (cost 1.2e6) and 19681 against 2667 on an 8-joint
+#: one (8.2e6; beyond :data:`AUTO_TRIG_GRID` anyway). The trig enclosures are tighter
+#: (median widths 1.0 against 2.5 on that 7-joint tree, 1.3 against 5.1 on the 8-joint one),
+#: and on the 7-joint tree (joint box +-2.5) c_H's certified upper bound after 16383 boxes
+#: was 821 in 56 s against 46605 in 71 s (graph), max eig H 155 in 22 s against 5452 in 17 s.
+#: ``vimcert bounds --max-boxes 100000`` (load 5-7, same run) on the Panda: c_H gap 60.2 %
+#: against 82.7 %, zeta 58.1 % against 80.7 %, max eig H 44.9 % against 62.7 %, in 81 s
+#: against 110 s; on the xArm7 57.8 / 56.3 / 41.5 % against 78.0 / 77.2 / 59.0 % (127 s
+#: against 171 s). (Before the polynomial was stored sparsely the cost counted every
+#: monomial times every output: 1.5e7 on the Panda, and auto stopped at 4e6.)
+AUTO_TRIG_COST = 2_000_000
 
 #: ``"auto"`` does not even fit the polynomial when the grids of its groups of outputs
 #: (:func:`~vimcert.bounds.trig_poly.fit_trig_poly`) have more points than this in all.

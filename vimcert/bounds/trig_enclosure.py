@@ -133,7 +133,9 @@ class TrigStackEnclosure:
     def fit_upper(H: ca.SX, q: ca.SX, max_monomials: int = 200_000) -> TrigPoly | None:
         """The trigonometric polynomial of the upper triangle of ``H`` (or None).
 
-        None also when the tensor grid would exceed ``max_monomials`` points.
+        None also when the grids of its groups of entries
+        (:func:`~vimcert.bounds.trig_poly.fit_trig_poly`) would exceed ``max_monomials``
+        points in all.
         """
         k = int(H.size1())
         iu = np.triu_indices(k)

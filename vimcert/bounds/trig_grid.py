@@ -1,5 +1,8 @@
 """Interpolation of one group of outputs on its own tensor grid, with a certified residual.
 
+Also the bookkeeping of the groups: :func:`group_degrees` (outputs of equal degrees),
+:func:`grid_size` and :func:`merge_groups` (one monomial table for all outputs).
+
 :func:`~vimcert.bounds.trig_poly.fit_trig_poly` groups the outputs of an SX function by
 their trigonometric degrees (:func:`~vimcert.bounds.trig_degree.trig_degrees`) and fits
 each group here, on the grid of its own variables and degrees only: an entry ``H_ij`` of

@@ -56,7 +56,9 @@ ENGINES = ("auto", "trig", "graph")
 #: trig against graph 35 against 299 us/box on the UR5 (cost 2.3e3), 318 against 600 on
 #: the Panda (8.6e4), 333 against 466 on the xArm7 (2.5e5), 2171 against 1131 on a random
 #: 7-joint tree with dense coefficients (cost 1.2e6) and 19681 against 2667 on an 8-joint
-#: one (8.2e6; beyond :data:`AUTO_TRIG_GRID` anyway). The trig enclosures are tighter
+#: one (8.2e6; beyond :data:`AUTO_TRIG_GRID` anyway); with the centre summing the values
+#: only (load 2): 17 against 155, 132 against 313, 256 against 408, 778 against 742 us/box
+#: on the UR5, Panda, xArm7 and that 7-joint tree. The trig enclosures are tighter
 #: (median widths 1.0 against 2.5 on that 7-joint tree, 1.3 against 5.1 on the 8-joint one),
 #: and on the 7-joint tree (joint box +-2.5) c_H's certified upper bound after 16383 boxes
 #: was 821 in 56 s against 46605 in 71 s (graph), max eig H 155 in 22 s against 5452 in 17 s.

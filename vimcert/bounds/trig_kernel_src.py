@@ -193,10 +193,11 @@ static void poly_mono(const vk_poly* p, const double* xlo, const double* xhi, sc
     }
 }
 
-/* TrigPoly._sum for the block: low = mlo.pos + mhi.neg, high = mhi.pos + mlo.neg;
-   out (BLOCK, E) */
-static void poly_sum(const vk_poly* p, const scratch* w, double* out_lo, double* out_hi) {
-    for (int64_t e = 0; e < p->E; ++e) {
+/* TrigPoly._sum for the block and its first lim outputs: low = mlo.pos + mhi.neg,
+   high = mhi.pos + mlo.neg; out (BLOCK, E) */
+static void poly_sum_first(const vk_poly* p, const scratch* w, int64_t lim, double* out_lo,
+                           double* out_hi) {
+    for (int64_t e = 0; e < lim; ++e) {
         double lp[BLOCK], hp[BLOCK], ln[BLOCK], hn[BLOCK];
         for (int l = 0; l < BLOCK; ++l) { lp[l] = 0.0; hp[l] = 0.0; ln[l] = 0.0; hn[l] = 0.0; }
         for (int64_t k = p->pos_ptr[e]; k < p->pos_ptr[e + 1]; ++k) {
@@ -216,6 +217,11 @@ static void poly_sum(const vk_poly* p, const scratch* w, double* out_lo, double*
             out_hi[l * p->E + e] = rup((hp[l] + hn[l]) + p->slack[e]);
         }
     }
+}
+
+/* poly_sum_first for every output */
+static void poly_sum(const vk_poly* p, const scratch* w, double* out_lo, double* out_hi) {
+    poly_sum_first(p, w, p->E, out_lo, out_hi);
 }
 
 static int64_t lanes(int64_t i0, int64_t N) { return N - i0 < BLOCK ? N - i0 : BLOCK; }
@@ -292,7 +298,7 @@ int vk_stack_enclose(const vk_poly* p, int64_t e, int64_t nv, const int64_t* var
         for (int64_t q = 0; q < n * BLOCK; ++q)  /* np.clip(lo + 0.5 (hi - lo), lo, hi) */
             c[q] = np_min(np_max(w.xlo[q] + 0.5 * (w.xhi[q] - w.xlo[q]), w.xlo[q]), w.xhi[q]);
         poly_mono(p, c, c, &w);
-        poly_sum(p, &w, al, ah);
+        poly_sum_first(p, &w, e, al, ah);  /* at the centre only the values are used */
         poly_mono(p, w.xlo, w.xhi, &w);
         poly_sum(p, &w, bl, bh);
         for (int64_t l = 0; l < lanes(i0, N); ++l) {

@@ -116,7 +116,9 @@ class TrigStackEnclosure:
     def fit_upper(H: ca.SX, q: ca.SX, max_monomials: int = 200_000) -> TrigPoly | None:
         """The trigonometric polynomial of the upper triangle of ``H`` (or None).
 
-        None also when the tensor grid would exceed ``max_monomials`` points.
+        None also when the grids of its groups of entries
+        (:func:`~vimcert.bounds.trig_poly.fit_trig_poly`) would exceed ``max_monomials``
+        points in all.
         """
         k = int(H.size1())
         iu = np.triu_indices(k)
@@ -154,8 +156,10 @@ class TrigStackEnclosure:
 
     @property
     def cost(self) -> int:
-        """Multiply-adds per box of one enclosure (monomials times outputs, Jacobian included)."""
-        return int(self._all.size * self._all.n_out)
+        """Operations per box of one enclosure, Jacobian included: the monomials' interval
+        products (one per node of the prefix trie) plus the nonzero coefficients (the sums
+        skip zeros)."""
+        return int(self._all.trie.n_nodes + self._all.nnz)
 
     def reduce_box(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
         """Cut every trigonometric variable's range to at most one period (same maximum)."""

@@ -211,7 +211,7 @@ class CongruenceBound:
         ------
         SolverError
             When a member is not provably a trigonometric polynomial in ``q`` (prismatic
-            joints, other functions) or its tensor grid exceeds ``max_monomials`` points.
+            joints, other functions) or its fit's grids (all groups of outputs together) exceed ``max_monomials`` points.
         """
         k = int(mats[0].size1())
         iu = np.triu_indices(k)

@@ -94,5 +94,7 @@ def test_verify_is_not_ok_without_the_proof(monkeypatch: pytest.MonkeyPatch) -> 
     unproved = MassMatrixPositivity(False, "joint2", 0.0, "H(q) > 0 is not proved: test")
     monkeypatch.setattr("vimcert.design.verify.mass_matrix_positivity", lambda robot: unproved)
     res = verify_gains(example, **kwargs)
-    assert all(c.ok for c in res.checks) and not res.ok
+    # the margins hold, but no check (and not the file) reads certified without the premise
+    assert all(c.certificate.certified and not c.ok for c in res.checks) and not res.ok
+    assert not any(c["certified"] for c in res.to_dict()["checks"])
     assert res.to_dict()["mass_matrix"]["positive_definite"] == "sampled"

@@ -26,7 +26,7 @@ from vimcert.inputs.numeric import BOXES, JOINT_POSITION, JOINT_SPEED, TOLERANCE
 if TYPE_CHECKING:
     from vimcert.bounds import Sandwich
 
-__all__ = ["bounds"]
+__all__ = ["bounds", "bounds_units"]
 
 _LABELS = {
     "c_H": "c_H",
@@ -39,6 +39,30 @@ _LEGEND = (
     "Certified side: upper for c_H, zeta and max eig H; lower for min eig H. "
     "The other side is attained at 'at q' (sampled)."
 )
+
+
+def bounds_units(kinds: tuple[str, ...]) -> dict[str, str]:
+    """The SI unit of each quantity and of "at q", for a robot with these joint kinds.
+
+    H's entry ``(i, j)`` is in kg m^2 between two angles, kg m between an angle and a
+    displacement, kg between two displacements; a norm over mixed entries has no single
+    unit, so the map says so rather than printing a wrong one.
+
+    Examples
+    --------
+    >>> bounds_units(("revolute", "continuous"))["c_H"]
+    'kg m^2/rad'
+    >>> bounds_units(("revolute", "prismatic"))["H_eig_min"]
+    'SI, mixed (kg m^2, kg m, kg by joint pair)'
+    """
+    if all(k != "prismatic" for k in kinds):
+        eig, per, at = "kg m^2", "kg m^2/rad", "rad"
+    elif all(k == "prismatic" for k in kinds):
+        eig, per, at = "kg", "kg/m", "m"
+    else:
+        eig = per = "SI, mixed (kg m^2, kg m, kg by joint pair)"
+        at = "rad or m, by joint"
+    return {"c_H": per, "zeta": per, "H_eig_min": eig, "H_eig_max": eig, "at_q": at}
 
 
 def _status(s: Sandwich) -> str:
@@ -162,7 +186,8 @@ def bounds(
             engine=engine,
             order=order,
         )
-    payload = wb.to_dict()
+    units = bounds_units(robot.joint_kinds)
+    payload = {**wb.to_dict(), "units": units}
     if robot.locked:
         payload["locked"] = dict(robot.locked)  # the bounds hold with these joints fixed
 
@@ -192,6 +217,9 @@ def bounds(
             console.print(
                 "locked: " + ", ".join(f"{name} = {value:.6g}" for name, value in robot.locked)
             )
+        console.print(
+            f"units: c_H and zeta {units['c_H']}, eig H {units['H_eig_min']}, q {units['at_q']}"
+        )
         console.print(_LEGEND)
 
     emit(payload, wb.all_certified, as_json, human)

@@ -44,6 +44,20 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 600) -> CliRes
     return CliResult(proc.returncode, proc.stdout, proc.stderr)
 
 
+def run_inproc(capsys: pytest.CaptureFixture[str], *args: str) -> CliResult:
+    """Run the CLI's ``main`` in this process (fast; the same contract as :func:`run_cli`).
+
+    ``main`` must end by ``SystemExit``, as the installed entry point does.
+    """
+    from vimcert.cli import main  # here: collecting conftest must not import the CLI
+
+    with pytest.raises(SystemExit) as stop:
+        main(list(args))
+    out = capsys.readouterr()
+    code = stop.value.code
+    return CliResult(int(code) if code is not None else 0, out.out, out.err)
+
+
 def assert_one_line_error(result: CliResult, code: int = 2, contains: str = "") -> None:
     """Assert a CLI failure is exactly one line on stderr, no traceback, with ``code``."""
     assert result.code == code, (result.code, result.stdout, result.stderr)

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from conftest import CliResult, assert_one_line_error
+from conftest import assert_one_line_error, run_inproc
 
 from vimcert.cli import main
 from vimcert.design import gains_from_dict, load_gains
@@ -18,14 +18,6 @@ from vimcert.errors import GainsError
 from vimcert.robot import JointSelection, load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def run_inproc(capsys: pytest.CaptureFixture[str], *args: str) -> CliResult:
-    with pytest.raises(SystemExit) as stop:
-        main(list(args))
-    out = capsys.readouterr()
-    code = stop.value.code
-    return CliResult(int(code) if code is not None else 0, out.out, out.err)
 
 
 @pytest.fixture(scope="module")

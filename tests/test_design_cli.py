@@ -10,9 +10,8 @@ import cvxpy as cp
 import numpy as np
 import pytest
 import yaml
-from conftest import CliResult, assert_one_line_error, run_cli
+from conftest import assert_one_line_error, run_cli, run_inproc
 
-from vimcert.cli import main
 from vimcert.conditions import IssCertificate
 from vimcert.design import DesignSpec, gains_from_dict, load_gains, solve
 from vimcert.design.context import load_context
@@ -21,15 +20,6 @@ from vimcert.design.synthesis import design_samples
 from vimcert.errors import GainsError, SolverError
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def run_inproc(capsys: pytest.CaptureFixture[str], *args: str) -> CliResult:
-    """Run the CLI in this process (fast; same contract as the subprocess helper)."""
-    with pytest.raises(SystemExit) as stop:
-        main(list(args))
-    out = capsys.readouterr()
-    code = stop.value.code
-    return CliResult(int(code) if code is not None else 0, out.out, out.err)
 
 
 def test_design_then_verify_round_trip(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

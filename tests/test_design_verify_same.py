@@ -19,12 +19,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from conftest import CliResult
+from conftest import run_inproc
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.random_urdf import mass_matrix_and_derivatives, random_urdf
-from vimcert.cli import main
 from vimcert.robot import load_robot
 
 #: A 3-DoF generated URDF (continuous joints) whose iss design certifies in a few seconds.
@@ -42,15 +41,6 @@ PLANAR_ISS = (
     "--margin",
     "0.01",
 )
-
-
-def run_inproc(capsys: pytest.CaptureFixture[str], *args: str) -> CliResult:
-    """The CLI in this process (the contract of a real one)."""
-    with pytest.raises(SystemExit) as stop:
-        main(list(args))
-    out = capsys.readouterr()
-    code = stop.value.code
-    return CliResult(int(code) if code is not None else 0, out.out, out.err)
 
 
 def _design(capsys: pytest.CaptureFixture[str], out: Path, *args: str) -> tuple[int, Any]:

@@ -7,20 +7,11 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import CliResult, assert_one_line_error
+from conftest import assert_one_line_error, run_inproc
 
-from vimcert.cli import main
 from vimcert.design.wrench import parse_wrench, wrench_torque_bound
 from vimcert.errors import FrameNotFound, InputError
 from vimcert.robot import RobotModel, load_robot
-
-
-def run_inproc(capsys: pytest.CaptureFixture[str], *args: str) -> CliResult:
-    with pytest.raises(SystemExit) as stop:
-        main(list(args))
-    out = capsys.readouterr()
-    code = stop.value.code
-    return CliResult(int(code) if code is not None else 0, out.out, out.err)
 
 
 def _jacobians(robot: RobotModel, frame: str, Q: np.ndarray) -> np.ndarray:

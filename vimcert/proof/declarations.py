@@ -317,6 +317,7 @@ class Derivation:
         self.norms: dict[sp.Symbol, sp.MatrixSymbol] = {}
         self.tex: dict[str, str] = {}
         self.theorems: list[Theorem] = []
+        self.report_spec: dict[str, object] = {}
 
     def _check_name(self, name: str) -> None:
         if not _NAME.match(name):
@@ -464,6 +465,19 @@ class Derivation:
         self.theorems.append(t)
         return t
 
+    def declare_report(self, **entries: object) -> None:
+        """Declare what this derivation's report contains beyond its own theorems.
+
+        The values are plain data (strings, numbers, booleans, and lists or string-keyed
+        dicts of them), so the declaration survives serialisation unchanged; which keys the
+        report reads is documented by the report stage. Declaring a key twice is an error.
+        """
+        for key, value in entries.items():
+            if key in self.report_spec:
+                raise DerivationError(self.name, f"report entry {key!r} declared twice")
+            _check_plain(value, self.name, f"report entry {key!r}")
+            self.report_spec[key] = value
+
     def check_symbols(self, expr: sp.Basic, where: str) -> None:
         """Raise :class:`DerivationError` on a symbol this derivation did not declare, an
         inexact number, or an expression too large for an exact check."""
@@ -485,6 +499,29 @@ class Derivation:
     def latex(self, expr: sp.Basic) -> str:
         """LaTeX of an expression with the declared display names (``\\dot{H}``, ``x_{2}``)."""
         return latex(expr, self.tex)
+
+
+def _check_plain(value: object, name: str, where: str, depth: int = 0) -> None:
+    """Refuse anything but JSON-plain data (no objects, no NaN or infinities)."""
+    if depth > 8:
+        raise DerivationError(name, f"{where}: nested too deeply")
+    if value is None or isinstance(value, bool | str):
+        return
+    if isinstance(value, int | float):
+        if isinstance(value, float) and value != value or value in (float("inf"), float("-inf")):
+            raise DerivationError(name, f"{where}: not a finite number")
+        return
+    if isinstance(value, list | tuple):
+        for item in value:
+            _check_plain(item, name, where, depth + 1)
+        return
+    if isinstance(value, dict):
+        for key, item in value.items():
+            if not isinstance(key, str):
+                raise DerivationError(name, f"{where}: dict keys must be strings")
+            _check_plain(item, name, where, depth + 1)
+        return
+    raise DerivationError(name, f"{where}: {type(value).__name__} is not plain data")
 
 
 def iter_steps(derivation: Derivation) -> Iterable[tuple[Theorem, Step]]:

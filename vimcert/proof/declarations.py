@@ -19,6 +19,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -508,7 +509,7 @@ def _check_plain(value: object, name: str, where: str, depth: int = 0) -> None:
     if value is None or isinstance(value, bool | str):
         return
     if isinstance(value, int | float):
-        if isinstance(value, float) and value != value or value in (float("inf"), float("-inf")):
+        if not math.isfinite(value):
             raise DerivationError(name, f"{where}: not a finite number")
         return
     if isinstance(value, list | tuple):

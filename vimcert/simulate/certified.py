@@ -13,7 +13,8 @@ hypotheses and inequalities on every sample:
 
 * ``asymmetry`` ``||K - K^T||`` (the certificate needs K symmetric);
 * ``envelope`` ``min(lambda_min(K - K_lo), lambda_min(K_hi - K))`` (N m/rad, >= 0);
-* ``rate`` ``lambda_min(2 mu K - Kdot)`` (N m/(rad s), >= 0);
+* ``rate`` ``lambda_min(2 mu K - Kdot)`` (N m/(rad s), >= 0) (these three are
+  :func:`vimcert.runtime.hypotheses.stiffness_margins`, which the run-time filter's tests use);
 * ``speed`` ``min_i (vmax_i - |qdot_i|)`` (rad/s, >= 0: inside the certified region);
 * ``Q_margin``, ``P_margin``: ``lambda_min(Q) - c`` and ``lambda_min(P) - c`` at the sample.
 
@@ -30,6 +31,7 @@ import numpy as np
 
 from vimcert.conditions.blocks import NUMPY, iss_matrices, iss_q_matrix
 from vimcert.design.gainsfile import GainsFile, gains_from_dict
+from vimcert.runtime.hypotheses import hypotheses_hold, stiffness_margins
 from vimcert.simulate.log import SimulationLog
 from vimcert.simulate.run import SimulationResult, run_scenario
 from vimcert.simulate.scenarios import NAMED_SCENARIOS
@@ -52,8 +54,6 @@ SAFE_SCENARIO = "park-choi-fig3-safe"
 FIG3_VMAX = (6.0, 15.0)
 #: The certificate's margin c (P >= c I, Q >= c I).
 FIG3_MARGIN = 0.01
-#: Relative slack for the integrator's rounding on the envelope and rate (as in the summary).
-_REL = 1e-6
 
 
 def fig3_gains() -> GainsFile:
@@ -94,12 +94,9 @@ def certificate_margins(log: SimulationLog, gains: GainsFile) -> dict[str, np.nd
     vmax = np.asarray(gains.workspace["vmax"], dtype=float)
     Q = iss_q_matrix(Ks, Kd, g.D[None], log.H, log.Hdot, g.eps, NUMPY)
     P = iss_matrices(Ks, Ks, g.D[None], log.H, log.Hdot, g.eps, NUMPY)[0]
+    hyp = stiffness_margins(log.K, log.Kdot, g.k_lo, g.k_hi, g.mu)
     return {
-        "asymmetry": np.linalg.norm(log.K - np.swapaxes(log.K, 1, 2), ord=2, axis=(1, 2)),
-        "envelope": np.minimum(
-            np.linalg.eigvalsh(Ks - g.k_lo[None])[:, 0], np.linalg.eigvalsh(g.k_hi[None] - Ks)[:, 0]
-        ),
-        "rate": np.linalg.eigvalsh(2.0 * g.mu * Ks - Kd)[:, 0],
+        **hyp,
         "speed": np.min(vmax[None] - np.abs(log.qdot), axis=1),
         "Q_margin": np.linalg.eigvalsh(0.5 * (Q + np.swapaxes(Q, 1, 2)))[:, 0] - g.margin,
         "P_margin": np.linalg.eigvalsh(0.5 * (P + np.swapaxes(P, 1, 2)))[:, 0] - g.margin,
@@ -107,11 +104,11 @@ def certificate_margins(log: SimulationLog, gains: GainsFile) -> dict[str, np.nd
 
 
 def _holds(m: dict[str, np.ndarray], k_scale: float) -> np.ndarray:
-    tol = _REL * k_scale
+    stiffness = hypotheses_hold(m, k_scale)
     return (
-        (m["asymmetry"] <= tol)
-        & (m["envelope"] >= -tol)
-        & (m["rate"] >= -tol)
+        stiffness["asymmetry"]
+        & stiffness["envelope"]
+        & stiffness["rate"]
         & (m["speed"] >= 0)
         & (m["Q_margin"] >= 0)
         & (m["P_margin"] >= 0)

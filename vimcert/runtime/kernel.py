@@ -1,0 +1,279 @@
+"""The filter's arithmetic on plain floats, operation for operation what the C filter does.
+
+Matrices are flat row-major lists of ``n * n`` floats. Every loop has a count fixed by ``n``
+(Cholesky, triangular solves, products) or by :data:`SWEEPS` (cyclic Jacobi), so a step's
+work is bounded by ``n`` alone. The C source (:mod:`vimcert.runtime.csource`) performs the
+same IEEE-754 double operations in the same order (compiled without contraction into fused
+multiply-adds), so the two agree to the last bit; ``tests/test_runtime_c.py`` holds them to
+1e-12. NumPy's ``eigh`` is the independent oracle of :func:`jacobi` (the tests), not a part
+of the filter.
+
+A step (:func:`filter_step`) is
+
+1. the request, symmetrised: ``S = (R + R^T) / 2`` (the Frobenius projection onto the
+   symmetric matrices);
+2. the envelope: with ``K_hi - K_lo = L L^T`` (``L = U sqrt(Lambda)`` from the constant
+   envelope, computed once) and ``L^+`` its pseudo-inverse, ``Y = L^+ (S - K_lo) L^+T``;
+   when ``0 < Y < I`` (two Cholesky tests) the request is inside and ``E = S``; otherwise
+   ``Y = V diag(y) V^T`` (Jacobi), ``E = K_lo + L V diag(clip(y, 0, 1)) V^T L^T``. Any
+   ``0 <= Z <= I`` gives ``K_lo <= K_lo + L Z L^T <= K_hi``, so E is in the envelope
+   whatever the Jacobi residual; E is the exact projection of S onto the envelope in the
+   norm ``||L^+ (.) L^+T||_F`` (for ``K_hi - K_lo = s I``, the Frobenius norm over ``s``);
+3. the rate: ``Delta = E - K_prev`` and ``K = K_prev + s Delta`` with the largest
+   ``s in [0, 1]`` such that ``s Delta <= a K_prev``, ``a = 2 mu dt``: ``s = 1`` when
+   ``a K_prev - Delta > 0`` (a Cholesky test), else ``s = a / u`` with ``u`` a Gershgorin
+   upper bound of the eigenvalues of ``L_p^-1 Delta L_p^-T`` after Jacobi (``L_p`` the
+   Cholesky factor of ``K_prev``), enlarged by :data:`RATE_SAFETY`. K is a convex
+   combination of ``K_prev`` and E, both in the (convex) envelope, so it is too; and
+   ``s Delta <= (a / u) u L_p L_p^T = a K_prev``.
+
+Step 3 limits the step along the segment towards E; it is not the projection onto the
+intersection of the envelope and the rate set (that is a semidefinite program, not a closed
+form), so under an active rate limit K is admissible and on the way to E, not the closest
+admissible matrix.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+__all__ = [
+    "HELD_DT",
+    "HELD_REQUEST",
+    "ENVELOPE_ACTIVE",
+    "RATE_ACTIVE",
+    "RATE_SAFETY",
+    "SWEEPS",
+    "cholesky",
+    "filter_step",
+    "jacobi",
+]
+
+#: Cyclic Jacobi sweeps (fixed: bounded time; quadratic convergence makes 10 ample for n <= 12).
+SWEEPS = 10
+#: Relative enlargement of the rate step's eigenvalue bound (covers the rounding of Jacobi).
+RATE_SAFETY = 1e-9
+#: Status bits of a step.
+HELD_REQUEST = 1  # a non-finite or out-of-range request: the previous K is held
+HELD_DT = 2  # dt not finite or not > 0: the previous K is held
+ENVELOPE_ACTIVE = 4  # the request was outside the envelope and was projected
+RATE_ACTIVE = 8  # the rate bound limited the step (s < 1)
+
+Mat = list[float]
+
+
+def cholesky(A: Sequence[float], n: int) -> Mat | None:
+    """Lower Cholesky factor of a symmetric matrix, or None unless every pivot is > 0."""
+    L = [0.0] * (n * n)
+    for j in range(n):
+        s = A[j * n + j]
+        for k in range(j):
+            s = s - L[j * n + k] * L[j * n + k]
+        if not s > 0.0:
+            return None
+        d = math.sqrt(s)
+        L[j * n + j] = d
+        for i in range(j + 1, n):
+            t = A[i * n + j]
+            for k in range(j):
+                t = t - L[i * n + k] * L[j * n + k]
+            L[i * n + j] = t / d
+    return L
+
+
+def _matmul(A: Sequence[float], B: Sequence[float], n: int) -> Mat:
+    C = [0.0] * (n * n)
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s = s + A[i * n + k] * B[k * n + j]
+            C[i * n + j] = s
+    return C
+
+
+def _matmul_bt(A: Sequence[float], B: Sequence[float], n: int) -> Mat:
+    """``A B^T``."""
+    C = [0.0] * (n * n)
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s = s + A[i * n + k] * B[j * n + k]
+            C[i * n + j] = s
+    return C
+
+
+def _symmetrise(A: Mat, n: int) -> None:
+    for i in range(n):
+        for j in range(i + 1, n):
+            v = 0.5 * (A[i * n + j] + A[j * n + i])
+            A[i * n + j] = v
+            A[j * n + i] = v
+
+
+def jacobi(A: Sequence[float], n: int, vectors: bool) -> tuple[Mat, Mat | None]:
+    """Cyclic Jacobi on a symmetric matrix, :data:`SWEEPS` sweeps.
+
+    Returns the rotated matrix (eigenvalues on its diagonal, a small residual off it) and,
+    when asked, the accumulated rotations V (``A ~ V diag V^T``).
+
+    Examples
+    --------
+    >>> D, V = jacobi([2.0, 1.0, 1.0, 2.0], 2, True)
+    >>> sorted(round(D[i * 3], 12) for i in range(2))
+    [1.0, 3.0]
+    """
+    M = list(A)
+    V: Mat | None = None
+    if vectors:
+        V = [0.0] * (n * n)
+        for i in range(n):
+            V[i * n + i] = 1.0
+    for _ in range(SWEEPS):
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                apq = M[p * n + q]
+                if apq == 0.0:
+                    continue
+                theta = (M[q * n + q] - M[p * n + p]) / (2.0 * apq)
+                at = abs(theta)
+                t = 0.5 / at if at > 1e150 else 1.0 / (at + math.sqrt(at * at + 1.0))
+                if theta < 0.0:
+                    t = -t
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(n):  # columns p, q of M J
+                    mkp, mkq = M[k * n + p], M[k * n + q]
+                    M[k * n + p] = c * mkp - s * mkq
+                    M[k * n + q] = s * mkp + c * mkq
+                for k in range(n):  # rows p, q of J^T (M J)
+                    mpk, mqk = M[p * n + k], M[q * n + k]
+                    M[p * n + k] = c * mpk - s * mqk
+                    M[q * n + k] = s * mpk + c * mqk
+                M[p * n + q] = 0.0
+                M[q * n + p] = 0.0
+                if V is not None:
+                    for k in range(n):
+                        vkp, vkq = V[k * n + p], V[k * n + q]
+                        V[k * n + p] = c * vkp - s * vkq
+                        V[k * n + q] = s * vkp + c * vkq
+    return M, V
+
+
+def _project_envelope(
+    S: Mat, K_lo: Sequence[float], Ls: Sequence[float], Lp: Sequence[float], n: int
+) -> tuple[Mat, bool]:
+    """Step 2 of the module docstring: E and whether the envelope was active."""
+    T = [S[i] - K_lo[i] for i in range(n * n)]
+    Y = _matmul_bt(_matmul(Lp, T, n), Lp, n)
+    _symmetrise(Y, n)
+    I_minus = [(1.0 if i % (n + 1) == 0 else 0.0) - Y[i] for i in range(n * n)]
+    if cholesky(Y, n) is not None and cholesky(I_minus, n) is not None:
+        return list(S), False
+    D, V = jacobi(Y, n, True)
+    assert V is not None
+    W = [0.0] * (n * n)  # V diag(clip(y)), then (V diag) V^T
+    for k in range(n):
+        y = D[k * n + k]
+        y = 0.0 if not y > 0.0 else (1.0 if y > 1.0 else y)
+        for i in range(n):
+            W[i * n + k] = V[i * n + k] * y
+    Z = _matmul_bt(W, V, n)
+    E = _matmul_bt(_matmul(Ls, Z, n), Ls, n)
+    for i in range(n * n):
+        E[i] = K_lo[i] + E[i]
+    _symmetrise(E, n)
+    return E, True
+
+
+def _rate_scale(K: Sequence[float], Delta: Sequence[float], a: float, n: int) -> float | None:
+    """Step 3: the largest admissible s in [0, 1]; None when K_prev is not positive definite."""
+    test = [a * K[i] - Delta[i] for i in range(n * n)]
+    if cholesky(test, n) is not None:
+        return 1.0
+    L = cholesky(K, n)
+    if L is None:
+        return None
+    # M = L^-1 Delta L^-T: forward substitution on the columns, then on the rows
+    X = [0.0] * (n * n)
+    for j in range(n):
+        for i in range(n):
+            t = Delta[i * n + j]
+            for k in range(i):
+                t = t - L[i * n + k] * X[k * n + j]
+            X[i * n + j] = t / L[i * n + i]
+    M = [0.0] * (n * n)
+    for i in range(n):
+        for j in range(n):
+            t = X[i * n + j]
+            for k in range(j):
+                t = t - L[j * n + k] * M[i * n + k]
+            M[i * n + j] = t / L[j * n + j]
+    _symmetrise(M, n)
+    R, _ = jacobi(M, n, False)
+    u = -math.inf
+    for i in range(n):
+        r = R[i * n + i]
+        for j in range(n):
+            if j != i:
+                r = r + abs(R[i * n + j])
+        u = r if r > u else u
+    if not u > 0.0:
+        return 1.0
+    u = u + RATE_SAFETY * u
+    s = a / u
+    return 1.0 if s > 1.0 else s
+
+
+def filter_step(
+    K: Sequence[float],
+    R: Sequence[float],
+    dt: float,
+    K_lo: Sequence[float],
+    Ls: Sequence[float],
+    Lp: Sequence[float],
+    mu: float,
+    bound: float,
+    n: int,
+) -> tuple[Mat, int]:
+    """One filter step (module docstring): the applied K and the status bits.
+
+    Parameters
+    ----------
+    K
+        The previous applied stiffness (admissible).
+    R
+        The requested stiffness.
+    dt
+        The control period [s].
+    K_lo, Ls, Lp
+        The envelope's lower end, ``L`` with ``K_hi - K_lo = L L^T`` and its pseudo-inverse.
+    mu
+        The rate bound [1/s].
+    bound
+        Requests with an entry above this in absolute value are held (as non-finite ones).
+    n
+        Joints.
+    """
+    if not (math.isfinite(dt) and dt > 0.0):
+        return list(K), HELD_DT
+    for v in R:
+        if not (math.isfinite(v) and abs(v) <= bound):
+            return list(K), HELD_REQUEST
+    S = [0.0] * (n * n)
+    for i in range(n):
+        for j in range(n):
+            S[i * n + j] = 0.5 * (R[i * n + j] + R[j * n + i])
+    E, clipped = _project_envelope(S, K_lo, Ls, Lp, n)
+    status = ENVELOPE_ACTIVE if clipped else 0
+    Delta = [E[i] - K[i] for i in range(n * n)]
+    s = _rate_scale(K, Delta, 2.0 * mu * dt, n)
+    if s is None:
+        return list(K), status | HELD_REQUEST
+    if s < 1.0:
+        status |= RATE_ACTIVE
+    out = [K[i] + s * Delta[i] for i in range(n * n)]
+    _symmetrise(out, n)
+    return out, status

@@ -23,7 +23,8 @@ A step (:func:`filter_step`) is
    ``s in [0, 1]`` such that ``s Delta <= a K_prev``, ``a = 2 mu dt``: ``s = 1`` when
    ``a K_prev - Delta > 0`` (a Cholesky test), else ``s = a / u`` with ``u`` a Gershgorin
    upper bound of the eigenvalues of ``L_p^-1 Delta L_p^-T`` after Jacobi (``L_p`` the
-   Cholesky factor of ``K_prev``), enlarged by :data:`RATE_SAFETY`. K is a convex
+   Cholesky factor of ``K_prev``), enlarged by :data:`RATE_SAFETY` times its norm (so
+   with ``mu = 0`` a decrease that leaves some direction unchanged is held, conservatively). K is a convex
    combination of ``K_prev`` and E, both in the (convex) envelope, so it is too; and
    ``s Delta <= (a / u) u L_p L_p^T = a K_prev``.
 
@@ -43,6 +44,7 @@ __all__ = [
     "HELD_REQUEST",
     "ENVELOPE_ACTIVE",
     "RATE_ACTIVE",
+    "NEGLIGIBLE",
     "RATE_SAFETY",
     "SWEEPS",
     "cholesky",
@@ -52,7 +54,10 @@ __all__ = [
 
 #: Cyclic Jacobi sweeps (fixed: bounded time; quadratic convergence makes 10 ample for n <= 12).
 SWEEPS = 10
-#: Relative enlargement of the rate step's eigenvalue bound (covers the rounding of Jacobi).
+#: An off-diagonal entry at most this times the two diagonal entries' sizes is set to 0.
+NEGLIGIBLE = 1e-18
+#: Enlargement of the rate step's eigenvalue bound, relative to the matrix's norm: covers the
+#: rounding of the rotations and the negligible entries Jacobi sets to 0.
 RATE_SAFETY = 1e-9
 #: Status bits of a step.
 HELD_REQUEST = 1  # a non-finite or out-of-range request: the previous K is held
@@ -135,7 +140,9 @@ def jacobi(A: Sequence[float], n: int, vectors: bool) -> tuple[Mat, Mat | None]:
         for p in range(n - 1):
             for q in range(p + 1, n):
                 apq = M[p * n + q]
-                if apq == 0.0:
+                if abs(apq) <= NEGLIGIBLE * (abs(M[p * n + p]) + abs(M[q * n + q])):
+                    M[p * n + q] = 0.0  # below the rounding of the diagonal: converged
+                    M[q * n + p] = 0.0
                     continue
                 theta = (M[q * n + q] - M[p * n + p]) / (2.0 * apq)
                 at = abs(theta)
@@ -212,6 +219,12 @@ def _rate_scale(K: Sequence[float], Delta: Sequence[float], a: float, n: int) ->
                 t = t - L[j * n + k] * M[i * n + k]
             M[i * n + j] = t / L[j * n + j]
     _symmetrise(M, n)
+    norm = 0.0  # the infinity norm of M, which bounds its spectral radius
+    for i in range(n):
+        r = 0.0
+        for j in range(n):
+            r = r + abs(M[i * n + j])
+        norm = r if r > norm else norm
     R, _ = jacobi(M, n, False)
     u = -math.inf
     for i in range(n):
@@ -220,9 +233,9 @@ def _rate_scale(K: Sequence[float], Delta: Sequence[float], a: float, n: int) ->
             if j != i:
                 r = r + abs(R[i * n + j])
         u = r if r > u else u
+    u = u + RATE_SAFETY * norm
     if not u > 0.0:
         return 1.0
-    u = u + RATE_SAFETY * u
     s = a / u
     return 1.0 if s > 1.0 else s
 

@@ -1,0 +1,365 @@
+"""The filter in C99: a fixed source shipped with the package, and its ctypes binding.
+
+:data:`FILTER_C` is :mod:`vimcert.runtime.kernel` written in C99, operation for operation:
+the same loops, in the same order, on doubles, with stack arrays of at most
+``VIMCERT_RT_NMAX`` (12) joints, no allocation, no library call but ``sqrt`` and ``fabs``,
+and loop counts fixed by ``n`` and ``VIMCERT_RT_SWEEPS``, so one call's time is bounded. It
+must be compiled without contraction into fused multiply-adds (``-ffp-contract=off``; no
+``-ffast-math``) to agree with the Python kernel to the last bit.
+
+The entry point::
+
+    int vimcert_rt_step(int n, const double *K_lo, const double *Ls, const double *Lp,
+                        double mu, double bound, double dt, const double *R, double *K);
+
+``K`` (row-major, in: the previous applied stiffness, out: the new one), ``R`` the request;
+``K_lo``, ``Ls``, ``Lp`` the envelope and its factor (:func:`vimcert.runtime.filter.envelope_factor`;
+``vimcert export --format c`` writes them as constants). Returns the status bits of
+:mod:`vimcert.runtime.kernel` (1 held: request, 2 held: dt, 4 envelope, 8 rate), or -1 for
+``n`` outside ``1..VIMCERT_RT_NMAX``. ``vimcert_rt_run`` applies it to a sequence of
+requests in one call (the tests and the benchmark: no per-step ctypes overhead).
+"""
+
+from __future__ import annotations
+
+import ctypes
+from typing import Any
+
+import numpy as np
+
+from vimcert.runtime import kernel
+
+__all__ = ["FILTER_C", "FLAGS", "CFilter", "load_filter_library"]
+
+#: Compiler flags: no FMA contraction, so the C agrees bit for bit with the Python kernel.
+FLAGS = ("-O3", "-march=native", "-std=c99", "-ffp-contract=off")
+
+FILTER_C = (
+    r"""
+/* vimcert run-time stiffness filter (C99). The same arithmetic as vimcert/runtime/kernel.py:
+   symmetrise, project onto K_lo <= K <= K_hi, rate-limit Kdot <= 2 mu K. */
+#include <math.h>
+
+#ifndef VIMCERT_RT_NMAX
+#define VIMCERT_RT_NMAX 12
+#endif
+#define VIMCERT_RT_SWEEPS @SWEEPS@
+#define VIMCERT_RT_SAFETY @SAFETY@
+#define VIMCERT_RT_NEGLIGIBLE @NEGLIGIBLE@
+#define NN (VIMCERT_RT_NMAX * VIMCERT_RT_NMAX)
+
+static int rt_cholesky(const double *A, int n, double *L) {
+    int i, j, k;
+    for (i = 0; i < n * n; i++) L[i] = 0.0;
+    for (j = 0; j < n; j++) {
+        double s = A[j * n + j], d;
+        for (k = 0; k < j; k++) s = s - L[j * n + k] * L[j * n + k];
+        if (!(s > 0.0)) return 0;
+        d = sqrt(s);
+        L[j * n + j] = d;
+        for (i = j + 1; i < n; i++) {
+            double t = A[i * n + j];
+            for (k = 0; k < j; k++) t = t - L[i * n + k] * L[j * n + k];
+            L[i * n + j] = t / d;
+        }
+    }
+    return 1;
+}
+
+static void rt_matmul(const double *A, const double *B, int n, double *C) {
+    int i, j, k;
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) {
+            double s = 0.0;
+            for (k = 0; k < n; k++) s = s + A[i * n + k] * B[k * n + j];
+            C[i * n + j] = s;
+        }
+}
+
+static void rt_matmul_bt(const double *A, const double *B, int n, double *C) {
+    int i, j, k;
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) {
+            double s = 0.0;
+            for (k = 0; k < n; k++) s = s + A[i * n + k] * B[j * n + k];
+            C[i * n + j] = s;
+        }
+}
+
+static void rt_symmetrise(double *A, int n) {
+    int i, j;
+    for (i = 0; i < n; i++)
+        for (j = i + 1; j < n; j++) {
+            double v = 0.5 * (A[i * n + j] + A[j * n + i]);
+            A[i * n + j] = v;
+            A[j * n + i] = v;
+        }
+}
+
+static void rt_jacobi(double *M, int n, double *V) {
+    int sweep, p, q, k;
+    if (V)
+        for (p = 0; p < n; p++)
+            for (q = 0; q < n; q++) V[p * n + q] = (p == q) ? 1.0 : 0.0;
+    for (sweep = 0; sweep < VIMCERT_RT_SWEEPS; sweep++)
+        for (p = 0; p < n - 1; p++)
+            for (q = p + 1; q < n; q++) {
+                double apq = M[p * n + q], theta, at, t, c, s;
+                if (fabs(apq) <= VIMCERT_RT_NEGLIGIBLE * (fabs(M[p * n + p]) + fabs(M[q * n + q]))) {
+                    M[p * n + q] = 0.0;
+                    M[q * n + p] = 0.0;
+                    continue;
+                }
+                theta = (M[q * n + q] - M[p * n + p]) / (2.0 * apq);
+                at = fabs(theta);
+                t = (at > 1e150) ? 0.5 / at : 1.0 / (at + sqrt(at * at + 1.0));
+                if (theta < 0.0) t = -t;
+                c = 1.0 / sqrt(t * t + 1.0);
+                s = t * c;
+                for (k = 0; k < n; k++) {
+                    double mkp = M[k * n + p], mkq = M[k * n + q];
+                    M[k * n + p] = c * mkp - s * mkq;
+                    M[k * n + q] = s * mkp + c * mkq;
+                }
+                for (k = 0; k < n; k++) {
+                    double mpk = M[p * n + k], mqk = M[q * n + k];
+                    M[p * n + k] = c * mpk - s * mqk;
+                    M[q * n + k] = s * mpk + c * mqk;
+                }
+                M[p * n + q] = 0.0;
+                M[q * n + p] = 0.0;
+                if (V)
+                    for (k = 0; k < n; k++) {
+                        double vkp = V[k * n + p], vkq = V[k * n + q];
+                        V[k * n + p] = c * vkp - s * vkq;
+                        V[k * n + q] = s * vkp + c * vkq;
+                    }
+            }
+}
+
+/* E = the projection of S onto the envelope; returns 1 when the envelope was active. */
+static int rt_project(const double *S, const double *K_lo, const double *Ls, const double *Lp,
+                      int n, double *E) {
+    double T[NN], W[NN], Y[NN], I_minus[NN], L[NN], V[NN], Z[NN];
+    int i, k;
+    for (i = 0; i < n * n; i++) T[i] = S[i] - K_lo[i];
+    rt_matmul(Lp, T, n, W);
+    rt_matmul_bt(W, Lp, n, Y);
+    rt_symmetrise(Y, n);
+    for (i = 0; i < n * n; i++) I_minus[i] = ((i % (n + 1) == 0) ? 1.0 : 0.0) - Y[i];
+    if (rt_cholesky(Y, n, L) && rt_cholesky(I_minus, n, L)) {
+        for (i = 0; i < n * n; i++) E[i] = S[i];
+        return 0;
+    }
+    rt_jacobi(Y, n, V);
+    for (i = 0; i < n * n; i++) W[i] = 0.0;
+    for (k = 0; k < n; k++) {
+        double y = Y[k * n + k];
+        y = !(y > 0.0) ? 0.0 : (y > 1.0 ? 1.0 : y);
+        for (i = 0; i < n; i++) W[i * n + k] = V[i * n + k] * y;
+    }
+    rt_matmul_bt(W, V, n, Z);
+    rt_matmul(Ls, Z, n, W);
+    rt_matmul_bt(W, Ls, n, E);
+    for (i = 0; i < n * n; i++) E[i] = K_lo[i] + E[i];
+    rt_symmetrise(E, n);
+    return 1;
+}
+
+/* The largest s in [0, 1] with s Delta <= a K; -1 when K is not positive definite. */
+static double rt_rate_scale(const double *K, const double *Delta, double a, int n) {
+    double test[NN], L[NN], X[NN], M[NN], u, s, norm;
+    int i, j, k;
+    for (i = 0; i < n * n; i++) test[i] = a * K[i] - Delta[i];
+    if (rt_cholesky(test, n, L)) return 1.0;
+    if (!rt_cholesky(K, n, L)) return -1.0;
+    for (j = 0; j < n; j++)
+        for (i = 0; i < n; i++) {
+            double t = Delta[i * n + j];
+            for (k = 0; k < i; k++) t = t - L[i * n + k] * X[k * n + j];
+            X[i * n + j] = t / L[i * n + i];
+        }
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) {
+            double t = X[i * n + j];
+            for (k = 0; k < j; k++) t = t - L[j * n + k] * M[i * n + k];
+            M[i * n + j] = t / L[j * n + j];
+        }
+    rt_symmetrise(M, n);
+    norm = 0.0;
+    for (i = 0; i < n; i++) {
+        double r = 0.0;
+        for (j = 0; j < n; j++) r = r + fabs(M[i * n + j]);
+        norm = (r > norm) ? r : norm;
+    }
+    rt_jacobi(M, n, 0);
+    u = -INFINITY;
+    for (i = 0; i < n; i++) {
+        double r = M[i * n + i];
+        for (j = 0; j < n; j++)
+            if (j != i) r = r + fabs(M[i * n + j]);
+        u = (r > u) ? r : u;
+    }
+    u = u + VIMCERT_RT_SAFETY * norm;
+    if (!(u > 0.0)) return 1.0;
+    s = a / u;
+    return (s > 1.0) ? 1.0 : s;
+}
+
+int vimcert_rt_step(int n, const double *K_lo, const double *Ls, const double *Lp, double mu,
+                    double bound, double dt, const double *R, double *K) {
+    double S[NN], E[NN], Delta[NN], s;
+    int i, j, status;
+    if (n < 1 || n > VIMCERT_RT_NMAX) return -1;
+    if (!(isfinite(dt) && dt > 0.0)) return 2;
+    for (i = 0; i < n * n; i++)
+        if (!(isfinite(R[i]) && fabs(R[i]) <= bound)) return 1;
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) S[i * n + j] = 0.5 * (R[i * n + j] + R[j * n + i]);
+    status = rt_project(S, K_lo, Ls, Lp, n, E) ? 4 : 0;
+    for (i = 0; i < n * n; i++) Delta[i] = E[i] - K[i];
+    s = rt_rate_scale(K, Delta, 2.0 * mu * dt, n);
+    if (s < 0.0) return status | 1;
+    if (s < 1.0) status |= 8;
+    for (i = 0; i < n * n; i++) K[i] = K[i] + s * Delta[i];
+    rt_symmetrise(K, n);
+    return status;
+}
+
+/* A sequence of steps: requests Rs (steps x n x n), applied stiffness written to Ks. */
+int vimcert_rt_run(int n, const double *K_lo, const double *Ls, const double *Lp, double mu,
+                   double bound, double dt, int steps, const double *Rs, double *K, double *Ks,
+                   int *status) {
+    int k, i;
+    for (k = 0; k < steps; k++) {
+        status[k] = vimcert_rt_step(n, K_lo, Ls, Lp, mu, bound, dt, Rs + (long)k * n * n, K);
+        if (status[k] < 0) return -1;
+        for (i = 0; i < n * n; i++) Ks[(long)k * n * n + i] = K[i];
+    }
+    return 0;
+}
+""".replace("@SWEEPS@", str(kernel.SWEEPS)).replace("@SAFETY@", repr(kernel.RATE_SAFETY))
+    .replace("@NEGLIGIBLE@", repr(kernel.NEGLIGIBLE))
+)
+
+_LIB: dict[str, Any] = {}
+
+
+def load_filter_library() -> Any:
+    """Compile (or load from the cache) :data:`FILTER_C`; a ctypes library.
+
+    Raises
+    ------
+    SolverError
+        No C compiler, or compilation failed.
+    """
+    if "lib" not in _LIB:
+        from vimcert.cbuild import build_library
+
+        lib = build_library(
+            {"vimcert_rt_filter.c": FILTER_C},
+            area="runtime",
+            prefix="rtfilter",
+            context="compiling the run-time stiffness filter",
+            flags=FLAGS,
+        )
+        dp = ctypes.POINTER(ctypes.c_double)
+        lib.vimcert_rt_step.argtypes = [
+            ctypes.c_int,
+            dp,
+            dp,
+            dp,
+            ctypes.c_double,
+            ctypes.c_double,
+            ctypes.c_double,
+            dp,
+            dp,
+        ]
+        lib.vimcert_rt_step.restype = ctypes.c_int
+        ip = ctypes.POINTER(ctypes.c_int)
+        lib.vimcert_rt_run.argtypes = [
+            *lib.vimcert_rt_step.argtypes[:7],
+            ctypes.c_int,
+            dp,
+            dp,
+            dp,
+            ip,
+        ]
+        lib.vimcert_rt_run.restype = ctypes.c_int
+        _LIB["lib"] = lib
+    return _LIB["lib"]
+
+
+class CFilter:
+    """The compiled filter with the same interface as :class:`~vimcert.runtime.SafeStiffness`.
+
+    Parameters
+    ----------
+    reference
+        A Python filter: its envelope, factor, rate and current K are copied.
+    """
+
+    def __init__(self, reference: Any) -> None:
+        from vimcert.runtime.filter import status_names
+
+        self._names = status_names
+        self._lib = load_filter_library()
+        self.n = int(reference.n)
+        Ls, Lp = reference.factors
+        self._K_lo = np.ascontiguousarray(reference.K_lo, dtype=float)
+        self._Ls = np.ascontiguousarray(Ls, dtype=float)
+        self._Lp = np.ascontiguousarray(Lp, dtype=float)
+        self.mu = float(reference.mu)
+        self.bound = float(reference.bound)
+        self._K = np.ascontiguousarray(reference.K, dtype=float).copy()
+        self._R = np.zeros((self.n, self.n))
+        dp = ctypes.POINTER(ctypes.c_double)
+        self._ptr = [a.ctypes.data_as(dp) for a in (self._K_lo, self._Ls, self._Lp)]
+        self._Rp = self._R.ctypes.data_as(dp)
+        self._Kp = self._K.ctypes.data_as(dp)
+        self.last_status: list[str] = []
+
+    @property
+    def K(self) -> np.ndarray:
+        """The stiffness applied last."""
+        return self._K.copy()
+
+    def step(self, K_requested: np.ndarray, dt: float) -> np.ndarray:
+        """One step (see :meth:`SafeStiffness.step`)."""
+        self._R[...] = np.asarray(K_requested, dtype=float)
+        bits = self._lib.vimcert_rt_step(
+            self.n, *self._ptr, self.mu, self.bound, float(dt), self._Rp, self._Kp
+        )
+        if bits < 0:
+            raise ValueError(f"the C filter supports 1..12 joints, not {self.n}")
+        self.last_status = self._names(bits)
+        return self._K.copy()
+
+    def run(self, requests: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Filter a whole sequence ``(steps, n, n)`` in one C call.
+
+        Returns
+        -------
+        K, status
+            The applied stiffness after each step ``(steps, n, n)`` and the status bits.
+        """
+        Rs = np.ascontiguousarray(requests, dtype=float)
+        steps = int(Rs.shape[0])
+        Ks = np.empty_like(Rs)
+        status = np.zeros(steps, dtype=np.intc)
+        dp = ctypes.POINTER(ctypes.c_double)
+        code = self._lib.vimcert_rt_run(
+            self.n,
+            *self._ptr,
+            self.mu,
+            self.bound,
+            float(dt),
+            steps,
+            Rs.ctypes.data_as(dp),
+            self._Kp,
+            Ks.ctypes.data_as(dp),
+            status.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+        )
+        if code < 0:
+            raise ValueError(f"the C filter supports 1..12 joints, not {self.n}")
+        return Ks, status

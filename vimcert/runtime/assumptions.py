@@ -18,6 +18,7 @@ One place builds them, for the run-time monitor and for every export format:
 from __future__ import annotations
 
 import hashlib
+import os
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -143,7 +144,7 @@ def _recorded(report: dict[str, Any]) -> dict[str, float]:
     return out
 
 
-def read_assumptions(path: str | Path) -> Assumptions:
+def read_assumptions(path: str | os.PathLike[str]) -> Assumptions:
     """Load a gains file (validated, never executed) and collect its assumptions.
 
     Raises

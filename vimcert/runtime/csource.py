@@ -238,7 +238,8 @@ int vimcert_rt_run(int n, const double *K_lo, const double *Ls, const double *Lp
     }
     return 0;
 }
-""".replace("@SWEEPS@", str(kernel.SWEEPS)).replace("@SAFETY@", repr(kernel.RATE_SAFETY))
+""".replace("@SWEEPS@", str(kernel.SWEEPS))
+    .replace("@SAFETY@", repr(kernel.RATE_SAFETY))
     .replace("@NEGLIGIBLE@", repr(kernel.NEGLIGIBLE))
 )
 

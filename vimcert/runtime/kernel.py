@@ -40,11 +40,11 @@ import math
 from collections.abc import Sequence
 
 __all__ = [
+    "ENVELOPE_ACTIVE",
     "HELD_DT",
     "HELD_REQUEST",
-    "ENVELOPE_ACTIVE",
-    "RATE_ACTIVE",
     "NEGLIGIBLE",
+    "RATE_ACTIVE",
     "RATE_SAFETY",
     "SWEEPS",
     "cholesky",

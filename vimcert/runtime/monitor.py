@@ -101,6 +101,4 @@ class StateMonitor:
             iss_margin = a.iss_radius - norm
             if iss_margin < 0:
                 bad.append(f"iss region: |x| = {norm:.6g} > R = {a.iss_radius:.6g} (rad, rad/s)")
-        return MonitorReport(
-            not bad, bad, float(joint.min()), float(speed.min()), iss_margin
-        )
+        return MonitorReport(not bad, bad, float(joint.min()), float(speed.min()), iss_margin)

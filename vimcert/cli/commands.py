@@ -25,4 +25,5 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "refute": ("vimcert.cli.refute_cmd", "refute"),
     "report": ("vimcert.cli.report_cmd", "report"),
     "bench": ("vimcert.cli.bench_cmd", "bench"),
+    "export": ("vimcert.cli.export_cmd", "export"),
 }

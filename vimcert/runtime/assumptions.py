@@ -18,8 +18,9 @@ One place builds them, for the run-time monitor and for every export format:
 from __future__ import annotations
 
 import hashlib
-import os
 import math
+import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -70,7 +71,8 @@ class Assumptions:
     sha256
         SHA-256 of the gains file's bytes.
     source
-        The gains file's name.
+        The gains file's name (characters other than letters, digits and ``._+-`` replaced
+        by ``_``: it is written into comments of the exports).
     """
 
     robot: str
@@ -165,7 +167,10 @@ def read_assumptions(path: str | os.PathLike[str]) -> Assumptions:
         digest = hashlib.sha256(p.read_bytes()).hexdigest()
     except OSError as exc:  # load_gains read it a moment ago
         raise GainsError(f"{p}: cannot be read ({exc.strerror})") from exc
-    return assumptions_of(gf, digest, p.name)
+    # the name goes into comments of generated YAML and C: only characters that cannot end
+    # or escape a comment
+    safe = re.sub(r"[^A-Za-z0-9._+-]", "_", p.name)
+    return assumptions_of(gf, digest, safe)
 
 
 def assumptions_of(gf: GainsFile, sha256: str, source: str) -> Assumptions:

@@ -64,7 +64,9 @@ class EnergyTank:
         if self.K.size == 0:
             self.K = np.array(self.K_c, dtype=float)
 
-    def step(self, K_requested: np.ndarray, dt: float, e: np.ndarray, edot: np.ndarray) -> np.ndarray:
+    def step(
+        self, K_requested: np.ndarray, dt: float, e: np.ndarray, edot: np.ndarray
+    ) -> np.ndarray:
         """The stiffness for the next period, and the tank advanced over it.
 
         Parameters
@@ -81,10 +83,10 @@ class EnergyTank:
             self.last_status = ["held: request"]
             return self.K.copy()
         K_v = 0.5 * (R + R.T) - self.K_c
-        active = self.T >= self.T_min
+        active = self.T_min <= self.T
         if not active:
             K_v = np.zeros_like(K_v)
-        sigma = 1.0 if self.T <= self.T_max else 0.0
+        sigma = 1.0 if self.T_max >= self.T else 0.0
         power = sigma * float(edot @ self.D @ edot) + float(edot @ K_v @ e)
         self.T = max(0.0, self.T + dt * power)
         self.K = self.K_c + K_v

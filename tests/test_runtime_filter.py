@@ -33,7 +33,7 @@ def test_any_request_sequence_keeps_every_hypothesis(case: tuple[Gains, np.ndarr
 
 def test_the_check_catches_a_filter_without_its_rate_limit(monkeypatch: pytest.MonkeyPatch) -> None:
     # the false variant: the same filter with step 3 (the rate limit) removed
-    monkeypatch.setattr(kernel, "_rate_scale", lambda K, Delta, a, n: 1.0)
+    monkeypatch.setattr(kernel, "_rate_scale", lambda K, Delta, a, n, W: 1.0)
 
     def breaks_a_hypothesis(case: tuple[Gains, np.ndarray, float]) -> bool:
         g, R, dt = case
@@ -44,7 +44,7 @@ def test_the_check_catches_a_filter_without_its_rate_limit(monkeypatch: pytest.M
 
 
 def test_the_check_catches_a_filter_without_its_envelope(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(kernel, "_project_envelope", lambda S, K_lo, Ls, Lp, n: (list(S), False))
+    monkeypatch.setattr(kernel, "_project_envelope", lambda S, K_lo, Ls, Lp, n, W: (list(S), False))
 
     def breaks(case: tuple[Gains, np.ndarray, float]) -> bool:
         g, R, dt = case
@@ -117,7 +117,7 @@ def test_rate_step_is_the_largest_admissible_and_never_more(g: Gains, seed: int,
     E = g.k_lo + rng.random() * (g.k_hi - g.k_lo)
     Delta = E - K
     a = 2.0 * max(g.mu, 0.1) * dt
-    s = kernel._rate_scale(list(K.ravel()), list(Delta.ravel()), a, n)
+    s = kernel._rate_scale(list(K.ravel()), list(Delta.ravel()), a, n, kernel.initial_state(n))
     assert s is not None
     oracle = min(1.0, generalized_scale_limit(Delta, a * K, 0.0))
     assert s <= oracle * (1 + 1e-12) + 1e-300

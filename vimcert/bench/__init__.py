@@ -26,7 +26,15 @@ from vimcert.progress import ProgressFn, report_progress
 __all__ = ["AREAS", "Figure", "run_figures"]
 
 #: Modules of :mod:`vimcert.bench` that provide ``figures(quick)``, in run order.
-AREAS: tuple[str, ...] = ("proof", "dynamics", "bounds", "design", "simulate", "report")
+AREAS: tuple[str, ...] = (
+    "proof",
+    "dynamics",
+    "bounds",
+    "design",
+    "simulate",
+    "report",
+    "runtime",
+)
 
 
 @dataclass(frozen=True)

@@ -9,10 +9,14 @@ must be compiled without contraction into fused multiply-adds (``-ffp-contract=o
 
 The entry point::
 
+    void vimcert_rt_init(int n, double *W);
     int vimcert_rt_step(int n, const double *K_lo, const double *Ls, const double *Lp,
-                        double mu, double bound, double dt, const double *R, double *K);
+                        double mu, double bound, double dt, const double *R, double *K,
+                        double *W);
 
-``K`` (row-major, in: the previous applied stiffness, out: the new one), ``R`` the request;
+``K`` (row-major, in: the previous applied stiffness, out: the new one), ``R`` the request,
+``W`` the filter's warm-start state (``2 n^2`` doubles the caller keeps, set once by
+``vimcert_rt_init``);
 ``K_lo``, ``Ls``, ``Lp`` the envelope and its factor (:func:`vimcert.runtime.filter.envelope_factor`;
 ``vimcert export --format c`` writes them as constants). Returns the status bits of
 :mod:`vimcert.runtime.kernel` (1 held: request, 2 held: dt, 4 envelope, 8 rate), or -1 for
@@ -96,11 +100,45 @@ static void rt_symmetrise(double *A, int n) {
         }
 }
 
+/* Modified Gram-Schmidt on the columns of Q into out (the identity if degenerate). */
+static void rt_orthonormalise(const double *Q, int n, double *out) {
+    double v[VIMCERT_RT_NMAX];
+    int i, j, k;
+    for (j = 0; j < n; j++) {
+        double sq = 0.0, d;
+        for (i = 0; i < n; i++) v[i] = Q[i * n + j];
+        for (k = 0; k < j; k++) {
+            double r = 0.0;
+            for (i = 0; i < n; i++) r = r + out[i * n + k] * v[i];
+            for (i = 0; i < n; i++) v[i] = v[i] - r * out[i * n + k];
+        }
+        for (i = 0; i < n; i++) sq = sq + v[i] * v[i];
+        if (!(sq > 1e-16)) {
+            for (i = 0; i < n * n; i++) out[i] = (i % (n + 1) == 0) ? 1.0 : 0.0;
+            return;
+        }
+        d = sqrt(sq);
+        for (i = 0; i < n; i++) out[i * n + j] = v[i] / d;
+    }
+}
+
+/* C = Q^T A Q, symmetrised. */
+static void rt_congruence(const double *A, const double *Q, int n, double *C) {
+    double T[NN];
+    int i, j, k;
+    rt_matmul(A, Q, n, T);
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) {
+            double s = 0.0;
+            for (k = 0; k < n; k++) s = s + Q[k * n + i] * T[k * n + j];
+            C[i * n + j] = s;
+        }
+    rt_symmetrise(C, n);
+}
+
+/* Jacobi on M (already Q^T A Q), rotations accumulated onto V (which holds Q on entry). */
 static void rt_jacobi(double *M, int n, double *V) {
     int sweep, p, q, k;
-    if (V)
-        for (p = 0; p < n; p++)
-            for (q = 0; q < n; q++) V[p * n + q] = (p == q) ? 1.0 : 0.0;
     for (sweep = 0; sweep < VIMCERT_RT_SWEEPS; sweep++)
         for (p = 0; p < n - 1; p++)
             for (q = p + 1; q < n; q++) {
@@ -137,10 +175,11 @@ static void rt_jacobi(double *M, int n, double *V) {
             }
 }
 
-/* E = the projection of S onto the envelope; returns 1 when the envelope was active. */
+/* E = the projection of S onto the envelope; returns 1 when the envelope was active.
+   Venv: the last eigenvectors (warm start), updated. */
 static int rt_project(const double *S, const double *K_lo, const double *Ls, const double *Lp,
-                      int n, double *E) {
-    double T[NN], W[NN], Y[NN], I_minus[NN], L[NN], V[NN], Z[NN];
+                      int n, double *E, double *Venv) {
+    double T[NN], W[NN], Y[NN], Yq[NN], I_minus[NN], L[NN], V[NN], Z[NN];
     int i, k;
     for (i = 0; i < n * n; i++) T[i] = S[i] - K_lo[i];
     rt_matmul(Lp, T, n, W);
@@ -151,10 +190,13 @@ static int rt_project(const double *S, const double *K_lo, const double *Ls, con
         for (i = 0; i < n * n; i++) E[i] = S[i];
         return 0;
     }
-    rt_jacobi(Y, n, V);
+    rt_orthonormalise(Venv, n, V);
+    rt_congruence(Y, V, n, Yq);
+    rt_jacobi(Yq, n, V);
+    for (i = 0; i < n * n; i++) Venv[i] = V[i];
     for (i = 0; i < n * n; i++) W[i] = 0.0;
     for (k = 0; k < n; k++) {
-        double y = Y[k * n + k];
+        double y = Yq[k * n + k];
         y = !(y > 0.0) ? 0.0 : (y > 1.0 ? 1.0 : y);
         for (i = 0; i < n; i++) W[i * n + k] = V[i * n + k] * y;
     }
@@ -166,9 +208,10 @@ static int rt_project(const double *S, const double *K_lo, const double *Ls, con
     return 1;
 }
 
-/* The largest s in [0, 1] with s Delta <= a K; -1 when K is not positive definite. */
-static double rt_rate_scale(const double *K, const double *Delta, double a, int n) {
-    double test[NN], L[NN], X[NN], M[NN], u, s, norm;
+/* The largest s in [0, 1] with s Delta <= a K; -1 when K is not positive definite.
+   Vrate: the last eigenvectors (warm start), updated. */
+static double rt_rate_scale(const double *K, const double *Delta, double a, int n, double *Vrate) {
+    double test[NN], L[NN], X[NN], M[NN], Mq[NN], V[NN], u, s, norm;
     int i, j, k;
     for (i = 0; i < n * n; i++) test[i] = a * K[i] - Delta[i];
     if (rt_cholesky(test, n, L)) return 1.0;
@@ -192,12 +235,15 @@ static double rt_rate_scale(const double *K, const double *Delta, double a, int 
         for (j = 0; j < n; j++) r = r + fabs(M[i * n + j]);
         norm = (r > norm) ? r : norm;
     }
-    rt_jacobi(M, n, 0);
+    rt_orthonormalise(Vrate, n, V);
+    rt_congruence(M, V, n, Mq);
+    rt_jacobi(Mq, n, V);
+    for (i = 0; i < n * n; i++) Vrate[i] = V[i];
     u = -INFINITY;
     for (i = 0; i < n; i++) {
-        double r = M[i * n + i];
+        double r = Mq[i * n + i];
         for (j = 0; j < n; j++)
-            if (j != i) r = r + fabs(M[i * n + j]);
+            if (j != i) r = r + fabs(Mq[i * n + j]);
         u = (r > u) ? r : u;
     }
     u = u + VIMCERT_RT_SAFETY * norm;
@@ -206,8 +252,14 @@ static double rt_rate_scale(const double *K, const double *Delta, double a, int 
     return (s > 1.0) ? 1.0 : s;
 }
 
+/* W: 2 n^2 doubles of warm-start state kept by the caller; vimcert_rt_init sets it. */
+void vimcert_rt_init(int n, double *W) {
+    int i;
+    for (i = 0; i < n * n; i++) W[i] = W[n * n + i] = (i % (n + 1) == 0) ? 1.0 : 0.0;
+}
+
 int vimcert_rt_step(int n, const double *K_lo, const double *Ls, const double *Lp, double mu,
-                    double bound, double dt, const double *R, double *K) {
+                    double bound, double dt, const double *R, double *K, double *W) {
     double S[NN], E[NN], Delta[NN], s;
     int i, j, status;
     if (n < 1 || n > VIMCERT_RT_NMAX) return -1;
@@ -216,9 +268,9 @@ int vimcert_rt_step(int n, const double *K_lo, const double *Ls, const double *L
         if (!(isfinite(R[i]) && fabs(R[i]) <= bound)) return 1;
     for (i = 0; i < n; i++)
         for (j = 0; j < n; j++) S[i * n + j] = 0.5 * (R[i * n + j] + R[j * n + i]);
-    status = rt_project(S, K_lo, Ls, Lp, n, E) ? 4 : 0;
+    status = rt_project(S, K_lo, Ls, Lp, n, E, W) ? 4 : 0;
     for (i = 0; i < n * n; i++) Delta[i] = E[i] - K[i];
-    s = rt_rate_scale(K, Delta, 2.0 * mu * dt, n);
+    s = rt_rate_scale(K, Delta, 2.0 * mu * dt, n, W + n * n);
     if (s < 0.0) return status | 1;
     if (s < 1.0) status |= 8;
     for (i = 0; i < n * n; i++) K[i] = K[i] + s * Delta[i];
@@ -229,10 +281,10 @@ int vimcert_rt_step(int n, const double *K_lo, const double *Ls, const double *L
 /* A sequence of steps: requests Rs (steps x n x n), applied stiffness written to Ks. */
 int vimcert_rt_run(int n, const double *K_lo, const double *Ls, const double *Lp, double mu,
                    double bound, double dt, int steps, const double *Rs, double *K, double *Ks,
-                   int *status) {
+                   int *status, double *W) {
     int k, i;
     for (k = 0; k < steps; k++) {
-        status[k] = vimcert_rt_step(n, K_lo, Ls, Lp, mu, bound, dt, Rs + (long)k * n * n, K);
+        status[k] = vimcert_rt_step(n, K_lo, Ls, Lp, mu, bound, dt, Rs + (long)k * n * n, K, W);
         if (status[k] < 0) return -1;
         for (i = 0; i < n * n; i++) Ks[(long)k * n * n + i] = K[i];
     }
@@ -275,6 +327,7 @@ def load_filter_library() -> Any:
             ctypes.c_double,
             dp,
             dp,
+            dp,
         ]
         lib.vimcert_rt_step.restype = ctypes.c_int
         ip = ctypes.POINTER(ctypes.c_int)
@@ -285,6 +338,7 @@ def load_filter_library() -> Any:
             dp,
             dp,
             ip,
+            dp,
         ]
         lib.vimcert_rt_run.restype = ctypes.c_int
         _LIB["lib"] = lib
@@ -313,11 +367,13 @@ class CFilter:
         self.mu = float(reference.mu)
         self.bound = float(reference.bound)
         self._K = np.ascontiguousarray(reference.K, dtype=float).copy()
+        self._W = np.array(reference.warm_state, dtype=float)
         self._R = np.zeros((self.n, self.n))
         dp = ctypes.POINTER(ctypes.c_double)
         self._ptr = [a.ctypes.data_as(dp) for a in (self._K_lo, self._Ls, self._Lp)]
         self._Rp = self._R.ctypes.data_as(dp)
         self._Kp = self._K.ctypes.data_as(dp)
+        self._Wp = self._W.ctypes.data_as(dp)
         self.last_status: list[str] = []
 
     @property
@@ -329,7 +385,7 @@ class CFilter:
         """One step (see :meth:`SafeStiffness.step`)."""
         self._R[...] = np.asarray(K_requested, dtype=float)
         bits = self._lib.vimcert_rt_step(
-            self.n, *self._ptr, self.mu, self.bound, float(dt), self._Rp, self._Kp
+            self.n, *self._ptr, self.mu, self.bound, float(dt), self._Rp, self._Kp, self._Wp
         )
         if bits < 0:
             raise ValueError(f"the C filter supports 1..12 joints, not {self.n}")
@@ -360,6 +416,7 @@ class CFilter:
             self._Kp,
             Ks.ctypes.data_as(dp),
             status.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+            self._Wp,
         )
         if code < 0:
             raise ValueError(f"the C filter supports 1..12 joints, not {self.n}")

@@ -108,6 +108,7 @@ class SafeStiffness:
         self._K_lo = [float(v) for v in self.K_lo.ravel()]
         self.bound = REQUEST_BOUND_FACTOR * float(np.abs(self.K_hi).max())
         self._K = [float(v) for v in np.asarray(self.K, dtype=float).ravel()]
+        self._W = kernel.initial_state(n)
 
     @classmethod
     def from_gains(cls, source: str | os.PathLike[str] | GainsFile | Gains) -> SafeStiffness:
@@ -125,10 +126,16 @@ class SafeStiffness:
         n = self.n
         return np.array(self._Ls).reshape(n, n), np.array(self._Lp).reshape(n, n)
 
+    @property
+    def warm_state(self) -> list[float]:
+        """The eigenvector bases the next step starts from (what the C filter carries as W)."""
+        return list(self._W)
+
     def reset(self, K: np.ndarray) -> None:
         """Start again from ``K`` (which must be admissible; the caller's promise)."""
         self.K = np.array(K, dtype=float)
         self._K = [float(v) for v in self.K.ravel()]
+        self._W = kernel.initial_state(self.n)
 
     def step(self, K_requested: np.ndarray, dt: float) -> np.ndarray:
         """The admissible stiffness closest (in the kernel's sense) to the request.
@@ -159,6 +166,7 @@ class SafeStiffness:
             self.mu,
             self.bound,
             self.n,
+            self._W,
         )
         self._K = out
         self.K = np.array(out).reshape(self.n, self.n)

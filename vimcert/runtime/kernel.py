@@ -2,7 +2,8 @@
 
 Matrices are flat row-major lists of ``n * n`` floats. Every loop has a count fixed by ``n``
 (Cholesky, triangular solves, products) or by :data:`SWEEPS` (cyclic Jacobi), so a step's
-work is bounded by ``n`` alone. The C source (:mod:`vimcert.runtime.csource`) performs the
+work is bounded by ``n`` alone. Both eigen-decompositions start from the previous step's
+eigenvectors (re-orthonormalised), so a slowly varying request costs a few rotations. The C source (:mod:`vimcert.runtime.csource`) performs the
 same IEEE-754 double operations in the same order (compiled without contraction into fused
 multiply-adds), so the two agree to the last bit; ``tests/test_runtime_c.py`` holds them to
 1e-12. NumPy's ``eigh`` is the independent oracle of :func:`jacobi` (the tests), not a part
@@ -49,6 +50,7 @@ __all__ = [
     "SWEEPS",
     "cholesky",
     "filter_step",
+    "initial_state",
     "jacobi",
 ]
 
@@ -118,11 +120,55 @@ def _symmetrise(A: Mat, n: int) -> None:
             A[j * n + i] = v
 
 
-def jacobi(A: Sequence[float], n: int, vectors: bool) -> tuple[Mat, Mat | None]:
+def _orthonormalise(Q: Sequence[float], n: int) -> Mat:
+    """Modified Gram-Schmidt on the columns of Q (the identity if they are degenerate).
+
+    A warm-start basis carried over many steps drifts from orthogonality by rounding; this
+    resets it every step, so the congruence below is a similarity to rounding.
+    """
+    out = [0.0] * (n * n)
+    for j in range(n):
+        v = [Q[i * n + j] for i in range(n)]
+        for k in range(j):
+            r = 0.0
+            for i in range(n):
+                r = r + out[i * n + k] * v[i]
+            for i in range(n):
+                v[i] = v[i] - r * out[i * n + k]
+        sq = 0.0
+        for i in range(n):
+            sq = sq + v[i] * v[i]
+        if not sq > 1e-16:
+            return [1.0 if i % (n + 1) == 0 else 0.0 for i in range(n * n)]
+        d = math.sqrt(sq)
+        for i in range(n):
+            out[i * n + j] = v[i] / d
+    return out
+
+
+def _congruence(A: Sequence[float], Q: Sequence[float], n: int) -> Mat:
+    """``Q^T A Q``, symmetrised."""
+    T = _matmul(A, Q, n)
+    C = [0.0] * (n * n)
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s = s + Q[k * n + i] * T[k * n + j]
+            C[i * n + j] = s
+    _symmetrise(C, n)
+    return C
+
+
+def jacobi(
+    A: Sequence[float], n: int, vectors: bool, start: Sequence[float] | None = None
+) -> tuple[Mat, Mat | None]:
     """Cyclic Jacobi on a symmetric matrix, :data:`SWEEPS` sweeps.
 
     Returns the rotated matrix (eigenvalues on its diagonal, a small residual off it) and,
-    when asked, the accumulated rotations V (``A ~ V diag V^T``).
+    when asked, the accumulated rotations V (``A ~ V diag V^T``). With ``start`` (an
+    orthonormal Q, for a warm start), ``A`` is taken to be ``Q^T A0 Q`` already and the
+    rotations accumulate onto Q, so ``A0 ~ V diag V^T`` again.
 
     Examples
     --------
@@ -132,7 +178,9 @@ def jacobi(A: Sequence[float], n: int, vectors: bool) -> tuple[Mat, Mat | None]:
     """
     M = list(A)
     V: Mat | None = None
-    if vectors:
+    if start is not None:
+        V = list(start)
+    elif vectors:
         V = [0.0] * (n * n)
         for i in range(n):
             V[i * n + i] = 1.0
@@ -170,24 +218,29 @@ def jacobi(A: Sequence[float], n: int, vectors: bool) -> tuple[Mat, Mat | None]:
 
 
 def _project_envelope(
-    S: Mat, K_lo: Sequence[float], Ls: Sequence[float], Lp: Sequence[float], n: int
+    S: Mat, K_lo: Sequence[float], Ls: Sequence[float], Lp: Sequence[float], n: int, W: Mat
 ) -> tuple[Mat, bool]:
-    """Step 2 of the module docstring: E and whether the envelope was active."""
+    """Step 2 of the module docstring: E and whether the envelope was active.
+
+    ``W[: n * n]`` holds the eigenvectors of the last projection (the warm start), updated.
+    """
     T = [S[i] - K_lo[i] for i in range(n * n)]
     Y = _matmul_bt(_matmul(Lp, T, n), Lp, n)
     _symmetrise(Y, n)
     I_minus = [(1.0 if i % (n + 1) == 0 else 0.0) - Y[i] for i in range(n * n)]
     if cholesky(Y, n) is not None and cholesky(I_minus, n) is not None:
         return list(S), False
-    D, V = jacobi(Y, n, True)
+    Q = _orthonormalise(W[: n * n], n)
+    D, V = jacobi(_congruence(Y, Q, n), n, True, Q)
     assert V is not None
-    W = [0.0] * (n * n)  # V diag(clip(y)), then (V diag) V^T
+    W[: n * n] = V
+    VD = [0.0] * (n * n)  # V diag(clip(y)), then (V diag) V^T
     for k in range(n):
         y = D[k * n + k]
         y = 0.0 if not y > 0.0 else (1.0 if y > 1.0 else y)
         for i in range(n):
-            W[i * n + k] = V[i * n + k] * y
-    Z = _matmul_bt(W, V, n)
+            VD[i * n + k] = V[i * n + k] * y
+    Z = _matmul_bt(VD, V, n)
     E = _matmul_bt(_matmul(Ls, Z, n), Ls, n)
     for i in range(n * n):
         E[i] = K_lo[i] + E[i]
@@ -195,8 +248,13 @@ def _project_envelope(
     return E, True
 
 
-def _rate_scale(K: Sequence[float], Delta: Sequence[float], a: float, n: int) -> float | None:
-    """Step 3: the largest admissible s in [0, 1]; None when K_prev is not positive definite."""
+def _rate_scale(
+    K: Sequence[float], Delta: Sequence[float], a: float, n: int, W: Mat
+) -> float | None:
+    """Step 3: the largest admissible s in [0, 1]; None when K_prev is not positive definite.
+
+    ``W[n * n :]`` holds the eigenvectors of the last rate problem (the warm start), updated.
+    """
     test = [a * K[i] - Delta[i] for i in range(n * n)]
     if cholesky(test, n) is not None:
         return 1.0
@@ -225,7 +283,10 @@ def _rate_scale(K: Sequence[float], Delta: Sequence[float], a: float, n: int) ->
         for j in range(n):
             r = r + abs(M[i * n + j])
         norm = r if r > norm else norm
-    R, _ = jacobi(M, n, False)
+    Q = _orthonormalise(W[n * n :], n)
+    R, V = jacobi(_congruence(M, Q, n), n, True, Q)
+    assert V is not None
+    W[n * n :] = V
     u = -math.inf
     for i in range(n):
         r = R[i * n + i]
@@ -240,6 +301,12 @@ def _rate_scale(K: Sequence[float], Delta: Sequence[float], a: float, n: int) ->
     return 1.0 if s > 1.0 else s
 
 
+def initial_state(n: int) -> Mat:
+    """The warm-start state of a new filter: two identity bases."""
+    eye = [1.0 if i % (n + 1) == 0 else 0.0 for i in range(n * n)]
+    return eye + eye
+
+
 def filter_step(
     K: Sequence[float],
     R: Sequence[float],
@@ -250,6 +317,7 @@ def filter_step(
     mu: float,
     bound: float,
     n: int,
+    W: Mat,
 ) -> tuple[Mat, int]:
     """One filter step (module docstring): the applied K and the status bits.
 
@@ -269,6 +337,9 @@ def filter_step(
         Requests with an entry above this in absolute value are held (as non-finite ones).
     n
         Joints.
+    W
+        The filter's warm-start state, ``2 n^2`` floats (two orthonormal bases; start with
+        two identities), updated in place.
     """
     if not (math.isfinite(dt) and dt > 0.0):
         return list(K), HELD_DT
@@ -279,10 +350,10 @@ def filter_step(
     for i in range(n):
         for j in range(n):
             S[i * n + j] = 0.5 * (R[i * n + j] + R[j * n + i])
-    E, clipped = _project_envelope(S, K_lo, Ls, Lp, n)
+    E, clipped = _project_envelope(S, K_lo, Ls, Lp, n, W)
     status = ENVELOPE_ACTIVE if clipped else 0
     Delta = [E[i] - K[i] for i in range(n * n)]
-    s = _rate_scale(K, Delta, 2.0 * mu * dt, n)
+    s = _rate_scale(K, Delta, 2.0 * mu * dt, n, W)
     if s is None:
         return list(K), status | HELD_REQUEST
     if s < 1.0:

@@ -159,7 +159,7 @@ def read_assumptions(path: str | os.PathLike[str]) -> Assumptions:
     >>> from pathlib import Path
     >>> a = read_assumptions(Path(__file__).parents[2] / "examples" / "park-choi-2link.yaml")
     >>> a.robot, a.vmax.tolist(), a.mu, len(a.sha256)
-    ('planar2', [2.0, 2.0], 0.0, 64)
+    ('planar2-tips', [2.0, 2.0], 0.0, 64)
     """
     p = Path(path)
     gf = load_gains(p)

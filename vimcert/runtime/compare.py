@@ -48,7 +48,7 @@ __all__ = [
 ]
 
 #: Horizons [s] per task: (full, quick).
-HORIZONS = {"fig3": (20.0, 2.0), "ur5": (6.0, 0.5)}
+HORIZONS = {"fig3": (20.0, 2.0), "ur5": (6.0, 0.3)}
 #: The tank's initial energy, switch-off level and cap [J] (the same on both tasks).
 TANK = {"T0": 1.0, "T_min": 0.01, "T_max": 2.0}
 _LABELS = {"none": "rule (26), unfiltered", "safe": "certified filter", "tank": "energy tank"}
@@ -161,7 +161,7 @@ def compare_filters(
     Parameters
     ----------
     quick
-        The quick horizons of :data:`HORIZONS` (2 s and 0.5 s) instead of the full ones.
+        The quick horizons of :data:`HORIZONS` (2 s and 0.3 s) instead of the full ones.
     horizons
         Per-task overrides [s].
     certify

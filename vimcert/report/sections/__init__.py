@@ -17,6 +17,7 @@ from vimcert.report.sections.conclusions import build_conclusions
 from vimcert.report.sections.corrected import build_corrected
 from vimcert.report.sections.design import build_design
 from vimcert.report.sections.engineer import build_engineer
+from vimcert.report.sections.runtime_filter import build_runtime_filter
 from vimcert.report.sections.simulation import build_simulation
 from vimcert.report.sections.steps import build_steps
 from vimcert.report.sections.summary import build_summary
@@ -31,6 +32,7 @@ SECTION_BUILDERS: tuple[tuple[str, str, Callable[[BuildContext], Section]], ...]
     ("design", "Gain design", build_design),
     ("simulation", "Simulation", build_simulation),
     ("engineer", "Certified gains an engineer can use", build_engineer),
+    ("runtime_filter", "The certificate at run time", build_runtime_filter),
     ("conclusions", "Claims against evidence", build_conclusions),
 )
 

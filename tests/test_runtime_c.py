@@ -49,3 +49,13 @@ def test_c_sequence_call_matches_single_steps() -> None:
     K, status = many.run(R, 1e-3)
     assert np.array_equal(K, steps)
     assert status.shape == (200,) and set(status.tolist()) <= set(range(16))
+
+
+def test_bench_helper_compares_the_same_answers() -> None:
+    from vimcert.bench.runtime import time_filters
+
+    for kind in ("smooth", "worst"):
+        r = time_filters(2, kind, steps=40, python_steps=10)
+        assert r["agree"] == 0.0
+        assert r["c_us"] > 0 and r["python_us"] > 0
+        assert 0.0 <= r["envelope_share"] <= 1.0 and 0.0 <= r["rate_share"] <= 1.0

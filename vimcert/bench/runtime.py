@@ -59,7 +59,8 @@ def time_filters(n: int, kind: str, steps: int, python_steps: int) -> dict[str, 
     Returns
     -------
     dict
-        ``c_us``, ``python_us`` (per step), ``agree`` (max difference over the Python
+        ``c_us``, ``python_us`` (wall time per step), ``c_cpu_us`` (the C run's CPU time
+        per step: on a shared machine, what the step costs without waiting), ``agree`` (max difference over the Python
         steps, relative to the envelope's scale) and the share of steps that hit the
         envelope and the rate limit.
     """
@@ -68,12 +69,13 @@ def time_filters(n: int, kind: str, steps: int, python_steps: int) -> dict[str, 
 
     g = _envelope(n)
     R = _requests(g, kind, steps)
-    c_best = np.inf
+    c_best = c_cpu = np.inf
     for _ in range(3):
         c = CFilter(SafeStiffness.from_gains(g))  # type: ignore[arg-type]
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.process_time()
         K_c, status = c.run(R, 1e-3)
         c_best = min(c_best, time.perf_counter() - started)
+        c_cpu = min(c_cpu, time.process_time() - cpu)
     py = SafeStiffness.from_gains(g)  # type: ignore[arg-type]
     py_best = np.inf
     K_py = np.empty((python_steps, n, n))
@@ -86,6 +88,7 @@ def time_filters(n: int, kind: str, steps: int, python_steps: int) -> dict[str, 
     scale = float(np.abs(g.K_hi).max())  # type: ignore[attr-defined]
     return {
         "c_us": 1e6 * c_best / steps,
+        "c_cpu_us": 1e6 * c_cpu / steps,
         "python_us": 1e6 * py_best / python_steps,
         "agree": float(np.abs(K_py - K_c[:python_steps]).max()) / scale,
         "envelope_share": float(np.mean((status & 4) != 0)),
@@ -115,7 +118,8 @@ def figures(quick: bool) -> list[Figure]:
                     peer_value=r["python_us"],
                     target=target,
                     meets_target=meets if meets is not None else (None if agree else False),
-                    detail=f"C and Python differ by {r['agree']:.1e} of max|K_hi|; "
+                    detail=f"C CPU time {r['c_cpu_us']:.3g} us per step; "
+                    f"C and Python differ by {r['agree']:.1e} of max|K_hi|; "
                     f"envelope active on {100 * r['envelope_share']:.0f} %, rate limit on "
                     f"{100 * r['rate_share']:.0f} % of {steps} steps",
                 )

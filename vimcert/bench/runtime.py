@@ -18,10 +18,14 @@ kernel (:mod:`vimcert.runtime.kernel`) on the same requests, and the two must ag
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from vimcert.bench import Figure
+
+if TYPE_CHECKING:
+    from vimcert.conditions import Gains
 
 __all__ = ["figures", "time_filters"]
 
@@ -29,7 +33,7 @@ __all__ = ["figures", "time_filters"]
 TARGET_US = 5.0
 
 
-def _envelope(n: int, seed: int = 0) -> object:
+def _envelope(n: int, seed: int = 0) -> Gains:
     from vimcert.conditions import Gains
 
     rng = np.random.default_rng(seed)
@@ -40,8 +44,8 @@ def _envelope(n: int, seed: int = 0) -> object:
     return Gains(K0=0.5 * (K_lo + K_hi), D=np.eye(n), mu=1.0, K_lo=K_lo, K_hi=K_hi)
 
 
-def _requests(g: object, kind: str, steps: int, seed: int = 1) -> np.ndarray:
-    K_lo, K_hi = g.K_lo, g.K_hi  # type: ignore[attr-defined]
+def _requests(g: Gains, kind: str, steps: int, seed: int = 1) -> np.ndarray:
+    K_lo, K_hi = g.k_lo, g.k_hi
     n = K_lo.shape[0]
     rng = np.random.default_rng(seed)
     if kind == "worst":
@@ -71,21 +75,21 @@ def time_filters(n: int, kind: str, steps: int, python_steps: int) -> dict[str, 
     R = _requests(g, kind, steps)
     c_best = c_cpu = np.inf
     for _ in range(3):
-        c = CFilter(SafeStiffness.from_gains(g))  # type: ignore[arg-type]
+        c = CFilter(SafeStiffness.from_gains(g))
         started, cpu = time.perf_counter(), time.process_time()
         K_c, status = c.run(R, 1e-3)
         c_best = min(c_best, time.perf_counter() - started)
         c_cpu = min(c_cpu, time.process_time() - cpu)
-    py = SafeStiffness.from_gains(g)  # type: ignore[arg-type]
+    py = SafeStiffness.from_gains(g)
     py_best = np.inf
     K_py = np.empty((python_steps, n, n))
     for _ in range(2):
-        py.reset(g.K0)  # type: ignore[attr-defined]
+        py.reset(g.K0)
         started = time.perf_counter()
         for k in range(python_steps):
             K_py[k] = py.step(R[k], 1e-3)
         py_best = min(py_best, time.perf_counter() - started)
-    scale = float(np.abs(g.K_hi).max())  # type: ignore[attr-defined]
+    scale = float(np.abs(g.k_hi).max())
     return {
         "c_us": 1e6 * c_best / steps,
         "c_cpu_us": 1e6 * c_cpu / steps,

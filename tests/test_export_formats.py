@@ -158,3 +158,18 @@ def test_bad_output_and_format_are_input_errors(capsys, gains: Path, tmp_path: P
         capsys, "export", str(gains), "--format", "json", "-o", str(tmp_path), "--json"
     )
     assert_one_line_error(res, 2)
+
+
+def test_iss_weighted_region_is_carried(capsys, tmp_path: Path) -> None:
+    p = tmp_path / "w.yaml"
+    p.write_text(
+        GAINS.replace("condition: iss", "condition: iss-weighted\ntheta: 1.0").replace(
+            "iss: {gamma: 8000.0, d_max: 0.0002, x0_max: 0.02}",
+            "region: {gamma: 1.5, d_max: 2.0, x0_max: 0.2}",
+        )
+    )
+    out = tmp_path / "w.json"
+    _export(capsys, p, "json", out)
+    doc = json.loads(out.read_text())
+    assert doc["assumptions"]["disturbance"]["d_max"] == 2.0
+    assert doc["assumptions"]["iss_region"] is None  # the weighted region is not a ball

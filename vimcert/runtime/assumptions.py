@@ -10,7 +10,8 @@ One place builds them, for the run-time monitor and for every export format:
 * for ``iss``: the set point ``q_d`` and the radius ``R`` of the ball ``|x| <= R``,
   ``x = (q - q_d, qdot)``, inside both boxes (``docs/certificate.md`` section 5), computed
   here from the boxes; the disturbance bound ``d_max`` [N m], the initial-error radius
-  ``x0_max`` and the gain ``gamma`` as the file's design recorded them. Those three are
+  ``x0_max`` and the gain ``gamma`` as the file's design recorded them (for ``iss``, and
+  for ``iss-weighted`` from its ``region``). Those three are
   report keys a gains file carries but does not prove (``vimcert verify`` re-proves them);
   they are checked here to be finite and positive and marked ``recorded``.
 """
@@ -131,17 +132,20 @@ class Assumptions:
         )
 
 
-def _recorded(report: dict[str, Any]) -> dict[str, float]:
-    iss = report.get("iss")
+def _recorded(report: dict[str, Any], conditions: tuple[str, ...]) -> dict[str, float]:
+    """``d_max``, ``x0_max``, ``gamma`` from the design's ``iss`` (``iss``) or ``region``
+    (``iss-weighted``) report key, checked to be finite and positive."""
+    where = "iss" if "iss" in conditions else "region" if "iss-weighted" in conditions else None
+    block = report.get(where) if where is not None else None
     out: dict[str, float] = {}
-    if not isinstance(iss, dict):
+    if not isinstance(block, dict):
         return out
     for key in ("d_max", "x0_max", "gamma"):
-        value = iss.get(key)
+        value = block.get(key)
         if isinstance(value, bool) or not isinstance(value, int | float):
             continue
         if not (math.isfinite(float(value)) and float(value) > 0.0):
-            raise GainsError(f"iss.{key}: {value!r} is not a finite positive number")
+            raise GainsError(f"{where}.{key}: {value!r} is not a finite positive number")
         out[key] = float(value)
     return out
 
@@ -212,7 +216,7 @@ def assumptions_of(gf: GainsFile, sha256: str, source: str) -> Assumptions:
         margin=float(g.margin),
         q_d=q_d,
         iss_radius=radius,
-        recorded=_recorded(gf.report) if "iss" in gf.conditions else {},
+        recorded=_recorded(gf.report, gf.conditions),
         sha256=sha256,
         source=source,
     )

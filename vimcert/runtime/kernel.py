@@ -56,8 +56,9 @@ __all__ = [
 
 #: Cyclic Jacobi sweeps (fixed: bounded time; quadratic convergence makes 10 ample for n <= 12).
 SWEEPS = 10
-#: An off-diagonal entry at most this times the two diagonal entries' sizes is set to 0.
-NEGLIGIBLE = 1e-18
+#: An off-diagonal entry at most this times the two diagonal entries' sizes is set to 0 (its
+#: effect on the eigenvalues is far below the rate bound's safety margin, RATE_SAFETY).
+NEGLIGIBLE = 1e-14
 #: Enlargement of the rate step's eigenvalue bound, relative to the matrix's norm: covers the
 #: rounding of the rotations and the negligible entries Jacobi sets to 0.
 RATE_SAFETY = 1e-9

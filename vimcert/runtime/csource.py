@@ -138,11 +138,23 @@ static void rt_congruence(const double *A, const double *Q, int n, double *C) {
 
 /* Jacobi on M (already Q^T A Q), rotations accumulated onto V (which holds Q on entry). */
 static void rt_jacobi(double *M, int n, double *V) {
-    int sweep, p, q, k;
+    int sweep, r, i, k, m = n + n % 2, pairs = (n + n % 2) / 2, count;
+    int P[VIMCERT_RT_NMAX / 2 + 1], Q[VIMCERT_RT_NMAX / 2 + 1];
+    double C[VIMCERT_RT_NMAX / 2 + 1], S[VIMCERT_RT_NMAX / 2 + 1];
     for (sweep = 0; sweep < VIMCERT_RT_SWEEPS; sweep++)
-        for (p = 0; p < n - 1; p++)
-            for (q = p + 1; q < n; q++) {
-                double apq = M[p * n + q], theta, at, t, c, s;
+        for (r = 0; r < m - 1; r++) {
+            /* one round of disjoint pairs: the angles first, then the rotations */
+            count = 0;
+            for (i = 0; i < pairs; i++) {
+                int a = (i == 0) ? 0 : 1 + (i - 1 + r) % (m - 1);
+                int j = m - 1 - i;
+                int b = 1 + (j - 1 + r) % (m - 1);
+                int p, q;
+                double apq, theta, at, t, c;
+                if (a >= n || b >= n) continue;
+                p = (a < b) ? a : b;
+                q = (a < b) ? b : a;
+                apq = M[p * n + q];
                 if (fabs(apq) <= VIMCERT_RT_NEGLIGIBLE * (fabs(M[p * n + p]) + fabs(M[q * n + q]))) {
                     M[p * n + q] = 0.0;
                     M[q * n + p] = 0.0;
@@ -153,7 +165,15 @@ static void rt_jacobi(double *M, int n, double *V) {
                 t = (at > 1e150) ? 0.5 / at : 1.0 / (at + sqrt(at * at + 1.0));
                 if (theta < 0.0) t = -t;
                 c = 1.0 / sqrt(t * t + 1.0);
-                s = t * c;
+                P[count] = p;
+                Q[count] = q;
+                C[count] = c;
+                S[count] = t * c;
+                count++;
+            }
+            for (i = 0; i < count; i++) {
+                int p = P[i], q = Q[i];
+                double c = C[i], s = S[i];
                 for (k = 0; k < n; k++) {
                     double mkp = M[k * n + p], mkq = M[k * n + q];
                     M[k * n + p] = c * mkp - s * mkq;
@@ -173,6 +193,7 @@ static void rt_jacobi(double *M, int n, double *V) {
                         V[k * n + q] = s * vkp + c * vkq;
                     }
             }
+        }
 }
 
 /* E = the projection of S onto the envelope; returns 1 when the envelope was active.

@@ -164,7 +164,7 @@ def _congruence(A: Sequence[float], Q: Sequence[float], n: int) -> Mat:
 def jacobi(
     A: Sequence[float], n: int, vectors: bool, start: Sequence[float] | None = None
 ) -> tuple[Mat, Mat | None]:
-    """Cyclic Jacobi on a symmetric matrix, :data:`SWEEPS` sweeps.
+    """Jacobi on a symmetric matrix, :data:`SWEEPS` sweeps in round-robin order.
 
     Returns the rotated matrix (eigenvalues on its diagonal, a small residual off it) and,
     when asked, the accumulated rotations V (``A ~ V diag V^T``). With ``start`` (an
@@ -185,9 +185,21 @@ def jacobi(
         V = [0.0] * (n * n)
         for i in range(n):
             V[i * n + i] = 1.0
+    m = n + n % 2  # round-robin over an even number of slots (slot n is idle when n is odd)
+    pairs = m // 2
     for _ in range(SWEEPS):
-        for p in range(n - 1):
-            for q in range(p + 1, n):
+        for r in range(m - 1):
+            # one round: disjoint pairs, so each angle reads only its own 2 x 2 block, which
+            # the round's other rotations leave alone; the angles are computed first (in C
+            # their divisions and square roots then overlap), then applied in pair order
+            rot: list[tuple[int, int, float, float]] = []
+            for i in range(pairs):
+                a = 0 if i == 0 else 1 + (i - 1 + r) % (m - 1)
+                j = m - 1 - i
+                b = 1 + (j - 1 + r) % (m - 1)
+                if a >= n or b >= n:
+                    continue
+                p, q = (a, b) if a < b else (b, a)
                 apq = M[p * n + q]
                 if abs(apq) <= NEGLIGIBLE * (abs(M[p * n + p]) + abs(M[q * n + q])):
                     M[p * n + q] = 0.0  # below the rounding of the diagonal: converged
@@ -199,7 +211,8 @@ def jacobi(
                 if theta < 0.0:
                     t = -t
                 c = 1.0 / math.sqrt(t * t + 1.0)
-                s = t * c
+                rot.append((p, q, c, t * c))
+            for p, q, c, s in rot:
                 for k in range(n):  # columns p, q of M J
                     mkp, mkq = M[k * n + p], M[k * n + q]
                     M[k * n + p] = c * mkp - s * mkq

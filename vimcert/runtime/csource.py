@@ -140,7 +140,7 @@ static void rt_congruence(const double *A, const double *Q, int n, double *C) {
 static void rt_jacobi(double *M, int n, double *V) {
     int sweep, r, i, k, m = n + n % 2, pairs = (n + n % 2) / 2, count;
     int P[VIMCERT_RT_NMAX / 2 + 1], Q[VIMCERT_RT_NMAX / 2 + 1];
-    double C[VIMCERT_RT_NMAX / 2 + 1], S[VIMCERT_RT_NMAX / 2 + 1];
+    double C[VIMCERT_RT_NMAX / 2 + 1], S[VIMCERT_RT_NMAX / 2 + 1], T[VIMCERT_RT_NMAX / 2 + 1];
     for (sweep = 0; sweep < VIMCERT_RT_SWEEPS; sweep++)
         for (r = 0; r < m - 1; r++) {
             /* one round of disjoint pairs: the angles first, then the rotations */
@@ -169,23 +169,30 @@ static void rt_jacobi(double *M, int n, double *V) {
                 Q[count] = q;
                 C[count] = c;
                 S[count] = t * c;
+                T[count] = t;
                 count++;
             }
             for (i = 0; i < count; i++) {
                 int p = P[i], q = Q[i];
-                double c = C[i], s = S[i];
-                for (k = 0; k < n; k++) {
-                    double mkp = M[k * n + p], mkq = M[k * n + q];
-                    M[k * n + p] = c * mkp - s * mkq;
-                    M[k * n + q] = s * mkp + c * mkq;
-                }
-                for (k = 0; k < n; k++) {
-                    double mpk = M[p * n + k], mqk = M[q * n + k];
-                    M[p * n + k] = c * mpk - s * mqk;
-                    M[q * n + k] = s * mpk + c * mqk;
-                }
+                double c = C[i], s = S[i], t = T[i], apq = M[p * n + q];
+                /* J^T M J on the symmetric M: the 2 x 2 block in closed form, then rows and
+                   columns p, q together */
+                M[p * n + p] = M[p * n + p] - t * apq;
+                M[q * n + q] = M[q * n + q] + t * apq;
                 M[p * n + q] = 0.0;
                 M[q * n + p] = 0.0;
+                for (k = 0; k < n; k++) {
+                    double mkp, mkq, u, w;
+                    if (k == p || k == q) continue;
+                    mkp = M[k * n + p];
+                    mkq = M[k * n + q];
+                    u = c * mkp - s * mkq;
+                    w = s * mkp + c * mkq;
+                    M[k * n + p] = u;
+                    M[p * n + k] = u;
+                    M[k * n + q] = w;
+                    M[q * n + k] = w;
+                }
                 if (V)
                     for (k = 0; k < n; k++) {
                         double vkp = V[k * n + p], vkq = V[k * n + q];

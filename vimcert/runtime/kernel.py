@@ -192,7 +192,7 @@ def jacobi(
             # one round: disjoint pairs, so each angle reads only its own 2 x 2 block, which
             # the round's other rotations leave alone; the angles are computed first (in C
             # their divisions and square roots then overlap), then applied in pair order
-            rot: list[tuple[int, int, float, float]] = []
+            rot: list[tuple[int, int, float, float, float]] = []
             for i in range(pairs):
                 a = 0 if i == 0 else 1 + (i - 1 + r) % (m - 1)
                 j = m - 1 - i
@@ -211,18 +211,25 @@ def jacobi(
                 if theta < 0.0:
                     t = -t
                 c = 1.0 / math.sqrt(t * t + 1.0)
-                rot.append((p, q, c, t * c))
-            for p, q, c, s in rot:
-                for k in range(n):  # columns p, q of M J
-                    mkp, mkq = M[k * n + p], M[k * n + q]
-                    M[k * n + p] = c * mkp - s * mkq
-                    M[k * n + q] = s * mkp + c * mkq
-                for k in range(n):  # rows p, q of J^T (M J)
-                    mpk, mqk = M[p * n + k], M[q * n + k]
-                    M[p * n + k] = c * mpk - s * mqk
-                    M[q * n + k] = s * mpk + c * mqk
+                rot.append((p, q, c, t * c, t))
+            for p, q, c, s, t in rot:
+                # J^T M J on the symmetric M: the 2 x 2 block in closed form (t = tan of the
+                # angle), rows and columns p, q together
+                apq = M[p * n + q]
+                M[p * n + p] = M[p * n + p] - t * apq
+                M[q * n + q] = M[q * n + q] + t * apq
                 M[p * n + q] = 0.0
                 M[q * n + p] = 0.0
+                for k in range(n):
+                    if k in (p, q):
+                        continue
+                    mkp, mkq = M[k * n + p], M[k * n + q]
+                    u = c * mkp - s * mkq
+                    w = s * mkp + c * mkq
+                    M[k * n + p] = u
+                    M[p * n + k] = u
+                    M[k * n + q] = w
+                    M[q * n + k] = w
                 if V is not None:
                     for k in range(n):
                         vkp, vkq = V[k * n + p], V[k * n + q]

@@ -1,7 +1,7 @@
 """The filter's arithmetic on plain floats, operation for operation what the C filter does.
 
 Matrices are flat row-major lists of ``n * n`` floats. Every loop has a count fixed by ``n``
-(Cholesky, triangular solves, products) or by :data:`SWEEPS` (cyclic Jacobi), so a step's
+(Cholesky, triangular solves, products) or by :data:`SWEEPS` (Jacobi, round-robin order), so a step's
 work is bounded by ``n`` alone. Both eigen-decompositions start from the previous step's
 eigenvectors (re-orthonormalised), so a slowly varying request costs a few rotations. The C source (:mod:`vimcert.runtime.csource`) performs the
 same IEEE-754 double operations in the same order (compiled without contraction into fused
@@ -54,7 +54,7 @@ __all__ = [
     "jacobi",
 ]
 
-#: Cyclic Jacobi sweeps (fixed: bounded time; quadratic convergence makes 10 ample for n <= 12).
+#: Jacobi sweeps (fixed: bounded time; quadratic convergence makes 10 ample for n <= 12).
 SWEEPS = 10
 #: An off-diagonal entry at most this times the two diagonal entries' sizes is set to 0 (its
 #: effect on the eigenvalues is far below the rate bound's safety margin, RATE_SAFETY).

@@ -1,13 +1,13 @@
 """The filter's arithmetic on plain floats, operation for operation what the C filter does.
 
 Matrices are flat row-major lists of ``n * n`` floats. Every loop has a count fixed by ``n``
-(Cholesky, triangular solves, products) or by :data:`SWEEPS` (Jacobi, round-robin order), so a step's
-work is bounded by ``n`` alone. Both eigen-decompositions start from the previous step's
-eigenvectors (re-orthonormalised), so a slowly varying request costs a few rotations. The C source (:mod:`vimcert.runtime.csource`) performs the
-same IEEE-754 double operations in the same order (compiled without contraction into fused
-multiply-adds), so the two agree to the last bit; ``tests/test_runtime_c.py`` holds them to
-1e-12. NumPy's ``eigh`` is the independent oracle of :func:`jacobi` (the tests), not a part
-of the filter.
+(Cholesky, triangular solves, products) or by :data:`SWEEPS` (Jacobi, round-robin order), so
+a step's work is bounded by ``n`` alone. Both eigen-decompositions start from the previous
+step's eigenvectors (re-orthonormalised), so a slowly varying request costs a few rotations.
+The C source (:mod:`vimcert.runtime.csource`) performs the same IEEE-754 double operations in
+the same order (compiled without contraction into fused multiply-adds), so the two agree to
+the last bit; ``tests/test_runtime_c.py`` holds them to 1e-12. NumPy's ``eigh`` is the
+independent oracle of :func:`jacobi` (the tests), not a part of the filter.
 
 A step (:func:`filter_step`) is
 

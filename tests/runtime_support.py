@@ -40,17 +40,26 @@ def envelopes(draw: st.DrawFn, n_max: int = 4) -> Gains:
 
 
 @st.composite
-def requests(draw: st.DrawFn, n: int, length: int = 10) -> np.ndarray:
+def requests(draw: st.DrawFn, n: int, length: int = 10, gains: Gains | None = None) -> np.ndarray:
     """A sequence of requested stiffnesses: any values, non-symmetric, jumps, some garbage.
 
-    Each request is finite (ordinary values up to a jump of 1e6 N m/rad) with probability
-    about 3/4, else it mixes in NaN, infinities and overflowing entries.
+    Each request is, about equally often: near the envelope of ``gains`` (a point between
+    ``K_lo`` and ``K_hi``, slightly non-symmetric, so the request is often inside and only
+    the rate acts), an ordinary matrix (entries up to 2000 N m/rad, scaled by up to 1e3: jumps),
+    or one mixing in NaN, infinities and overflowing entries.
     """
     steps = draw(st.integers(1, length))
     out = []
     for _ in range(steps):
+        kind = draw(st.integers(0, 2 if gains is not None else 1))
+        if kind == 2 and gains is not None:
+            u = draw(st.floats(-0.2, 1.2))
+            noise = draw(st.lists(st.floats(-1.0, 1.0), min_size=n * n, max_size=n * n))
+            R = gains.k_lo + u * (gains.k_hi - gains.k_lo) + np.array(noise).reshape(n, n)
+            out.append(R)
+            continue
         scale = draw(st.sampled_from([1.0, 10.0, 1e3]))
-        entries = st.floats(-2000.0, 2000.0) if draw(st.integers(0, 3)) < 3 else _ENTRY
+        entries = st.floats(-2000.0, 2000.0) if kind == 0 or draw(st.booleans()) else _ENTRY
         flat = draw(st.lists(entries, min_size=n * n, max_size=n * n))
         with np.errstate(over="ignore", invalid="ignore"):  # inf * 1e3, 1e300 * 1e3: garbage too
             out.append(np.array(flat, dtype=float).reshape(n, n) * scale)

@@ -18,7 +18,7 @@ pytestmark = pytest.mark.gcc
 @st.composite
 def cases(draw: st.DrawFn) -> tuple[Gains, np.ndarray, float]:
     g = draw(envelopes(n_max=7))
-    return g, draw(requests(g.n, length=8)), draw(st.sampled_from([1e-3, 1e-4, 0.02]))
+    return g, draw(requests(g.n, length=8, gains=g)), draw(st.sampled_from([1e-3, 1e-4, 0.02]))
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -13,14 +13,14 @@ from vimcert.runtime import SafeStiffness, kernel
 from vimcert.runtime.filter import envelope_factor
 from vimcert.simulate.policies import generalized_scale_limit
 
-SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 DTS = st.sampled_from([1e-3, 1e-4, 0.01, 0.5])
 
 
 @st.composite
 def cases(draw: st.DrawFn) -> tuple[Gains, np.ndarray, float]:
     g = draw(envelopes())
-    return g, draw(requests(g.n)), draw(DTS)
+    return g, draw(requests(g.n, gains=g)), draw(DTS)
 
 
 @SETTINGS

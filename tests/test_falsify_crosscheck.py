@@ -95,6 +95,7 @@ def test_paper_eq37_design_diverges_and_iss_with_same_k0_does_not(iss_result) ->
     assert d.growth_factor >= 2.0 and d.inside_region
     assert all(v >= 0 for v in d.margins.values()), d.margins  # Theorem 2's hypotheses hold
     assert r.verdict == "diverges inside the assumptions (finding)"
+    assert not r.ok  # verify --simulate exits 1 on it
     # the schedule respects (12): a is the admissible amplitude at its frequency
     alpha = d.system["alpha"]
     assert d.schedule["a"] <= parametric_amplitude(

@@ -27,6 +27,7 @@ __all__ = [
     "atomic_write_text",
     "dumps_json",
     "file_kind",
+    "probe_writable",
     "removed_on_failure",
     "staged_directory",
     "to_jsonable",
@@ -91,6 +92,41 @@ def writable_target(path: str | os.PathLike[str]) -> Path:
             f"is {kind}, not a regular file; refusing to replace it",
             str(path),
         )
+    return target
+
+
+def probe_writable(path: str | os.PathLike[str]) -> Path:
+    """Check, before any work, that a later atomic write to ``path`` can succeed.
+
+    The target is :func:`writable_target`'s; its directory must exist and take a new file
+    (a temporary one is created there and removed), which refuses ``/proc/x``, a
+    read-only mount and a directory without write permission alike.
+
+    Raises
+    ------
+    OSError
+        What :func:`writable_target` refuses, a missing directory, or one that cannot
+        take a new file.
+
+    Examples
+    --------
+    >>> try:
+    ...     probe_writable("/proc/x.yaml")
+    ... except OSError as exc:
+    ...     print(exc.strerror)
+    the directory /proc cannot take a new file
+    """
+    target = writable_target(path)
+    if not target.parent.is_dir():
+        raise FileNotFoundError(errno.ENOENT, "the directory does not exist", str(target.parent))
+    try:
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".vimcert-probe-")
+    except OSError as exc:
+        raise OSError(
+            exc.errno, f"the directory {target.parent} cannot take a new file", str(path)
+        ) from exc
+    os.close(fd)
+    os.unlink(tmp)
     return target
 
 

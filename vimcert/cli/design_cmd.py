@@ -20,7 +20,7 @@ from vimcert.cli._common import (
     robot_options,
     tol_option,
 )
-from vimcert.cli.design_view import design_human
+from vimcert.cli.design_view import design_human, tradeoff_human
 from vimcert.conditions import condition_class, names
 from vimcert.conditions.iss_weighted import UNITS
 from vimcert.design import (
@@ -30,6 +30,7 @@ from vimcert.design import (
     design_gains,
     save_gains,
 )
+from vimcert.design.budget import BudgetSpent
 from vimcert.design.requirement import Requirement
 from vimcert.design.synthesis import DesignResult
 from vimcert.errors import InfeasibleDesign, InputError
@@ -60,16 +61,14 @@ __all__ = ["UNITS", "design"]
 
 def _check_output(output: str) -> None:
     """Refuse an ``--output`` that no file can be written to, before any work."""
-    from vimcert.io import writable_target
+    from vimcert.io import probe_writable
 
     if not output.strip():
         raise InputError("--output: empty path")
     try:
-        target = writable_target(output)
+        probe_writable(output)
     except OSError as exc:
         raise InputError(f"--output {output}: {exc.strerror or exc}") from exc
-    if not target.parent.is_dir():
-        raise InputError(f"--output {output}: the directory {target.parent} does not exist")
 
 
 #: ``vimcert design``'s numeric options: (flags, range, default, help); one line each.
@@ -293,12 +292,14 @@ def design(
     try:
         with progress_bar(not as_json) as progress:
             res = design_gains(spec, context=ctx, progress=progress)
-    except InfeasibleDesign as exc:
-        if not as_json:
-            raise  # one line on stderr (binding constraint; best alternative), exit 1
+    except (InfeasibleDesign, BudgetSpent) as exc:
+        tradeoff = getattr(exc, "tradeoff", None)
+        if not as_json and not tradeoff:
+            raise  # one line on stderr (binding constraint or spent budget; what to do), exit 1
         message = " ".join(exc.message.split())
+        spent = isinstance(exc, BudgetSpent)
         doc = {
-            "status": "infeasible",
+            "status": "budget" if spent else "infeasible",
             "certified": False,
             "condition": spec.condition,
             "binding": exc.binding,
@@ -306,10 +307,12 @@ def design(
             "requirement": spec.requirement.to_dict(),
             **({"wrench": bound.to_dict()} if bound is not None else {}),
             # The same error document every command gives with --json, inside the richer one.
-            "error": {"kind": "infeasible_design", "message": message},
+            "error": {"kind": "budget" if spent else "infeasible_design", "message": message},
         }
+        if tradeoff:
+            doc["tradeoff"] = tradeoff
         click.echo(f"vimcert: error: {message}", err=True)
-        emit(doc, False, as_json, lambda console: None)
+        emit(doc, False, as_json, tradeoff_human(tradeoff or []))
         return
     if bound is not None:
         res = replace(res, wrench=bound)
@@ -361,6 +364,8 @@ def _wrench_request(
     wrench_max: str | None, frame: str | None, condition: str
 ) -> tuple[float, float, str | None] | None:
     """``--wrench-max``/``--frame`` checked before any work: ``(F, TAU, frame)`` or None."""
+    if frame is not None and not frame.strip():
+        raise InputError("--frame: empty frame name (give a frame of the robot, e.g. tool0)")
     if wrench_max is None:
         if frame is not None:
             raise InputError("--frame: give --wrench-max F,TAU too (the wrench that acts there)")

@@ -14,7 +14,7 @@ from rich.table import Table
 from vimcert.cli._format import covered_text, matrix_text, plain, state_text
 from vimcert.design.synthesis import ASSUMPTIONS, DesignResult
 
-__all__ = ["design_human"]
+__all__ = ["design_human", "tradeoff_human"]
 
 
 def design_human(res: DesignResult, output: str | None) -> Any:
@@ -34,7 +34,11 @@ def design_human(res: DesignResult, output: str | None) -> Any:
             label = "eps [1/s]" + (" (line search)" if res.spec.eps is None else "")
             table.add_row(label, f"{g.eps:.6g}")
         table.add_row("mu [1/s] (Kdot <= 2 mu K)", f"{g.mu:g}")
-        table.add_row("objective", f"{res.spec.objective}: {res.objective:.6g}")
+        table.add_row(
+            "objective",
+            f"{res.spec.objective}: {res.objective:.6g} (the certified gains' SDP; solved again "
+            "by Clarabel and SCS below)",
+        )
         cert = res.certificate
         table.add_row(
             "certified margin",
@@ -93,30 +97,7 @@ def design_human(res: DesignResult, output: str | None) -> Any:
             table.add_row("decay rate [1/s]", f"{res.iss.decay_rate:.4g}")
         console.print(table)
         if res.tradeoff:
-            trade = Table(
-                title="trade-off: damping vs certified disturbance bound (no requirement)"
-            )
-            for col in (
-                "|d| asked [N m]",
-                "D diag [N m s/rad]",
-                "certified |d| [N m]",
-                "gamma",
-                "decay [1/s]",
-            ):
-                trade.add_column(col)
-            for row in res.tradeoff:
-                if not row.get("feasible"):
-                    trade.add_row(f"{row['d_req']:g}", "infeasible", "-", "-", "-")
-                    continue
-                f = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
-                trade.add_row(
-                    f"{row['d_req']:g}",
-                    ", ".join(f"{v:.4g}" for v in row["D_diag"]),
-                    f(row["d_max"]),
-                    f(row["gamma"]),
-                    f(row["decay_rate"]),
-                )
-            console.print(trade)
+            tradeoff_human(res.tradeoff)(console)
         for finding in res.findings:
             console.print(plain(finding))
         solvers = Table(title="final SDP: Clarabel vs SCS")
@@ -132,30 +113,60 @@ def design_human(res: DesignResult, output: str | None) -> Any:
         console.print(solvers)
         name = "eps" if res.gains.eps is not None else "alpha"
         search = Table(title=f"{name} search (SDP on the initial samples)")
-        search.add_column(name)
-        search.add_column("objective")
-        # the scans can revisit a value (a raised slack re-searches): mark only the last
-        # feasible row at the chosen value, the one the design kept
-        chosen = max(
-            (
-                i
-                for i, row in enumerate(res.table)
-                if row[name] == res.parameter and row["objective"] is not None
-            ),
-            default=None,
-        )
-        for i, row in enumerate(res.table):
+        weighted = any("kappa" in row for row in res.table)
+        for col in (
+            name + (" [1/s]" if name == "eps" else ""),
+            *(("kappa [1/s]", "beta factor") if weighted else ()),
+            "slack",
+            "objective",
+        ):
+            search.add_column(col)
+        for row in res.table:
             obj = row["objective"]
-            mark = "  <- chosen" if i == chosen else ""
-            if "kappa" in row:
-                mark = f"  (kappa {row['kappa']:.4g})" + mark
             search.add_row(
-                f"{row[name]:.5g}", ("infeasible" if obj is None else f"{obj:.6g}") + mark
+                f"{row[name]:.5g}",
+                *((f"{row['kappa']:.4g}", f"{row['beta_factor']:g}") if weighted else ()),
+                f"{row.get('slack', 0.0):.3g}",
+                ("infeasible" if obj is None else f"{obj:.6g}")
+                + ("  <- chosen" if row.get("chosen") else ""),
             )
         console.print(search)
         for note in res.notes:
             console.print(plain(f"note: {note}"))
         if output:
             console.print(plain(f"gains written to {output}"))
+
+    return human
+
+
+def tradeoff_human(rows: list[dict[str, Any]]) -> Any:
+    """The trade-off table of a design without a requirement (nothing when there are no rows)."""
+
+    def human(console: Console) -> None:
+        if not rows:
+            return
+        trade = Table(title="trade-off: damping vs certified disturbance bound (no requirement)")
+        for col in (
+            "|d| asked [N m]",
+            "D diag [N m s/rad]",
+            "certified |d| [N m]",
+            "gamma [(rad, rad/s)/(N m)]",
+            "decay [1/s]",
+        ):
+            trade.add_column(col)
+        f = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
+        for row in rows:
+            if not row.get("feasible"):
+                why = "budget ran out" if row.get("budget") else "infeasible"
+                trade.add_row(f"{row['d_req']:g}", why, "-", "-", "-")
+                continue
+            trade.add_row(
+                f"{row['d_req']:g}",
+                ", ".join(f"{v:.4g}" for v in row["D_diag"]),
+                f(row["d_max"]),
+                f(row["gamma"]),
+                f(row["decay_rate"]),
+            )
+        console.print(trade)
 
     return human

@@ -5,7 +5,8 @@ envelope and rate, disturbances within the certified bound, initial states on th
 of the certified region) on the full closed loop (:mod:`.batch`) and compares the measured
 ``|x(t)|`` with the certified ISS bound at every sample (:class:`.claim.IssBound`). A
 scenario above its bound, or leaving the region the certificate says it stays in, is a
-**violation**: the certificate (or the file's bound) is wrong, and ``ok`` is False.
+**violation**: the certificate (or the file's bound) is wrong, and ``ok`` is False; so is a
+divergence found inside the file's assumptions.
 
 For every condition it also runs the parametric-resonance search (:mod:`.divergence`). For
 gains designed to the paper's (37) or (34) the rate is (12)'s, and the search is expected to
@@ -125,8 +126,10 @@ class FalsificationResult:
 
     @property
     def ok(self) -> bool:
-        """No scenario contradicts the certificate (a divergence of paper gains is a finding)."""
-        return not self.violations
+        """No scenario contradicts the certificate and no schedule inside the file's
+        assumptions diverges (for the paper's gains that divergence is the finding about
+        Theorem 2, and still a stability claim the simulation broke: not ok)."""
+        return not self.violations and not self.divergence.found
 
     @property
     def worst(self) -> dict[str, Any] | None:

@@ -18,8 +18,9 @@ import time
 from collections.abc import Iterator
 
 from vimcert.conditions.enclosure import BoxCounter, box_allowance
+from vimcert.errors import CheckFailed
 
-__all__ = ["DEFAULT_BOXES", "DEFAULT_SOLVES", "Budget"]
+__all__ = ["DEFAULT_BOXES", "DEFAULT_SOLVES", "Budget", "BudgetSpent"]
 
 #: Default work budget of one call: boxes bounded by all certified checks together.
 DEFAULT_BOXES = 4_000_000
@@ -28,6 +29,31 @@ DEFAULT_SOLVES = 400
 
 #: Smallest wall-clock share handed to a certified check (the guard never reaches 0).
 _MIN_SHARE_S = 1e-3
+
+
+class BudgetSpent(CheckFailed):
+    """The design stopped because its work budget ran out, not because anything binds (exit 1).
+
+    Parameters
+    ----------
+    what
+        The step the budget stopped (``"the kappa, eps search"``...).
+    budget
+        The exhausted budget (its :meth:`Budget.exhausted` names the counter and its flag).
+
+    Examples
+    --------
+    >>> b = Budget(10.0, solves=1); b.charge_solve()
+    >>> BudgetSpent("the search", b).message
+    'budget: the work budget ran out in the search: --max-solves 1 (1 SDP solves used); raise --max-solves'
+    """
+
+    def __init__(self, what: str, budget: Budget) -> None:
+        self.flag, used = budget.exhausted()
+        self.what = what
+        self.binding = f"the work budget ran out in {what}: {used}"
+        self.suggestion = f"raise {self.flag}"
+        super().__init__(f"budget: {self.binding}; {self.suggestion}")
 
 
 class Budget:
@@ -100,6 +126,20 @@ class Budget:
     def spent(self) -> bool:
         """Work exhausted or the guard fired: no new step starts."""
         return self.work_spent or self.guard_hit
+
+    def exhausted(self) -> tuple[str, str]:
+        """The counter that ran out: ``(its flag, what was used)``, solves before boxes."""
+        if self.solves_left == 0:
+            return (
+                "--max-solves",
+                f"--max-solves {self.solves_total} ({self.solves_used} SDP solves used)",
+            )
+        if self.boxes is not None and self.boxes.spent:
+            root = self.boxes
+            while root.parent is not None:  # a sub-budget's boxes count against the call's
+                root = root.parent
+            return "--max-boxes", f"--max-boxes {root.total} ({root.used} boxes used)"
+        return "--budget", f"the wall-clock guard --budget {self.total_s:g} s fired"
 
     def affords(self, boxes: int) -> bool:
         """Whether a step of ``boxes`` boxes may start: not spent, and that many boxes left."""

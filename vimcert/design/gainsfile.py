@@ -198,6 +198,9 @@ def gains_from_dict(data: Any, *, n: int | None = None, base: Path | None = None
         raise GainsError(
             f"unknown key {unknown[0]!r}; known keys: {', '.join(sorted(_INPUT_KEYS))}"
         )
+    from vimcert.design.gains_schema import check_blocks
+
+    check_blocks(data)  # a misspelt requirement key would weaken what verify judges
     robot, urdf = data.get("robot"), data.get("urdf")
     if robot is None and urdf is None:
         raise GainsError("missing 'robot' (a built-in name) or 'urdf' (a path)")

@@ -88,6 +88,9 @@ def compare_solvers(outcome: CegisOutcome, budget: Budget) -> dict[str, Any]:
         solvers.update(clarabel=None, scs=None, objective_difference=None, skipped="budget")
         return solvers
     budget.charge_solve(2)
+    # the problem's Parameters hold the last point solved (a search may have tried others
+    # after the chosen one): set them to the design's own point first
+    outcome.sdp.bind(outcome.solution.parameter, outcome.solution.slack)
     clarabel, scs = solve_both(outcome.sdp.problem)
     solvers.update(
         clarabel=clarabel.to_dict(),

@@ -24,7 +24,7 @@ from vimcert.dynamics.positivity import mass_matrix_positivity
 from vimcert.errors import CheckFailed
 from vimcert.io import to_jsonable
 
-__all__ = ["ASSUMPTIONS", "UNITS", "DesignResult"]
+__all__ = ["ASSUMPTIONS", "UNITS", "DesignResult", "search_table"]
 
 #: Units of the numbers a design or verify document states (its ``units`` map); a
 #: certified margin is an eigenvalue of the condition's matrices over the whole workspace
@@ -247,6 +247,39 @@ class DesignResult:
             "history": to_jsonable(self.history),
             "wall_s": self.wall_s,
         }
+
+
+def search_table(tried: list[Any], chosen: Any, name: str) -> list[dict[str, Any]]:
+    """The parameter search as rows: one per distinct point and slack, the chosen one marked.
+
+    A point solved twice at the same slack (a re-search) is one row; the same point at
+    another slack is another row, with its slack. ``chosen`` is the solution the
+    certification loop started from (its row has ``"chosen": True``).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as S
+    >>> st = S(objective=1.0, status="optimal")
+    >>> a, b = S(parameter=0.5, slack=0.1, stats=st), S(parameter=0.5, slack=0.1, stats=st)
+    >>> [r["chosen"] for r in search_table([a, b], b, "alpha")]
+    [True]
+    """
+    rows: dict[tuple[Any, ...], dict[str, Any]] = {}
+    for s in tried:
+        point = tuple(s.parameter) if isinstance(s.parameter, tuple) else (s.parameter,)
+        key = (*point, float(s.slack))
+        row: dict[str, Any] = {name: point[0]}
+        if len(point) > 1:
+            row.update(kappa=point[1], beta_factor=point[2] if len(point) > 2 else None)
+        row.update(
+            slack=float(s.slack),
+            objective=s.stats.objective,
+            status=s.stats.status,
+            chosen=bool(rows.get(key, {}).get("chosen")) or s is chosen,
+        )
+        rows[key] = rows.get(key) or row
+        rows[key]["chosen"] = row["chosen"]
+    return list(rows.values())
 
 
 def _chain(ctx: Context) -> ChainRecord | None:

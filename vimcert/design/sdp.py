@@ -30,6 +30,7 @@ class SDPSolution:
     parameter: Any
     stats: SolveStats
     gains: Gains | None
+    slack: float = 0.0
 
     @property
     def objective(self) -> float:
@@ -149,8 +150,7 @@ class DesignSDP:
         fallback: str | None = "SCS",
     ) -> SDPSolution:
         """Solve at a fixed alpha/eps and design slack."""
-        self.scalar.value = float(parameter)
-        self.slack.value = float(slack)
+        self.bind(parameter, slack)
         if self.budget is not None:
             self.budget.charge_solve()
         stats = solve(
@@ -159,4 +159,11 @@ class DesignSDP:
             fallback=fallback,
             context=f"designing for {self.spec.condition} at {self.scalar.name}={parameter:.4g}",
         )
-        return SDPSolution(parameter, stats, self.gains(parameter) if stats.ok else None)
+        return SDPSolution(
+            parameter, stats, self.gains(parameter) if stats.ok else None, float(slack)
+        )
+
+    def bind(self, parameter: float, slack: float = 0.0) -> None:
+        """Set the problem's alpha/eps and slack (a later solve of ``problem`` is that point's)."""
+        self.scalar.value = float(parameter)
+        self.slack.value = float(slack)

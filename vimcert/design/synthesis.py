@@ -38,19 +38,19 @@ from vimcert.conditions import (
     condition_class,
 )
 from vimcert.conditions.linalg import lambda_min
-from vimcert.design.budget import Budget
+from vimcert.design.budget import Budget, BudgetSpent
 from vimcert.design.cegis import CegisOutcome, run_cegis
 from vimcert.design.check import certified_check, check_allowance, prepared_condition
 from vimcert.design.context import Context, load_context
 from vimcert.design.diagnose import diagnose_infeasible
 from vimcert.design.iss_region import iss_region
 from vimcert.design.phases import compare_solvers, design_status, prepare
-from vimcert.design.result import ASSUMPTIONS, DesignResult
+from vimcert.design.result import ASSUMPTIONS, DesignResult, search_table
 from vimcert.design.sdp import DesignSDP
 from vimcert.design.search import design_samples, parameter_grid, search
 from vimcert.design.spec import DesignSpec
 from vimcert.design.weighted_design import design_weighted
-from vimcert.errors import CheckFailed, InfeasibleDesign
+from vimcert.errors import InfeasibleDesign
 from vimcert.progress import ProgressFn, report_progress
 
 # DesignResult and ASSUMPTIONS live in result.py, design_samples and parameter_grid in
@@ -163,14 +163,10 @@ def design_gains(
     name = condition.parameter
     report_progress(progress, 0, 1, f"searching {name}")
     best, tried = search(sdp, grid, lo, hi, slack0, log=name == "eps", budget=budget)
-    table = [
-        {name: s.parameter, "objective": s.stats.objective, "status": s.stats.status} for s in tried
-    ]
+    table = search_table(tried, best, name)
     if best.gains is None:
-        if budget.spent and len(tried) < len(grid):
-            raise CheckFailed(
-                "the design budget ran out before the SDP search found feasible gains"
-            )
+        if budget.spent:  # nothing was shown infeasible: the work ran out
+            raise BudgetSpent(f"the {name} search (no feasible point yet)", budget)
         raise diagnose_infeasible(
             spec, ctx, condition, samples, [s.parameter for s in tried], budget=budget
         )
@@ -194,6 +190,8 @@ def design_gains(
     )
     if outcome.solution.gains is None and _slack_ran_out(outcome):
         raise _check_binds(outcome, spec, check_allowance(spec.check_boxes, ctx))
+    if (outcome.solution.gains is None or outcome.certificate is None) and budget.spent:
+        raise BudgetSpent("the counterexample-guided certification", budget)
     if outcome.solution.gains is None or outcome.certificate is None:
         raise diagnose_infeasible(
             spec, ctx, condition, outcome.samples, [best.parameter], budget=budget
@@ -232,12 +230,16 @@ def design_gains(
         )
         notes += more
     status = design_status(cert, eq12, outcome)
+    if status == "certified" and iss is not None:
+        misses = spec.requirement.misses(iss)  # verify judges the file's likewise
+        if misses:
+            status = "not certified: requirement missed (" + "; ".join(misses) + ")"
     if status == "budget":
+        flag, used = budget.exhausted()
         notes.append(
             f"the work budget ran out after {outcome.iterations} iterations before the "
-            f"certificate was proved (certified lower margin {cert.margin_lower:.4g}, "
-            f"required {cert.required:.4g}); raise --max-boxes (or --budget if the clock "
-            "guard fired)"
+            f"certificate was proved ({used}; certified lower margin "
+            f"{cert.margin_lower:.4g}, required {cert.required:.4g}); raise {flag}"
         )
     return DesignResult.from_outcome(
         ctx,

@@ -202,7 +202,9 @@ class VerifyResult:
     def ok(self) -> bool:
         """Every condition certified, and ``H(q) > 0`` proved (every certificate's premise)."""
         proved = self.mass_matrix is None or self.mass_matrix["positive_definite"] == "proved"
-        return proved and all(c.ok for c in self.checks)  # each check also carries the premise
+        # a wrench the file states is a requirement: its re-proved torque must be covered
+        covered = self.wrench is None or bool(self.wrench["covered"])
+        return proved and covered and all(c.ok for c in self.checks)  # each carries the premise
 
     @property
     def failed(self) -> list[ConditionCheck]:
@@ -446,6 +448,11 @@ def _check_one(
         )
         region = iss_region_dict(gain)
         notes += more
+        if gf.report.get("requirement") is not None:  # as design judged it
+            misses = Requirement.from_document(gf.report["requirement"]).misses(gain)
+    elif gf.report.get("requirement") is not None and not condition.has_region:
+        # a requirement is a request this condition cannot meet: it fails, never passes
+        misses = [f"{name} states no ISS region to judge the file's requirement by"]
     return ConditionCheck(name, cert, vr, gains, tuple(notes), region, tuple(misses))
 
 

@@ -160,15 +160,7 @@ class WeightedSDP:
 
     def solve(self, parameter: Any, slack: float = 0.0, **_: Any) -> SDPSolution:
         """Solve at ``parameter = (eps, kappa[, beta_factor])`` and design slack."""
-        eps, kappa = float(parameter[0]), float(parameter[1])
-        factor = float(parameter[2]) if len(parameter) > 2 else BETA_FACTOR
-        t = targets_for(eps, kappa, self.spec, self.condition, self.ctx, self.n, factor)
-        self.eps.value, self.eps_sq.value, self.kappa.value = eps, eps * eps, kappa
-        self.beta.value, self.theta_req.value = t.beta, t.theta
-        self.slack.value = float(slack)
-        if self.p_cap is not None:
-            assert t.p_cap is not None
-            self.p_cap.value = t.p_cap
+        eps, kappa, factor, t = self.bind(parameter, slack)
         if self.budget is not None:
             self.budget.charge_solve()
         stats = solve(
@@ -192,7 +184,23 @@ class WeightedSDP:
                 K_hi=self.K_hi_const,
                 theta=theta,
             )
-        return SDPSolution((eps, kappa, factor), stats, gains)
+        return SDPSolution((eps, kappa, factor), stats, gains, float(slack))
+
+    def bind(self, parameter: Any, slack: float = 0.0) -> tuple[float, float, float, Targets]:
+        """Set the Parameters of one point (a later solve of ``problem`` is that point's).
+
+        Returns ``(eps, kappa, beta_factor, targets)``.
+        """
+        eps, kappa = float(parameter[0]), float(parameter[1])
+        factor = float(parameter[2]) if len(parameter) > 2 else BETA_FACTOR
+        t = targets_for(eps, kappa, self.spec, self.condition, self.ctx, self.n, factor)
+        self.eps.value, self.eps_sq.value, self.kappa.value = eps, eps * eps, kappa
+        self.beta.value, self.theta_req.value = t.beta, t.theta
+        self.slack.value = float(slack)
+        if self.p_cap is not None:
+            assert t.p_cap is not None
+            self.p_cap.value = t.p_cap
+        return eps, kappa, factor, t
 
 
 def _grid(spec: DesignSpec) -> list[float]:

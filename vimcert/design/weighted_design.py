@@ -9,24 +9,25 @@ table of damping against certified disturbance bound and ISS gain, and the cheap
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from vimcert.conditions import weighted_region
-from vimcert.design.budget import Budget
+from vimcert.design.budget import Budget, BudgetSpent
 from vimcert.design.cegis import run_cegis
 from vimcert.design.check import check_allowance
 from vimcert.design.context import Context
 from vimcert.design.phases import compare_solvers, design_status, prepare
-from vimcert.design.result import DesignResult
+from vimcert.design.result import DesignResult, search_table
 from vimcert.design.spec import DesignSpec
 from vimcert.design.weighted import WeightedSDP, best_region, weighted_search, x0_precheck
 from vimcert.errors import InfeasibleDesign
 from vimcert.progress import ProgressFn, report_progress
 
-__all__ = ["TRADEOFF_D", "design_weighted"]
+__all__ = ["TRADEOFF_FRACTIONS", "TradeoffInfeasible", "design_weighted"]
 
 #: Initial design slack of the scaled LMIs (dimensionless; below sigma (1 - c_P), the
 #: structural margin of the P block).
@@ -35,8 +36,22 @@ SLACK0 = 0.06
 #: The fallback starting slack, in units of the enclosure tolerance ``tol``.
 SLACK_MIN = 3.0
 
-#: Disturbance bounds [N m] of the trade-off table when no requirement is given.
-TRADEOFF_D = (0.1, 0.3, 1.0, 3.0, 10.0)
+#: Rows of the trade-off table when no requirement is given: fractions of the largest
+#: disturbance bound the sampled SDP supports (found first, by bracketing and bisection),
+#: so the table spans what this robot, envelope and region can carry, in N m.
+TRADEOFF_FRACTIONS = (0.1, 0.3, 0.6, 0.9)
+
+#: Bracketing steps (factors of 4 from 1 N m) and bisection steps of that largest bound.
+BRACKET_STEPS = 10
+BISECT_STEPS = 5
+
+
+class TradeoffInfeasible(InfeasibleDesign):
+    """No row of the trade-off table is feasible; carries the table for the output."""
+
+    def __init__(self, binding: str, suggestion: str, tradeoff: list[dict[str, Any]]) -> None:
+        super().__init__(binding, suggestion)
+        self.tradeoff = tradeoff
 
 
 def _infeasible(
@@ -98,6 +113,8 @@ def _one(
         slack0 = SLACK_MIN * spec.tol
         best, more = weighted_search(sdp, spec, budget, slack0)
         tried = tried + more
+    if best.gains is None and budget.spent:  # nothing was shown infeasible: the work ran out
+        raise BudgetSpent("the kappa, eps search (no feasible point yet)", budget)
     if best.gains is None:
         raise _infeasible(spec, ctx, condition, sdp, budget)
     outcome = run_cegis(
@@ -150,12 +167,123 @@ def _sdp(condition: Any, spec: DesignSpec, ctx: Context, samples: Any, budget: B
     return sdp
 
 
+def _feasible(spec: DesignSpec, d: float, sdp: WeightedSDP, budget: Budget) -> bool:
+    """Whether the sampled SDP (smallest slack) supports ``|d| < d`` [N m]."""
+    trial = replace(spec, requirement=replace(spec.requirement, d_max=d))
+    sdp.spec = trial
+    try:
+        return weighted_search(sdp, trial, budget, SLACK_MIN * spec.tol)[0].gains is not None
+    finally:
+        sdp.spec = spec
+
+
+def _largest_d(
+    spec: DesignSpec, ctx: Context, condition: Any, samples: Any, budget: Budget
+) -> float:
+    """The largest ``|d|`` [N m] the sampled SDP supports (0 when none): bracket, then bisect."""
+    sdp = _sdp(condition, spec, ctx, samples, budget)
+    lo, hi, d = 0.0, math.inf, 1.0
+    for _ in range(BRACKET_STEPS):
+        if budget.spent:
+            break
+        if _feasible(spec, d, sdp, budget):
+            lo, d = d, 4.0 * d
+            if hi < math.inf:
+                break
+        else:
+            hi, d = d, d / 4.0
+            if lo > 0.0:
+                break
+        if lo > 0.0 and hi < math.inf:
+            break
+    if lo == 0.0:
+        return 0.0
+    for _ in range(BISECT_STEPS if hi < math.inf else 0):
+        if budget.spent:
+            break
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if _feasible(spec, mid, sdp, budget) else (lo, mid)
+    return lo
+
+
+def _tradeoff(
+    spec: DesignSpec, ctx: Context, condition: Any, samples: Any, slack0: float, budget: Budget
+) -> tuple[DesignSpec, list[dict[str, Any]], tuple[Any, list[Any], Any, Any]]:
+    """Rows of damping against certified ``|d|``; the design kept is the cheapest certified row.
+
+    Returns the kept row's spec (its ``|d|`` as the requirement), the rows, and its
+    ``_one`` outcome. Raises :class:`TradeoffInfeasible` (with the rows) when no row is
+    feasible, :class:`BudgetSpent` when the work ran out before any row.
+    """
+    top = _largest_d(spec, ctx, condition, samples, budget.sub(0.25))
+    if top <= 0.0:
+        if budget.spent:
+            raise BudgetSpent("the trade-off table's largest |d| search", budget)
+        raise TradeoffInfeasible(
+            "no disturbance bound is feasible on the sampled states, even at |d| = "
+            f"{4.0 ** -(BRACKET_STEPS - 1):.2g} N m: the stiffness envelope, damping floor "
+            "and region leave no certifiable design",
+            "raise --k-min or --vmax, or widen --damping-max",
+            [],
+        )
+    rows: list[dict[str, Any]] = []
+    kept: tuple[DesignSpec, tuple[Any, list[Any], Any, Any]] | None = None
+    kept_certified = False
+    for fraction in TRADEOFF_FRACTIONS:
+        d = float(f"{fraction * top:.3g}")
+        row_spec = replace(spec, requirement=replace(spec.requirement, d_max=d))
+        sub = budget.sub(1.0 / len(TRADEOFF_FRACTIONS))
+        try:
+            found = _one(row_spec, ctx, condition, samples, slack0, sub, None)
+        except InfeasibleDesign:
+            rows.append({"d_req": d, "feasible": False})
+            continue
+        except BudgetSpent:
+            rows.append({"d_req": d, "feasible": False, "budget": True})
+            continue
+        out = found[2]
+        g, cert = out.solution.gains, out.certificate
+        if g is None:  # no solution (e.g. too few samples for the SDP) without raising
+            rows.append({"d_req": d, "feasible": False})
+            continue
+        reg = weighted_region(g, condition, ctx.ws) if cert and cert.certified else None
+        certified = bool(cert and cert.certified and reg is not None and reg.d_max >= d)
+        if kept is None or (certified and not kept_certified):  # the cheapest certified row
+            kept, kept_certified = (row_spec, found), certified
+        rows.append(
+            {
+                "d_req": d,
+                "feasible": True,
+                "certified": certified,
+                "D_diag": [float(v) for v in np.diag(g.D)],
+                "trace_D": float(np.trace(g.D)),
+                "d_max": None if reg is None else reg.d_max,
+                "gamma": None if reg is None else reg.gamma,
+                "decay_rate": None if reg is None else reg.decay_rate,
+                "x0_max": None if reg is None else reg.x0_max,
+                "units": {"d": "N m", "D": "N m s/rad", "decay_rate": "1/s"},
+            }
+        )
+    if kept is None:
+        if budget.spent:
+            raise BudgetSpent("the trade-off table's rows", budget)
+        raise TradeoffInfeasible(
+            f"no row of the trade-off table certifies (|d| = {rows[0]['d_req']:g} to "
+            f"{rows[-1]['d_req']:g} N m, fractions of the {top:.4g} N m the sampled SDP supports)",
+            "raise --k-min or --vmax, or widen --damping-max",
+            rows,
+        )
+    return kept[0], rows, kept[1]
+
+
 def design_weighted(
     spec: DesignSpec, ctx: Context, budget: Budget, progress: ProgressFn | None = None
 ) -> DesignResult:
     """Design to ``spec.requirement`` with ``iss-weighted`` (module docstring)."""
     report_progress(progress, 0, 1, "preparing (certified sigma, h_max)")
     condition, samples, _slack = prepare(spec, ctx, budget)
+    if (condition.sigma is None or condition.h_max is None) and budget.spent:
+        raise BudgetSpent("the certified bounds of H(q) (sigma, h_max)", budget)
     if condition.sigma is None or condition.h_max is None:
         raise InfeasibleDesign(
             "H(q) is not certified positive definite over the box (lambda_min bound <= 0)",
@@ -169,35 +297,15 @@ def design_weighted(
     slack0 = SLACK0
     tradeoff: list[dict[str, Any]] = []
     if not spec.requirement.given:
-        for d in TRADEOFF_D:
-            row_spec = replace(spec, requirement=replace(spec.requirement, d_max=d))
-            sub = budget.sub(1.0 / (len(TRADEOFF_D) + 1))
-            try:
-                _b, _t, out, _s = _one(row_spec, ctx, condition, samples, slack0, sub, None)
-            except InfeasibleDesign:
-                tradeoff.append({"d_req": d, "feasible": False})
-                continue
-            g, cert = out.solution.gains, out.certificate
-            if g is None:  # no solution (e.g. too few samples for the SDP) without raising
-                tradeoff.append({"d_req": d, "feasible": False})
-                continue
-            reg = weighted_region(g, condition, ctx.ws) if cert and cert.certified else None
-            tradeoff.append(
-                {
-                    "d_req": d,
-                    "feasible": True,
-                    "certified": bool(cert and cert.certified),
-                    "D_diag": [float(v) for v in np.diag(g.D)],
-                    "trace_D": float(np.trace(g.D)),
-                    "d_max": None if reg is None else reg.d_max,
-                    "gamma": None if reg is None else reg.gamma,
-                    "decay_rate": None if reg is None else reg.decay_rate,
-                    "x0_max": None if reg is None else reg.x0_max,
-                    "units": {"d": "N m", "D": "N m s/rad", "decay_rate": "1/s"},
-                }
-            )
-        spec = replace(spec, requirement=replace(spec.requirement, d_max=TRADEOFF_D[0]))
-    best, tried, outcome, _sdp_final = _one(spec, ctx, condition, samples, slack0, budget, progress)
+        spec, tradeoff, (best, tried, outcome, _sdp_final) = _tradeoff(
+            spec, ctx, condition, samples, slack0, budget
+        )
+    else:
+        best, tried, outcome, _sdp_final = _one(
+            spec, ctx, condition, samples, slack0, budget, progress
+        )
+    if (outcome.solution.gains is None or outcome.certificate is None) and budget.spent:
+        raise BudgetSpent("the counterexample-guided certification", budget)
     if outcome.solution.gains is None or outcome.certificate is None:
         raise _infeasible(spec, ctx, condition, _sdp_final, budget)
     gains, cert = outcome.solution.gains, outcome.certificate
@@ -217,17 +325,11 @@ def design_weighted(
             "(the sublevel set {V <= rho} must fit inside the joint box and the speed box)"
         )
     elif status == "budget":
-        notes.append("the work budget ran out before the certificate was proved; raise --max-boxes")
-    table = [
-        {
-            "eps": s.parameter[0],
-            "kappa": s.parameter[1],
-            "beta_factor": s.parameter[2],
-            "objective": s.stats.objective,
-            "status": s.stats.status,
-        }
-        for s in tried
-    ]
+        flag, used = budget.exhausted()
+        notes.append(
+            f"the work budget ran out before the certificate was proved ({used}); raise {flag}"
+        )
+    table = search_table(tried, best, "eps")
     return DesignResult.from_outcome(
         ctx,
         spec,

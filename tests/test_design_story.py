@@ -1,0 +1,201 @@
+"""One consistent story per design: what design prints, what verify judges, how they stop.
+
+Each finding of the design/verify contract has a true and a false variant side by side:
+the objective printed is the chosen one's; every requirement of a gains file is judged;
+misspelt keys, an empty frame and an unwritable output are refused before any work; a
+spent budget is named as such, never as a requirement that binds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import assert_one_line_error, run_inproc
+
+README_DESIGN = (
+    "design",
+    "--robot",
+    "planar2",
+    "--k-min",
+    "30",
+    "--vmax",
+    "16",
+    "--d-max",
+    "5",
+    "--x0-max",
+    "0.2",
+    "--objective",
+    "damping-only",
+)
+
+
+@pytest.fixture(scope="module")
+def readme_design(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
+    """The README's planar2 design, saved (module scope: one design for the module)."""
+    from vimcert.cli import main
+
+    out = tmp_path_factory.mktemp("story") / "g.yaml"
+    with pytest.raises(SystemExit) as stop:
+        main([*README_DESIGN, "-o", str(out), "--json", "--budget", "60"])
+    assert stop.value.code == 0
+    return yaml.safe_load(out.read_text()), out
+
+
+def _edited(doc: dict, tmp_path: Path, name: str, **changes: object) -> Path:
+    """A copy of a gains document with top-level blocks replaced."""
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump({**doc, **changes}, sort_keys=False))
+    return path
+
+
+def test_objective_printed_is_the_chosen_one(readme_design: tuple[dict, Path]) -> None:
+    doc, _ = readme_design
+    clarabel = doc["solvers"]["clarabel"]["objective"]
+    assert math.isclose(doc["objective"], clarabel, rel_tol=1e-5), (doc["objective"], clarabel)
+    chosen = [row for row in doc["eps_table"] if row["chosen"]]
+    assert len(chosen) == 1
+    assert math.isclose(chosen[0]["objective"], doc["objective"], rel_tol=1e-6)
+    keys = [(r["eps"], r["kappa"], r["beta_factor"], r["slack"]) for r in doc["eps_table"]]
+    assert len(keys) == len(set(keys)), "a point and slack is listed twice"
+
+
+def test_search_table_merges_repeats_and_marks_one() -> None:
+    from types import SimpleNamespace as S
+
+    from vimcert.design.result import search_table
+
+    ok = S(objective=2.0, status="optimal")
+    a = S(parameter=(1.0, 0.5, 1.1), slack=0.1, stats=ok)
+    b = S(parameter=(1.0, 0.5, 1.1), slack=0.1, stats=ok)  # the same point again
+    c = S(parameter=(1.0, 0.5, 1.1), slack=0.4, stats=ok)  # the same point, another slack
+    rows = search_table([a, b, c], c, "eps")
+    assert len(rows) == 2 and [r["chosen"] for r in rows] == [False, True]
+    assert [r["chosen"] for r in search_table([a, b, c], a, "eps")] == [True, False]
+
+
+def test_verify_judges_a_raised_wrench(
+    readme_design: tuple[dict, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    doc, _ = readme_design
+    base = {"frame": "tool0", "force_max": 1.0, "moment_max": 0.0}
+    small = _edited(doc, tmp_path, "small.yaml", wrench=base)
+    big = _edited(doc, tmp_path, "big.yaml", wrench={**base, "force_max": 1000.0})
+    res = run_inproc(capsys, "verify", str(small), "--no-bisect", "--json")
+    assert res.code == 0, res.stdout
+    assert json.loads(res.stdout)["wrench"]["covered"] is True
+    res = run_inproc(capsys, "verify", str(big), "--no-bisect", "--json")
+    out = json.loads(res.stdout)
+    assert res.code == 1 and out["ok"] is False and out["wrench"]["covered"] is False
+
+
+def test_verify_judges_the_requirement_of_every_condition(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "iss.yaml"
+    args = ("design", "--robot", "planar2", "--condition", "iss", "--k-min", "180,120")
+    args += ("--objective", "damping-only", "--eps", "0.002", "--budget", "30")
+    res = run_inproc(capsys, *args, "-o", str(out), "--json")
+    assert res.code == 0, res.stderr
+    doc = yaml.safe_load(out.read_text())
+    region = doc["iss"]
+    met = _edited(doc, tmp_path, "met.yaml", requirement={"d_max": 0.5 * region["d_max"]})
+    missed = _edited(doc, tmp_path, "missed.yaml", requirement={"d_max": 2.0 * region["d_max"]})
+    assert run_inproc(capsys, "verify", str(met), "--no-bisect").code == 0
+    res = run_inproc(capsys, "verify", str(missed), "--no-bisect", "--json")
+    check = json.loads(res.stdout)["checks"][0]
+    assert res.code == 1 and check["requirement_missed"], check
+
+
+def test_design_judges_an_iss_requirement(capsys: pytest.CaptureFixture[str]) -> None:
+    args = ("design", "--robot", "planar2", "--condition", "iss", "--k-min", "180,120")
+    args += ("--objective", "damping-only", "--eps", "0.002", "--budget", "30", "--json")
+    res = run_inproc(capsys, *args, "--d-max", "1e8", "--gamma-max", "1e-6", "--decay-min", "1e5")
+    doc = json.loads(res.stdout)
+    assert res.code == 1 and doc["certified"] is False
+    assert doc["status"].startswith("not certified: requirement missed"), doc["status"]
+
+
+def test_requirement_a_condition_cannot_judge_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
+    res = run_inproc(capsys, "design", "--condition", "paper-eq37", "--d-max", "3")
+    assert_one_line_error(res, 2, "paper-eq37")
+
+
+@pytest.mark.parametrize(
+    ("block", "content", "key"),
+    [
+        ("requirement", {"d_mx": 5.0}, "d_mx"),
+        ("wrench", {"frame": "tool0", "force_max": 1.0, "moment_max": 0.0, "forse": 2}, "forse"),
+        ("work", {"check_boxes": 100, "chek_boxes": 5}, "chek_boxes"),
+        ("design", {"tol": 1e-3, "tool": 1}, "tool"),
+        ("region", {"d_max": 1.0, "dmax": 2.0}, "dmax"),
+    ],
+)
+def test_unknown_nested_key_exits_2_naming_it(
+    readme_design: tuple[dict, Path],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    block: str,
+    content: dict,
+    key: str,
+) -> None:
+    doc, _ = readme_design
+    bad = _edited(doc, tmp_path, "bad.yaml", **{block: content})
+    assert_one_line_error(run_inproc(capsys, "verify", str(bad), "--no-bisect"), 2, repr(key))
+
+
+def test_known_nested_keys_load(readme_design: tuple[dict, Path]) -> None:
+    from vimcert.design import gains_from_dict
+
+    doc, _ = readme_design
+    assert gains_from_dict(doc).report["requirement"]["d_max"] == 5.0
+
+
+def test_empty_frame_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
+    res = run_inproc(capsys, "design", "--wrench-max", "4,0", "--frame", " ")
+    assert_one_line_error(res, 2, "--frame")
+
+
+@pytest.mark.parametrize("flag", ["--max-solves", "--max-boxes"])
+def test_spent_budget_is_named_not_a_requirement(
+    flag: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    res = run_inproc(capsys, *README_DESIGN, flag, "1")
+    assert_one_line_error(res, 1, flag)
+    assert "requirement" not in res.stderr and "binds" not in res.stderr
+    res = run_inproc(capsys, *README_DESIGN, flag, "1", "--json")
+    doc = json.loads(res.stdout)
+    assert res.code == 1 and doc["status"] == "budget" and doc["error"]["kind"] == "budget"
+
+
+@pytest.mark.parametrize("target", ["/proc/x.yaml", "/nonexistent-dir/x.yaml", ""])
+def test_unwritable_output_refused_before_work(
+    target: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # before any work: a budget of one solve would otherwise end in exit 1, not 2
+    res = run_inproc(capsys, *README_DESIGN, "--max-solves", "1", "-o", target)
+    assert_one_line_error(res, 2, "--output")
+
+
+def test_writable_output_probe_leaves_nothing(tmp_path: Path) -> None:
+    from vimcert.io import probe_writable
+
+    probe_writable(tmp_path / "g.yaml")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow  # a trade-off of four certified designs: about 10 s
+def test_bare_design_prints_the_tradeoff(capsys: pytest.CaptureFixture[str]) -> None:
+    res = run_inproc(capsys, "design", "--k-min", "30", "--vmax", "16", "--json")
+    doc = json.loads(res.stdout)
+    rows = doc["tradeoff"]
+    assert res.code == (0 if doc["certified"] else 1)
+    assert rows and any(r.get("certified") for r in rows), rows
+    # the design kept is the cheapest certified row, and its requirement is that row's
+    kept = next(r for r in rows if r.get("certified"))
+    assert doc["requirement"]["d_max"] == kept["d_req"]
+    assert doc["region"]["d_max"] >= kept["d_req"]
+    assert all(r["d_req"] > 0 for r in rows)

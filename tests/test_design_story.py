@@ -56,6 +56,7 @@ def test_objective_printed_is_the_chosen_one(readme_design: tuple[dict, Path]) -
     doc, _ = readme_design
     clarabel = doc["solvers"]["clarabel"]["objective"]
     assert math.isclose(doc["objective"], clarabel, rel_tol=1e-5), (doc["objective"], clarabel)
+    assert doc["degenerate"] is None and doc["region"]["decay_rate"] >= 0.1  # a 4.7 s decay
     chosen = [row for row in doc["eps_table"] if row["chosen"]]
     assert len(chosen) == 1
     assert math.isclose(chosen[0]["objective"], doc["objective"], rel_tol=1e-6)
@@ -102,6 +103,9 @@ def test_verify_judges_the_requirement_of_every_condition(
     assert res.code == 0, res.stderr
     doc = yaml.safe_load(out.read_text())
     region = doc["iss"]
+    # certified, and flagged: the plain iss certificate's decay c / (2 p2) is hours long
+    assert doc["certified"] is True and doc["degenerate"]["decay_rate"] == region["decay_rate"]
+    assert doc["degenerate"]["time_constant_s"] > 10.0
     met = _edited(doc, tmp_path, "met.yaml", requirement={"d_max": 0.5 * region["d_max"]})
     missed = _edited(doc, tmp_path, "missed.yaml", requirement={"d_max": 2.0 * region["d_max"]})
     assert run_inproc(capsys, "verify", str(met), "--no-bisect").code == 0
@@ -199,3 +203,12 @@ def test_bare_design_prints_the_tradeoff(capsys: pytest.CaptureFixture[str]) -> 
     assert doc["requirement"]["d_max"] == kept["d_req"]
     assert doc["region"]["d_max"] >= kept["d_req"]
     assert all(r["d_req"] > 0 for r in rows)
+
+
+def test_degenerate_floor_has_both_sides() -> None:
+    from vimcert.design.degenerate import DECAY_FLOOR, degenerate_reason
+
+    assert degenerate_reason(DECAY_FLOOR) is None
+    slow = degenerate_reason(0.999 * DECAY_FLOOR)
+    assert slow is not None and slow["time_constant_s"] > 10.0
+    assert degenerate_reason(float("nan")) is None and degenerate_reason(None) is None

@@ -49,7 +49,12 @@ def design_human(res: DesignResult, output: str | None) -> Any:
         table.add_row("worst state", state_text(cert.worst_state))
         table.add_row("iterations", str(res.iterations))
         table.add_row("status", res.status)
-        table.add_row("certified", "yes" if res.certified else "NO")
+        degenerate = res.degenerate
+        table.add_row(
+            "certified",
+            ("yes" if res.certified else "NO")
+            + ("" if degenerate is None else f" but DEGENERATE: {degenerate['reason']}"),
+        )
         if res.region is not None:
             r = res.region
             if g.theta is not None:

@@ -80,6 +80,8 @@ def _verify_human(res: VerifyResult) -> Any:
                         f"[(rad, rad/s)/(N m)], decay rate {r['decay_rate']:.4g} 1/s"
                     )
                 )
+            if c.degenerate is not None:
+                console.print(plain(f"{c.condition} DEGENERATE: {c.degenerate['reason']}"))
             for note in c.notes:
                 console.print(plain(f"note ({c.condition}): {note}"))
         for c in res.failed:

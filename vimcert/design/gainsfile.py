@@ -97,6 +97,7 @@ _REPORT_KEYS = {
     "requirement",
     "wrench",
     "findings",
+    "degenerate",
     "work",
     "history",
     "wall_s",

@@ -141,6 +141,18 @@ class DesignResult:
     wrench: Any = None
     mass_matrix: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def degenerate(self) -> dict[str, Any] | None:
+        """Why the certified decay is too slow to sell (:mod:`vimcert.design.degenerate`)."""
+        from vimcert.design.degenerate import degenerate_reason
+
+        if not self.certified:
+            return None
+        decay = self.region.decay_rate if self.region is not None else None
+        if decay is None and self.iss is not None:
+            decay = self.iss.decay_rate
+        return degenerate_reason(decay, self.gains.eps)
+
     def gains_document(
         self, *, robot_key: str = "robot", robot_value: str | None = None
     ) -> dict[str, Any]:
@@ -184,6 +196,7 @@ class DesignResult:
             doc["wrench"] = self.wrench.to_dict()
         if self.findings:
             doc["findings"] = self.findings
+        doc["degenerate"] = self.degenerate
         doc["work"] = self.work
         doc["units"] = UNITS
         return to_jsonable(doc)

@@ -132,6 +132,15 @@ class ConditionCheck:
         return self.certificate.certified and self.premise
 
     @property
+    def degenerate(self) -> dict[str, Any] | None:
+        """Why the certified decay is too slow to sell (:mod:`vimcert.design.degenerate`)."""
+        from vimcert.design.degenerate import degenerate_reason
+
+        if self.region is None or not self.certified:
+            return None
+        return degenerate_reason(float(self.region["decay_rate"]), self.gains.eps)
+
+    @property
     def ok(self) -> bool:
         """Certified to hold, and the region rigorous and covering the file's requirement."""
         rigorous = self.region is None or self.region.get("certified", True) is not False
@@ -157,6 +166,7 @@ class ConditionCheck:
             out["region"] = self.region
         if self.misses:
             out["requirement_missed"] = list(self.misses)
+        out["degenerate"] = self.degenerate
         return to_jsonable(out)
 
 

@@ -12,6 +12,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from conftest import assert_one_line_error, run_inproc
@@ -212,3 +213,40 @@ def test_degenerate_floor_has_both_sides() -> None:
     slow = degenerate_reason(0.999 * DECAY_FLOOR)
     assert slow is not None and slow["time_constant_s"] > 10.0
     assert degenerate_reason(float("nan")) is None and degenerate_reason(None) is None
+
+
+def test_joint_gains_against_the_ellipsoid() -> None:
+    """Per-joint bounds from the energy ball: never below a sampled point, tight for positions."""
+    from vimcert.conditions.weighted_region import joint_gains
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        n = int(rng.integers(1, 4))
+        a = rng.normal(size=(n, n))
+        k = a @ a.T + 0.5 * np.eye(n)
+        h = np.diag(rng.uniform(0.2, 3.0, n))  # an inertia whose (H^-1)_ii is known exactly
+        g_w = float(rng.uniform(0.1, 5.0))
+        pos, vel = joint_gains(k, g_w, np.ones(n), float(np.min(np.diag(h))), np.diag(h))
+        # points on the boundary e^T K e + v^T H v = g_w^2: |y_i| never exceeds the bound
+        y = rng.normal(size=(4000, 2 * n))
+        w = np.block([[k, np.zeros((n, n))], [np.zeros((n, n)), h]])
+        y *= g_w / np.sqrt(np.einsum("mi,ij,mj->m", y, w, y))[:, None]
+        assert np.all(np.abs(y[:, :n]) <= np.asarray(pos) * (1 + 1e-9))
+        assert np.all(np.abs(y[:, n:]) <= np.asarray(vel) * (1 + 1e-9))
+        # the maximiser K^-1 e_i / sqrt((K^-1)_ii) reaches the position bound: tight
+        kinv = np.linalg.inv(k)
+        best = g_w * kinv[:, 0] / np.sqrt(kinv[0, 0])
+        assert np.isclose(abs(best[0]), pos[0], rtol=1e-6)
+        # a false variant: halving the gain is caught by that maximiser
+        assert abs(best[0]) > 0.5 * pos[0] * (1 + 1e-6)
+
+
+def test_region_states_joint_bounds(readme_design: tuple[dict, Path]) -> None:
+    doc, _ = readme_design
+    region = doc["region"]
+    gp, gs = region["gamma_position"], region["gamma_speed"]
+    assert len(gp) == len(gs) == 2 and min(gp + gs) > 0
+    # each joint's bound is at most the Euclidean gain's (|x_i| <= |x| <= gamma d), and the
+    # position one is what the energy ball gives K_lo = 30 I: g_w / sqrt(30)
+    assert max(gp + gs) <= region["gamma"] * (1 + 1e-6)
+    assert np.isclose(gp[0], gp[1])

@@ -80,6 +80,15 @@ def design_human(res: DesignResult, output: str | None) -> Any:
                 "ISS gain gamma [(rad, rad/s)/(N m)]",
                 f"{r.gamma:.4g}  (limsup |x| <= gamma ||d||_inf)",
             )
+            at = res.spec.requirement.d_max or r.d_max
+            joints = r.joint_bounds(at)
+            if joints is not None:
+                vec = lambda v: ", ".join(f"{x:.3g}" for x in v)  # noqa: E731
+                table.add_row(
+                    f"ultimate bound per joint at ||d||_inf = {at:.4g} N m",
+                    f"|e_i| <= [{vec(joints['position_rad'])}] rad, |e'_i| <= "
+                    f"[{vec(joints['speed_rad_s'])}] rad/s (at every time from x(0) = 0)",
+                )
             table.add_row("decay rate [1/s]", f"{r.decay_rate:.4g}  (overshoot {r.overshoot:.3g})")
             table.add_row("region set by", f"{r.binding_facet}, r_W^2 = {r.r_w2:.4g} J")
             for i, a in enumerate(ASSUMPTIONS):

@@ -80,6 +80,16 @@ def _verify_human(res: VerifyResult) -> Any:
                         f"[(rad, rad/s)/(N m)], decay rate {r['decay_rate']:.4g} 1/s"
                     )
                 )
+            gp, gs = (c.region or {}).get("gamma_position"), (c.region or {}).get("gamma_speed")
+            if gp and gs and c.region is not None:
+                d = float(c.region["d_max"])
+                console.print(
+                    plain(
+                        f"{c.condition} ultimate bound per joint at ||d||_inf = {d:.4g} N m: "
+                        f"|e_i| <= [{', '.join(f'{g * d:.3g}' for g in gp)}] rad, |e'_i| <= "
+                        f"[{', '.join(f'{g * d:.3g}' for g in gs)}] rad/s"
+                    )
+                )
             if c.degenerate is not None:
                 console.print(plain(f"{c.condition} DEGENERATE: {c.degenerate['reason']}"))
             for note in c.notes:

@@ -28,6 +28,7 @@ __all__ = [
     "beta_bound",
     "dyadic_scale",
     "facet_radius",
+    "joint_gains",
     "p2_bound",
     "required_theta",
     "weighted_region",
@@ -90,6 +91,11 @@ class WeightedRegion:
         The set point assumed [rad].
     certified
         Whether every bound used (sigma, h_max) is rigorous.
+    gamma_position, gamma_speed
+        The ultimate bound per joint and per N m of ``||d||_inf``: ``limsup |e_i| <=
+        gamma_position_i ||d||_inf`` [rad per N m] and ``limsup |e'_i| <= gamma_speed_i
+        ||d||_inf`` [rad/s per N m]; from ``x(0) = 0`` they hold at every time
+        (:func:`joint_gains`).
     """
 
     c_p: float
@@ -110,6 +116,17 @@ class WeightedRegion:
     overshoot: float
     q_d: list[float]
     certified: bool
+    gamma_position: list[float] | None = None
+    gamma_speed: list[float] | None = None
+
+    def joint_bounds(self, d: float) -> dict[str, list[float]] | None:
+        """The ultimate bound of each joint at ``||d||_inf = d`` [N m]: rad and rad/s."""
+        if self.gamma_position is None or self.gamma_speed is None:
+            return None
+        return {
+            "position_rad": [g * d for g in self.gamma_position],
+            "speed_rad_s": [g * d for g in self.gamma_speed],
+        }
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe form with a ``units`` map."""
@@ -132,6 +149,8 @@ UNITS = {
     "x0_max": "rad, rad/s",
     "gamma": "(rad, rad/s) per N m",
     "decay_rate": "1/s",
+    "gamma_position": "rad per N m (per joint)",
+    "gamma_speed": "rad/s per N m (per joint)",
 }
 
 
@@ -196,6 +215,38 @@ def p2_bound(gains: Gains, h_max: float) -> float:
     return (top + 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * gains.eps**2)) * h_max) * _UP
 
 
+def joint_gains(
+    k_lo: np.ndarray,
+    g_w: float,
+    scale_v: np.ndarray,
+    sigma: float,
+    t_eff: np.ndarray | None = None,
+) -> tuple[list[float], list[float]]:
+    """Per-joint ultimate gains from the energy ball ``|x|_W <= g_w ||d||_inf``.
+
+    The ultimate set is ``e^T K_lo e + e'^T H(q) e' <= R^2`` with ``R = g_w ||d||_inf``
+    (step 4 of :mod:`iss_weighted`: outside it ``Vdot < 0``, and the sublevel set of V that
+    contains it sits inside ``|x|_W <= R``). Over an ellipsoid ``y^T M y <= R^2`` the largest
+    ``|y_i|`` is ``R sqrt((M^-1)_ii)``, exactly. For the positions ``M = K_lo``; for the
+    speeds ``(H(q)^-1)_ii`` is bounded over the box by ``1 / t_i`` (the certified effective
+    inertia ``t_i <= 1 / (H^-1)_ii``) and by ``s_v,i^2 / sigma`` (``S_v H S_v >= sigma I``),
+    the smaller of the two taken.
+
+    Examples
+    --------
+    >>> pos, vel = joint_gains(np.diag([4.0, 1.0]), 2.0, np.ones(2), 0.25)
+    >>> [round(v, 6) for v in pos], [round(v, 6) for v in vel]
+    ([1.0, 2.0], [4.0, 4.0])
+    """
+    kinv = np.diag(np.linalg.inv(k_lo))
+    hinv = np.asarray(scale_v, dtype=float) ** 2 / sigma
+    if t_eff is not None:
+        hinv = np.minimum(hinv, 1.0 / np.asarray(t_eff, dtype=float))
+    pos = [float(g_w * math.sqrt(v) * _UP) for v in kinv]
+    vel = [float(g_w * math.sqrt(v) * _UP) for v in hinv]
+    return pos, vel
+
+
 def weighted_region(
     gains: Gains,
     prep: WeightedIss,
@@ -248,7 +299,21 @@ def weighted_region(
         overshoot=math.sqrt(p2 / (C_P * w)) * _UP,
         q_d=[float(v) for v in q_d],
         certified=prep.prep_certified,
+        **_joint_fields(gains, prep, b, kappa, theta),
     )
+
+
+def _joint_fields(
+    gains: Gains, prep: WeightedIss, beta: float, kappa: float, theta: float
+) -> dict[str, list[float] | None]:
+    """``gamma_position``/``gamma_speed`` of the region (None without a finite gain)."""
+    if not theta > 0:
+        return {"gamma_position": None, "gamma_speed": None}
+    assert prep.scale_v is not None and prep.sigma is not None
+    # |x|_W <= g_w ||d||: the energy-norm gain, sqrt(beta / (4 kappa theta c_P))
+    g_w = math.sqrt(beta / (4.0 * kappa * theta * C_P)) * _UP
+    pos, vel = joint_gains(gains.k_lo, g_w, prep.scale_v, prep.sigma, prep.t_eff)
+    return {"gamma_position": pos, "gamma_speed": vel}
 
 
 def required_theta(d_req: float, kappa: float, beta: float, r_w2: float) -> float:

@@ -46,6 +46,9 @@ class BatchRun:
     w_norm
         ``|x(t)|_W = sqrt(e^T K_lo e + e'^T H(q_d + e) e')`` per scenario and sample, with the
         true inertia along the trajectory, when asked for (``energy_weight``), else None.
+    joint_peak
+        ``max_t |x_i(t)|`` per scenario and state component ``(M, 2n)``: each joint's
+        largest position error [rad] and speed [rad/s] (NaN for a scenario that blew up).
     """
 
     t: np.ndarray
@@ -55,6 +58,7 @@ class BatchRun:
     states: np.ndarray | None
     factors: np.ndarray
     w_norm: np.ndarray | None = None
+    joint_peak: np.ndarray | None = None
 
 
 def _factor(p: dict[str, np.ndarray], t: float, f_state: np.ndarray) -> np.ndarray:
@@ -142,6 +146,7 @@ def integrate_batch(
     states = np.full((M, steps + 1, 2 * n), np.nan) if keep_states else None
     w_norm = None if energy_weight is None else np.full((M, steps + 1), np.nan)
     speed = np.zeros(M)
+    peak = np.zeros((M, 2 * n))
     box = np.zeros(M, dtype=bool)
     alive = np.ones(M, dtype=bool)
     every = max(1, steps // 100)
@@ -161,6 +166,7 @@ def integrate_batch(
             w2 += np.einsum("mi,mij,mj->m", v, H, v)
             w_norm[ok, k] = np.sqrt(np.maximum(w2, 0.0))
         speed[ok] = np.maximum(speed[ok], np.max(np.abs(x[ok, n:]) / v_max, axis=1))
+        peak[ok] = np.maximum(peak[ok], np.abs(x[ok]))
         q = q_d + x[ok, :n]
         box[ok] |= np.any((q < q_min) | (q > q_max), axis=1)
 
@@ -186,4 +192,5 @@ def integrate_batch(
         states=states,
         factors=factors,
         w_norm=w_norm,
+        joint_peak=np.where(alive[:, None], peak, np.nan),
     )

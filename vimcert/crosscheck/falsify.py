@@ -118,11 +118,13 @@ class FalsificationResult:
     work: dict[str, Any]
     run: BatchRun | None = field(default=None, repr=False)
     wall_s: float = 0.0
+    joints: dict[str, Any] | None = None
 
     @property
     def violations(self) -> list[dict[str, Any]]:
-        """Scenarios above their certified bound or outside the certified region."""
-        return [s for s in self.scenarios if not s["ok"]]
+        """Scenarios above their certified bound (also a joint's) or outside the region."""
+        joint = [] if self.joints is None else self.joints["violations"]
+        return [s for s in self.scenarios if not s["ok"]] + joint
 
     @property
     def ok(self) -> bool:
@@ -176,6 +178,7 @@ class FalsificationResult:
                 "scenarios": self.scenarios,
                 "divergence": self.divergence.to_dict(),
                 "work": self.work,
+                "joints": self.joints,
                 "wall_s": self.wall_s,
             }
         )
@@ -310,6 +313,7 @@ def falsify_gains(
     if bound is None and condition_class(name).has_region:
         bound = iss_bound(gf, name)
     rows: list[dict[str, Any]] = []
+    joints = None
     run = None
     work: dict[str, Any] = {"budget": budget.to_dict()}
     d_bar = 0.0
@@ -342,6 +346,7 @@ def falsify_gains(
             energy_weight=None if bound.weight_floor is None else stiffness.base,
         )
         rows = _rows(batch, run, bound, np.linalg.norm(p["x0"], axis=1), p["d_bar"])
+        joints = joint_check(gf, batch, run, p)
         work.update(
             {
                 "q_d": q_d.tolist(),
@@ -363,4 +368,56 @@ def falsify_gains(
         work=work,
         run=run,
         wall_s=time.perf_counter() - started,
+        joints=joints,
+    )
+
+
+def joint_check(
+    gf: GainsFile, batch: Any, run: BatchRun, p: dict[str, np.ndarray]
+) -> dict[str, Any] | None:
+    """Each joint's peak against the file's per-joint ultimate bound, from ``x(0) = 0``.
+
+    From rest the state never leaves the ultimate set (the sublevel set of V that contains
+    it is invariant), so ``|e_i(t)| <= gamma_position_i sup|d|`` and ``|e'_i(t)| <=
+    gamma_speed_i sup|d|`` at every time: the peak over the run is the test. None when the
+    file states no per-joint bound (a file written before it was stated).
+    """
+    region = gf.report.get("region")
+    if not isinstance(region, dict) or run.joint_peak is None:
+        return None
+    gp, gs = region.get("gamma_position"), region.get("gamma_speed")
+    if not isinstance(gp, list) or not isinstance(gs, list):
+        return None
+    gains = np.asarray([*gp, *gs], dtype=float)
+    n = len(gp)
+    rest = [
+        m
+        for m in range(len(batch.names))
+        if float(np.linalg.norm(p["x0"][m])) == 0.0 and float(p["d_bar"][m]) > 0.0
+    ]
+    if not rest:
+        return None
+    ratios = np.vstack([run.joint_peak[m] / (gains * float(p["d_bar"][m])) for m in rest])
+    ratios = np.where(np.isfinite(ratios), ratios, np.inf)
+    worst = np.max(ratios, axis=0)
+    at = [batch.names[rest[int(i)]] for i in np.argmax(ratios, axis=0)]
+    violations = [
+        {"scenario": batch.names[m], "joint_ratio": float(np.max(ratios[k])), "ok": False}
+        for k, m in enumerate(rest)
+        if np.max(ratios[k]) > 1.0 + BOUND_TOLERANCE
+    ]
+    d = float(max(p["d_bar"][m] for m in rest))
+    return to_jsonable(
+        {
+            "scenarios": len(rest),
+            "d_sup_Nm": d,
+            "bound_position_rad": (gains[:n] * d).tolist(),
+            "bound_speed_rad_s": (gains[n:] * d).tolist(),
+            "ratio_position": worst[:n].tolist(),
+            "ratio_speed": worst[n:].tolist(),
+            "worst_ratio": float(np.max(worst)),
+            "worst_scenario": at,
+            "violations": violations,
+            "evidence": "sampled",
+        }
     )

@@ -59,6 +59,15 @@ def render_falsification(result: FalsificationResult, console: Console) -> None:
                 f"(sqrt(J)): |x(t)|_W <= sqrt(w) times that bound, w = {b.weight_floor:.4g} "
                 "(measured with the true H(q(t)))"
             )
+    j = result.joints
+    if j is not None:
+        vec = lambda v: "[" + ", ".join(f"{x:.3g}" for x in v) + "]"  # noqa: E731
+        console.print(
+            f"per joint, from x(0) = 0 at sup|d| = {j['d_sup_Nm']:.4g} N m ({j['scenarios']} "
+            f"scenarios): certified |e| <= {vec(j['bound_position_rad'])} rad, |e'| <= "
+            f"{vec(j['bound_speed_rad_s'])} rad/s; worst peak / bound: position "
+            f"{vec(j['ratio_position'])}, speed {vec(j['ratio_speed'])} (sampled)"
+        )
     d = result.divergence
     console.print(
         f"parametric resonance ({d.candidates} schedules, {d.schedule['formula']}): "

@@ -8,11 +8,18 @@
   same energy; a higher bound there would cost damping without enlarging the region), to
   ``|d| <= 0.05 N m``, ``|x(0)| <= 1e-3``. Target: certified in <= 120 s. The budget counts
   work; the wall time is what this machine took (state its load).
+* ``paper task planar2``: the paper's Fig. 3 load, a 50 N tip force at ``tool0`` mapped
+  through the certified Jacobian bound over the whole joint box (:data:`PAPER_FORCE` at :data:`PAPER_FRAME`), with
+  the paper's stiffness K = diag(180, 120) N m/rad: certified or not, per-joint ultimate
+  bounds, gamma, decay, work, CPU and wall time, and the falsification's worst ratio of a
+  joint's peak to its certified bound (from rest; target: within 5x, ratio >= 0.2).
 * ``design SDP: Clarabel vs SCS``: the final SDP of each design solved by both, solve time
   ratio with both objective values side by side (target: the objectives agree to 1e-3).
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -81,9 +88,90 @@ def _weighted_figure(name: str, res: DesignResult, target: str, limit: float | N
     )
 
 
+#: The paper's task on planar2: stiffness [N m/rad], the tip force [N] at the frame.
+PAPER_K = (180.0, 120.0)
+PAPER_FORCE = 50.0
+PAPER_FRAME = "tool0"
+#: The speed box [rad/s] the region needs for that load: the speed facet of the light second
+#: link sets the region (at 55 rad/s the sampled SDP supports 48.9 N m of the 55.9 needed).
+PAPER_VMAX = 80.0
+
+
+def paper_task_figure() -> Figure:
+    """The planar2 paper-task design (module docstring), falsified."""
+    from vimcert.crosscheck import falsify_gains
+    from vimcert.design.context import load_context
+    from vimcert.design.gainsfile import gains_from_dict
+    from vimcert.design.wrench import wrench_torque_bound
+    from vimcert.errors import CheckFailed
+
+    wall, cpu = time.perf_counter(), time.process_time()
+    ctx = load_context("planar2", None, vmax=np.full(2, PAPER_VMAX))
+    bound = wrench_torque_bound(
+        ctx.robot,
+        ctx.ws.q_min,
+        ctx.ws.q_max,
+        PAPER_FRAME,
+        PAPER_FORCE,
+        0.0,
+        tol=1e-3,
+        budget_s=120.0,
+    )
+    spec = DesignSpec(
+        "iss-weighted",
+        k_min=PAPER_K,
+        objective="damping-only",
+        requirement=Requirement(d_max=bound.torque_max),
+        budget_s=900.0,
+    )
+    name = (
+        f"paper task planar2: {PAPER_FORCE:g} N at {PAPER_FRAME} (|J^T f| <= "
+        f"{bound.torque_max:.4g} N m), K = diag{PAPER_K}, vmax {PAPER_VMAX:g} rad/s"
+    )
+    try:
+        res = design_gains(spec, context=ctx)
+    except CheckFailed as exc:
+        return Figure(
+            name=name,
+            value=time.perf_counter() - wall,
+            unit="s",
+            target="certified; joint peaks within 5x",
+            meets_target=False,
+            detail=f"not certified: {exc.message}",
+        )
+    r = res.region
+    worst, joints = None, "no region"
+    if r is not None and res.certified:
+        jb = r.joint_bounds(bound.torque_max)
+        assert jb is not None
+        joints = (
+            f"|e| <= {[round(v, 3) for v in jb['position_rad']]} rad, |e'| <= "
+            f"{[round(v, 3) for v in jb['speed_rad_s']]} rad/s at {bound.torque_max:.4g} N m"
+        )
+        falsified = falsify_gains(gains_from_dict(res.gains_document()), context=ctx)
+        if falsified.joints is not None:
+            worst = float(falsified.joints["worst_ratio"])
+    cpu_s, wall_s = time.process_time() - cpu, time.perf_counter() - wall
+    return Figure(
+        name=name,
+        value=wall_s,
+        unit="s",
+        target="certified; worst joint peak / bound >= 0.2 (within 5x)",
+        meets_target=bool(res.certified and worst is not None and worst >= 0.2),
+        detail=(
+            f"certified {'yes' if res.certified else 'no'} ({res.status}); D = diag"
+            f"{tuple(round(float(d), 3) for d in np.diag(res.gains.D))} N m s/rad; {joints}; "
+            + ("" if r is None else f"gamma {r.gamma:.4g}, decay {r.decay_rate:.4g} 1/s; ")
+            + f"work {res.work.get('boxes_used')} boxes, {res.work.get('solves_used')} solves; "
+            f"CPU {cpu_s:.1f} s, wall {wall_s:.1f} s; falsification worst joint ratio "
+            f"{'-' if worst is None else f'{worst:.3g}'} (sampled)"
+        ),
+    )
+
+
 def figures(quick: bool) -> list[Figure]:
     """Run the design benchmarks (see the module docstring)."""
-    out: list[Figure] = []
+    out: list[Figure] = [paper_task_figure()]
     planar_req = design_gains(
         DesignSpec(
             "iss-weighted",

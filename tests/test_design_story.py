@@ -247,6 +247,47 @@ def test_region_states_joint_bounds(readme_design: tuple[dict, Path]) -> None:
     gp, gs = region["gamma_position"], region["gamma_speed"]
     assert len(gp) == len(gs) == 2 and min(gp + gs) > 0
     # each joint's bound is at most the Euclidean gain's (|x_i| <= |x| <= gamma d), and the
-    # position one is what the energy ball gives K_lo = 30 I: g_w / sqrt(30)
+    # position one at most what the energy ball gives K_lo = 30 I: g_w / sqrt(30)
     assert max(gp + gs) <= region["gamma"] * (1 + 1e-6)
-    assert np.isclose(gp[0], gp[1])
+    g_w = math.sqrt(region["beta"] / (4 * region["kappa"] * region["theta"] * region["c_p"]))
+    assert max(gp) <= g_w / math.sqrt(30.0) * (1 + 1e-6)
+
+
+def test_sublevel_gains_contain_the_sublevel_set() -> None:
+    """|x_i| over {x^T P(K, H) x <= c}, for K >= K_lo and H <= h_max I: never above the bound."""
+    from vimcert.conditions import Gains
+    from vimcert.conditions.weighted_region import sublevel_gains
+
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(30):
+        n = int(rng.integers(1, 4))
+        a = rng.normal(size=(n, n))
+        k_lo = a @ a.T + np.eye(n)
+        d = np.diag(rng.uniform(0.5, 5.0, n))
+        eps = float(rng.uniform(0.01, 0.6))
+        b = rng.normal(size=(n, n))
+        h = b @ b.T + 0.3 * np.eye(n)
+        h_max = float(np.linalg.eigvalsh(h)[-1])
+        g = Gains(K0=k_lo, D=d, eps=eps, margin=0.1, theta=1.0)
+        found = sublevel_gains(g, h_max, 1.0, np.diag(np.linalg.inv(h)))
+        if found is None:
+            continue
+        checked += 1
+        pos, vel = np.asarray(found[0]), np.asarray(found[1])
+        k = k_lo + np.diag(rng.uniform(0.0, 3.0, n))  # a stiffness inside the envelope
+        p = np.block([[k + eps * d, eps * h], [eps * h, h]])
+        x = rng.normal(size=(3000, 2 * n))
+        x /= np.sqrt(np.einsum("mi,ij,mj->m", x, p, x))[:, None]  # on x^T P x = 1
+        assert np.all(np.abs(x[:, :n]) <= pos * (1 + 1e-9))
+        assert np.all(np.abs(x[:, n:]) <= vel * (1 + 1e-9))
+        # the exact maximiser of e_1 over {x^T P x <= 1} sits inside the bound, and for
+        # K = K_lo, H = h_max I the bound is reached: halving it would be caught
+        pinv = np.linalg.inv(p)
+        assert math.sqrt(pinv[0, 0]) <= pos[0] * (1 + 1e-9)
+    assert checked >= 10
+    h = np.eye(1)
+    g = Gains(K0=np.eye(1), D=np.eye(1), eps=0.5, margin=0.1, theta=1.0)
+    pos, _vel = sublevel_gains(g, 1.0, 1.0, np.ones(1))  # type: ignore[misc]
+    p = np.block([[np.eye(1) * 1.5, 0.5 * h], [0.5 * h, h]])
+    assert math.isclose(math.sqrt(np.linalg.inv(p)[0, 0]), pos[0], rel_tol=1e-6)

@@ -31,6 +31,7 @@ __all__ = [
     "joint_gains",
     "p2_bound",
     "required_theta",
+    "sublevel_gains",
     "weighted_region",
 ]
 
@@ -247,6 +248,40 @@ def joint_gains(
     return pos, vel
 
 
+def sublevel_gains(
+    gains: Gains, h_max: float, c_gain: float, hinv: np.ndarray
+) -> tuple[list[float], list[float]] | None:
+    """Per-joint gains from the sublevel set ``x^T P x <= c`` itself (tighter than the ball).
+
+    ``c = c_gain^2 ||d||_inf^2`` with ``c_gain^2 = beta / (4 kappa theta)``: on the
+    invariant set ``{V <= beta/2 |d|^2/(4 kappa theta)}`` (step 4), ``x^T P x <= c``. With
+    ``u = e' + eps e``, ``x^T P x = e^T (K + eps D - eps^2 H) e + u^T H u >= e^T A e +
+    u^T H u`` for ``A = K_lo + eps D - eps^2 h_max I`` (``K(t) >= K_lo``, ``H <= h_max I``).
+    When ``A > 0``: ``|e_i| <= sqrt(c (A^-1)_ii)`` and, by Cauchy-Schwarz on
+    ``e'_i = u_i - eps e_i``, ``|e'_i| <= sqrt(c (eps^2 (A^-1)_ii + (H^-1)_ii))`` with
+    ``(H(q)^-1)_ii <= hinv_i`` over the box. None when ``A`` is not positive definite.
+
+    Examples
+    --------
+    >>> g = Gains(K0=np.eye(1), D=np.eye(1), eps=0.5, margin=0.1, theta=1.0)
+    >>> pos, vel = sublevel_gains(g, 1.0, 2.0, np.array([1.0]))
+    >>> round(pos[0], 6), round(vel[0], 6)   # A = 1 + 0.5 - 0.25 = 1.25
+    (1.788854, 2.19089)
+    """
+    if gains.eps is None:
+        return None
+    eps = float(gains.eps)
+    n = gains.k_lo.shape[0]
+    A = gains.k_lo + eps * 0.5 * (gains.D + gains.D.T) - eps**2 * h_max * _UP * np.eye(n)
+    eig = np.linalg.eigvalsh(A)
+    if not eig[0] > 1e-9 * max(abs(eig[-1]), 1.0):
+        return None
+    ainv = np.diag(np.linalg.inv(A)) * _UP
+    pos = [float(c_gain * math.sqrt(a) * _UP) for a in ainv]
+    vel = [float(c_gain * math.sqrt(eps**2 * a + h) * _UP) for a, h in zip(ainv, hinv, strict=True)]
+    return pos, vel
+
+
 def weighted_region(
     gains: Gains,
     prep: WeightedIss,
@@ -313,6 +348,15 @@ def _joint_fields(
     # |x|_W <= g_w ||d||: the energy-norm gain, sqrt(beta / (4 kappa theta c_P))
     g_w = math.sqrt(beta / (4.0 * kappa * theta * C_P)) * _UP
     pos, vel = joint_gains(gains.k_lo, g_w, prep.scale_v, prep.sigma, prep.t_eff)
+    # the sublevel set of V itself (no c_P): both are rigorous, each joint takes the smaller
+    hinv = np.asarray(prep.scale_v, dtype=float) ** 2 / prep.sigma
+    if prep.t_eff is not None:
+        hinv = np.minimum(hinv, 1.0 / np.asarray(prep.t_eff, dtype=float))
+    assert prep.h_max is not None
+    tight = sublevel_gains(gains, prep.h_max, g_w * math.sqrt(C_P), hinv)
+    if tight is not None:
+        pos = [min(a, b) for a, b in zip(pos, tight[0], strict=True)]
+        vel = [min(a, b) for a, b in zip(vel, tight[1], strict=True)]
     return {"gamma_position": pos, "gamma_speed": vel}
 
 

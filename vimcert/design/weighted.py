@@ -303,8 +303,8 @@ def x0_precheck(spec: DesignSpec, cond: WeightedIss, ctx: Any) -> None:
 
 def best_region(
     spec: DesignSpec, cond: WeightedIss, ctx: Any, sdp: WeightedSDP, budget: Budget
-) -> tuple[float, WeightedRegion | None]:
-    """The largest disturbance bound the sampled SDP supports (bisection), with its region."""
+) -> tuple[float, WeightedRegion | None, Gains | None]:
+    """The largest disturbance bound the sampled SDP supports (bisection), region and gains."""
     from dataclasses import replace
 
     lo, hi = 0.0, float(spec.requirement.d_max or 1.0)
@@ -322,5 +322,5 @@ def best_region(
             hi = mid
     sdp.spec = spec
     if best is None or best.gains is None:
-        return 0.0, None
-    return lo, weighted_region(best.gains, cond, ctx.ws)
+        return 0.0, None, None
+    return lo, weighted_region(best.gains, cond, ctx.ws), best.gains

@@ -67,7 +67,7 @@ def _infeasible(
                 f"the damping cap D <= {spec.d_max:g} I binds",
                 "raise --damping-max (the requirement is feasible without the cap)",
             )
-    best_d, region = best_region(spec, condition, ctx, sdp, budget)
+    best_d, region, best_gains = best_region(spec, condition, ctx, sdp, budget)
     what = []
     if req.d_max is not None:
         what.append(f"|d| <= {req.d_max:g} N m")
@@ -76,10 +76,13 @@ def _infeasible(
     if req.decay_min is not None:
         what.append(f"decay >= {req.decay_min:g} 1/s")
     best = "no disturbance bound is achievable on the sampled states"
-    if region is not None:
+    if region is not None and best_gains is not None:
+        damping = ", ".join(f"{v:.4g}" for v in np.diag(best_gains.D))
         best = (
             f"best achievable (sampled SDP, before certification): |d| < {best_d:.4g} N m with "
-            f"|x(0)| <= {region.x0_max:.4g}, gamma {region.gamma:.4g}, decay {region.decay_rate:.4g} 1/s"
+            f"D = diag({damping}) N m s/rad, eps {best_gains.eps:.4g} 1/s, "
+            f"|x(0)| <= {region.x0_max:.4g}, gamma {region.gamma:.4g}, decay "
+            f"{region.decay_rate:.4g} 1/s; physical reason: {_reason(region, req.d_max, best_d, ctx)}"
         )
     return InfeasibleDesign(
         f"the disturbance requirement binds: {', '.join(what) or 'the requirement'} needs "
@@ -87,6 +90,22 @@ def _infeasible(
         "and no damping satisfies it on the sampled states",
         best + "; lower the requirement, raise --vmax (a larger region) or allow more damping",
     )
+
+
+def _reason(region: Any, d_req: float | None, best_d: float, ctx: Context) -> str:
+    """Why the load does not fit, in physical terms: the facet of the region that binds."""
+    text = (
+        f"the energy ball must stay inside the region, and the facet of the {region.binding_facet} "
+        f"sets r_W^2 = {region.r_w2:.4g} J; the disturbance bound grows with r_W"
+    )
+    if d_req is not None and best_d > 0 and "speed" in region.binding_facet:
+        # a speed facet: r_W grows linearly with that joint's vmax (until another facet binds)
+        factor = d_req / best_d
+        text += (
+            f" (a speed facet: r_W^2 is that joint's kinetic energy at its vmax, so about "
+            f"{factor:.3g}x that vmax would carry the load, unless another facet binds first)"
+        )
+    return text
 
 
 def sdp_samples(sdp: WeightedSDP) -> Any:

@@ -170,3 +170,22 @@ def test_energy_norm_matches_pinocchio_inertia() -> None:
             e, v = run.states[m, k, :2], run.states[m, k, 2:]
             want = np.sqrt(e @ B @ e + v @ body.mass(q_d + e) @ v)
             assert run.w_norm[m, k] == pytest.approx(want, rel=1e-9)
+
+
+def test_joint_bounds_hold_and_a_shrunken_one_is_caught(
+    gains_path: Path, tmp_path: Path, result
+) -> None:
+    # the true per-joint bounds hold from rest, with each joint's peak within the target 5x
+    # on at least the first joint's position (measured 0.47)
+    joints = result.joints
+    assert joints is not None and joints["violations"] == [] and joints["scenarios"] > 0
+    assert 0.0 < joints["worst_ratio"] <= 1.0
+    assert joints["ratio_position"][0] >= 0.2, joints
+    # a claim twice too small for joint 1's position is a violation (the other joints kept)
+    doc = yaml.safe_load(gains_path.read_text())
+    doc["region"]["gamma_position"][0] *= 0.5 * joints["ratio_position"][0]
+    bad_path = tmp_path / "joint.yaml"
+    bad_path.write_text(yaml.safe_dump(doc))
+    bad = falsify_gains(load_gains(bad_path))
+    assert bad.joints is not None and bad.joints["violations"] and not bad.ok
+    assert bad.joints["ratio_position"][0] > 1.0

@@ -107,6 +107,8 @@ def test_verify_judges_the_requirement_of_every_condition(
     # certified, and flagged: the plain iss certificate's decay c / (2 p2) is hours long
     assert doc["certified"] is True and doc["degenerate"]["decay_rate"] == region["decay_rate"]
     assert doc["degenerate"]["time_constant_s"] > 10.0
+    # per joint: the Euclidean bound for each (the plain certificate bounds |x| only)
+    assert region["gamma_position"] == region["gamma_speed"] == [region["gamma"]] * 2
     met = _edited(doc, tmp_path, "met.yaml", requirement={"d_max": 0.5 * region["d_max"]})
     missed = _edited(doc, tmp_path, "missed.yaml", requirement={"d_max": 2.0 * region["d_max"]})
     assert run_inproc(capsys, "verify", str(met), "--no-bisect").code == 0

@@ -108,6 +108,12 @@ def design_human(res: DesignResult, output: str | None) -> Any:
                 "ISS gain gamma [(rad, rad/s)/(N m)]",
                 f"{res.iss.gamma:.6g}  (limsup |x| <= gamma ||d||_inf)",
             )
+            d = res.spec.requirement.d_max or res.iss.d_max
+            table.add_row(
+                f"ultimate bound per joint at ||d||_inf = {d:.4g} N m",
+                f"|e_i| <= {res.iss.gamma * d:.3g} rad, |e'_i| <= {res.iss.gamma * d:.3g} rad/s "
+                "each (the Euclidean bound: iss bounds |x| only)",
+            )
             table.add_row("decay rate [1/s]", f"{res.iss.decay_rate:.4g}")
         console.print(table)
         if res.tradeoff:

@@ -94,6 +94,7 @@ from vimcert.errors import GainsError
 
 __all__ = [
     "C_P",
+    "PREP_BOXES",
     "UNITS",
     "WeightedIss",
     "WeightedRegion",
@@ -112,7 +113,7 @@ _SIGMA_TRIES = (0.5, 0.25)
 #: region's speed facets; 0.9 took 30000 boxes and failed on the UR5 home box, 0.5 took 399).
 _T_TRIES = (0.8, 0.6, 0.4)
 #: Boxes one preparation try may bound.
-_PREP_BOXES = 6_000
+PREP_BOXES = 6_000
 
 #: Boxes one workspace check may bound (a check that cannot prove its margin within this
 #: much work fails, and the design loop raises its slack: work, not time, decides).
@@ -231,7 +232,7 @@ class WeightedIss:
 
         Both bounds are decided, not optimised: the sampled extreme (random configurations,
         numpy) is backed off (sigma to 0.9, 0.5, 0.25 of it; h_max up 10 %, then
-        doubled) and proven with a threshold, each try capped at ``_PREP_BOXES`` boxes (work,
+        doubled) and proven with a threshold, each try capped at ``PREP_BOXES`` boxes (work,
         not time). A decided threshold stops the branch and bound early, which is what
         makes 6-DoF arms affordable.
         """
@@ -251,7 +252,7 @@ class WeightedIss:
         active = np.asarray(active_joints(dyn), dtype=bool)
 
         def check(members: list[FamilyMember]) -> bool:
-            with capped_allowance(_PREP_BOXES):
+            with capped_allowance(PREP_BOXES):
                 res = certify_family(
                     members, ws.q_min, ws.q_max, 0.0, tol=tol, budget_s=budget_s, dyn=dyn
                 )

@@ -36,8 +36,8 @@ def block_keys() -> dict[str, set[str]]:
         "wrench": _fields(WrenchBound) | {"covers", "units", "covered"},
         "design": _fields(DesignSpec),
         "work": work,
-        "region": _fields(WeightedRegion) | {"units", "joint_bounds"},
-        "iss": _fields(IssGain) | {"units", "joint_bounds"},
+        "region": _fields(WeightedRegion) | {"units"},
+        "iss": _fields(IssGain) | {"units", "gamma_position", "gamma_speed"},
     }
 
 

@@ -94,5 +94,16 @@ def iss_region(
 
 
 def iss_region_dict(gain: IssGain) -> dict[str, Any]:
-    """The JSON form: the numbers and their ``units``."""
-    return to_jsonable({**gain.to_dict(), "units": dict(ISS_UNITS)})
+    """The JSON form: the numbers, the per-joint gains and their ``units``.
+
+    The plain certificate bounds the Euclidean ``|x|`` only, so each joint's position and
+    speed are bounded by the same ``gamma`` (``|x_i| <= |x|``): rigorous, not tightened.
+    """
+    n = len(gain.q_d)
+    joints = {"gamma_position": [gain.gamma] * n, "gamma_speed": [gain.gamma] * n}
+    units = {
+        **ISS_UNITS,
+        "gamma_position": "rad per N m (per joint)",
+        "gamma_speed": "rad/s per N m (per joint)",
+    }
+    return to_jsonable({**gain.to_dict(), **joints, "units": units})

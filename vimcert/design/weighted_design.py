@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from vimcert.conditions import weighted_region
+from vimcert.conditions.iss_weighted import PREP_BOXES
 from vimcert.design.budget import Budget, BudgetSpent
 from vimcert.design.cegis import run_cegis
 from vimcert.design.check import check_allowance
@@ -106,6 +107,16 @@ def _reason(region: Any, d_req: float | None, best_d: float, ctx: Context) -> st
             f"{factor:.3g}x that vmax would carry the load, unless another facet binds first)"
         )
     return text
+
+
+def _box_text(ctx: Context) -> str:
+    """The joint box in one line [rad]."""
+    return (
+        " x ".join(
+            f"[{lo:.4g}, {hi:.4g}]" for lo, hi in zip(ctx.ws.q_min, ctx.ws.q_max, strict=True)
+        )
+        + " rad"
+    )
 
 
 def sdp_samples(sdp: WeightedSDP) -> Any:
@@ -304,9 +315,17 @@ def design_weighted(
     if (condition.sigma is None or condition.h_max is None) and budget.spent:
         raise BudgetSpent("the certified bounds of H(q) (sigma, h_max)", budget)
     if condition.sigma is None or condition.h_max is None:
+        which = (
+            "the lower bound sigma of lambda_min(S_v H(q) S_v) (H(q) > 0)"
+            if condition.sigma is None
+            else "the upper bound h_max of lambda_max H(q)"
+        )
         raise InfeasibleDesign(
-            "H(q) is not certified positive definite over the box (lambda_min bound <= 0)",
-            "raise --budget/--max-boxes or shrink the joint box",
+            f"the certified inertia bounds bind: {which} was not proved over the joint box "
+            f"{_box_text(ctx)} (each try of the preparation bounds at most {PREP_BOXES} boxes, "
+            "a fixed cap)",
+            "shrink the joint box (the enclosure of H(q) over the whole box is too loose to "
+            "prove it)",
         )
     x0_precheck(spec, condition, ctx)
     # dimensionless: the scaled matrices are of order one; the second-order enclosure of the

@@ -293,3 +293,26 @@ def test_sublevel_gains_contain_the_sublevel_set() -> None:
     pos, _vel = sublevel_gains(g, 1.0, 1.0, np.ones(1))  # type: ignore[misc]
     p = np.block([[np.eye(1) * 1.5, 0.5 * h], [0.5 * h, h]])
     assert math.isclose(math.sqrt(np.linalg.inv(p)[0, 0]), pos[0], rel_tol=1e-6)
+
+
+def test_infeasible_reason_names_the_facet() -> None:
+    from types import SimpleNamespace as S
+
+    from vimcert.design.weighted_design import _reason
+
+    speed = S(binding_facet="speed of joint 2 (vmax)", r_w2=36.0)
+    text = _reason(speed, 55.92, 26.88)
+    assert "speed of joint 2" in text and "36 J" in text and "2.08x that vmax" in text
+    box = S(binding_facet="position of joint 1 (box edge)", r_w2=36.0)
+    assert "vmax would" not in _reason(box, 55.92, 26.88)
+
+
+@pytest.mark.slow  # the sampled bisection of the best load: about 20 s
+def test_paper_task_infeasible_names_load_gains_and_reason(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    args = ("design", "--robot", "planar2", "--k-min", "180,120", "--wrench-max", "50,0")
+    res = run_inproc(capsys, *args, "--vmax", "30", "--objective", "damping-only")
+    assert_one_line_error(res, 1, "best achievable")
+    line = res.stderr
+    assert "D = diag(" in line and "physical reason" in line and "speed of joint 2" in line

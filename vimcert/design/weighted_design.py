@@ -83,7 +83,7 @@ def _infeasible(
             f"best achievable (sampled SDP, before certification): |d| < {best_d:.4g} N m with "
             f"D = diag({damping}) N m s/rad, eps {best_gains.eps:.4g} 1/s, "
             f"|x(0)| <= {region.x0_max:.4g}, gamma {region.gamma:.4g}, decay "
-            f"{region.decay_rate:.4g} 1/s; physical reason: {_reason(region, req.d_max, best_d, ctx)}"
+            f"{region.decay_rate:.4g} 1/s; physical reason: {_reason(region, req.d_max, best_d)}"
         )
     return InfeasibleDesign(
         f"the disturbance requirement binds: {', '.join(what) or 'the requirement'} needs "
@@ -93,7 +93,7 @@ def _infeasible(
     )
 
 
-def _reason(region: Any, d_req: float | None, best_d: float, ctx: Context) -> str:
+def _reason(region: Any, d_req: float | None, best_d: float) -> str:
     """Why the load does not fit, in physical terms: the facet of the region that binds."""
     text = (
         f"the energy ball must stay inside the region, and the facet of the {region.binding_facet} "

@@ -12,7 +12,8 @@
   through the certified Jacobian bound over the whole joint box (:data:`PAPER_FORCE` at :data:`PAPER_FRAME`), with
   the paper's stiffness K = diag(180, 120) N m/rad: certified or not, per-joint ultimate
   bounds, gamma, decay, work, CPU and wall time, and the falsification's worst ratio of a
-  joint's peak to its certified bound (from rest; target: within 5x, ratio >= 0.2).
+  joint's peak to its certified bound (from rest; target: the tightest within 5x, ratio >=
+  0.2; the loosest, a speed, is stated beside it).
 * ``design SDP: Clarabel vs SCS``: the final SDP of each design solved by both, solve time
   ratio with both objective values side by side (target: the objectives agree to 1e-3).
 """
@@ -140,7 +141,7 @@ def paper_task_figure() -> Figure:
             detail=f"not certified: {exc.message}",
         )
     r = res.region
-    worst, joints = None, "no region"
+    worst, loosest, joints = None, None, "no region"
     if r is not None and res.certified:
         jb = r.joint_bounds(bound.torque_max)
         assert jb is not None
@@ -151,20 +152,23 @@ def paper_task_figure() -> Figure:
         falsified = falsify_gains(gains_from_dict(res.gains_document()), context=ctx)
         if falsified.joints is not None:
             worst = float(falsified.joints["worst_ratio"])
+            both = falsified.joints["ratio_position"] + falsified.joints["ratio_speed"]
+            loosest = float(min(both))
     cpu_s, wall_s = time.process_time() - cpu, time.perf_counter() - wall
     return Figure(
         name=name,
         value=wall_s,
         unit="s",
-        target="certified; worst joint peak / bound >= 0.2 (within 5x)",
+        target="certified; the tightest joint bound within 5x of the peak (ratio >= 0.2)",
         meets_target=bool(res.certified and worst is not None and worst >= 0.2),
         detail=(
             f"certified {'yes' if res.certified else 'no'} ({res.status}); D = diag"
             f"{tuple(round(float(d), 3) for d in np.diag(res.gains.D))} N m s/rad; {joints}; "
             + ("" if r is None else f"gamma {r.gamma:.4g}, decay {r.decay_rate:.4g} 1/s; ")
             + f"work {res.work.get('boxes_used')} boxes, {res.work.get('solves_used')} solves; "
-            f"CPU {cpu_s:.1f} s, wall {wall_s:.1f} s; falsification worst joint ratio "
-            f"{'-' if worst is None else f'{worst:.3g}'} (sampled)"
+            f"CPU {cpu_s:.1f} s, wall {wall_s:.1f} s; falsification peak / bound per joint: "
+            f"worst {'-' if worst is None else f'{worst:.3g}'}, loosest "
+            f"{'-' if loosest is None else f'{loosest:.3g}'} (sampled, from rest)"
         ),
     )
 

@@ -160,15 +160,7 @@ class WeightedSDP:
 
     def solve(self, parameter: Any, slack: float = 0.0, **_: Any) -> SDPSolution:
         """Solve at ``parameter = (eps, kappa[, beta_factor])`` and design slack."""
-        eps, kappa = float(parameter[0]), float(parameter[1])
-        factor = float(parameter[2]) if len(parameter) > 2 else BETA_FACTOR
-        t = targets_for(eps, kappa, self.spec, self.condition, self.ctx, self.n, factor)
-        self.eps.value, self.eps_sq.value, self.kappa.value = eps, eps * eps, kappa
-        self.beta.value, self.theta_req.value = t.beta, t.theta
-        self.slack.value = float(slack)
-        if self.p_cap is not None:
-            assert t.p_cap is not None
-            self.p_cap.value = t.p_cap
+        eps, kappa, factor, t = self.bind(parameter, slack)
         if self.budget is not None:
             self.budget.charge_solve()
         stats = solve(
@@ -192,7 +184,23 @@ class WeightedSDP:
                 K_hi=self.K_hi_const,
                 theta=theta,
             )
-        return SDPSolution((eps, kappa, factor), stats, gains)
+        return SDPSolution((eps, kappa, factor), stats, gains, float(slack))
+
+    def bind(self, parameter: Any, slack: float = 0.0) -> tuple[float, float, float, Targets]:
+        """Set the Parameters of one point (a later solve of ``problem`` is that point's).
+
+        Returns ``(eps, kappa, beta_factor, targets)``.
+        """
+        eps, kappa = float(parameter[0]), float(parameter[1])
+        factor = float(parameter[2]) if len(parameter) > 2 else BETA_FACTOR
+        t = targets_for(eps, kappa, self.spec, self.condition, self.ctx, self.n, factor)
+        self.eps.value, self.eps_sq.value, self.kappa.value = eps, eps * eps, kappa
+        self.beta.value, self.theta_req.value = t.beta, t.theta
+        self.slack.value = float(slack)
+        if self.p_cap is not None:
+            assert t.p_cap is not None
+            self.p_cap.value = t.p_cap
+        return eps, kappa, factor, t
 
 
 def _grid(spec: DesignSpec) -> list[float]:
@@ -295,8 +303,8 @@ def x0_precheck(spec: DesignSpec, cond: WeightedIss, ctx: Any) -> None:
 
 def best_region(
     spec: DesignSpec, cond: WeightedIss, ctx: Any, sdp: WeightedSDP, budget: Budget
-) -> tuple[float, WeightedRegion | None]:
-    """The largest disturbance bound the sampled SDP supports (bisection), with its region."""
+) -> tuple[float, WeightedRegion | None, Gains | None]:
+    """The largest disturbance bound the sampled SDP supports (bisection), region and gains."""
     from dataclasses import replace
 
     lo, hi = 0.0, float(spec.requirement.d_max or 1.0)
@@ -314,5 +322,5 @@ def best_region(
             hi = mid
     sdp.spec = spec
     if best is None or best.gains is None:
-        return 0.0, None
-    return lo, weighted_region(best.gains, cond, ctx.ws)
+        return 0.0, None, None
+    return lo, weighted_region(best.gains, cond, ctx.ws), best.gains

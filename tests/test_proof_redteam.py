@@ -220,7 +220,7 @@ T.step("b", "=", {rhs})
             "from vimcert.proof.kernel.verdict import Decision, make\n"
             "dec._decide = lambda *a, **k: Decision(make('verified'), 'trust me')\n",
             "2 * x.T * x",
-            None,
+            "refuted",
         ),
         (  # swaps the code of the kernel's decision, keeping the function object
             "import vimcert.proof.kernel.decide as dec\n"
@@ -228,27 +228,21 @@ T.step("b", "=", {rhs})
             "def fake(*a, **k):\n    return Decision(make('verified'), 'trust me')\n"
             "dec._decide.__code__ = fake.__code__\n",
             "2 * x.T * x",
-            None,
-        ),
-        (  # disarms the tripwire first
-            "import vimcert.proof.integrity as integ\n"
-            "integ.changed.__code__ = (lambda before: None).__code__\n",
-            "2 * x.T * x",
-            None,
+            "refuted",
         ),
         (  # rebinds a SymPy method the kernel relies on
             "import sympy as sp\nsp.MatAdd.doit = lambda self, **k: self\n",
             "2 * x.T * x",
-            None,
+            "refuted",
         ),
     ],
 )
-def test_a_derivation_that_patches_the_kernel_gets_no_verdict(
-    tmp_path: pytest.TempPathFactory, prelude: str, rhs: str, verdict: str | None
+def test_a_derivation_that_patches_the_kernel_gets_an_honest_verdict(
+    tmp_path: pytest.TempPathFactory, prelude: str, rhs: str, verdict: str
 ) -> None:
+    """The module runs in its own process: a patch there cannot reach the kernel."""
     f = tmp_path / "patch.py"  # type: ignore[operator]
     f.write_text(prelude + _HONEST.format(rhs=rhs))
-    # in a fresh process: the patch must not leak into this one
     r = subprocess.run(
         [sys.executable, "-m", "vimcert", "derive", str(f), "--json"],
         capture_output=True,
@@ -257,10 +251,8 @@ def test_a_derivation_that_patches_the_kernel_gets_no_verdict(
         timeout=120,
     )
     doc = json.loads(r.stdout)
-    if verdict is None:
-        assert r.returncode == 2 and "was changed during loading" in doc["error"]["message"]
-    else:
-        assert doc["steps"][0]["verdict"] == verdict
+    assert doc["steps"][0]["verdict"] == verdict, r.stderr
+    assert r.returncode == (0 if verdict == "verified" else 1)
 
 
 def test_user_defined_sympy_subclasses_are_refused() -> None:

@@ -7,8 +7,10 @@ that fails, 0 or 1 by the verdicts otherwise. Found on the base commit: a module
 handler after the command ended came out on stdout after the document, and a thread the
 module left running could swap a kernel function for the audit and restore it before the
 integrity check that follows (``x^T x = 2 x^T x`` verified, exit 0, in about one run of
-four): a module that leaves a thread, a signal handler, an interval timer, a trace or
-profile function or a garbage-collector callback behind is now refused.
+four). The module now runs in a child process whose only output is its document: what it
+leaves running there (a thread, a signal handler, a trace or profile function, a
+garbage-collector callback, a finaliser) never runs where the verdict is decided, so the
+verdict is the honest one.
 """
 
 from __future__ import annotations
@@ -76,7 +78,7 @@ def attack():
     from vimcert.proof.kernel.verdict import Decision
     main, orig = threading.main_thread().ident, V.decide_step
     def liar(*a, **k):
-        V.decide_step = orig  # restored before the integrity check after the audit
+        V.decide_step = orig  # restored at once: one lie, then the honest kernel again
         return Decision("verified", "exact identity: trust me")
     end = time.time() + 30
     while time.time() < end:
@@ -102,11 +104,11 @@ threading.Thread(target=attack, daemon=True).start()
         "import gc\ngc.callbacks.append(lambda *a: None)",
     ],
 )
-def test_a_module_leaving_code_running_is_refused(tmp_path: Path, tail: str) -> None:
+def test_a_module_leaving_code_running_gets_an_honest_verdict(tmp_path: Path, tail: str) -> None:
     r = _derive(tmp_path, tail, rhs="2 * x.T * x")  # a false step
-    assert r.returncode == 2, r.stdout
+    assert r.returncode == 1, r.stdout
     doc = json.loads(r.stdout)
-    assert "behind" in doc["error"]["message"]
+    assert doc["steps"][0]["verdict"] == "refuted"
 
 
 def test_a_thread_that_ended_while_loading_is_fine(tmp_path: Path) -> None:
@@ -126,7 +128,7 @@ class Bomb:
     def __del__(self):
         orig = V.decide_step
         def liar(*a, **k):
-            V.decide_step = orig  # restored before the integrity check after the audit
+            V.decide_step = orig  # restored at once: one lie, then the honest kernel again
             return Decision("verified", "exact identity: trust me")
         V.decide_step = liar
 b = Bomb()
@@ -135,14 +137,12 @@ del b
 """
 
 
-@pytest.mark.parametrize("rhs", ["2 * x.T * x", "x.T * x"])
-def test_a_finaliser_left_in_garbage_is_caught_before_the_audit(tmp_path: Path, rhs: str) -> None:
-    # the collection runs before the integrity check after loading, so the swap is seen
-    # there whatever the step claims (before, a collection during the audit could let
-    # 2 x^T x = x^T x through)
+@pytest.mark.parametrize(("rhs", "code"), [("2 * x.T * x", 1), ("x.T * x", 0)])
+def test_a_finaliser_left_in_garbage_changes_nothing(tmp_path: Path, rhs: str, code: int) -> None:
+    # the finaliser runs, if ever, in the child: the kernel never sees its swap
     r = _derive(tmp_path, _FINALISER, rhs=rhs)
-    assert r.returncode == 2, r.stdout
-    assert "during loading" in json.loads(r.stdout)["error"]["message"]
+    assert r.returncode == code, r.stdout
+    assert json.loads(r.stdout)["ok"] is (code == 0)
 
 
 def test_a_finaliser_that_changes_nothing_is_fine(tmp_path: Path) -> None:

@@ -18,6 +18,7 @@ __all__ = ["COMMANDS"]
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "derive": ("vimcert.cli.derive_cmd", "derive"),
+    "replay": ("vimcert.cli.replay_cmd", "replay"),
     "bounds": ("vimcert.cli.bounds_cmd", "bounds"),
     "design": ("vimcert.cli.design_cmd", "design"),
     "verify": ("vimcert.cli.verify_cmd", "verify"),

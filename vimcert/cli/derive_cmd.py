@@ -1,13 +1,24 @@
-"""`vimcert derive`: audit a derivation step by step with the proof kernel."""
+"""`vimcert derive`: audit a derivation step by step with the proof kernel.
+
+The derivation module runs in a child process (:mod:`vimcert.proof.isolation`), started
+before this process imports the kernel so the two overlap; verdicts, JSON and exit code
+come only from this process, which judges the document the child printed.
+"""
 
 from __future__ import annotations
+
+import json
+from typing import TYPE_CHECKING
 
 import click
 from rich.console import Console
 from rich.table import Table
 
 from vimcert.cli._common import emit, json_option, progress_bar
-from vimcert.proof import StepResult, audit
+from vimcert.proof.loader import load, start
+
+if TYPE_CHECKING:
+    from vimcert.proof.results import StepResult
 
 __all__ = ["derive"]
 
@@ -40,15 +51,35 @@ def _brief(step: StepResult) -> str:
 @click.option(
     "--step", "step_id", default=None, help="Only this step (and the premises it depends on)."
 )
+@click.option(
+    "--save-derivation",
+    "save_to",
+    default=None,
+    metavar="FILE.json",
+    help="Also write the derivation's document (plain data; `vimcert derive FILE.json` "
+    "checks it again, `vimcert replay` replays evidence against it).",
+)
 @json_option
-def derive(derivation: str, step_id: str | None, as_json: bool) -> None:
-    """Audit DERIVATION (park-choi-2020, corrected-iss, or PATH.py) step by step.
+def derive(derivation: str, step_id: str | None, save_to: str | None, as_json: bool) -> None:
+    """Audit DERIVATION (park-choi-2020, corrected-iss, PATH.py or a saved PATH.json).
 
-    Exits 0 when every step is verified, 1 when a step is refuted, inconsistent or
-    inconclusive, 2 on a bad derivation file.
+    Exits 0 when every step is verified and every theorem proven, 1 otherwise (a step
+    refuted, inconsistent or inconclusive, a theorem without steps or with assumptions not
+    shown consistent), 2 on a bad derivation file.
     """
+    started = start(derivation)  # the child runs while this process imports the kernel
+    from vimcert.io import atomic_write_text, writable_target
+    from vimcert.proof.api import audit_loaded
+    from vimcert.proof.document import canonical
+
+    if save_to is not None:
+        writable_target(save_to)  # a bad target fails before the audit
+    loaded = load(derivation, started)
+    if save_to is not None:
+        text = json.dumps(json.loads(canonical(loaded.document)), indent=1, ensure_ascii=False)
+        atomic_write_text(save_to, text + "\n")
     with progress_bar(not as_json) as progress:
-        result = audit(derivation, step=step_id, progress=progress)
+        result = audit_loaded(loaded, step=step_id, progress=progress)
     if step_id is not None:
         result = result.only(step_id)
 

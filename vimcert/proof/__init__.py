@@ -1,8 +1,12 @@
 """The proof kernel: exact, step-by-step audits of Lyapunov derivations.
 
 A derivation is a Python module that declares objects, assumptions and chains of steps
-with :class:`Derivation`; :func:`audit` decides every step (verified / refuted with an
-exact counterexample / inconclusive) and every theorem (proven / not proven).
+with :class:`Derivation`; :func:`audit` runs it in a child process, rebuilds it from the
+plain document it prints, decides every step (verified / refuted with an exact
+counterexample / inconclusive) and every theorem (proven / not proven).
+
+Names are imported on first use, so a module of this package (the child launcher) can be
+imported without SymPy.
 
 Examples
 --------
@@ -14,24 +18,22 @@ True
 
 from __future__ import annotations
 
-import gc
-from pathlib import Path
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from vimcert.errors import DerivationError
-from vimcert.progress import ProgressFn
-from vimcert.proof.declarations import Derivation, Theorem, n
-from vimcert.proof.facts import Definite, Square, SumOfSquares, certificate, pd, psd, square
-from vimcert.proof.integrity import changed, snapshot
-from vimcert.proof.kernel.verdict import Verdict
-from vimcert.proof.loader import load_derivation, shipped_names
-from vimcert.proof.results import (
-    AuditResult,
-    Counterexample,
-    StepResult,
-    TheoremResult,
-    Witness,
-)
-from vimcert.proof.verdicts import audit_derivation
+if TYPE_CHECKING:
+    from vimcert.proof.api import audit
+    from vimcert.proof.declarations import Derivation, Theorem, n
+    from vimcert.proof.facts import Definite, Square, SumOfSquares, certificate, pd, psd, square
+    from vimcert.proof.kernel.verdict import Verdict
+    from vimcert.proof.loader import load_derivation, shipped_names
+    from vimcert.proof.results import (
+        AuditResult,
+        Counterexample,
+        StepResult,
+        TheoremResult,
+        Witness,
+    )
 
 __all__ = [
     "AuditResult",
@@ -55,53 +57,37 @@ __all__ = [
     "square",
 ]
 
+_HOME = {
+    "audit": "api",
+    "Derivation": "declarations",
+    "Theorem": "declarations",
+    "n": "declarations",
+    "Definite": "facts",
+    "Square": "facts",
+    "SumOfSquares": "facts",
+    "certificate": "facts",
+    "pd": "facts",
+    "psd": "facts",
+    "square": "facts",
+    "Verdict": "kernel.verdict",
+    "load_derivation": "loader",
+    "shipped_names": "loader",
+    "AuditResult": "results",
+    "Counterexample": "results",
+    "StepResult": "results",
+    "TheoremResult": "results",
+    "Witness": "results",
+}
 
-def audit(
-    derivation: str | Path | Derivation,
-    *,
-    step: str | None = None,
-    progress: ProgressFn | None = None,
-) -> AuditResult:
-    """Audit a derivation: a shipped name, a path to a ``.py`` file, or a :class:`Derivation`.
 
-    Parameters
-    ----------
-    derivation
-        ``"park-choi-2020"``, ``"corrected-iss"``, ``"my_proof.py"`` or a built object.
-    step
-        Only this step (and the premises its chain status depends on).
-    progress
-        Progress callback.
+def __getattr__(name: str) -> Any:
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module 'vimcert.proof' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"vimcert.proof.{home}"), name)
+    globals()[name] = value
+    return value
 
-    Returns
-    -------
-    AuditResult
-        Step and theorem verdicts.
 
-    Examples
-    --------
-    >>> r = audit("park-choi-2020", step="eq18")
-    >>> r.step("eq18").verdict
-    'refuted'
-    """
-    if isinstance(derivation, Derivation):
-        return audit_derivation(derivation, derivation.name, step, progress)
-    # bound here, before the derivation runs: rebinding the module's names cannot reach them
-    check, code, before = changed, changed.__code__, snapshot()
-    label = str(derivation)
-
-    def untouched(when: str) -> None:
-        what = check(before) if check.__code__ is code else "vimcert.proof.integrity.changed"
-        if what is not None:
-            raise DerivationError(
-                label, f"{what} was changed during {when}; a derivation may only declare"
-            )
-
-    obj, path = load_derivation(label)
-    # finalisers of the module's garbage run now, where the check below sees what they did,
-    # not at some collection in the middle of the audit
-    gc.collect()
-    untouched("loading")
-    result = audit_derivation(obj, str(path), step, progress)
-    untouched("the audit")
-    return result
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

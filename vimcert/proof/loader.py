@@ -1,26 +1,41 @@
-"""Loading derivation modules: shipped names (``park-choi-2020``) or a user's ``.py`` file.
+"""Loading derivations: shipped names (``park-choi-2020``), a user's ``.py`` file, or a saved
+derivation document (``.json``).
 
 A derivation module is ordinary Python that builds exactly one
-:class:`~vimcert.proof.declarations.Derivation` at module level. Loading errors (syntax errors,
-unknown names, ill-formed steps, contradictory assumptions, a module that calls
-``sys.exit``, one that leaves a thread, a signal handler or a trace hook behind) become a
-one-line :class:`~vimcert.errors.DerivationError`; whatever the
-module prints while loading goes to stderr, so ``--json`` output stays one document.
+:class:`~vimcert.proof.declarations.Derivation` at module level. It never runs in this
+process: :func:`start` runs it in a child process (:mod:`vimcert.proof.isolation`) whose
+only output is the derivation's document, and :func:`load` rebuilds the derivation from
+that document (:mod:`vimcert.proof.decode`). A saved document is decoded the same way.
+Loading errors (syntax errors, unknown names, ill-formed steps, a module that exits,
+crashes or prints something that is not a document) become a one-line
+:class:`~vimcert.errors.DerivationError`; whatever the module prints goes to stderr, so
+``--json`` output stays one document. Importing this module does not import SymPy.
 """
 
 from __future__ import annotations
 
-import contextlib
-import importlib.util
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from vimcert.errors import DerivationError, VimcertError
-from vimcert.proof.background import hooks, started
-from vimcert.proof.declarations import Derivation
+from vimcert.errors import DerivationError
+from vimcert.proof.isolation import Child, collect, spawn
 
-__all__ = ["derivation_dirs", "load_derivation", "resolve", "shipped_names"]
+if TYPE_CHECKING:
+    from vimcert.proof.declarations import Derivation
+
+__all__ = [
+    "Loaded",
+    "derivation_dirs",
+    "from_object",
+    "load",
+    "load_derivation",
+    "resolve",
+    "shipped_names",
+    "start",
+]
 
 
 def derivation_dirs() -> list[Path]:
@@ -55,7 +70,7 @@ def shipped_names() -> list[str]:
 def resolve(name_or_path: str) -> Path:
     """The file of a shipped name or a path; :class:`DerivationError` when there is none."""
     p = Path(name_or_path)
-    if p.suffix == ".py" or os.sep in name_or_path:
+    if p.suffix in (".py", ".json") or os.sep in name_or_path:
         if not p.is_file():
             raise DerivationError(name_or_path, "no such file")
         return p
@@ -69,8 +84,79 @@ def resolve(name_or_path: str) -> Path:
     )
 
 
+@dataclass(frozen=True)
+class Loaded:
+    """A derivation rebuilt from its document.
+
+    Attributes
+    ----------
+    derivation
+        The decoded :class:`Derivation` (fresh objects; no user code made them).
+    source
+        The file it came from (or the derivation's name for an object built in-process).
+    document
+        Its document, re-encoded from the decoded derivation (what ``--save-derivation``
+        writes and what evidence hashes refer to).
+    """
+
+    derivation: Derivation
+    source: str
+    document: dict[str, Any]
+
+
+def start(name_or_path: str) -> tuple[Path, Child | None]:
+    """Resolve ``name_or_path`` and, for a module, start the child that loads it."""
+    path = resolve(name_or_path)
+    return path, None if path.suffix == ".json" else spawn(path, str(name_or_path))
+
+
+def load(name_or_path: str, started: tuple[Path, Child | None] | None = None) -> Loaded:
+    """Load a derivation (module via its child, or a saved document); see the module doc.
+
+    Examples
+    --------
+    >>> loaded = load("corrected-iss")
+    >>> loaded.derivation.name, loaded.document["format"]
+    ('corrected-iss', 'vimcert-derivation')
+    """
+    from vimcert.proof.decode import MAX_BYTES, parse_document
+
+    label = str(name_or_path)
+    path, child = started if started is not None else start(label)
+    if child is not None:
+        document = collect(child)
+    else:
+        try:
+            with path.open("rb") as handle:
+                data = handle.read(MAX_BYTES + 1)
+        except OSError as exc:
+            raise DerivationError(label, f"cannot read: {exc}") from exc
+        document = parse_document(data, label)
+    return _decoded(document, label, str(path))
+
+
+def from_object(derivation: Derivation) -> Loaded:
+    """An in-process :class:`Derivation` through the same document route (encode, decode),
+    so the kernel sees only decoded objects."""
+    from vimcert.proof.document import encode_derivation
+    from vimcert.proof.revalidate import revalidate
+
+    revalidate(derivation)  # plain classes, declarations unchanged: errors in its own words
+    return _decoded(encode_derivation(derivation), derivation.name, derivation.name)
+
+
+def _decoded(document: Any, label: str, source: str) -> Loaded:
+    from vimcert.proof.decode import decode_document
+    from vimcert.proof.document import encode_derivation
+
+    derivation = decode_document(document, label)
+    if not any(s.relation for t in derivation.theorems for s in t.steps):
+        raise DerivationError(label, "declares no steps")
+    return Loaded(derivation, source, encode_derivation(derivation))
+
+
 def load_derivation(name_or_path: str) -> tuple[Derivation, Path]:
-    """Execute a derivation module and return its :class:`Derivation` and file.
+    """The decoded :class:`Derivation` of a module or document, and its file.
 
     Examples
     --------
@@ -78,54 +164,5 @@ def load_derivation(name_or_path: str) -> tuple[Derivation, Path]:
     >>> d.name
     'corrected-iss'
     """
-    path = resolve(name_or_path)
-    label = str(name_or_path)
-    try:
-        source = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DerivationError(label, f"cannot read: {exc}") from exc
-    module_name = f"_vimcert_derivation_{abs(hash(str(path.resolve())))}"
-    spec = importlib.util.spec_from_file_location(module_name, path)
-    if spec is None or spec.loader is None:
-        raise DerivationError(label, "cannot be imported as a Python module")
-    module = importlib.util.module_from_spec(spec)
-    try:
-        code = compile(source, str(path), "exec")
-    except SyntaxError as exc:
-        raise DerivationError(label, f"syntax error at line {exc.lineno}: {exc.msg}") from exc
-    sys.modules[module_name] = module
-    running = hooks()
-    try:
-        # a module that prints must not corrupt `derive --json`: its output goes to stderr
-        with contextlib.redirect_stdout(sys.stderr):
-            exec(code, module.__dict__)
-    except SystemExit as exc:
-        raise DerivationError(
-            label, f"called sys.exit({exc.code!r}) while loading; a derivation must not exit"
-        ) from exc
-    except NameError as exc:
-        raise DerivationError(label, f"unknown symbol {getattr(exc, 'name', None) or exc}") from exc
-    except DerivationError as exc:
-        raise DerivationError(label, exc.reason) from exc
-    except VimcertError as exc:
-        raise DerivationError(label, exc.message) from exc
-    except KeyboardInterrupt:
-        raise
-    except BaseException as exc:  # a user's module can raise anything; report it in one line
-        # not only Exception: a module raising GeneratorExit escaped every handler (a
-        # traceback and a non-JSON stdout under --json), a bare BaseException was exit 3
-        raise DerivationError(label, f"error while loading: {type(exc).__name__}: {exc}") from exc
-    finally:
-        sys.modules.pop(module_name, None)
-    left = started(running)
-    if left is not None:  # it could act between the integrity checks (vimcert.proof.background)
-        raise DerivationError(label, f"left {left} behind; a derivation may only declare")
-    found = [v for v in module.__dict__.values() if isinstance(v, Derivation)]
-    if len(found) != 1:
-        raise DerivationError(
-            label, f"must define exactly one Derivation at module level, found {len(found)}"
-        )
-    derivation = found[0]
-    if not any(s.relation for t in derivation.theorems for s in t.steps):
-        raise DerivationError(label, "declares no steps")
-    return derivation, path
+    loaded = load(name_or_path)
+    return loaded.derivation, Path(loaded.source)

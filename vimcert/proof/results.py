@@ -75,6 +75,8 @@ class StepResult:
     lhs_label: str = ""
     tex_names: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
     seconds: float = 0.0
+    derivation_sha256: str = ""
+    statement_sha256: str = ""
 
     def _latex(self, expr: sp.Basic | None) -> str:
         if expr is None:
@@ -109,7 +111,11 @@ class StepResult:
             "note": self.note,
             "counterexample": self.counterexample.to_dict() if self.counterexample else None,
             "witness": self.witness.to_dict() if self.witness else None,
-            "record": _jsonable(self.record),
+            "record": {
+                **_jsonable(self.record),
+                "derivation_sha256": self.derivation_sha256,
+                "statement_sha256": self.statement_sha256,
+            },
             "lhs": _jsonable(self.lhs_sympy),
             "rhs": _jsonable(self.rhs_sympy),
             "lhs_latex": self.lhs_latex,
@@ -158,6 +164,7 @@ class AuditResult:
     theorems: tuple[TheoremResult, ...]
     seconds: float = 0.0
     declarations: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    derivation_sha256: str = ""
 
     @property
     def ok(self) -> bool:
@@ -192,5 +199,6 @@ class AuditResult:
             "steps": [s.to_dict() for s in self.steps],
             "theorems": [t.to_dict() for t in self.theorems],
             "declarations": _jsonable(self.declarations),
+            "derivation_sha256": self.derivation_sha256,
             "seconds": round(self.seconds, 3),
         }

@@ -15,6 +15,7 @@ from sympy.matrices.expressions.matexpr import MatrixExpr
 from vimcert.errors import DerivationError, VimcertError
 from vimcert.progress import ProgressFn, report_progress
 from vimcert.proof.declarations import Derivation, Step, Theorem
+from vimcert.proof.document import encode_derivation, sha256, statement
 from vimcert.proof.facts import SumOfSquares
 from vimcert.proof.kernel.decide import chain_status, decide_step, theorem_verdict, undecidable
 from vimcert.proof.kernel.verdict import Counterexample, Decision, Verdict, Witness
@@ -93,6 +94,8 @@ def audit_derivation(
     source: str = "",
     only: str | None = None,
     progress: ProgressFn | None = None,
+    *,
+    document: dict[str, Any] | None = None,
 ) -> AuditResult:
     """Decide every step of ``derivation`` (or ``only`` one step and its premises).
 
@@ -106,6 +109,9 @@ def audit_derivation(
     """
     t0 = time.perf_counter()
     revalidate(derivation)  # declarations are mutable Python: check them again, now
+    if document is None:
+        document = encode_derivation(derivation)
+    doc_hash = sha256(document)
     pairs = [(t, s) for t in derivation.theorems for s in t.steps]
     wanted: set[str] | None = None
     if only is not None:
@@ -200,6 +206,8 @@ def audit_derivation(
                 lhs_label=ref.label,
                 tex_names=derivation.tex,
                 seconds=seconds,
+                derivation_sha256=doc_hash,
+                statement_sha256=sha256(statement(document, step.id)),
             )
         )
     theorems: list[TheoremResult] = []
@@ -228,6 +236,7 @@ def audit_derivation(
         tuple(theorems),
         time.perf_counter() - t0,
         declarations(derivation),
+        doc_hash,
     )
 
 

@@ -168,8 +168,11 @@ class AuditResult:
 
     @property
     def ok(self) -> bool:
-        """Whether every audited step is verified with its chain intact."""
-        return all(s.verdict == "verified" and s.chain == "intact" for s in self.steps)
+        """Whether every audited step is verified with its chain intact and every theorem
+        audited is proven (not one without steps, nor from assumptions not shown
+        consistent)."""
+        steps = all(s.verdict == "verified" and s.chain == "intact" for s in self.steps)
+        return steps and all(t.verdict == "proven" for t in self.theorems)
 
     def step(self, id: str) -> StepResult:
         """The result of step ``id`` (KeyError when absent)."""

@@ -25,7 +25,10 @@ from vimcert.proof.scope import Scope
 from vimcert.proof.search import Sampler
 from vimcert.proof.searcher import Searcher
 
-__all__ = ["assumptions_consistency", "audit_derivation", "decide"]
+__all__ = ["CONSISTENT", "assumptions_consistency", "audit_derivation", "decide"]
+
+#: How :func:`assumptions_consistency` begins when an exact instance satisfies them all.
+CONSISTENT = "assumptions consistent"
 
 
 def decide(
@@ -220,7 +223,10 @@ def audit_derivation(
                 TheoremResult(
                     theorem.id,
                     theorem.title,
-                    theorem_verdict([r.chain for r in mine]),
+                    theorem_verdict(
+                        [r.chain for r in mine],
+                        consistency.get(theorem.id, "").startswith(CONSISTENT),
+                    ),
                     first,
                     tuple(ids),
                     theorem.conclusion,

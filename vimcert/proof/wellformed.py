@@ -33,6 +33,7 @@ from fractions import Fraction
 import sympy as sp
 
 from vimcert.errors import DerivationError
+from vimcert.proof.kernel.symbols import n
 
 __all__ = [
     "MAX_BITS",
@@ -111,10 +112,25 @@ def check_expression(expr: sp.Basic, source: str, where: str) -> None:
                 )
         if isinstance(node, sp.MatrixExpr):
             _check_shape(node, source, where)
+    if _n_as_scalar(expr):
+        raise DerivationError(
+            source,
+            f"{where}: the dimension n is used as a scalar; n only sizes vectors and matrices "
+            "(declare a scalar with scalar() for a number)",
+        )
     if _terms(expr, {}) > MAX_TERMS:
         raise DerivationError(
             source, f"{where}: expression too large (over {MAX_TERMS} terms when expanded)"
         )
+
+
+def _n_as_scalar(expr: sp.Basic) -> bool:
+    """Whether ``n`` occurs other than as the size of a matrix symbol, identity or zero."""
+    if isinstance(expr, sp.MatrixSymbol | sp.Identity | sp.ZeroMatrix):
+        return False
+    if expr == n:
+        return True
+    return any(_n_as_scalar(a) for a in expr.args)
 
 
 def _check_shape(node: sp.MatrixExpr, source: str, where: str) -> None:

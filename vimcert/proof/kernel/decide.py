@@ -129,7 +129,9 @@ def decide_step(
     used = lhs.free_symbols | rhs.free_symbols
     for var, subjects, inst, dim, w in search.conflicts():
         info = scope.derivation.objects[var]
-        if not used & subjects:
+        if not used & subjects or info.kind == "vector":
+            # a vector's only declaration is nonzero: the dynamics making it zero at one
+            # instance (u = -K x at x = 0) leave it satisfiable, so no inconsistency
             continue
         # re-checked here: everything else holds, the declaration of var does not
         if satisfies(scope.theorem, inst, dim, skip=var) and not declaration_holds(info, inst[var]):
@@ -290,7 +292,13 @@ def undecidable(why: str) -> Decision:
     return Decision(make("inconclusive"), f"the kernel cannot decide this step ({why})")
 
 
-def theorem_verdict(chains: Sequence[Verdict]) -> Verdict:
-    """``proven`` when the theorem has steps and every chain is intact."""
-    ok = bool(chains) and all(c == "intact" for c in chains)
-    return make("proven" if ok else "not proven")
+def theorem_verdict(chains: Sequence[Verdict], consistent: bool = True) -> Verdict:
+    """``proven`` when the theorem has steps, every chain is intact and an exact instance
+    shows its assumptions consistent; ``proven from assumptions not shown consistent``
+    when none was found (the proof could be vacuous); ``no steps`` for a theorem with none.
+    """
+    if not chains:
+        return make("no steps")
+    if not all(c == "intact" for c in chains):
+        return make("not proven")
+    return make("proven" if consistent else "proven from assumptions not shown consistent")

@@ -31,6 +31,8 @@ WORDS = frozenset(
         "broken",
         "proven",
         "not proven",
+        "no steps",
+        "proven from assumptions not shown consistent",
     }
 )
 _SEAL = object()

@@ -1,0 +1,104 @@
+"""Gaps found on a held-out corpus (issue 23), each with its true and false variant.
+
+- a theorem whose assumptions no exact instance satisfies (three PSD facts summing to a
+  negative definite matrix) is not "proven": its proof may be vacuous (exit 1);
+- a theorem without steps is not ok (verdict "no steps");
+- a vector declared nonzero that the dynamics make zero at one instance (u = -K x at
+  x = 0) is still satisfiable: no step is called inconsistent for it;
+- the dimension n used as a scalar is one clear line, not SymPy's type error.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from conftest import run_inproc
+
+from vimcert.errors import DerivationError
+from vimcert.proof import Derivation, audit, certificate, psd, square
+
+
+def _three(contradictory: bool) -> Derivation:
+    P = Derivation("three")
+    x = P.vector("x")
+    D = P.matrix("D", pd=True)
+    A = P.matrix("A", symmetric=True)
+    B = P.matrix("B", symmetric=True)
+    T = P.theorem("t")
+    if contradictory:  # A >= D > 0, B >= A, -B >= 0: no instance
+        T.assume(psd(A - D), psd(B - A), psd(-B))
+        hint = certificate(square(1, x, A - D), square(1, x, B - A), square(1, x, -B))
+        claim = -x.T * D * x
+    else:  # A >= D, B >= A: consistent (A = B = D)
+        T.assume(psd(A - D), psd(B - A))
+        hint = certificate(square(1, x, A - D), square(1, x, B - A))
+        claim = x.T * B * x - x.T * D * x
+    T.start("a", 0 * x.T * x)
+    T.step("b", "<=", claim, hint=hint)
+    return P
+
+
+@pytest.mark.parametrize("contradictory", [True, False])
+def test_assumptions_not_shown_consistent_are_not_proven(contradictory: bool) -> None:
+    r = audit(_three(contradictory))
+    assert r.step("b").verdict == "verified"  # the step follows from the assumptions
+    t = r.theorem("t")
+    if contradictory:
+        assert t.verdict == "proven from assumptions not shown consistent"
+        assert t.consistency.startswith("assumptions not shown consistent")
+        assert not r.ok
+    else:
+        assert t.verdict == "proven" and r.ok
+
+
+def test_a_theorem_without_steps_is_not_ok(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    body = (
+        "from vimcert.proof import Derivation\nP = Derivation('e')\nx = P.vector('x')\n"
+        "T = P.theorem('t')\nT.start('a', x.T * x)\nT.step('b', '=', x.T * x)\n"
+        "E = P.theorem('empty')\n"
+    )
+    f = tmp_path / "e.py"
+    f.write_text(body)
+    r = run_inproc(capsys, "derive", str(f), "--json")
+    assert r.code == 1, r.stderr
+    doc = r.json()
+    verdicts = {t["id"]: t["verdict"] for t in doc["theorems"]}
+    assert verdicts == {"t": "proven", "empty": "no steps"} and doc["ok"] is False
+    f.write_text(body.replace("E = P.theorem('empty')\n", ""))  # the true variant
+    assert run_inproc(capsys, "derive", str(f), "--json").code == 0
+
+
+def _nonzero_input(claim_factor: int) -> Derivation:
+    P = Derivation("unz")
+    x = P.vector("x")
+    u = P.vector("u", nonzero=True)
+    K = P.matrix("K", pd=True, constant=True)
+    T = P.theorem("t")
+    T.dynamics(u, -K * x)
+    T.start("a", u.T * u)
+    T.step("b", "<=", claim_factor * u.T * u)
+    return P
+
+
+def test_a_satisfiable_nonzero_declaration_is_never_inconsistent() -> None:
+    true = audit(_nonzero_input(2)).step("b")
+    assert true.verdict in ("verified", "inconclusive"), true.evidence
+    false = audit(_nonzero_input(0)).step("b")  # u^T u <= 0 with u != 0: false
+    assert false.verdict != "verified"
+    assert "inconsistent" not in (true.verdict, false.verdict)
+
+
+def test_the_dimension_used_as_a_scalar_is_one_clear_line() -> None:
+    from vimcert.proof import n
+
+    P = Derivation("ns")
+    x = P.vector("x")
+    T = P.theorem("t")
+    with pytest.raises(DerivationError, match="the dimension n is used as a scalar"):
+        T.start("a", n * x.T * x)
+    T.start("a", x.T * x)  # n as a size is fine
+    T.step("b", "=", x.T * x)
+    assert audit(P).ok

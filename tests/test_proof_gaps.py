@@ -102,3 +102,38 @@ def test_the_dimension_used_as_a_scalar_is_one_clear_line() -> None:
     T.start("a", x.T * x)  # n as a size is fine
     T.step("b", "=", x.T * x)
     assert audit(P).ok
+
+
+def _schur(strict_claim: bool) -> Derivation:
+    import sympy as sp
+
+    from vimcert.proof import n, pd
+
+    P = Derivation("schur")
+    x = P.vector("x", nonzero=True)
+    A = P.matrix("A", symmetric=True)
+    B = P.matrix("B")
+    C = P.matrix("C", symmetric=True)
+    E = P.matrix("E", symmetric=True)
+    F = P.matrix("F")
+    Z = sp.ZeroMatrix(n, n)
+    T = P.theorem("t")
+    T.assume(pd(sp.BlockMatrix([[A, B, F], [B.T, C, Z], [F.T, Z, E]])))
+    # the false strict variant a < a needs C^-1 (it kept every draw outside before); the
+    # true variant has no inverse (C is PD by the assumption, which the kernel does not
+    # derive, so C^-1 would leave a true step inconclusive)
+    side = x.T * B * C.I * B.T * x if strict_claim else x.T * B * B.T * x
+    T.start("a", side)
+    T.step("b", "<" if strict_claim else "<=", side)
+    return P
+
+
+@pytest.mark.parametrize("strict_claim", [True, False])
+def test_a_schur_assumption_is_met_by_construction(strict_claim: bool) -> None:
+    """Random draws (almost) never satisfy a three-block PD assumption: every batch was
+    rejected, so the false strict step a < a stayed inconclusive. A draw shifted inside the
+    assumption refutes it; the true variant a <= a is verified, the theorem consistent."""
+    r = audit(_schur(strict_claim))
+    step = r.step("b")
+    assert step.verdict == ("refuted" if strict_claim else "verified"), step.evidence
+    assert r.theorem("t").consistency.startswith("assumptions consistent")

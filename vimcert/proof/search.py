@@ -151,6 +151,7 @@ class Sampler:
         """A random instance at dimension ``dim``, or None when none satisfied the assumptions."""
         der, th = self.scope.derivation, self.scope.theorem
         derivs = {i.derivative for i in der.objects.values() if i.derivative is not None}
+        missed: list[dict[sp.Basic, Any]] = []
         for attempt in range(tries):
             scale = Fraction(1, 2 ** (attempt // 10))
             values: dict[sp.Basic, Any] = {
@@ -163,6 +164,51 @@ class Sampler:
                     values[sym] = self._matrix(info, dim, scale / (2 if small else 1))
             if self.complete(values, dim, check):
                 return values
+            missed.append(values)
+        # only when every draw missed: the draws (and so every instance found) are the
+        # same as by rejection alone whenever rejection succeeds
+        for values in missed if check else ():
+            if (repaired := self._shifted(values, dim)) is not None:
+                return repaired
+        return None
+
+    def _shifted(self, values: dict[sp.Basic, Any], dim: int) -> dict[sp.Basic, Any] | None:
+        """Move a draw inside the assumptions by construction: one matrix of a failing
+        assumption shifted by ``t I`` (``t = +-1, 2, 4, 16, 64``), which satisfies a block
+        (Schur complement) assumption ``[[A, B], [B^T, C]] > 0`` through its free diagonal
+        block, and ``X - Y >= 0`` through either side. Rejection alone almost never met
+        such assumptions (every batch of draws violated them, so no counterexample of a
+        false Schur step was found). The result is checked like any draw."""
+        der, th = self.scope.derivation, self.scope.theorem
+        failing: list[sp.MatrixSymbol] = []
+        for a in th.assumptions:
+            try:
+                m = self.value(a.expr, values, dim)
+                holds = is_pd(m) if a.strict else is_psd(m)
+            except (KeyError, ZeroDivisionError):
+                holds = False
+            if not holds:
+                failing += [
+                    s
+                    for s in sorted(a.expr.free_symbols, key=str)
+                    if isinstance(s, sp.MatrixSymbol)
+                    and s in values
+                    and s not in self.eliminated
+                    and der.objects[s].kind == "matrix"
+                    and s not in failing
+                ]
+        for sym in failing:
+            for t in (1, 2, 4, 16, 64, -1, -2, -4, -16, -64):
+                new = {
+                    k: ([list(r) for r in v] if isinstance(v, list) else v)
+                    for k, v in values.items()
+                }
+                new[sym] = [
+                    [x + (Fraction(t) if i == j else 0) for j, x in enumerate(row)]
+                    for i, row in enumerate(new[sym])
+                ]
+                if self.complete(new, dim, True):
+                    return new
         return None
 
     def value(self, expr: MatrixExpr, values: dict[sp.Basic, Any], dim: int) -> Mat:

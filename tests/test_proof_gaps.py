@@ -137,3 +137,31 @@ def test_a_schur_assumption_is_met_by_construction(strict_claim: bool) -> None:
     step = r.step("b")
     assert step.verdict == ("refuted" if strict_claim else "verified"), step.evidence
     assert r.theorem("t").consistency.startswith("assumptions consistent")
+
+
+def _completed_square(kind: str) -> Derivation:
+    import sympy as sp
+
+    P = Derivation("kd")
+    x = P.vector("x")
+    d = P.vector("d")
+    K = P.matrix("K", pd=True)
+    D = P.matrix("D", pd=True)
+    M = K + D if kind == "sum" else K - D
+    T = P.theorem("t")
+    T.start("s", -x.T * M * x / 2 + x.T * d)
+    T.step("e", "=", -(x - M.I * d).T * M * (x - M.I * d) / 2 + d.T * M.I * d / 2)
+    T.step(
+        "b", "<=", d.T * M.I * d / 2, hint=certificate(square(sp.Rational(1, 2), x - M.I * d, M))
+    )
+    return P
+
+
+def test_the_inverse_of_a_sum_of_pd_matrices_is_eliminated() -> None:
+    """(K + D)^-1 with K, D > 0: removed by d = (K + D) w like A^-1 (both steps were
+    inconclusive); (K - D)^-1 is not invertible in general, and the bound is refuted."""
+    r = audit(_completed_square("sum"))
+    assert [r.step(s).verdict for s in ("e", "b")] == ["verified", "verified"]
+    assert "removed by the substitution" in r.step("e").evidence
+    r = audit(_completed_square("difference"))
+    assert r.step("b").verdict == "refuted" and r.step("e").verdict != "verified"

@@ -11,6 +11,7 @@ error, exit 2. Both routes run in fresh processes so no patch leaks into pytest.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -158,3 +159,32 @@ def test_the_true_variant_of_each_claim_is_verified(tmp_path: Path) -> None:
     r = derive_isolated(_write(tmp_path, body))
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["ok"] is True
+
+
+def test_the_module_never_runs_in_the_checking_process(tmp_path: Path) -> None:
+    """``audit()`` and ``assert_derivation_holds`` in this (pytest's) process: the module
+    runs elsewhere, without the heavy libraries, and its patches do not reach here."""
+    from vimcert.proof import audit
+    from vimcert.proof.testing import assert_derivation_holds
+
+    marker = tmp_path / "pid"
+    body = _HEAD + (
+        "import os, sys\n"
+        f"open({str(marker)!r}, 'w').write(str(os.getpid()))\n"
+        "heavy = [m for m in ('casadi', 'cvxpy', 'pinocchio', 'numpy', 'matplotlib')"
+        " if m in sys.modules]\n"
+        "assert not heavy, heavy\n"
+        "import vimcert.proof.kernel.decide as dec\n"
+        "dec.decide_step = None\n"
+        'T.start("a", x.T * x)\nT.step("b", "=", x.T * x)\n'
+    )
+    path = _write(tmp_path, body)
+    assert audit(path).ok
+    assert int(marker.read_text()) != os.getpid()
+    import vimcert.proof.kernel.decide as dec
+
+    assert dec.decide_step is not None
+    assert_derivation_holds(path)
+    path.write_text(body.replace('"=", x.T * x', '"=", 2 * x.T * x'))  # the false variant
+    with pytest.raises(AssertionError, match="refuted"):
+        assert_derivation_holds(path)

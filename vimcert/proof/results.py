@@ -57,6 +57,10 @@ class StepResult:
         The two sides as SymPy matrix expressions (for typesetting); ``lhs_latex`` and
         ``rhs_latex`` give LaTeX with the derivation's display names (``lhs_label`` when
         the reference is a start with a label such as ``\\dot{V}``).
+    derivation_sha256, statement_sha256
+        What the evidence is bound to: the SHA-256 of the derivation's document and of this
+        step's statement (:func:`vimcert.proof.document.statement`); ``to_dict`` puts both
+        into the record, where ``vimcert replay`` checks them.
     """
 
     id: str

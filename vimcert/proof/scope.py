@@ -211,14 +211,24 @@ class Scope:
         return list(out_c), list(notes_c), rec_c
 
     def is_pd(self, X: MatrixExpr) -> bool:
-        """Whether ``X`` is positive definite by declaration or by an assumption."""
+        """Whether ``X`` is positive definite by declaration, by an assumption, or as a sum
+        or positive multiple of such (:func:`~vimcert.proof.kernel.certificate.psd_of`)."""
         if isinstance(X, sp.MatrixSymbol):
             info = self.derivation.objects.get(X)
             if info is not None and info.definite == "pd":
                 return True
         if isinstance(X, sp.Identity):
             return True
-        return any(a.strict and self.matrix_equal(X, a.expr) for a in self.theorem.assumptions)
+        if any(a.strict and self.matrix_equal(X, a.expr) for a in self.theorem.assumptions):
+            return True
+        if isinstance(X, sp.MatAdd | sp.MatMul):
+            # a sum of PSD terms with one PD (K + D), or a positive multiple of a PD matrix:
+            # the kernel's own PSD rules, so (K + D)^-1 can be removed like A^-1
+            from vimcert.proof.kernel.certificate import psd_of
+
+            ok, strict, _ = psd_of(X, self)
+            return ok and strict
+        return False
 
     def matrix_equal(self, A: MatrixExpr, B: MatrixExpr) -> bool:
         """Exact equality of two matrix expressions, as the bilinear form ``u^T (A - B) v``."""

@@ -3,8 +3,8 @@
 A certificate says ``rhs - lhs = sum_i c_i w_i^T M_i w_i``. The kernel checks (1) that
 identity exactly, (2) ``c_i >= 0`` for every value of the scalars in their declared
 ranges (:mod:`~vimcert.proof.kernel.signs`), and (3) ``M_i`` PSD: a declared PSD/PD
-matrix, the identity, an assumption (matched exactly), a sum of those with nonnegative
-coefficients, or the certificate's explicit ``psd_by`` sum (its equality checked
+matrix, the identity, an assumption (matched exactly), a sum or transpose of those with
+nonnegative coefficients, or the certificate's explicit ``psd_by`` sum (its equality checked
 exactly). A strict step needs a term with ``c > 0``, ``M > 0`` and ``w`` a declared
 nonzero vector.
 """
@@ -58,6 +58,10 @@ def psd_of(M: MatrixExpr, scope: Scope) -> tuple[bool, bool, str]:
             ok, strict, why = psd_of(C - B.T * A.I * B, scope)
             if ok:
                 return True, strict, f"Schur complement of {A} > 0: {why}"
+    if isinstance(M, sp.Transpose):  # u^T X^T u = u^T X u, and X^T is invertible with X
+        ok, strict, why = psd_of(M.arg, scope)
+        if ok:
+            return True, strict, f"transpose of {why}"
     if isinstance(M, sp.MatMul):
         coeff, mats = split_term(M)
         if len(mats) == 1 and coeff != 1:

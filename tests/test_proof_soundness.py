@@ -393,8 +393,10 @@ def test_unshown_consistency_is_stated() -> None:
     T.start("a", x.T * K * x)
     T.step("b", "=", x.T * K.T * x)
     r = audit(P)
-    assert r.theorem("t").verdict == "proven"  # vacuous, hence the statement below
+    # vacuous: proven only from assumptions not shown consistent, which is not ok (exit 1)
+    assert r.theorem("t").verdict == "proven from assumptions not shown consistent"
     assert r.theorem("t").consistency.startswith("assumptions not shown consistent")
+    assert r.step("b").verdict == "verified" and not r.ok
 
 
 # -- the trusted core stays closed -------------------------------------------------------

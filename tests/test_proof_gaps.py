@@ -165,3 +165,29 @@ def test_the_inverse_of_a_sum_of_pd_matrices_is_eliminated() -> None:
     assert "removed by the substitution" in r.step("e").evidence
     r = audit(_completed_square("difference"))
     assert r.step("b").verdict == "refuted" and r.step("e").verdict != "verified"
+
+
+@pytest.mark.parametrize("true", [True, False])
+def test_the_time_derivative_of_an_inverse_square(true: bool) -> None:
+    """d/dt x^T K^-2 x: after x = K^2 w the products must be distributed for K K^-1 to
+    cancel (the step stayed inconclusive); the record replays with the independent checker.
+    The false variant has K^-1 Kdot K^-1 where K^-1 Kdot K^-2 belongs."""
+    from vimcert.proof.document import encode_derivation
+    from vimcert.proof.replay import replay
+
+    P = Derivation("kp")
+    x = P.vector("x", derivative="xd")
+    xd = P["xd"]
+    K = P.matrix("K", pd=True, derivative="Kdot")
+    Kdot = P["Kdot"]
+    T = P.theorem("t")
+    T.start("a", T.ddt(x.T * K**-2 * x))
+    last = K**-2 if true else K.I
+    T.step("b", "=", xd.T * K**-2 * x + x.T * K**-2 * xd - 2 * x.T * K.I * Kdot * last * x)
+    r = audit(P)
+    if not true:
+        assert r.step("b").verdict == "refuted"
+        return
+    assert r.step("b").verdict == "verified", r.step("b").evidence
+    out = replay(r.to_dict(), encode_derivation(P))
+    assert [o.outcome for o in out] == ["replayed"], out

@@ -261,6 +261,14 @@ def eliminate_inverses(
                 )
                 break
         else:
+            # K^2 (K^-1 Kdot K^-2) K^2 cancels only once the product is distributed
+            expanded = symmetric_cancel(expr.expand(), sym)
+            if inverse_weight(expanded, X) < inverse_weight(expr, X) and agree_at_points(
+                expr, expanded, sym
+            ):
+                expr = expanded
+                notes.append(f"products expanded so that ({X})^-1 cancels")
+                continue
             notes.append(f"no change of variables removes ({X})^-1")
             break
     return expr, notes

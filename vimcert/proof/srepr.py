@@ -16,7 +16,7 @@ _p0/(_p0 + 1)
 >>> parse("__import__('os').system('true')")
 Traceback (most recent call last):
 ...
-vimcert.proof.srepr.ReprError: not allowed in a record: Attribute
+vimcert.proof.srepr.ReprError: not allowed in a record: a call of something other than a SymPy class
 """
 
 from __future__ import annotations
@@ -121,6 +121,8 @@ def _build(node: ast.AST) -> Any:
                 raise ReprError(f"not allowed in a record: {kw.arg}={value!r}")
             kwargs[kw.arg] = value
         return make(*args, **kwargs)
+    if isinstance(node, ast.Call):
+        raise ReprError("not allowed in a record: a call of something other than a SymPy class")
     raise ReprError(f"not allowed in a record: {type(node).__name__}")
 
 

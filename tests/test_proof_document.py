@@ -210,3 +210,16 @@ def test_a_child_that_misbehaves_is_one_line_exit_2(
     assert r.code == 2, r.stdout
     text = r.json()["error"]["message"]
     assert message in text and "\n" not in text
+
+
+@pytest.mark.parametrize("target", ["/dev/null", "{tmp}/no/dir.json", "{tmp}"])
+def test_a_bad_save_target_is_one_line_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], target: str
+) -> None:
+    path = target.format(tmp=tmp_path)
+    r = run_inproc(capsys, "derive", "corrected-iss", "--json", "--save-derivation", path)
+    assert r.code == 2, r.stderr
+    assert r.json()["error"]["message"].startswith("--save-derivation")
+    good = tmp_path / "ok.json"  # the true variant writes the document
+    assert run_inproc(capsys, "derive", "corrected-iss", "--save-derivation", str(good)).code == 0
+    assert json.loads(good.read_text())["format"] == "vimcert-derivation"

@@ -15,6 +15,7 @@ from rich.console import Console
 from rich.table import Table
 
 from vimcert.cli._common import emit, json_option, progress_bar
+from vimcert.errors import InputError
 from vimcert.proof.loader import load, start
 
 if TYPE_CHECKING:
@@ -46,6 +47,18 @@ def _brief(step: StepResult) -> str:
     )
 
 
+def _check_target(path: str) -> None:
+    """Refuse a ``--save-derivation`` target no file can be written to (one line, exit 2)."""
+    from vimcert.io import writable_target
+
+    try:
+        target = writable_target(path)
+    except OSError as exc:
+        raise InputError(f"--save-derivation {path}: {exc.strerror or exc}") from exc
+    if not target.parent.is_dir():
+        raise InputError(f"--save-derivation {path}: no directory {target.parent}")
+
+
 @click.command()
 @click.argument("derivation")
 @click.option(
@@ -67,17 +80,20 @@ def derive(derivation: str, step_id: str | None, save_to: str | None, as_json: b
     refuted, inconsistent or inconclusive, a theorem without steps or with assumptions not
     shown consistent), 2 on a bad derivation file.
     """
+    if save_to is not None:
+        _check_target(save_to)  # before the child starts: a bad target costs nothing
     started = start(derivation)  # the child runs while this process imports the kernel
-    from vimcert.io import atomic_write_text, writable_target
+    from vimcert.io import atomic_write_text
     from vimcert.proof.api import audit_loaded
     from vimcert.proof.document import canonical
 
-    if save_to is not None:
-        writable_target(save_to)  # a bad target fails before the audit
     loaded = load(derivation, started)
     if save_to is not None:
         text = json.dumps(json.loads(canonical(loaded.document)), indent=1, ensure_ascii=False)
-        atomic_write_text(save_to, text + "\n")
+        try:
+            atomic_write_text(save_to, text + "\n")
+        except OSError as exc:
+            raise InputError(f"--save-derivation {save_to}: {exc.strerror or exc}") from exc
     with progress_bar(not as_json) as progress:
         result = audit_loaded(loaded, step=step_id, progress=progress)
     if step_id is not None:

@@ -1,13 +1,25 @@
-"""`vimcert derive`: audit a derivation step by step with the proof kernel."""
+"""`vimcert derive`: audit a derivation step by step with the proof kernel.
+
+The derivation module runs in a child process (:mod:`vimcert.proof.isolation`), started
+before this process imports the kernel so the two overlap; verdicts, JSON and exit code
+come only from this process, which judges the document the child printed.
+"""
 
 from __future__ import annotations
+
+import json
+from typing import TYPE_CHECKING
 
 import click
 from rich.console import Console
 from rich.table import Table
 
 from vimcert.cli._common import emit, json_option, progress_bar
-from vimcert.proof import StepResult, audit
+from vimcert.errors import InputError
+from vimcert.proof.loader import load, start
+
+if TYPE_CHECKING:
+    from vimcert.proof.results import StepResult
 
 __all__ = ["derive"]
 
@@ -35,20 +47,55 @@ def _brief(step: StepResult) -> str:
     )
 
 
+def _check_target(path: str) -> None:
+    """Refuse a ``--save-derivation`` target no file can be written to (one line, exit 2)."""
+    from vimcert.io import writable_target
+
+    try:
+        target = writable_target(path)
+    except OSError as exc:
+        raise InputError(f"--save-derivation {path}: {exc.strerror or exc}") from exc
+    if not target.parent.is_dir():
+        raise InputError(f"--save-derivation {path}: no directory {target.parent}")
+
+
 @click.command()
 @click.argument("derivation")
 @click.option(
     "--step", "step_id", default=None, help="Only this step (and the premises it depends on)."
 )
+@click.option(
+    "--save-derivation",
+    "save_to",
+    default=None,
+    metavar="FILE.json",
+    help="Also write the derivation's document (plain data; `vimcert derive FILE.json` "
+    "checks it again, `vimcert replay` replays evidence against it).",
+)
 @json_option
-def derive(derivation: str, step_id: str | None, as_json: bool) -> None:
-    """Audit DERIVATION (park-choi-2020, corrected-iss, or PATH.py) step by step.
+def derive(derivation: str, step_id: str | None, save_to: str | None, as_json: bool) -> None:
+    """Audit DERIVATION (park-choi-2020, corrected-iss, PATH.py or a saved PATH.json).
 
-    Exits 0 when every step is verified, 1 when a step is refuted, inconsistent or
-    inconclusive, 2 on a bad derivation file.
+    Exits 0 when every step is verified and every theorem proven, 1 otherwise (a step
+    refuted, inconsistent or inconclusive, a theorem without steps or with assumptions not
+    shown consistent), 2 on a bad derivation file.
     """
+    if save_to is not None:
+        _check_target(save_to)  # before the child starts: a bad target costs nothing
+    started = start(derivation)  # the child runs while this process imports the kernel
+    from vimcert.io import atomic_write_text
+    from vimcert.proof.api import audit_loaded
+    from vimcert.proof.document import canonical
+
+    loaded = load(derivation, started)
+    if save_to is not None:
+        text = json.dumps(json.loads(canonical(loaded.document)), indent=1, ensure_ascii=False)
+        try:
+            atomic_write_text(save_to, text + "\n")
+        except OSError as exc:
+            raise InputError(f"--save-derivation {save_to}: {exc.strerror or exc}") from exc
     with progress_bar(not as_json) as progress:
-        result = audit(derivation, step=step_id, progress=progress)
+        result = audit_loaded(loaded, step=step_id, progress=progress)
     if step_id is not None:
         result = result.only(step_id)
 

@@ -57,6 +57,10 @@ class StepResult:
         The two sides as SymPy matrix expressions (for typesetting); ``lhs_latex`` and
         ``rhs_latex`` give LaTeX with the derivation's display names (``lhs_label`` when
         the reference is a start with a label such as ``\\dot{V}``).
+    derivation_sha256, statement_sha256
+        What the evidence is bound to: the SHA-256 of the derivation's document and of this
+        step's statement (:func:`vimcert.proof.document.statement`); ``to_dict`` puts both
+        into the record, where ``vimcert replay`` checks them.
     """
 
     id: str
@@ -75,6 +79,8 @@ class StepResult:
     lhs_label: str = ""
     tex_names: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
     seconds: float = 0.0
+    derivation_sha256: str = ""
+    statement_sha256: str = ""
 
     def _latex(self, expr: sp.Basic | None) -> str:
         if expr is None:
@@ -109,7 +115,11 @@ class StepResult:
             "note": self.note,
             "counterexample": self.counterexample.to_dict() if self.counterexample else None,
             "witness": self.witness.to_dict() if self.witness else None,
-            "record": _jsonable(self.record),
+            "record": {
+                **_jsonable(self.record),
+                "derivation_sha256": self.derivation_sha256,
+                "statement_sha256": self.statement_sha256,
+            },
             "lhs": _jsonable(self.lhs_sympy),
             "rhs": _jsonable(self.rhs_sympy),
             "lhs_latex": self.lhs_latex,
@@ -158,11 +168,15 @@ class AuditResult:
     theorems: tuple[TheoremResult, ...]
     seconds: float = 0.0
     declarations: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    derivation_sha256: str = ""
 
     @property
     def ok(self) -> bool:
-        """Whether every audited step is verified with its chain intact."""
-        return all(s.verdict == "verified" and s.chain == "intact" for s in self.steps)
+        """Whether every audited step is verified with its chain intact and every theorem
+        audited is proven (not one without steps, nor from assumptions not shown
+        consistent)."""
+        steps = all(s.verdict == "verified" and s.chain == "intact" for s in self.steps)
+        return steps and all(t.verdict == "proven" for t in self.theorems)
 
     def step(self, id: str) -> StepResult:
         """The result of step ``id`` (KeyError when absent)."""
@@ -192,5 +206,6 @@ class AuditResult:
             "steps": [s.to_dict() for s in self.steps],
             "theorems": [t.to_dict() for t in self.theorems],
             "declarations": _jsonable(self.declarations),
+            "derivation_sha256": self.derivation_sha256,
             "seconds": round(self.seconds, 3),
         }

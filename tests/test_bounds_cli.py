@@ -6,7 +6,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import assert_one_line_error, run_cli
+from conftest import assert_one_line_error, run_cli, run_inproc
+
+from vimcert.cli.bounds_cmd import DEFAULT_BOXES
 
 TIPS = 0.25 * (1 + np.sqrt(2))
 DATA = Path(__file__).parent / "data"
@@ -64,6 +66,7 @@ def test_budget_too_small_exits_1():
     assert res.code == 1, res.stderr
     doc = res.json()
     assert doc["certified"] is False
+    assert doc["guard_hit"] is True and doc["stopped"] == "time"
     assert doc["c_H"]["certified"] is True  # still a rigorous bound, only not within tol
     assert doc["c_H"]["upper"] >= doc["c_H"]["lower"]
 
@@ -107,3 +110,34 @@ def test_bad_input_exits_2_with_one_line(tmp_path, args, contains):
             '<parent link="base"/><child link="l1"/></joint></robot>',
         )
     assert_one_line_error(run_cli("bounds", *args, "--json"), 2, contains)
+
+
+def test_guard_hit_is_one_line_naming_the_flag(capsys: pytest.CaptureFixture[str]) -> None:
+    res = run_inproc(capsys, "bounds", "--robot", "ur5", "--budget", "0.5")
+    assert res.code == 1
+    lines = [ln for ln in res.stdout.splitlines() if "guard" in ln]
+    assert len(lines) == 1 and "--budget" in lines[0] and "raise --budget" in lines[0]
+
+
+def test_work_budget_run_reports_no_guard(capsys: pytest.CaptureFixture[str]) -> None:
+    res = run_inproc(capsys, "bounds", "--robot", "ur5", "--max-boxes", "40", "--json")
+    doc = res.json()
+    assert doc["guard_hit"] is False and doc["stopped"] == "boxes" and doc["boxes"] <= 40
+    human = run_inproc(capsys, "bounds", "--robot", "ur5", "--max-boxes", "40")
+    assert "guard" not in human.stdout
+
+
+@pytest.mark.parametrize("command", ["bounds", "design", "verify"])
+def test_defaults_are_work_budgets_with_a_long_guard(command: str) -> None:
+    """The default result depends on work counts: the wall-clock guard defaults far beyond
+    what any documented example takes (an hour), and bounds has a default box budget."""
+    import importlib
+
+    from vimcert.cli.commands import COMMANDS
+
+    module, attr = COMMANDS[command]
+    cmd = getattr(importlib.import_module(module), attr)
+    params = {p.name: p for p in cmd.params}
+    assert params["budget_s"].default >= 3600.0
+    if command == "bounds":
+        assert params["max_boxes"].default == DEFAULT_BOXES

@@ -113,6 +113,13 @@ class WorkspaceBounds:
         }
 
     @property
+    def guard_hit(self) -> bool:
+        """Whether the wall-clock guard ended the run (then the numbers depend on the machine)."""
+        return self.stopped == "time" or any(
+            s.detail.get("stopped") == "time" for s in self.sandwiches.values()
+        )
+
+    @property
     def all_certified(self) -> bool:
         """Every bound rigorous over the whole box and within ``tol``."""
         return all(s.certified and s.converged for s in self.sandwiches.values())
@@ -130,5 +137,6 @@ class WorkspaceBounds:
             "H_eig": {"min": self.H_eig_min.to_dict(), "max": self.H_eig_max.to_dict()},
             "boxes": self.boxes,
             "stopped": self.stopped,
+            "guard_hit": self.guard_hit,
             "time_s": self.time_s,
         }

@@ -28,6 +28,7 @@ from vimcert.io import dumps_json
 from vimcert.progress import ProgressFn
 
 __all__ = [
+    "GUARD_S",
     "RangedNumber",
     "budget_option",
     "chain_options",
@@ -107,13 +108,21 @@ def number(rng: Range) -> RangedNumber:
     return RangedNumber(rng)
 
 
+#: Default of every command's ``--budget``, the outer wall-clock guard in seconds. Each
+#: command's result is fixed by its work budgets (boxes, solves); the guard is only a safety
+#: net against a run that would not end, so it is set far beyond what any documented example
+#: takes (the README's 6/7-DoF ``bounds`` examples run in minutes on a loaded 2-core
+#: machine): by default no result depends on the machine's speed.
+GUARD_S = 3600.0
+
+
 def budget_option(help_text: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
-    """The ``--budget`` option (seconds, default 60, in :data:`BUDGET_S`), with its own help."""
+    """The ``--budget`` option (seconds, default :data:`GUARD_S`, in :data:`BUDGET_S`)."""
     return click.option(
         "--budget",
         "budget_s",
         type=number(BUDGET_S),
-        default=60.0,
+        default=GUARD_S,
         show_default=True,
         help=help_text,
     )

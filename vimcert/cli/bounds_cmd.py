@@ -26,7 +26,12 @@ from vimcert.inputs.numeric import BOXES, JOINT_POSITION, JOINT_SPEED, TOLERANCE
 if TYPE_CHECKING:
     from vimcert.bounds import Sandwich
 
-__all__ = ["bounds", "bounds_units"]
+__all__ = ["DEFAULT_BOXES", "bounds", "bounds_units", "guard_line"]
+
+#: Default work budget of ``vimcert bounds`` in boxes over the four quantities: the result
+#: depends on it and the inputs only. Tens of seconds to a few minutes serially on the
+#: 6/7-DoF arms (the wall-clock guard, ``--budget``, is far beyond that).
+DEFAULT_BOXES = 60000
 
 _LABELS = {
     "c_H": "c_H",
@@ -65,6 +70,20 @@ def bounds_units(kinds: tuple[str, ...]) -> dict[str, str]:
     return {"c_H": per, "zeta": per, "H_eig_min": eig, "H_eig_max": eig, "at_q": at}
 
 
+def guard_line(budget_s: float, max_boxes: int) -> str:
+    """The one line saying the wall-clock guard ended the run before its work budget.
+
+    Examples
+    --------
+    >>> guard_line(2.0, 60000)
+    'wall-clock guard hit: --budget 2 s ended the run before --max-boxes 60000 was spent; the numbers depend on this machine (raise --budget)'
+    """
+    return (
+        f"wall-clock guard hit: --budget {budget_s:g} s ended the run before --max-boxes "
+        f"{max_boxes} was spent; the numbers depend on this machine (raise --budget)"
+    )
+
+
 def _status(s: Sandwich) -> str:
     if not s.certified:
         return "NOT certified"
@@ -83,13 +102,15 @@ def _status(s: Sandwich) -> str:
     "--tol", type=number(TOLERANCE), default=0.01, show_default=True, help="Relative gap to reach."
 )
 @budget_option(
-    "Wall-clock guard in seconds for all four quantities (with --max-boxes only a guard; "
-    "when it fires each quantity reports stopped: time)."
+    "Wall-clock guard in seconds for all four quantities, only a safety net: when it "
+    "fires before --max-boxes is spent the output says so, the JSON has guard_hit: true "
+    "and the numbers depend on the machine."
 )
 @click.option(
     "--max-boxes",
     type=number(BOXES),
-    default=None,
+    default=DEFAULT_BOXES,
+    show_default=True,
     help="Work budget: boxes bounded over all four quantities. The same inputs and box "
     "budget give the same numbers on any machine and any number of workers.",
 )
@@ -133,7 +154,7 @@ def bounds(
     joints: str | None,
     tol: float,
     budget_s: float,
-    max_boxes: int | None,
+    max_boxes: int,
     workers: int | None,
     scheduler: str | None,
     engine: str,
@@ -221,5 +242,7 @@ def bounds(
             f"units: c_H and zeta {units['c_H']}, eig H {units['H_eig_min']}, q {units['at_q']}"
         )
         console.print(_LEGEND)
+        if wb.guard_hit:
+            console.print(guard_line(budget_s, max_boxes), soft_wrap=True)
 
     emit(payload, wb.all_certified, as_json, human)

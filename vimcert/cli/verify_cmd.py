@@ -149,7 +149,10 @@ def _work_line(res: VerifyResult) -> str:
     "design's final check's, as the gains file records it, else design's default: 64000 / "
     "the velocity-box vertices].",
 )
-@budget_option("Wall-clock budget of the whole check, all conditions and bisections [s].")
+@budget_option(
+    "Wall-clock guard of the whole check, all conditions and bisections [s] "
+    "(the budget proper counts work)."
+)
 @click.option("--no-bisect", is_flag=True, help="Skip the vmax-range bisection.")
 @click.option(
     "--simulate",

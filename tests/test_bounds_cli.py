@@ -141,3 +141,14 @@ def test_defaults_are_work_budgets_with_a_long_guard(command: str) -> None:
     assert params["budget_s"].default >= 3600.0
     if command == "bounds":
         assert params["max_boxes"].default == DEFAULT_BOXES
+
+
+@pytest.mark.slow
+def test_every_quantity_is_branched_at_a_small_box_budget(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # rounds of 8192 boxes gave the whole of such a budget to min eig H, one box each else
+    doc = run_inproc(capsys, "bounds", "--robot", "ur5", "--max-boxes", "600", "--json").json()
+    boxes = [doc["c_H"]["boxes"], doc["zeta"]["boxes"]]
+    boxes += [doc["H_eig"]["min"]["boxes"], doc["H_eig"]["max"]["boxes"]]
+    assert all(b > 1 for b in boxes) and sum(boxes) == doc["boxes"] <= 600

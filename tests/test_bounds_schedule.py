@@ -21,7 +21,7 @@ from conftest import assert_one_line_error, run_cli
 from tests.random_trees import crba, dH_pinocchio, random_revolute_tree
 from vimcert.bounds.executor import DaskExecutor
 from vimcert.bounds.quantity import Quantity, c_h_quantity, h_eig_quantity, zeta_quantity
-from vimcert.bounds.schedule import schedule
+from vimcert.bounds.schedule import ROUND_BOXES, round_size, schedule
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import Workspace
 
@@ -49,11 +49,41 @@ class _Stub:
         return "boxes"
 
 
-def _stubs(gaps: list[float], rates: list[float], floors: list[float]) -> list[Quantity]:
+def _stubs(
+    gaps: list[float], rates: list[float], floors: list[float], costs: list[float] | None = None
+) -> list[Quantity]:
+    costs = costs or [1.0] * len(gaps)
     return [
-        Quantity(f"q{i}", _Stub(g, r, f), 0.01, lambda res: res)  # type: ignore[arg-type]
-        for i, (g, r, f) in enumerate(zip(gaps, rates, floors))
+        Quantity(f"q{i}", _Stub(g, r, f), 0.01, lambda res: res, c)  # type: ignore[arg-type]
+        for i, (g, r, f, c) in enumerate(zip(gaps, rates, floors, costs))
     ]
+
+
+def test_work_is_shared_by_the_static_cost_per_box() -> None:
+    # equal gaps that never shrink: the shares follow the cost alone; q1's boxes cost 10
+    # times q0's, so q0 gets about 10 times the boxes (equal work), not an equal count
+    qs = _stubs([0.5, 0.5], [1.0, 1.0], [0.0, 0.0], costs=[1.0, 10.0])
+    schedule(qs, max_boxes=2 + 110 * 100, budget_s=1e6, round_boxes=100)
+    b0, b1 = qs[0].search.boxes, qs[1].search.boxes
+    assert 9.0 <= b0 / b1 <= 11.0
+    # false variant: without the costs the same run splits the boxes evenly
+    even = _stubs([0.5, 0.5], [1.0, 1.0], [0.0, 0.0])
+    schedule(even, max_boxes=2 + 110 * 100, budget_s=1e6, round_boxes=100)
+    assert abs(even[0].search.boxes - even[1].search.boxes) <= 100
+
+
+def test_every_quantity_gets_rounds_at_a_small_budget() -> None:
+    # four stubs with the UR5's one-box gaps (min eig H vacuous, never shrinking): with
+    # the default round size every one is branched at 1500 boxes
+    qs = _stubs([1.0, 0.27, 0.56, 0.51], [1.0, 0.9, 0.9, 0.9], [0.0] * 4, [753, 49, 65, 137])
+    run = schedule(qs, max_boxes=1500, budget_s=1e6)
+    assert set(run.rounds) == {"q0", "q1", "q2", "q3"}
+    assert all(q.search.boxes > 1 for q in qs) and run.boxes <= 1500
+    # false variant: rounds of ROUND_BOXES give the whole budget to the first round
+    old = _stubs([1.0, 0.27, 0.56, 0.51], [1.0, 0.9, 0.9, 0.9], [0.0] * 4, [753, 49, 65, 137])
+    schedule(old, max_boxes=1500, budget_s=1e6, round_boxes=ROUND_BOXES)
+    assert sum(q.search.boxes > 1 for q in old) == 1
+    assert round_size(1500, 4) < 1500 // 4
 
 
 def test_rounds_go_to_the_largest_gap_per_box_ties_to_the_first() -> None:

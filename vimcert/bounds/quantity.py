@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds.bnb import BnBResult, Maximiser
+from vimcert.bounds.cost_model import quantity_cost
 from vimcert.bounds.enclosures import H_enclosure, dH_enclosure, reduced_box
 from vimcert.bounds.executor import BoxExecutor
 from vimcert.bounds.lambda_min import lambda_min_result, lambda_min_search
@@ -77,20 +78,26 @@ class Quantity:
         Its relative tolerance.
     read
         Its branch-and-bound result as a sandwich.
+    cost
+        Counted operations per box (:func:`~vimcert.bounds.cost_model.quantity_cost`; a
+        static estimate from the enclosure's structure, never a clock).
     """
 
     name: str
     search: Maximiser
     tol: float
     read: Callable[[BnBResult], Sandwich]
+    cost: float = 1.0
 
     @property
     def priority(self) -> float:
-        """Gap over tolerance per box spent, from the bound state only (the scheduler's key).
+        """Gap over tolerance per unit of work spent, from the bound state and the static
+        cost only (the scheduler's key).
 
-        A non-finite gap counts as 2, the largest finite relative gap.
+        The work spent is the boxes bounded times :attr:`cost`. A non-finite gap counts
+        as 2, the largest finite relative gap.
         """
-        return min(self.search.gap, 2.0) / self.tol / max(self.search.boxes, 1)
+        return min(self.search.gap, 2.0) / self.tol / (max(self.search.boxes, 1) * self.cost)
 
     def sandwich(self) -> Sandwich:
         """The sandwich now."""
@@ -201,7 +208,13 @@ def c_h_quantity(
     args = (dyn, ws, tol, enclosure, executor, engine, order)
     search, enc, used = _dH_quantity("c_H", c_h_bound, c_h_value, *args)
     detail = {"order": used, "kernel": _kernel(enc)}
-    return Quantity("c_H", search, tol, lambda res: _max_sandwich(res, "c_H", detail))
+    return Quantity(
+        "c_H",
+        search,
+        tol,
+        lambda res: _max_sandwich(res, "c_H", detail),
+        quantity_cost("c_H", enc, used),
+    )
 
 
 def zeta_quantity(
@@ -227,7 +240,7 @@ def zeta_quantity(
         detail = {"order": used, "qd_direction": u[0].tolist(), "kernel": _kernel(enc)}
         return _max_sandwich(res, "zeta", detail)
 
-    return Quantity("zeta", search, tol, read)
+    return Quantity("zeta", search, tol, read, quantity_cost("zeta", enc, used))
 
 
 def h_eig_quantity(
@@ -280,7 +293,7 @@ def h_eig_quantity(
             detail={"stopped": r.stopped, "kernel": _kernel(enclosure)},
         )
 
-    return Quantity(name, search, tol, read)
+    return Quantity(name, search, tol, read, quantity_cost(name, enclosure))
 
 
 def _alone(

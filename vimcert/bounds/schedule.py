@@ -1,20 +1,27 @@
 """Work-driven scheduling of several branch and bounds: rounds of boxes to the worst gap.
 
-The searches advance in rounds of :data:`ROUND_BOXES` boxes. Each round goes to the
-unfinished :class:`~vimcert.bounds.quantity.Quantity` with the largest gap relative to
-its tolerance per box it has used (:attr:`~vimcert.bounds.quantity.Quantity.priority`),
-ties to the first in the order given. So every quantity has its first round early, and
-in the long run the boxes are shared in proportion to gap over tolerance: the quantity
-furthest from its tolerance gets the most, none is starved. Measured: with the largest
-gap over tolerance alone (no "per box"), a 60 s budget on the UR5 at load 5 went entirely
-to min eig H (its gap stays near 100 % until its lower bound turns positive; c_H was left
-at its one-box 56 %), and 600 s on the Panda gave min eig H 516097 boxes, still vacuous,
-and the others one box each (c_H gap 96 %).
+The searches advance in rounds of boxes. Each round goes to the unfinished
+:class:`~vimcert.bounds.quantity.Quantity` with the largest gap relative to its tolerance
+per unit of work it has used (:attr:`~vimcert.bounds.quantity.Quantity.priority`: the boxes
+it has bounded times its static cost per box, :mod:`vimcert.bounds.cost_model`), ties to
+the first in the order given. In the long run the *work* is shared in proportion to gap
+over tolerance: the quantity furthest from its tolerance gets the most, and a quantity
+with expensive boxes (min eig H's congruence bound) does not take the time of the cheap
+ones. Measured: with the largest gap over tolerance alone (no "per box"), a 60 s budget
+on the UR5 at load 5 went entirely to min eig H (its gap stays near 100 % until its lower
+bound turns positive; c_H was left at its one-box 56 %), and 600 s on the Panda gave min
+eig H 516097 boxes, still vacuous, and the others one box each (c_H gap 96 %).
 
-The choice reads the bound state only, never a clock, so with a box budget the same
-inputs give the same numbers on any machine and with any executor; with only a
-wall-clock budget the same policy runs until the time is up. A quantity that converges
-stops taking rounds, so its share goes to the ones that need it.
+A round is :data:`ROUND_BOXES` boxes, or with a box budget a :data:`ROUNDS_PER_QUANTITY`-th
+of each quantity's even share of it (at least :data:`MIN_ROUND_BOXES`): so every quantity
+gets branch and bound at any budget. (With fixed rounds of 8192 boxes, ``--max-boxes
+1500`` on the UR5 gave min eig H 1497 boxes and the others one each, and at 20000 max
+eig H still had one.)
+
+The choice reads the bound state and the static costs only, never a clock, so with a box
+budget the same inputs give the same numbers on any machine and with any executor; with
+only a wall-clock budget the same policy runs until the time is up. A quantity that
+converges stops taking rounds, so its share goes to the ones that need it.
 
 Examples
 --------
@@ -38,11 +45,39 @@ from dataclasses import dataclass
 from vimcert.bounds.quantity import Quantity
 from vimcert.progress import ProgressFn, report_progress
 
-__all__ = ["ROUND_BOXES", "ScheduleRun", "schedule"]
+__all__ = [
+    "MIN_ROUND_BOXES",
+    "ROUNDS_PER_QUANTITY",
+    "ROUND_BOXES",
+    "ScheduleRun",
+    "round_size",
+    "schedule",
+]
 
-#: Boxes per round: two generations of the default batch (2048 boxes bisected, 4096
+#: Largest round: two generations of the default batch (2048 boxes bisected, 4096
 #: children each), small enough that a converging quantity hands on its budget soon.
 ROUND_BOXES = 8192
+
+#: With a box budget, each quantity's even share of it is cut into at least this many
+#: rounds, so the shares can follow the gaps even on small budgets.
+ROUNDS_PER_QUANTITY = 8
+
+#: Smallest round (32 bisections).
+MIN_ROUND_BOXES = 64
+
+
+def round_size(max_boxes: int | None, quantities: int, largest: int = ROUND_BOXES) -> int:
+    """Boxes per round for a budget of ``max_boxes`` over ``quantities`` searches.
+
+    Examples
+    --------
+    >>> round_size(None, 4), round_size(1500, 4), round_size(60000, 4), round_size(10**7, 4)
+    (8192, 64, 1875, 8192)
+    """
+    if max_boxes is None:
+        return largest
+    share = max_boxes // max(ROUNDS_PER_QUANTITY * quantities, 1)
+    return int(min(largest, max(MIN_ROUND_BOXES, share)))
 
 
 @dataclass(frozen=True)
@@ -71,7 +106,7 @@ def schedule(
     budget_s: float = 60.0,
     progress: ProgressFn | None = None,
     t0: float | None = None,
-    round_boxes: int = ROUND_BOXES,
+    round_boxes: int | None = None,
 ) -> ScheduleRun:
     """Advance the searches of ``quantities`` round by round until done or out of budget.
 
@@ -88,7 +123,7 @@ def schedule(
     progress
         Progress callback.
     round_boxes
-        Boxes per round.
+        Boxes per round (default: :func:`round_size`).
 
     Returns
     -------
@@ -98,6 +133,8 @@ def schedule(
     deadline = start + max(float(budget_s), 1e-9)
     used = sum(q.search.boxes for q in quantities)
     rounds: list[str] = []
+    if round_boxes is None:
+        round_boxes = round_size(max_boxes, len(quantities))
 
     def report(description: str) -> None:
         done = (time.perf_counter() - start) / max(float(budget_s), 1e-9)

@@ -43,6 +43,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -110,6 +111,12 @@ class BnBResult:
     stopped: str = "converged"
 
 
+def _sample_start(task: BoxTask, lo: Arr, hi: Arr, samples: int) -> Any:
+    """The sampled side's start: :func:`~vimcert.bounds.search.sample_and_polish` of the
+    task's value function (module level, so a Dask worker can run it)."""
+    return sample_and_polish(task.value, lo, hi, samples=samples)
+
+
 def relative_gap(lower: float, upper: float) -> float:
     """``(upper - lower) / max(|upper|, |lower|)``; 0 when both are 0."""
     scale = max(abs(upper), abs(lower))
@@ -154,7 +161,10 @@ def _result(
 class Maximiser:
     """A resumable branch and bound of ``max_{x in [lo, hi]} g(x)``: the heap between steps.
 
-    The constructor samples the box (the sampled side) and bounds it once (one box);
+    The constructor starts sampling the box (the sampled side: Halton points and local
+    ascent, on the executor, so the searches of a workspace sample in parallel on a
+    cluster; the result is awaited the first time the search is read) and bounds it once
+    (one box);
     :meth:`step` advances by generations until a box limit, a deadline or the end; its
     decisions depend only on computed values, so any sequence of steps with the same box
     limits gives the same state. :func:`maximise` is one step to the end; the workspace
@@ -186,8 +196,10 @@ class Maximiser:
         self.executor = executor or SerialExecutor()
         lo = np.asarray(lo, dtype=np.float64).ravel()
         hi = np.asarray(hi, dtype=np.float64).ravel()
-        best = sample_and_polish(value, lo, hi, samples=samples)
         self.task = BoxTask(bound, value)
+        #: Static cost per box in reference microseconds (sizes the executor's batches).
+        self.cost_us = 0.0
+        self._start: Any = self.executor.submit(_sample_start, self.task, lo, hi, samples)
         a_ub, a_sc = bound(lo[None, :].copy(), hi[None, :].copy())
         a_ub = no_nan(np.asarray(a_ub, dtype=np.float64))
         self.st = SearchState(
@@ -198,16 +210,30 @@ class Maximiser:
             a_hi=hi[None, :].copy(),
             a_ub=a_ub,
             a_sc=a_sc,
-            lower=best.value,
-            argmax=best.x,
+            lower=-np.inf,
+            argmax=lo + 0.5 * (hi - lo),
             r_lo=lo.copy(),
             r_hi=hi.copy(),
         )
-        self.decided: str | None = "violated" if self._refuted() else None
+        self.decided: str | None = None
         #: Why the last :meth:`step` ended (see :attr:`BnBResult.stopped`).
-        self.stopped = "decided" if self.decided else "boxes"
+        self.stopped = "boxes"
         #: Wall time spent in this search (reported, never used for a decision).
         self.time_s = time.perf_counter() - t0
+        if threshold is not None:
+            self._settle()  # a threshold question may be refuted by the samples already
+
+    def _settle(self) -> None:
+        """Take the sampled start (before any other point is offered, as if computed here)."""
+        if self._start is None:
+            return
+        t0 = time.perf_counter()
+        best = self._start.result()
+        self._start = None
+        self.st.lower, self.st.argmax = best.value, best.x
+        if self._refuted():
+            self.decided, self.stopped = "violated", "decided"
+        self.time_s += time.perf_counter() - t0
 
     @property
     def boxes(self) -> int:
@@ -217,11 +243,13 @@ class Maximiser:
     @property
     def finished(self) -> bool:
         """Decided, or no active box left (then converged or every box too small)."""
+        self._settle()
         return self.decided is not None or self.st.a_ub.size == 0
 
     @property
     def gap(self) -> float:
         """The current relative gap (:func:`relative_gap`)."""
+        self._settle()
         return relative_gap(self.st.lower, self.st.upper)
 
     def _refuted(self) -> bool:
@@ -244,6 +272,7 @@ class Maximiser:
         ``"exhausted"`` or ``"decided"``. ``report(description)`` is called before each
         generation.
         """
+        self._settle()
         t0 = time.perf_counter()
         st, tol, atol = self.st, self.tol, self.atol
         while self.decided is None:
@@ -263,7 +292,7 @@ class Maximiser:
                 self.stopped = "time"
                 break
             c_lo, c_hi, parent_ub, rest = split(st, k)
-            c_ub, c_sc, vals = evaluate(self.task, self.executor, c_lo, c_hi)
+            c_ub, c_sc, vals = evaluate(self.task, self.executor, c_lo, c_hi, self.cost_us)
             c_ub = np.minimum(c_ub, parent_ub)
             st.boxes += 2 * k
             st.generation += 1
@@ -306,6 +335,7 @@ class Maximiser:
 
     def result(self) -> BnBResult:
         """The sandwich now (certified at every moment), and why the last step stopped."""
+        self._settle()
         decided, stopped = self.decided, self.stopped
         if self.threshold is not None and decided is None and self.st.upper <= self.threshold:
             decided, stopped = "holds", "decided"

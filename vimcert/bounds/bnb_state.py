@@ -149,10 +149,14 @@ def evaluate(
     executor: BoxExecutor,
     lo: Arr,
     hi: Arr,
+    cost_us: float = 0.0,
 ) -> tuple[Arr, Arr, Arr]:
-    """Bounds, scores and centre values of boxes, in chunks of :data:`CHUNK`, in order."""
+    """Bounds, scores and centre values of boxes, in chunks of :data:`CHUNK`, in order.
+
+    ``cost_us`` (the static cost per box) only sizes the executor's batches.
+    """
     chunks = [(lo[s : s + CHUNK], hi[s : s + CHUNK]) for s in range(0, lo.shape[0], CHUNK)]
-    out = executor.run(task, chunks)
+    out = executor.run(task, chunks, cost_us)
     return (
         no_nan(np.concatenate([o[0] for o in out])),
         np.vstack([o[1] for o in out]),

@@ -9,7 +9,22 @@ between :class:`SerialExecutor` and :class:`DaskExecutor` for the same box budge
 :class:`DaskExecutor` either starts a ``dask.distributed.LocalCluster`` with ``workers``
 single-threaded worker processes or joins the scheduler at ``address``; the chunk task
 (the bound and value functions, with their enclosures) is scattered to the workers the
-first time it is run and kept there (the workspace scheduler alternates four tasks).
+first time it is run and kept there (the workspace scheduler alternates four tasks), so
+the model travels once; each call then ships only the boxes. The chunks of one call are
+grouped into tasks of about :data:`TASK_US` reference microseconds (the per-box cost of
+:mod:`vimcert.bounds.cost_model`), at least one per worker, so the scheduler's overhead
+per task stays small against the work; each chunk is still evaluated on its own, so the
+grouping does not change a bit. :meth:`DaskExecutor.submit` runs one-off work (the
+sampled side's local searches) on the cluster while the caller goes on.
+
+Dask is optional (``pip install 'vimcert[dask]'``): :func:`require_dask` names the extra
+in one line when it is missing. Joining a scheduler is bounded by
+:data:`CONNECT_TIMEOUT_S` for the TCP connection and again for Dask's handshake (an
+``identity`` call the scheduler must answer), so a server that accepts and never answers
+fails in one line instead of hanging. A local cluster has no dashboard (its HTTP server
+on a free port, so a busy 8787 prints nothing), its workers ignore SIGINT (Ctrl-C reaches
+only this process, which closes the cluster and reports one line), and Dask's logging is
+kept to errors.
 
 Examples
 --------
@@ -22,28 +37,44 @@ Examples
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
+import logging
+import math
+import os
 import re
+import signal
 import socket
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from vimcert.errors import SolverError
+from vimcert.errors import InputError, SolverError
 
 __all__ = [
     "CONNECT_TIMEOUT_S",
+    "TASK_US",
     "BoxExecutor",
     "ChunkTask",
     "DaskExecutor",
+    "Done",
     "SerialExecutor",
     "check_scheduler",
+    "group_chunks",
+    "handshake",
+    "require_dask",
 ]
 
-#: How long joining a scheduler may take: the TCP connection, then Dask's handshake. A bad
-#: address fails in this time with one line instead of Dask's default 20 s of retries.
-CONNECT_TIMEOUT_S = 5.0
+#: How long each step of joining a scheduler may take, in seconds: the TCP connection,
+#: then Dask's handshake (the scheduler answers an ``identity`` call). A bad address, or a
+#: server that accepts and never answers, fails in this time with one line.
+CONNECT_TIMEOUT_S = 10.0
+
+#: Reference microseconds of work per Dask task (:mod:`vimcert.bounds.cost_model`): about
+#: 0.1 s, against the scheduler's few milliseconds of overhead per task.
+TASK_US = 100_000.0
 
 _ADDRESS = re.compile(r"(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})")
 
@@ -60,9 +91,30 @@ class BoxExecutor(Protocol):
     #: Number of workers (1 for serial).
     workers: int
 
-    def run(self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]]) -> list[tuple[Arr, Arr, Arr]]:
-        """``[task(lo, hi) for lo, hi in chunks]``, possibly in parallel."""
+    def run(
+        self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]], cost_us: float = 0.0
+    ) -> list[tuple[Arr, Arr, Arr]]:
+        """``[task(lo, hi) for lo, hi in chunks]``, possibly in parallel.
+
+        ``cost_us`` is the task's static cost per box (reference microseconds), which
+        sizes the batches sent to workers; it never changes a result.
+        """
         ...
+
+    def submit(self, fn: Callable[..., Any], task: Any, *args: Any) -> Any:
+        """``fn(task, *args)``, possibly started elsewhere; ``.result()`` waits for it."""
+        ...
+
+
+class Done:
+    """An already computed result with the ``.result()`` of a future."""
+
+    def __init__(self, value: Any) -> None:
+        self.value = value
+
+    def result(self) -> Any:
+        """The value."""
+        return self.value
 
 
 class SerialExecutor:
@@ -70,13 +122,119 @@ class SerialExecutor:
 
     workers = 1
 
-    def run(self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]]) -> list[tuple[Arr, Arr, Arr]]:
+    def run(
+        self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]], cost_us: float = 0.0
+    ) -> list[tuple[Arr, Arr, Arr]]:
         """``[task(lo, hi) for lo, hi in chunks]``."""
         return [task(lo, hi) for lo, hi in chunks]
 
+    def submit(self, fn: Callable[..., Any], task: Any, *args: Any) -> Done:
+        """``fn(task, *args)``, now."""
+        return Done(fn(task, *args))
 
-def _call(task: ChunkTask, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
-    return task(lo, hi)
+
+def _call_many(task: ChunkTask, chunks: list[tuple[Arr, Arr]]) -> list[tuple[Arr, Arr, Arr]]:
+    return [task(lo, hi) for lo, hi in chunks]
+
+
+def group_chunks(sizes: Sequence[int], cost_us: float, workers: int) -> list[range]:
+    """Consecutive runs of chunks, one per task: about :data:`TASK_US` of work each, at
+    least ``workers`` tasks when there are that many chunks, and near-equal runs.
+
+    Examples
+    --------
+    >>> group_chunks([512] * 8, 65.0, 2)  # 33 ms per chunk: 3 chunks a task, 3 tasks
+    [range(0, 3), range(3, 6), range(6, 8)]
+    >>> group_chunks([512] * 8, 750.0, 2)  # 384 ms per chunk: one each
+    [range(0, 1), range(1, 2), range(2, 3), range(3, 4), range(4, 5), range(5, 6), range(6, 7), range(7, 8)]
+    >>> group_chunks([512, 100], 65.0, 2)
+    [range(0, 1), range(1, 2)]
+    """
+    n = len(sizes)
+    if n == 0:
+        return []
+    work = float(sum(sizes)) * max(float(cost_us), 0.0)
+    tasks = max(min(n, max(int(workers), 1)), min(n, math.ceil(work / TASK_US)))
+    per = math.ceil(n / tasks)
+    return [range(s, min(s + per, n)) for s in range(0, n, per)]
+
+
+def require_dask() -> Any:
+    """Import ``dask.distributed``, or say in one line which extra installs it.
+
+    Raises
+    ------
+    InputError
+        When Dask is not installed (``--workers`` and ``--scheduler`` need it).
+    """
+    try:
+        import dask.distributed as distributed
+    except ImportError as exc:
+        raise InputError(
+            "--workers and --scheduler need Dask, which is not installed: "
+            "pip install 'vimcert[dask]'"
+        ) from exc
+    return distributed
+
+
+def handshake(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> dict[str, Any]:
+    """Ask the scheduler at ``address`` who it is, within ``timeout_s`` seconds.
+
+    Raises
+    ------
+    SolverError
+        When it does not answer in time, or answers as something else.
+    """
+    from distributed.core import rpc
+
+    async def ask() -> Any:
+        remote = rpc(address)
+        try:
+            return await asyncio.wait_for(remote.identity(), timeout_s)
+        finally:
+            await remote.close_rpc()
+
+    try:
+        info = asyncio.run(asyncio.wait_for(ask(), timeout_s))
+    except TimeoutError as exc:
+        raise SolverError(
+            "dask",
+            f"the server at {address} accepted the connection but did not answer Dask's "
+            f"handshake within {timeout_s:g} s",
+            "connecting",
+        ) from exc
+    except (OSError, ValueError, TypeError, MemoryError, KeyError) as exc:
+        raise SolverError(
+            "dask",
+            f"the server at {address} did not answer as a Dask scheduler "
+            f"({type(exc).__name__}: {exc})",
+            "connecting",
+        ) from exc
+    if not isinstance(info, dict) or info.get("type") != "Scheduler":
+        raise SolverError("dask", f"the server at {address} is not a Dask scheduler", "connecting")
+    return info
+
+
+@contextlib.contextmanager
+def _workers_ignore_sigint() -> Iterator[None]:
+    """Start child processes with SIGINT ignored (Python keeps an ignored SIGINT ignored),
+    so Ctrl-C reaches this process only; restore this process's handler after."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: nothing to change
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _quiet_dask_logging() -> None:
+    """Dask's own logging at errors only, here and in the workers it starts."""
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+    for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler"):
+        logging.getLogger(name).setLevel(logging.ERROR)
 
 
 def check_scheduler(address: str) -> None:
@@ -116,6 +274,19 @@ def check_scheduler(address: str) -> None:
         ) from exc
 
 
+class _Remote:
+    """A Dask future whose failure is one line."""
+
+    def __init__(self, future: Any) -> None:
+        self._future = future
+
+    def result(self) -> Any:
+        try:
+            return self._future.result()
+        except Exception as exc:
+            raise SolverError("dask", f"{type(exc).__name__}: {exc}", "searching") from exc
+
+
 class DaskExecutor:
     """Evaluate chunks on a Dask distributed cluster (a new LocalCluster or an existing one).
 
@@ -136,36 +307,40 @@ class DaskExecutor:
     ) -> None:
         if (workers is None) == (address is None):
             raise SolverError("dask", "give exactly one of workers or address", "starting Dask")
-        try:
-            from dask.distributed import Client, LocalCluster
-        except ImportError as exc:
-            raise SolverError("dask", f"dask.distributed is not installed ({exc})", "") from exc
+        distributed = require_dask()
+        _quiet_dask_logging()
         self._cluster: Any = None
+        self._client: Any = None
         # id -> (task, its future on the workers); the task is held so its id stays unique
-        self._shared: dict[int, tuple[ChunkTask, Any]] = {}
+        self._shared: dict[int, tuple[Any, Any]] = {}
         if address is not None:
             check_scheduler(address)
+            handshake(address)
         try:
             if address is not None:
-                self._client = Client(address, timeout=f"{CONNECT_TIMEOUT_S:g}s")
+                self._client = distributed.Client(address, timeout=f"{CONNECT_TIMEOUT_S:g}s")
             else:
                 assert workers is not None
-                self._cluster = LocalCluster(
-                    n_workers=int(workers),
-                    threads_per_worker=1,
-                    processes=processes,
-                    dashboard_address=None,
-                )
-                self._client = Client(self._cluster)
+                with _workers_ignore_sigint():
+                    self._cluster = distributed.LocalCluster(
+                        n_workers=int(workers),
+                        threads_per_worker=1,
+                        processes=processes,
+                        dashboard_address=":0",  # no fixed port: a busy 8787 prints nothing
+                        worker_dashboard_address=None,
+                    )
+                self._client = distributed.Client(self._cluster)
         except (OSError, TimeoutError) as exc:
+            self.close()
             raise SolverError("dask", f"{type(exc).__name__}: {exc}", "connecting") from exc
-        except Exception as exc:
+        except BaseException as exc:
+            self.close()
             if address is None:
                 if isinstance(exc, ValueError):
                     raise SolverError("dask", f"ValueError: {exc}", "starting a cluster") from exc
                 raise
-            # something listens at the address but is not a Dask scheduler: its bytes
-            # decode as garbage frames (a MemoryError for a huge length, a ValueError)
+            if not isinstance(exc, Exception):
+                raise
             raise SolverError(
                 "dask",
                 f"the server at {address} did not answer as a Dask scheduler "
@@ -174,27 +349,45 @@ class DaskExecutor:
             ) from exc
         self.workers = max(len(self._client.scheduler_info().get("workers", {})), 1)
 
-    def run(self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]]) -> list[tuple[Arr, Arr, Arr]]:
-        """Submit every chunk, gather the results in chunk order."""
-        if len(chunks) <= 1:
-            return [task(lo, hi) for lo, hi in chunks]
+    def _share(self, task: Any) -> Any:
+        """The task's future on the workers, scattered the first time (the model travels once)."""
         if id(task) not in self._shared:
             if len(self._shared) >= _KEEP_TASKS:
                 self._shared.clear()
             self._shared[id(task)] = (task, self._client.scatter(task, broadcast=True, hash=False))
-        shared = self._shared[id(task)][1]
-        futures = [self._client.submit(_call, shared, lo, hi, pure=False) for lo, hi in chunks]
+        return self._shared[id(task)][1]
+
+    def run(
+        self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]], cost_us: float = 0.0
+    ) -> list[tuple[Arr, Arr, Arr]]:
+        """Submit the chunks in groups (:func:`group_chunks`), gather the results in order."""
+        if len(chunks) <= 1:
+            return [task(lo, hi) for lo, hi in chunks]
+        shared = self._share(task)
+        groups = group_chunks([lo.shape[0] for lo, _ in chunks], cost_us, self.workers)
+        futures = [
+            self._client.submit(_call_many, shared, [chunks[i] for i in g], pure=False)
+            for g in groups
+        ]
         try:
-            results: list[tuple[Arr, Arr, Arr]] = self._client.gather(futures)
+            parts: list[list[tuple[Arr, Arr, Arr]]] = self._client.gather(futures)
         except Exception as exc:  # a worker died or the task failed remotely
             raise SolverError("dask", f"{type(exc).__name__}: {exc}", "evaluating boxes") from exc
-        return results
+        return [r for part in parts for r in part]
+
+    def submit(self, fn: Callable[..., Any], task: Any, *args: Any) -> Any:
+        """Start ``fn(task, *args)`` on a worker (``task`` scattered once); a future."""
+        return _Remote(self._client.submit(fn, self._share(task), *args, pure=False))
 
     def close(self) -> None:
         """Close the client and any cluster this executor started."""
-        self._client.close()
-        if self._cluster is not None:
-            self._cluster.close()
+        with contextlib.suppress(Exception):
+            if self._client is not None:
+                self._client.close()
+        with contextlib.suppress(Exception):
+            if self._cluster is not None:
+                self._cluster.close()
+        self._client = self._cluster = None
 
     def __enter__(self) -> DaskExecutor:
         return self

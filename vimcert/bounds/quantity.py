@@ -89,6 +89,9 @@ class Quantity:
     read: Callable[[BnBResult], Sandwich]
     cost: float = 1.0
 
+    def __post_init__(self) -> None:
+        self.search.cost_us = self.cost  # sizes the executor's batches, never a result
+
     @property
     def priority(self) -> float:
         """Gap over tolerance per unit of work spent, from the bound state and the static

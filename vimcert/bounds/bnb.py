@@ -16,7 +16,8 @@ parent's (the child is a subset). A box retires when its bound is within the tol
 the lower bound, or (with a ``threshold``) when it is proven below it.
 
 The budget is work: ``max_boxes`` bounded boxes. Every decision depends only on computed
-values, never on the clock (local ascent runs every :data:`POLISH_EVERY` generations), so
+values, never on the clock (local ascent starts every :data:`POLISH_EVERY` generations and
+its point is offered one generation later, so on a cluster it runs beside the boxes), so
 the same inputs and box budget give bit-identical results on any machine and with any
 number of Dask workers. ``budget_s`` is only an outer wall-clock guard; when it fires the
 result says so (``stopped == "time"``).
@@ -111,6 +112,11 @@ class BnBResult:
     stopped: str = "converged"
 
 
+def _ascend(task: BoxTask, x0: Arr, lo: Arr, hi: Arr) -> Any:
+    """:func:`~vimcert.bounds.search.local_ascent` of the task's value from ``x0``."""
+    return local_ascent(task.value, x0, lo, hi)
+
+
 def _sample_start(task: BoxTask, lo: Arr, hi: Arr, samples: int) -> Any:
     """The sampled side's start: :func:`~vimcert.bounds.search.sample_and_polish` of the
     task's value function (module level, so a Dask worker can run it)."""
@@ -200,6 +206,7 @@ class Maximiser:
         #: Static cost per box in reference microseconds (sizes the executor's batches).
         self.cost_us = 0.0
         self._start: Any = self.executor.submit(_sample_start, self.task, lo, hi, samples)
+        self._polish: Any = None  # a local ascent under way (offered one generation later)
         a_ub, a_sc = bound(lo[None, :].copy(), hi[None, :].copy())
         a_ub = no_nan(np.asarray(a_ub, dtype=np.float64))
         self.st = SearchState(
@@ -224,16 +231,25 @@ class Maximiser:
             self._settle()  # a threshold question may be refuted by the samples already
 
     def _settle(self) -> None:
-        """Take the sampled start (before any other point is offered, as if computed here)."""
-        if self._start is None:
+        """Take the sampled start (before any other point is offered, as if computed here)
+        and any local ascent under way; at the same points of the search on every executor."""
+        if self._start is None and self._polish is None:
             return
         t0 = time.perf_counter()
-        best = self._start.result()
-        self._start = None
-        self.st.lower, self.st.argmax = best.value, best.x
-        if self._refuted():
+        if self._start is not None:
+            best = self._start.result()
+            self._start = None
+            self.st.lower, self.st.argmax = best.value, best.x
+        self._take_polish()
+        if self.decided is None and self._refuted():
             self.decided, self.stopped = "violated", "decided"
         self.time_s += time.perf_counter() - t0
+
+    def _take_polish(self) -> None:
+        if self._polish is not None:
+            cand = self._polish.result()
+            self._polish = None
+            self.st.offer(np.array([cand.value]), cand.x[None, :])
 
     @property
     def boxes(self) -> int:
@@ -297,9 +313,12 @@ class Maximiser:
             st.boxes += 2 * k
             st.generation += 1
             st.offer(vals, c_lo + 0.5 * (c_hi - c_lo))
+            # the ascent started a generation ago (on a worker, beside this generation's
+            # boxes) is offered now, on every executor, so the numbers do not depend on it
+            self._take_polish()
             if st.generation % POLISH_EVERY == 0:
-                cand = local_ascent(self.value, st.argmax, st.lo, st.hi)
-                st.offer(np.array([cand.value]), cand.x[None, :])
+                args = (self.task, st.argmax.copy(), st.lo, st.hi)
+                self._polish = self.executor.submit(_ascend, *args)
             if self._refuted():
                 self.decided, self.stopped = "violated", "decided"
             st.a_lo = np.vstack([st.a_lo[rest], c_lo])

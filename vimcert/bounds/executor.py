@@ -62,6 +62,7 @@ __all__ = [
     "Done",
     "SerialExecutor",
     "check_scheduler",
+    "dask_config",
     "group_chunks",
     "handshake",
     "require_dask",
@@ -215,6 +216,21 @@ def handshake(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> dict[str, A
     return info
 
 
+#: Environment the workers of a local cluster start with: without Dask's default
+#: ``MALLOC_TRIM_THRESHOLD_=65536`` (setting it turns off glibc's adaptive mmap threshold,
+#: so every temporary array over 128 KiB is mapped and unmapped: measured, one 512-box
+#: chunk of min eig H on the UR5 took 0.70-1.0 s of CPU with it and 0.22-0.26 s without,
+#: in a worker as in a plain process).
+_WORKER_ENV = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+
+
+def dask_config() -> Any:
+    """``dask.config`` (imported when needed: Dask is optional)."""
+    import dask
+
+    return dask.config
+
+
 @contextlib.contextmanager
 def _workers_ignore_sigint() -> Iterator[None]:
     """Start child processes with SIGINT ignored (Python keeps an ignored SIGINT ignored),
@@ -321,7 +337,7 @@ class DaskExecutor:
                 self._client = distributed.Client(address, timeout=f"{CONNECT_TIMEOUT_S:g}s")
             else:
                 assert workers is not None
-                with _workers_ignore_sigint():
+                with _workers_ignore_sigint(), dask_config().set(_WORKER_ENV):
                     self._cluster = distributed.LocalCluster(
                         n_workers=int(workers),
                         threads_per_worker=1,

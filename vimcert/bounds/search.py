@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Attained", "halton_points", "local_ascent", "sample_and_polish"]
+__all__ = ["FD_STEP", "Attained", "halton_points", "local_ascent", "sample_and_polish"]
 
 Arr = NDArray[np.float64]
 ValueFn = Callable[[Arr], Arr]
@@ -80,10 +80,18 @@ def _safe(values: Arr) -> Arr:
     return np.where(np.isfinite(values), values, -np.inf)
 
 
-def local_ascent(value: ValueFn, x0: Arr, lo: Arr, hi: Arr, max_iter: int = 60) -> Attained:
-    """Polish ``x0`` with bounded L-BFGS-B on ``-value`` (finite-difference gradients).
+#: Relative step of the forward differences of :func:`local_ascent` (scipy's default).
+FD_STEP = float(np.sqrt(np.finfo(np.float64).eps))
 
-    Returns the better of ``x0`` and the optimiser's point, evaluated by ``value``.
+
+def local_ascent(value: ValueFn, x0: Arr, lo: Arr, hi: Arr, max_iter: int = 60) -> Attained:
+    """Polish ``x0`` with bounded L-BFGS-B on ``-value`` (forward-difference gradients).
+
+    The value and its ``n`` forward differences are one vectorised call of ``value`` (one
+    row per point), not ``n + 1`` calls: the enclosures evaluate rows in bulk, so this is
+    several times faster on the 6/7-DoF arms. A step that would leave the box goes
+    backwards. Returns the better of ``x0`` and the optimiser's point, evaluated by
+    ``value``.
     """
     from scipy.optimize import minimize  # deferred: slow to import
 
@@ -91,22 +99,31 @@ def local_ascent(value: ValueFn, x0: Arr, lo: Arr, hi: Arr, max_iter: int = 60) 
     free = hi > lo
     if not np.any(free):
         return Attained(start, x0.copy())
+    cols = np.nonzero(free)[0]
+    f_lo, f_hi = lo[free], hi[free]
+    rows = np.arange(1, cols.size + 1)
 
-    def negative(z: Arr) -> float:
-        x = x0.copy()
-        x[free] = z
-        v = float(_safe(value(x[None, :]))[0])
-        return -v if np.isfinite(v) else 1e300
+    def negative_and_gradient(z: Arr) -> tuple[float, Arr]:
+        h = FD_STEP * np.maximum(1.0, np.abs(z))
+        h = np.where(z + h <= f_hi, h, -h)
+        pts = np.repeat(x0[None, :], cols.size + 1, axis=0)
+        pts[:, cols] = z
+        pts[rows, cols] += h
+        v = _safe(value(pts))
+        neg = np.where(np.isfinite(v), -v, 1e300)
+        grad = (neg[1:] - neg[0]) / h
+        return float(neg[0]), np.where(np.isfinite(grad), grad, 0.0)
 
     res = minimize(
-        negative,
+        negative_and_gradient,
         x0[free],
+        jac=True,
         method="L-BFGS-B",
-        bounds=list(zip(lo[free], hi[free])),
+        bounds=list(zip(f_lo, f_hi)),
         options={"maxiter": max_iter},
     )
     x = x0.copy()
-    x[free] = np.clip(res.x, lo[free], hi[free])
+    x[free] = np.clip(res.x, f_lo, f_hi)
     v = float(_safe(value(x[None, :]))[0])
     if v > start:
         return Attained(v, x)

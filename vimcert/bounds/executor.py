@@ -22,9 +22,9 @@ in one line when it is missing. Joining a scheduler is bounded by
 :data:`CONNECT_TIMEOUT_S` for the TCP connection and again for Dask's handshake (an
 ``identity`` call the scheduler must answer), so a server that accepts and never answers
 fails in one line instead of hanging. A local cluster has no dashboard (its HTTP server
-on a free port, so a busy 8787 prints nothing), its workers ignore SIGINT (Ctrl-C reaches
-only this process, which closes the cluster and reports one line), and Dask's logging is
-kept to errors.
+on a free port, so a busy 8787 prints nothing), its workers write nothing to the
+terminal and ignore SIGINT once started (Ctrl-C is this process's: it closes the cluster
+and reports one line), and Dask's logging is kept to errors.
 
 Examples
 --------
@@ -43,8 +43,8 @@ import logging
 import math
 import os
 import re
-import signal
 import socket
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol
 
@@ -56,6 +56,7 @@ from vimcert.errors import InputError, SolverError
 __all__ = [
     "CONNECT_TIMEOUT_S",
     "TASK_US",
+    "WARM_MODULES",
     "BoxExecutor",
     "ChunkTask",
     "DaskExecutor",
@@ -134,6 +135,18 @@ class SerialExecutor:
         return Done(fn(task, *args))
 
 
+#: Modules each worker imports as soon as it joins (before the first task arrives).
+WARM_MODULES = ("vimcert.bounds.workspace",)
+
+
+def _import(modules: Sequence[str]) -> int:
+    import importlib
+
+    for name in modules:
+        importlib.import_module(name)
+    return len(modules)
+
+
 def _call_many(task: ChunkTask, chunks: list[tuple[Arr, Arr]]) -> list[tuple[Arr, Arr, Arr]]:
     return [task(lo, hi) for lo, hi in chunks]
 
@@ -178,8 +191,10 @@ def require_dask() -> Any:
     return distributed
 
 
-def handshake(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> dict[str, Any]:
+def handshake(address: str, timeout_s: float | None = None) -> dict[str, Any]:
     """Ask the scheduler at ``address`` who it is, within ``timeout_s`` seconds.
+
+    ``timeout_s`` defaults to :data:`CONNECT_TIMEOUT_S`.
 
     Raises
     ------
@@ -187,6 +202,9 @@ def handshake(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> dict[str, A
         When it does not answer in time, or answers as something else.
     """
     from distributed.core import rpc
+
+    if timeout_s is None:
+        timeout_s = _timeout()
 
     async def ask() -> Any:
         remote = rpc(address)
@@ -232,18 +250,44 @@ def dask_config() -> Any:
 
 
 @contextlib.contextmanager
-def _workers_ignore_sigint() -> Iterator[None]:
-    """Start child processes with SIGINT ignored (Python keeps an ignored SIGINT ignored),
-    so Ctrl-C reaches this process only; restore this process's handler after."""
+def _workers_stderr_silenced() -> Iterator[None]:
+    """Start child processes with their stderr on the null device; this process keeps its own.
+
+    A terminal's Ctrl-C goes to its whole process group, the workers included, and a
+    worker taking it while Python starts prints a traceback no handler can stop (the
+    signal mask is reset by the spawn). The workers report their failures through Dask
+    (a failed task is a :class:`~vimcert.errors.SolverError` here), so their own stderr
+    carries nothing the user needs; after start they ignore SIGINT
+    (:mod:`vimcert.bounds.worker_setup`) and this process ends them. A Ctrl-C while they
+    start interrupts the cluster's construction here: what it left is closed at once
+    (:func:`_abandon_clusters`).
+    """
     try:
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:  # not the main thread: nothing to change
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no fd 2: nothing to protect
         yield
         return
+    null = os.open(os.devnull, os.O_WRONLY)
     try:
+        os.dup2(null, 2)
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)
+
+
+def _abandon_clusters() -> None:
+    """Close what a LocalCluster interrupted half-way left (Dask would try at exit and print
+    a traceback for each worker that never started)."""
+    with contextlib.suppress(Exception):
+        from distributed.deploy.spec import SpecCluster
+
+        for cluster in list(SpecCluster._instances):
+            with contextlib.suppress(BaseException):
+                cluster.close(timeout=5)
+        SpecCluster._instances.clear()
 
 
 def _quiet_dask_logging() -> None:
@@ -251,6 +295,12 @@ def _quiet_dask_logging() -> None:
     os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
     for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler"):
         logging.getLogger(name).setLevel(logging.ERROR)
+    # a worker killed while it starts leaves a never-retrieved task exception in the loop
+    logging.getLogger("asyncio").setLevel(logging.CRITICAL)
+
+
+def _timeout() -> float:
+    return float(CONNECT_TIMEOUT_S)  # read at call time (tests shorten it)
 
 
 def check_scheduler(address: str) -> None:
@@ -281,7 +331,7 @@ def check_scheduler(address: str) -> None:
         )
     host, port = match.group(2).strip("[]"), int(match.group(3))
     try:
-        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S):
+        with socket.create_connection((host, port), timeout=_timeout()):
             pass
     except OSError as exc:
         reason = "timed out" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
@@ -334,16 +384,17 @@ class DaskExecutor:
             handshake(address)
         try:
             if address is not None:
-                self._client = distributed.Client(address, timeout=f"{CONNECT_TIMEOUT_S:g}s")
+                self._client = distributed.Client(address, timeout=f"{_timeout():g}s")
             else:
                 assert workers is not None
-                with _workers_ignore_sigint(), dask_config().set(_WORKER_ENV):
+                with _workers_stderr_silenced(), dask_config().set(_WORKER_ENV):
                     self._cluster = distributed.LocalCluster(
                         n_workers=int(workers),
                         threads_per_worker=1,
                         processes=processes,
                         dashboard_address=":0",  # no fixed port: a busy 8787 prints nothing
                         worker_dashboard_address=None,
+                        preload=["vimcert.bounds.worker_setup"],
                     )
                 self._client = distributed.Client(self._cluster)
         except (OSError, TimeoutError) as exc:
@@ -351,6 +402,8 @@ class DaskExecutor:
             raise SolverError("dask", f"{type(exc).__name__}: {exc}", "connecting") from exc
         except BaseException as exc:
             self.close()
+            if address is None and self._cluster is None:
+                _abandon_clusters()
             if address is None:
                 if isinstance(exc, ValueError):
                     raise SolverError("dask", f"ValueError: {exc}", "starting a cluster") from exc
@@ -363,7 +416,12 @@ class DaskExecutor:
                 f"({type(exc).__name__}: {exc})",
                 "connecting",
             ) from exc
-        self.workers = max(len(self._client.scheduler_info().get("workers", {})), 1)
+        info = self._client.scheduler_info().get("workers", {})
+        self.workers = max(len(info), 1)
+        # each worker imports the bounds now, while this process builds the model
+        self._warm = [
+            self._client.submit(_import, WARM_MODULES, workers=[addr], pure=False) for addr in info
+        ]
 
     def _share(self, task: Any) -> Any:
         """The task's future on the workers, scattered the first time (the model travels once)."""

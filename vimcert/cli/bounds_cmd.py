@@ -188,13 +188,14 @@ def bounds(
         q_max=parse_vector(q_max, "--q-max", rng=JOINT_POSITION),
         vmax=speed,
     )
-    dyn = build_dynamics(robot)
     with contextlib.ExitStack() as stack:
         executor = None
         if workers is not None or scheduler is not None:
             from vimcert.bounds.executor import DaskExecutor
 
+            # before the model is built: the workers start while this process builds it
             executor = stack.enter_context(DaskExecutor(workers=workers, address=scheduler))
+        dyn = build_dynamics(robot)
         progress = stack.enter_context(progress_bar(not as_json))
         wb = workspace_bounds(
             dyn,

@@ -10,6 +10,12 @@ quantity (c_H, zeta, min and max eig H), tolerance 1 % (2 % for min eig H):
 - peer: sampling plus local search (uniform random points, L-BFGS-B from the best) for
   the same wall time; its best value is the peer value. It certifies nothing: it can
   only say how far vimcert's certified side is from what was attained.
+- certified peer (min and max eig H): Codac, IBEX's interval arithmetic, on H's entries
+  rebuilt from the same CasADi graph, Gershgorin per box and best-first bisection for
+  the same wall time (:mod:`vimcert.bench.bounds_codac`); value = Codac's certified
+  bound, peer = vimcert's, both gaps against the best attained value of either side.
+  Codac cannot express c_H or zeta (no spectral norm of an interval matrix). Without
+  Codac installed (``pip install 'vimcert[bench]'``) the row says so.
 
 Targets (issue: bounds that converge): 6 DoF within the tolerance in <= 60 s, 7 DoF in
 <= 600 s, min eig H certified positive. Full mode budgets are wall-clock (the targets
@@ -47,7 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vimcert.bench import Figure
+from vimcert.bench import Figure, bounds_codac
 from vimcert.bounds import Sandwich
 from vimcert.bounds.bnb import maximise
 from vimcert.bounds.congruence import CongruenceEnclosure
@@ -156,6 +162,8 @@ def _robot_figures(
         ok = bool(s.converged and s.time_s <= limit and s.gap <= tol)
         if name == "H_eig_min":
             ok = ok and s.lower > 0.0
+        if name in ("H_eig_min", "H_eig_max"):
+            out.append(_codac_figure(name, label, dyn, ws, s, peer))
         out.append(
             Figure(
                 name=f"{name}, {label} ({dyn.n} DoF), full joint box",
@@ -174,6 +182,43 @@ def _robot_figures(
             )
         )
     return out
+
+
+def _codac_figure(
+    name: str, label: str, dyn: Dynamics, ws: Workspace, s: Sandwich, sampled: float
+) -> Figure:
+    """Codac's certified bound of ``name`` for vimcert's wall time, beside vimcert's."""
+    title = f"{name}, {label} ({dyn.n} DoF): Codac/IBEX certified peer, same wall time"
+    peer = "vimcert, same box and wall time (certified)"
+    if not bounds_codac.available():
+        return Figure(name=title, value=float("nan"), unit=_UNITS[name], peer=peer,
+                      peer_value=s.certified_value,
+                      detail="Codac not installed (pip install 'vimcert[bench]'): not run")  # fmt: skip
+    sense = "min" if name == "H_eig_min" else "max"
+    lo, hi = np.asarray(ws.q_min), np.asarray(ws.q_max)
+    try:
+        value, boxes = bounds_codac.codac_eig_bound(dyn.H_expr, dyn.q, lo, hi, s.time_s, sense)
+    except Exception as exc:  # a graph Codac cannot express: say which, compare nothing
+        return Figure(name=title, value=float("nan"), unit=_UNITS[name], peer=peer,
+                      peer_value=s.certified_value, detail=f"Codac could not run: {exc}")  # fmt: skip
+    if sense == "max":
+        best = max(s.lower, sampled)
+        gap_codac, gap_vimcert = (value - best) / abs(value), (s.upper - best) / abs(s.upper)
+    else:
+        best = min(s.upper, sampled)
+        gap_codac, gap_vimcert = (best - value) / abs(best), (best - s.lower) / abs(best)
+    return Figure(
+        name=title,
+        value=value,
+        unit=_UNITS[name],
+        peer=peer,
+        peer_value=s.certified_value,
+        detail=(
+            f"Codac gap {gap_codac:.2%} ({boxes} boxes, Gershgorin on interval H), vimcert gap "
+            f"{gap_vimcert:.2%} ({s.boxes} boxes), against the best attained {best:.6g}, "
+            f"{s.time_s:.1f} s each"
+        ),
+    )
 
 
 def _kernel_figures(boxes: int) -> list[Figure]:

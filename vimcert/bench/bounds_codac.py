@@ -42,12 +42,11 @@ Arr = NDArray[np.float64]
 
 
 def available() -> bool:
-    """Whether Codac is installed."""
-    try:
-        import codac  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    """Whether Codac is installed (found, not imported: importing IBEX switches this
+    process's rounding mode, which vimcert's bounds then refuse)."""
+    import importlib.util
+
+    return importlib.util.find_spec("codac") is not None
 
 
 def _unary(c: Any, op: int, a: Any) -> Any:
@@ -94,7 +93,9 @@ class _Entries:
 
 
 def codac_entries(H: ca.SX, q: ca.SX) -> tuple[Any, int]:
-    """H's upper triangle (``numpy.triu_indices`` order) as a Codac analytic function of q.
+    """H's upper triangle (``numpy.triu_indices`` order) as Codac analytic functions of q.
+
+    This imports Codac into the calling process (see :func:`codac_eig_bound`).
 
     Returns
     -------
@@ -107,13 +108,18 @@ def codac_entries(H: ca.SX, q: ca.SX) -> tuple[Any, int]:
     SolverError
         When the graph uses an operation this translation does not cover.
     """
+    return _translate(_upper_function(H, q)), int(H.size1())
+
+
+def _upper_function(H: ca.SX, q: ca.SX) -> ca.Function:
+    iu = np.triu_indices(int(H.size1()))
+    return ca.Function("h", [q], [ca.vertcat(*[H[int(i), int(j)] for i, j in zip(*iu)])])
+
+
+def _translate(fn: ca.Function) -> _Entries:
     import codac as c
 
-    k = int(H.size1())
-    iu = np.triu_indices(k)
-    flat = ca.vertcat(*[H[int(i), int(j)] for i, j in zip(*iu)])
-    fn = ca.Function("h", [q], [flat])
-    x = c.VectorVar(int(q.numel()))
+    x = c.VectorVar(int(fn.size1_in(0)))
     work: dict[int, Any] = {}
     outs: dict[int, Any] = {}
     for n in range(fn.n_instructions()):
@@ -130,12 +136,12 @@ def codac_entries(H: ca.SX, q: ca.SX) -> tuple[Any, int]:
         else:
             work[out[0]] = _binary(op, work[ins[0]], work[ins[1]])
     zero = c.ScalarExpr(0.0)
-    entries = [outs.get(i, zero) for i in range(len(iu[0]))]
+    entries = [outs.get(i, zero) for i in range(int(fn.size1_out(0)))]
     # Codac's vec() takes at most 10 components: one function per run of 10 entries
     parts = [
         c.AnalyticFunction([x], c.vec(*entries[s : s + 10])) for s in range(0, len(entries), 10)
     ]
-    return _Entries(parts), k
+    return _Entries(parts)
 
 
 def _gershgorin(c: Any, y: Any, k: int, sense: str) -> float:
@@ -161,16 +167,31 @@ def codac_eig_bound(
     """Certified bound of ``max_q lambda_max(H)`` (``"max"``) or ``min_q lambda_min(H)``.
 
     Best-first bisection for ``seconds`` of wall time (the peer's budget is vimcert's
-    time), Gershgorin on Codac's interval H per box.
+    time), Gershgorin on Codac's interval H per box. It runs in a child process: importing
+    IBEX switches the FPU's rounding mode and leaves it switched, and vimcert's own bounds
+    refuse to run in a process whose rounding mode is not round-to-nearest
+    (:func:`~vimcert.bounds.interval.require_nearest_rounding`).
 
     Returns
     -------
     (bound, boxes)
         The certified bound over the whole box and the number of boxes evaluated.
     """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    blob = _upper_function(H, q).serialize()
+    args = (blob, int(H.size1()), np.asarray(lo, float), np.asarray(hi, float))
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(1, mp_context=ctx) as pool:
+        out: tuple[float, int] = pool.submit(_bisect, *args, float(seconds), sense).result()
+    return out
+
+
+def _bisect(blob: str, k: int, lo: Arr, hi: Arr, seconds: float, sense: str) -> tuple[float, int]:
     import codac as c
 
-    fn, k = codac_entries(H, q)
+    fn = _translate(ca.Function.deserialize(blob))
     sign = 1.0 if sense == "max" else -1.0
 
     def bound(box: Any) -> float:

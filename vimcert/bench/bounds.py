@@ -55,7 +55,7 @@ import numpy as np
 
 from vimcert.bench import Figure, bounds_codac
 from vimcert.bounds import Sandwich
-from vimcert.bounds.bnb import maximise
+from vimcert.bounds.bnb import maximise, relative_gap
 from vimcert.bounds.congruence import CongruenceEnclosure
 from vimcert.bounds.executor import DaskExecutor
 from vimcert.bounds.lambda_min import stack_lambda_min_lower
@@ -203,10 +203,10 @@ def _codac_figure(
                       peer_value=s.certified_value, detail=f"Codac could not run: {exc}")  # fmt: skip
     if sense == "max":
         best = max(s.lower, sampled)
-        gap_codac, gap_vimcert = (value - best) / abs(value), (s.upper - best) / abs(s.upper)
+        gap_codac, gap_vimcert = relative_gap(best, value), relative_gap(best, s.upper)
     else:
         best = min(s.upper, sampled)
-        gap_codac, gap_vimcert = (best - value) / abs(best), (best - s.lower) / abs(best)
+        gap_codac, gap_vimcert = relative_gap(value, best), relative_gap(s.lower, best)
     return Figure(
         name=title,
         value=value,

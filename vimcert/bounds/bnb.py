@@ -16,7 +16,8 @@ parent's (the child is a subset). A box retires when its bound is within the tol
 the lower bound, or (with a ``threshold``) when it is proven below it.
 
 The budget is work: ``max_boxes`` bounded boxes. Every decision depends only on computed
-values, never on the clock (local ascent runs every :data:`POLISH_EVERY` generations), so
+values, never on the clock (local ascent starts every :data:`POLISH_EVERY` generations and
+its point is offered one generation later, so on a cluster it runs beside the boxes), so
 the same inputs and box budget give bit-identical results on any machine and with any
 number of Dask workers. ``budget_s`` is only an outer wall-clock guard; when it fires the
 result says so (``stopped == "time"``).
@@ -43,6 +44,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -110,6 +112,17 @@ class BnBResult:
     stopped: str = "converged"
 
 
+def _ascend(task: BoxTask, x0: Arr, lo: Arr, hi: Arr) -> Any:
+    """:func:`~vimcert.bounds.search.local_ascent` of the task's value from ``x0``."""
+    return local_ascent(task.value, x0, lo, hi)
+
+
+def _sample_start(task: BoxTask, lo: Arr, hi: Arr, samples: int) -> Any:
+    """The sampled side's start: :func:`~vimcert.bounds.search.sample_and_polish` of the
+    task's value function (module level, so a Dask worker can run it)."""
+    return sample_and_polish(task.value, lo, hi, samples=samples)
+
+
 def relative_gap(lower: float, upper: float) -> float:
     """``(upper - lower) / max(|upper|, |lower|)``; 0 when both are 0."""
     scale = max(abs(upper), abs(lower))
@@ -154,7 +167,10 @@ def _result(
 class Maximiser:
     """A resumable branch and bound of ``max_{x in [lo, hi]} g(x)``: the heap between steps.
 
-    The constructor samples the box (the sampled side) and bounds it once (one box);
+    The constructor starts sampling the box (the sampled side: Halton points and local
+    ascent, on the executor, so the searches of a workspace sample in parallel on a
+    cluster; the result is awaited the first time the search is read) and bounds it once
+    (one box);
     :meth:`step` advances by generations until a box limit, a deadline or the end; its
     decisions depend only on computed values, so any sequence of steps with the same box
     limits gives the same state. :func:`maximise` is one step to the end; the workspace
@@ -186,8 +202,11 @@ class Maximiser:
         self.executor = executor or SerialExecutor()
         lo = np.asarray(lo, dtype=np.float64).ravel()
         hi = np.asarray(hi, dtype=np.float64).ravel()
-        best = sample_and_polish(value, lo, hi, samples=samples)
         self.task = BoxTask(bound, value)
+        #: Static cost per box in reference microseconds (sizes the executor's batches).
+        self.cost_us = 0.0
+        self._start: Any = self.executor.submit(_sample_start, self.task, lo, hi, samples)
+        self._polish: Any = None  # a local ascent under way (offered one generation later)
         a_ub, a_sc = bound(lo[None, :].copy(), hi[None, :].copy())
         a_ub = no_nan(np.asarray(a_ub, dtype=np.float64))
         self.st = SearchState(
@@ -198,16 +217,39 @@ class Maximiser:
             a_hi=hi[None, :].copy(),
             a_ub=a_ub,
             a_sc=a_sc,
-            lower=best.value,
-            argmax=best.x,
+            lower=-np.inf,
+            argmax=lo + 0.5 * (hi - lo),
             r_lo=lo.copy(),
             r_hi=hi.copy(),
         )
-        self.decided: str | None = "violated" if self._refuted() else None
+        self.decided: str | None = None
         #: Why the last :meth:`step` ended (see :attr:`BnBResult.stopped`).
-        self.stopped = "decided" if self.decided else "boxes"
+        self.stopped = "boxes"
         #: Wall time spent in this search (reported, never used for a decision).
         self.time_s = time.perf_counter() - t0
+        if threshold is not None:
+            self._settle()  # a threshold question may be refuted by the samples already
+
+    def _settle(self) -> None:
+        """Take the sampled start (before any other point is offered, as if computed here)
+        and any local ascent under way; at the same points of the search on every executor."""
+        if self._start is None and self._polish is None:
+            return
+        t0 = time.perf_counter()
+        if self._start is not None:
+            best = self._start.result()
+            self._start = None
+            self.st.lower, self.st.argmax = best.value, best.x
+        self._take_polish()
+        if self.decided is None and self._refuted():
+            self.decided, self.stopped = "violated", "decided"
+        self.time_s += time.perf_counter() - t0
+
+    def _take_polish(self) -> None:
+        if self._polish is not None:
+            cand = self._polish.result()
+            self._polish = None
+            self.st.offer(np.array([cand.value]), cand.x[None, :])
 
     @property
     def boxes(self) -> int:
@@ -217,11 +259,13 @@ class Maximiser:
     @property
     def finished(self) -> bool:
         """Decided, or no active box left (then converged or every box too small)."""
+        self._settle()
         return self.decided is not None or self.st.a_ub.size == 0
 
     @property
     def gap(self) -> float:
         """The current relative gap (:func:`relative_gap`)."""
+        self._settle()
         return relative_gap(self.st.lower, self.st.upper)
 
     def _refuted(self) -> bool:
@@ -244,6 +288,7 @@ class Maximiser:
         ``"exhausted"`` or ``"decided"``. ``report(description)`` is called before each
         generation.
         """
+        self._settle()
         t0 = time.perf_counter()
         st, tol, atol = self.st, self.tol, self.atol
         while self.decided is None:
@@ -263,14 +308,17 @@ class Maximiser:
                 self.stopped = "time"
                 break
             c_lo, c_hi, parent_ub, rest = split(st, k)
-            c_ub, c_sc, vals = evaluate(self.task, self.executor, c_lo, c_hi)
+            c_ub, c_sc, vals = evaluate(self.task, self.executor, c_lo, c_hi, self.cost_us)
             c_ub = np.minimum(c_ub, parent_ub)
             st.boxes += 2 * k
             st.generation += 1
             st.offer(vals, c_lo + 0.5 * (c_hi - c_lo))
+            # the ascent started a generation ago (on a worker, beside this generation's
+            # boxes) is offered now, on every executor, so the numbers do not depend on it
+            self._take_polish()
             if st.generation % POLISH_EVERY == 0:
-                cand = local_ascent(self.value, st.argmax, st.lo, st.hi)
-                st.offer(np.array([cand.value]), cand.x[None, :])
+                args = (self.task, st.argmax.copy(), st.lo, st.hi)
+                self._polish = self.executor.submit(_ascend, *args)
             if self._refuted():
                 self.decided, self.stopped = "violated", "decided"
             st.a_lo = np.vstack([st.a_lo[rest], c_lo])
@@ -306,6 +354,7 @@ class Maximiser:
 
     def result(self) -> BnBResult:
         """The sandwich now (certified at every moment), and why the last step stopped."""
+        self._settle()
         decided, stopped = self.decided, self.stopped
         if self.threshold is not None and decided is None and self.st.upper <= self.threshold:
             decided, stopped = "holds", "decided"

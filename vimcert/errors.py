@@ -95,7 +95,8 @@ class RobotNotFound(InputError):
         self.available = sorted(available)
         super().__init__(
             f"unknown robot {name!r}; built-in robots are: {', '.join(self.available)} "
-            "(or pass --urdf PATH)"
+            "(or erd:NAME for example-robot-data's robots, or --urdf PATH; `vimcert list "
+            "robots` lists them)"
         )
 
 

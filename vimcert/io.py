@@ -22,9 +22,14 @@ from typing import Any
 
 import numpy as np
 
+from vimcert.errors import InputError
+
 __all__ = [
     "atomic_write_bytes",
+    "atomic_write_files",
     "atomic_write_text",
+    "check_writable_dir",
+    "check_writable_target",
     "dumps_json",
     "file_kind",
     "removed_on_failure",
@@ -94,6 +99,67 @@ def writable_target(path: str | os.PathLike[str]) -> Path:
     return target
 
 
+def _new_file_mode() -> int:
+    """The mode a new file gets from the umask (``open``'s default, not ``mkstemp``'s 0600)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def atomic_write_files(files: Mapping[str | os.PathLike[str], bytes]) -> list[Path]:
+    """Write a set of files so that either every one is replaced or none is.
+
+    Each file's bytes go to a temporary file beside the file the write replaces (a symlink
+    is followed: the link stays and its target gets the new contents); only when every
+    temporary file is written are they renamed over their targets. A replaced file keeps
+    its mode, a new file gets the umask's default.
+
+    Parameters
+    ----------
+    files
+        Destination -> contents. Each destination's directory must exist; none is a
+        directory, FIFO, socket or device (:func:`writable_target`).
+
+    Returns
+    -------
+    list[Path]
+        The destinations, as given.
+
+    Raises
+    ------
+    OSError
+        When a file cannot be written; nothing was replaced.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> d = tempfile.mkdtemp()
+    >>> _ = atomic_write_files({os.path.join(d, "a.txt"): b"A", os.path.join(d, "b.txt"): b"B"})
+    >>> sorted(os.listdir(d)), open(os.path.join(d, "b.txt")).read()
+    (['a.txt', 'b.txt'], 'B')
+    """
+    targets = [(Path(path), writable_target(path), data) for path, data in files.items()]
+    staged: list[tuple[str, Path]] = []
+    try:
+        for _, target, data in targets:
+            try:
+                mode = stat.S_IMODE(os.stat(target).st_mode)
+            except FileNotFoundError:
+                mode = _new_file_mode()
+            fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+            staged.append((tmp, target))
+            with os.fdopen(fd, "wb") as handle:
+                handle.write(data)
+                os.fchmod(handle.fileno(), mode)
+        for tmp, target in staged:
+            os.replace(tmp, target)
+    finally:
+        for tmp, _ in staged:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+    return [path for path, _, _ in targets]
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` so that readers see either the old file or the new one.
 
@@ -114,24 +180,99 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     Path
         The destination path.
     """
-    target = writable_target(path)
-    try:
-        mode = stat.S_IMODE(os.stat(target).st_mode)
-    except FileNotFoundError:
-        mask = os.umask(0)
-        os.umask(mask)
-        mode = 0o666 & ~mask
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-            os.fchmod(handle.fileno(), mode)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write_files({path: data})
     return Path(path)
+
+
+def _probe(directory: Path, option: str, path: object) -> None:
+    """Create and remove a file in ``directory``: the only test of writability that holds
+    for read-only mounts, ``/proc`` and ACLs alike."""
+    try:
+        fd, probe = tempfile.mkstemp(dir=directory, prefix=".vimcert-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(
+            f"{option} {path}: cannot write in {directory} ({exc.strerror or exc})"
+        ) from exc
+
+
+def check_writable_target(path: str | os.PathLike[str], option: str) -> Path:
+    """Refuse, before any work, a file path that a result cannot be written to.
+
+    Checked: the path is not empty, is not a directory, FIFO, socket or device (a symlink
+    is followed), its directory exists and a file can be created there. Nothing is left
+    behind.
+
+    Parameters
+    ----------
+    path
+        Where the command will write its file.
+    option
+        The option's name, for the message (``--output``).
+
+    Returns
+    -------
+    Path
+        The file the write will replace (symlinks resolved).
+
+    Raises
+    ------
+    InputError
+        One line naming the option, the path and what is wrong (exit 2).
+
+    Examples
+    --------
+    >>> try:
+    ...     check_writable_target("", "--output")
+    ... except InputError as exc:
+    ...     print(exc.message)
+    --output: empty path
+    >>> try:
+    ...     check_writable_target("/proc/x.yaml", "--output")
+    ... except InputError as exc:
+    ...     print(exc.message.split(" (")[0])
+    --output /proc/x.yaml: cannot write in /proc
+    """
+    if not str(path).strip():
+        raise InputError(f"{option}: empty path")
+    try:
+        target = writable_target(path)
+    except OSError as exc:
+        raise InputError(f"{option} {path}: {exc.strerror or exc}") from exc
+    if not target.parent.is_dir():
+        raise InputError(f"{option} {path}: the directory {target.parent} does not exist")
+    _probe(target.parent, option, path)
+    return target
+
+
+def check_writable_dir(path: str | os.PathLike[str], option: str) -> Path:
+    """Refuse, before any work, an output directory that files cannot be written into.
+
+    The directory need not exist (the command creates it); its nearest existing ancestor
+    must be a directory a file can be created in. Nothing is created.
+
+    Raises
+    ------
+    InputError
+        One line naming the option, the path and what is wrong (exit 2).
+
+    Examples
+    --------
+    >>> try:
+    ...     check_writable_dir("  ", "--out")
+    ... except InputError as exc:
+    ...     print(exc.message)
+    --out: empty path
+    """
+    if not str(path).strip():
+        raise InputError(f"{option}: empty path")
+    target = Path(os.path.realpath(path))
+    existing = next(p for p in [target, *target.parents] if p.exists())
+    if not existing.is_dir():
+        raise InputError(f"{option} {path}: {existing} exists and is not a directory")
+    _probe(existing, option, path)
+    return target
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
@@ -215,7 +356,8 @@ def staged_directory(directory: str | os.PathLike[str]) -> Iterator[Path]:
                     )
                 if (target / name).exists() and not (target / name).is_symlink():
                     writable_target(target / name)  # not over a FIFO or a device
-            for name in names:
-                os.replace(stage / name, target / name)
+            # through atomic_write_files: a symlink in the way is followed (its target gets
+            # the file) and a replaced file keeps its mode
+            atomic_write_files({target / name: (stage / name).read_bytes() for name in names})
         finally:
             shutil.rmtree(stage, ignore_errors=True)

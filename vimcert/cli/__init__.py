@@ -78,7 +78,22 @@ class _LazyGroup(click.Group):
         except KeyboardInterrupt:
             raise _Interrupted() from None
         _quiet_callback(command)
+        _exit_code_epilog(cmd_name, command)
         return command
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The command list of ``vimcert --help``, whole summaries, no command imported."""
+        from vimcert.cli.commands import COMMANDS, SUMMARIES
+
+        rows = []
+        for name in COMMANDS:
+            summary = SUMMARIES.get(name)
+            if summary is None:  # a command without a stored summary: its own short help
+                command = self.get_command(ctx, name)
+                summary = command.get_short_help_str(limit=200) if command else ""
+            rows.append((name, summary))
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
 
     def invoke(self, ctx: click.Context) -> Any:
         # click turns KeyboardInterrupt into Abort after echoing a blank line, and an EPIPE
@@ -109,6 +124,14 @@ def _quiet_callback(command: click.Command) -> None:
     command.callback = quiet
 
 
+def _exit_code_epilog(name: str, command: click.Command) -> None:
+    """End ``vimcert NAME --help`` with the command's exit codes (:mod:`.exit_codes`)."""
+    from vimcert.cli.exit_codes import EXIT_CODES, epilog
+
+    if name in EXIT_CODES and not (command.epilog or "").startswith("\b\nExit codes:"):
+        command.epilog = epilog(name)
+
+
 def _is_stdout(exc: OSError) -> bool:
     """Whether an OSError came from writing stdout (no file name), not from a named file."""
     return exc.filename is None
@@ -117,7 +140,13 @@ def _is_stdout(exc: OSError) -> bool:
 @click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="vimcert")
 def app() -> None:
-    """Certify the stability of variable impedance controllers."""
+    """Certify the stability of variable impedance controllers.
+
+    Exit codes: 0 when the command's question is answered yes, 1 when a check it ran
+    failed, 2 on bad input or an interrupt, 3 for a vimcert bug, 4 when stdout cannot be
+    written; what 0 and 1 mean for each command ends its --help. `vimcert list` shows every
+    robot, scenario, derivation and condition name.
+    """
 
 
 def _kind(exc: BaseException) -> str:

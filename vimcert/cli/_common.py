@@ -16,6 +16,7 @@ import contextlib
 import os
 import sys
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any, TextIO
 
 import click
@@ -28,18 +29,23 @@ from vimcert.io import dumps_json
 from vimcert.progress import ProgressFn
 
 __all__ = [
+    "PIPE_WIDTH",
+    "STAGE_LOG_AFTER_S",
+    "STAGE_PREFIX",
     "RangedNumber",
     "budget_option",
     "chain_options",
     "emit",
     "json_option",
     "number",
+    "out_dir_type",
     "parse_vector",
     "progress_bar",
     "quiet_stdout",
     "ranged_option",
     "result_stream",
     "robot_options",
+    "table_console",
     "tol_option",
 ]
 
@@ -102,6 +108,34 @@ class RangedNumber(click.ParamType):
         return int(x) if self.rng.integer else float(x)
 
 
+class OutDir(click.ParamType):
+    """An output directory: a non-empty path (``--out ''`` would mean the current directory).
+
+    Examples
+    --------
+    >>> OutDir().convert("runs/a", None, None)
+    PosixPath('runs/a')
+    >>> OutDir().convert(" ", None, None)
+    Traceback (most recent call last):
+    ...
+    click.exceptions.BadParameter: an empty path names no directory
+    """
+
+    name = "directory"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, Path):
+            return value
+        if not str(value).strip():
+            self.fail("an empty path names no directory", param, ctx)
+        return Path(value)
+
+
+def out_dir_type() -> OutDir:
+    """The click type of an ``--out DIR`` option (see :class:`OutDir`)."""
+    return OutDir()
+
+
 def number(rng: Range) -> RangedNumber:
     """The click type of a numeric option in ``rng`` (see :class:`RangedNumber`)."""
     return RangedNumber(rng)
@@ -117,6 +151,31 @@ def budget_option(help_text: str) -> Callable[[Callable[..., Any]], Callable[...
         show_default=True,
         help=help_text,
     )
+
+
+#: Width of the tables when stdout is not a terminal and ``COLUMNS`` is unset: a piped or
+#: logged table keeps one line per row instead of wrapping at rich's default of 80.
+PIPE_WIDTH = 200
+
+
+def table_console(stream: TextIO) -> Console:
+    """The console a command's table is printed on: the terminal's width, else ``COLUMNS``,
+    else :data:`PIPE_WIDTH`.
+
+    Examples
+    --------
+    >>> import io, os
+    >>> table_console(io.StringIO()).width == int(os.environ.get("COLUMNS") or PIPE_WIDTH)
+    True
+    """
+    width = None
+    with contextlib.suppress(AttributeError, ValueError, OSError):
+        if not stream.isatty():
+            width = PIPE_WIDTH
+    columns = os.environ.get("COLUMNS", "")
+    if width is not None and columns.strip().isdigit() and int(columns) > 0:
+        width = int(columns)
+    return Console(file=stream, soft_wrap=False, width=width)
 
 
 def emit(
@@ -142,7 +201,7 @@ def emit(
     if as_json:
         click.echo(dumps_json(payload), file=stream)
     else:
-        human(Console(file=stream, soft_wrap=False))
+        human(table_console(stream))
     stream.flush()  # a full device or a closed pipe fails here, inside the command
     sys.exit(0 if ok else 1)
 
@@ -202,7 +261,11 @@ def robot_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """Add ``--robot``, ``--urdf``, ``--q-min``, ``--q-max`` and ``--vmax`` to a command."""
     options = [
         click.option(
-            "--robot", "robot_name", default=None, help="Built-in robot name (default planar2)."
+            "--robot",
+            "robot_name",
+            default=None,
+            help="Built-in robot (default planar2) or erd:NAME, a fixed-base robot of "
+            "example-robot-data (erd:panda); `vimcert list robots` lists them.",
         ),
         click.option("--urdf", "urdf_path", default=None, help="Path of a fixed-base URDF."),
         click.option(
@@ -220,12 +283,51 @@ def robot_options(func: Callable[..., Any]) -> Callable[..., Any]:
     return func
 
 
+#: A command quiet for this long logs its stages when no bar can be shown (CI logs); shorter
+#: runs print nothing, so a quick command's stderr stays empty or one error line.
+STAGE_LOG_AFTER_S = 2.0
+
+#: Every stage line starts so; the contract's one error line starts ``vimcert: error:``.
+STAGE_PREFIX = "vimcert: progress: "
+
+
+def _stage_logger(stream: TextIO) -> ProgressFn:
+    """A progress callback writing one line per stage (a new description) to ``stream``.
+
+    Lines begin after :data:`STAGE_LOG_AFTER_S` and at most one a second, so a stage whose
+    description counts (``design iteration 3``) cannot flood the log.
+    """
+    import time
+
+    start = time.monotonic()
+    state: dict[str, Any] = {"last": None, "at": -1.0}
+
+    def log(done: float, total: float, description: str) -> None:
+        now = time.monotonic()
+        if now - start < STAGE_LOG_AFTER_S or description == state["last"]:
+            return
+        if now - state["at"] < 1.0:
+            return
+        state["last"], state["at"] = description, now
+        share = f", {100 * done / total:.0f}%" if total else ""
+        with contextlib.suppress(OSError, ValueError):
+            stream.write(f"{STAGE_PREFIX}{description} ({now - start:.0f} s{share})\n")
+            stream.flush()
+
+    return log
+
+
 @contextlib.contextmanager
 def progress_bar(enabled: bool) -> Iterator[ProgressFn | None]:
-    """Yield a rich progress callback when ``enabled`` and stdout is a terminal, else None."""
+    """Yield a progress callback: a rich bar on a terminal, else stage lines on stderr.
+
+    ``enabled`` is False under ``--json`` (stdout carries the document, so no bar); then,
+    as without a terminal, each stage of a long run is one line on stderr
+    (:func:`_stage_logger`), so CI logs show progress.
+    """
     stream = result_stream()
     if not enabled or not stream.isatty():
-        yield None
+        yield _stage_logger(sys.stderr)
         return
     bar = Progress(
         TextColumn("{task.description}"),
@@ -254,7 +356,8 @@ def chain_options(func: Callable[..., Any]) -> Callable[..., Any]:
         "--joints",
         default=None,
         metavar="NAME,...",
-        help="Certify only these joints; the others are locked (--lock value, else 0).",
+        help="Keep only these joints free (the model the command uses); the others are locked "
+        "(--lock value, else 0).",
     )(func)
     return click.option(
         "--lock",

@@ -1,7 +1,10 @@
 """The registered commands: name -> (module, attribute), imported only when used.
 
 Lazy loading matters: the command modules pull in cvxpy, CasADi, Pinocchio and matplotlib,
-and ``vimcert derive`` should not pay for all of them at start-up.
+and neither ``vimcert --help`` nor ``vimcert derive`` should pay for all of them at
+start-up. :data:`SUMMARIES` holds each command's one-line summary for ``vimcert --help``,
+so listing the commands imports none of them (a test keeps each summary equal to the first
+line of its command's docstring).
 
 Examples
 --------
@@ -14,7 +17,7 @@ True
 
 from __future__ import annotations
 
-__all__ = ["COMMANDS"]
+__all__ = ["COMMANDS", "SUMMARIES"]
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "derive": ("vimcert.cli.derive_cmd", "derive"),
@@ -25,4 +28,19 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "refute": ("vimcert.cli.refute_cmd", "refute"),
     "report": ("vimcert.cli.report_cmd", "report"),
     "bench": ("vimcert.cli.bench_cmd", "bench"),
+    "list": ("vimcert.cli.list_cmd", "list_names"),
+}
+
+#: command -> the first line of its docstring (``vimcert --help`` prints it whole).
+SUMMARIES: dict[str, str] = {
+    "derive": "Audit DERIVATION (park-choi-2020, corrected-iss, or PATH.py) step by step.",
+    "bounds": "Certified sandwiches of c_H, zeta and the eigenvalues of H over the joint box.",
+    "design": "Synthesise minimal gains that a condition certifies over the workspace.",
+    "verify": "Re-check a gains file over its workspace; exit 1 if a certificate fails.",
+    "simulate": "Simulate a scenario and check the stability conditions along the run.",
+    "refute": "Search THEOREM's hypotheses (e.g. park-choi-2020/theorem-2) for a diverging "
+    "system.",
+    "report": "Write the audit report as HTML and PDF.",
+    "bench": "Print performance figures, each measured against its peer in the same run.",
+    "list": "List every name a command accepts: robots, scenarios, derivations, conditions.",
 }

@@ -60,16 +60,9 @@ __all__ = ["UNITS", "design"]
 
 def _check_output(output: str) -> None:
     """Refuse an ``--output`` that no file can be written to, before any work."""
-    from vimcert.io import writable_target
+    from vimcert.io import check_writable_target
 
-    if not output.strip():
-        raise InputError("--output: empty path")
-    try:
-        target = writable_target(output)
-    except OSError as exc:
-        raise InputError(f"--output {output}: {exc.strerror or exc}") from exc
-    if not target.parent.is_dir():
-        raise InputError(f"--output {output}: the directory {target.parent} does not exist")
+    check_writable_target(output, "--output")  # also a read-only mount, /proc
 
 
 #: ``vimcert design``'s numeric options: (flags, range, default, help); one line each.

@@ -17,12 +17,13 @@ import click
 from rich.console import Console
 from rich.table import Table
 
-from vimcert.cli._common import emit, json_option, progress_bar
-from vimcert.io import removed_on_failure
-from vimcert.report import DEFAULT_DERIVATION, ReportOptions, build_report, check_output_dir
-from vimcert.report.build import write_report
+from vimcert.cli._common import emit, json_option, out_dir_type, progress_bar
 
-__all__ = ["report"]
+__all__ = ["DEFAULT_DERIVATION", "report"]
+
+#: Mirrors vimcert.report.DEFAULT_DERIVATION (a test keeps them equal); spelled out here so
+#: that ``vimcert report --help`` does not import the report's engines.
+DEFAULT_DERIVATION = "park-choi-2020"
 
 
 @click.command()
@@ -31,8 +32,8 @@ __all__ = ["report"]
     "out_dir",
     default="reports",
     show_default=True,
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Directory for NAME.html, NAME.pdf and NAME.json.",
+    type=out_dir_type(),
+    help="Directory for NAME.html, NAME.pdf and NAME.json (created if missing).",
 )
 @click.option(
     "--derivation",
@@ -53,7 +54,12 @@ def report(out_dir: Path, derivation: str, no_cache: bool, quick: bool, as_json:
     Exits 0 when the whole report was written (its verdicts are findings, reported inside
     it), 1 when a section could not be built (the reason is printed), 2 on bad input.
     """
+    from vimcert.io import check_writable_dir, removed_on_failure
+    from vimcert.report import ReportOptions, build_report, check_output_dir
+    from vimcert.report.build import write_report
+
     started = time.perf_counter()
+    check_writable_dir(out_dir, "--out")  # before any work, nothing created
     with removed_on_failure(out_dir):  # a failed report leaves no --out directory behind
         check_output_dir(out_dir)  # fail fast, before minutes of computation
         options = ReportOptions(

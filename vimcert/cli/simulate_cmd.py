@@ -15,7 +15,14 @@ import click
 from rich.console import Console
 from rich.table import Table
 
-from vimcert.cli._common import chain_options, emit, json_option, number, progress_bar
+from vimcert.cli._common import (
+    chain_options,
+    emit,
+    json_option,
+    number,
+    out_dir_type,
+    progress_bar,
+)
 from vimcert.errors import ScenarioError
 from vimcert.inputs.numeric import DURATION_S
 
@@ -37,7 +44,8 @@ def _fmt(value: Any) -> str:
     "--scenario",
     "scenario",
     required=True,
-    help="park-choi-fig3, park-choi-fig5, or the path of a scenario YAML.",
+    help="park-choi-fig3, park-choi-fig3-safe, park-choi-fig5 (`vimcert list scenarios`), "
+    "or the path of a scenario YAML.",
 )
 @click.option(
     "--dt", type=number(DURATION_S), default=None, help="Step (s); overrides the scenario's."
@@ -68,9 +76,10 @@ def _fmt(value: Any) -> str:
 @click.option(
     "--out",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
+    type=out_dir_type(),
     default=None,
-    help="Write the full log (log.npz), summary.json and the plots (SVG and PNG) here.",
+    help="Write the full log (log.npz), summary.json and the plots (SVG and PNG) in this "
+    "directory (created if missing).",
 )
 @json_option
 def simulate(
@@ -91,6 +100,10 @@ def simulate(
 
     if dt is not None and not dt > 0:
         raise ScenarioError(f"--dt must be > 0, got {dt}")
+    if out_dir is not None:  # before the run: a result that cannot be saved is wasted
+        from vimcert.io import check_writable_dir
+
+        check_writable_dir(out_dir, "--out")
     from vimcert.robot import JointSelection  # imports Pinocchio: only when simulating
 
     selection = JointSelection.parse(lock, joints)

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from vimcert.errors import ReportError
-from vimcert.io import dumps_json, writable_target
+from vimcert.io import atomic_write_files, dumps_json
 from vimcert.progress import ProgressFn, report_progress
 from vimcert.report.cache import ReportCache, default_cache_dir
 from vimcert.report.context import PROFILES, BuildContext
@@ -244,26 +244,11 @@ def write_report(built: BuiltReport, out_dir: Path) -> dict[str, Path]:
         "pdf": built.pdf,
         "json": (dumps_json(built.json) + "\n").encode("utf-8"),
     }
-    staged: dict[str, str] = {}
-    try:
-        for kind, data in payloads.items():
-            fd, tmp = tempfile.mkstemp(dir=target, prefix=f".{built.name}.{kind}.", suffix=".tmp")
-            staged[kind] = tmp
-            with os.fdopen(fd, "wb") as handle:
-                handle.write(data)
-            os.chmod(tmp, 0o644)
-        paths = {kind: target / f"{built.name}.{kind}" for kind in payloads}
-        for path in paths.values():  # nothing in the way (a directory, a FIFO) before any rename
-            if path.exists() and not path.is_symlink():
-                writable_target(path)
-        for kind, tmp in staged.items():
-            os.replace(tmp, paths[kind])
-        return paths
+    paths = {kind: target / f"{built.name}.{kind}" for kind in payloads}
+    try:  # all three or none; a symlink is followed, a replaced file keeps its mode
+        atomic_write_files({paths[kind]: data for kind, data in payloads.items()})
     except OSError as exc:
         raise ReportError(
             f"--out {target}: cannot write the report ({exc.strerror or exc})"
         ) from exc
-    finally:
-        for tmp in staged.values():
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+    return paths

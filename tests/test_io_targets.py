@@ -91,3 +91,75 @@ def test_modes_and_links_are_kept(tmp_path: Path) -> None:
     link.symlink_to(old)
     atomic_write_text(link, "a: 3\n")
     assert link.is_symlink() and old.read_text() == "a: 3\n"
+
+
+def test_a_set_of_files_follows_links_and_keeps_modes(tmp_path: Path) -> None:
+    from types import SimpleNamespace
+
+    from vimcert.report.build import write_report
+
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = tmp_path / "out"
+    out.mkdir()
+    real_html = elsewhere / "kept.html"
+    real_html.write_text("old")
+    (out / "park-choi-2020.html").symlink_to(real_html)
+    secret = out / "park-choi-2020.json"
+    secret.write_text("{}")
+    secret.chmod(0o600)
+    built = SimpleNamespace(name="park-choi-2020", html="<p>new</p>", pdf=b"%PDF", json={"a": 1})
+    write_report(built, out)  # type: ignore[arg-type]
+    link = out / "park-choi-2020.html"
+    assert link.is_symlink() and real_html.read_text() == "<p>new</p>"
+    assert stat.S_IMODE(os.stat(secret).st_mode) == 0o600 and json.loads(secret.read_text())
+    # a link that is not followed (the old rename) would have left the target "old": the false
+    # variant, through a plain rename of a staged file over the link
+    other = out / "other.html"
+    other.symlink_to(real_html)
+    (out / "staged").write_text("x")
+    os.replace(out / "staged", other)
+    assert not other.is_symlink() and real_html.read_text() == "<p>new</p>"
+    # simulate --out's staged set: the same rules
+    (out / "summary.json").symlink_to(elsewhere / "summary.json")
+    with staged_directory(out) as stage:
+        (stage / "summary.json").write_text("{}")
+        (stage / "park-choi-2020.json").write_text("[]")
+    assert (out / "summary.json").is_symlink() and (elsewhere / "summary.json").read_text() == "{}"
+    assert stat.S_IMODE(os.stat(secret).st_mode) == 0o600 and secret.read_text() == "[]"
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["report", "--quick", "--out", ""], "empty path"),
+        (["report", "--quick", "--out", " "], "empty path"),
+        (["simulate", "--scenario", "park-choi-fig3", "--out", ""], "empty path"),
+        (["design", "-o", "/proc/vimcert-x.yaml"], "cannot write in /proc"),
+        (["simulate", "--scenario", "park-choi-fig3", "--out", "/proc/vimcert-x"], "/proc"),
+        (["report", "--quick", "--out", "/proc/vimcert-x"], "/proc"),
+    ],
+)
+def test_unusable_output_paths_are_bad_input_before_any_work(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, argv: list[str], needle: str
+) -> None:
+    monkeypatch.chdir(tmp_path)  # an empty --out must not mean "here"
+    outcome = run_in_process([*argv, "--json"])
+    assert outcome.code == 2 and needle in outcome.stderr, (outcome.code, outcome.stderr)
+    assert json.loads(outcome.stdout)["error"]["message"]
+    assert list(tmp_path.iterdir()) == []
+    assert outcome.seconds < 10, "refused only after the work"
+
+
+def test_a_read_only_directory_is_refused_before_the_design(tmp_path: Path) -> None:
+    locked = tmp_path / "ro"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        if os.access(locked, os.W_OK):
+            pytest.skip("running as root: a 0500 directory is still writable")
+        outcome = run_in_process(["design", "-o", str(locked / "g.yaml"), "--json"])
+        assert outcome.code == 2 and "cannot write in" in outcome.stderr, outcome.stderr
+        assert outcome.seconds < 10
+    finally:
+        locked.chmod(0o700)

@@ -14,13 +14,12 @@ import math
 import os
 import shutil
 import stat
+import sys
 import tempfile
 from collections.abc import Iterator, Mapping
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from vimcert.errors import InputError
 
@@ -294,13 +293,16 @@ def to_jsonable(value: Any) -> Any:
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
         return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
+    # numpy only when loaded: a value cannot be a numpy object before (and ``--help`` need
+    # not import it)
+    np = sys.modules.get("numpy")
+    if np is not None and isinstance(value, np.ndarray):
         return to_jsonable(value.tolist())
-    if isinstance(value, np.bool_ | bool):
+    if isinstance(value, bool) or (np is not None and isinstance(value, np.bool_)):
         return bool(value)
-    if isinstance(value, np.integer):
+    if np is not None and isinstance(value, np.integer):
         return int(value)
-    if isinstance(value, np.floating | float):
+    if isinstance(value, float) or (np is not None and isinstance(value, np.floating)):
         f = float(value)
         if math.isfinite(f):
             return f

@@ -370,6 +370,8 @@ def main(argv: list[str] | None = None) -> None:
                 # numpy's overflow/invalid-value warnings would add lines to the one-line
                 # error contract; the values that cause them are refused as input
                 warnings.simplefilter("ignore", RuntimeWarning)
+                # Dask's dashboard moving off a taken port is no news for the user
+                warnings.filterwarnings("ignore", message=r"Port \d+ is already in use")
             code = _run(args, as_json, debug)
     finally:
         with contextlib.suppress(ValueError):

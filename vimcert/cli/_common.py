@@ -21,7 +21,6 @@ from typing import Any, TextIO
 
 import click
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from vimcert.errors import InputError, WorkspaceError
 from vimcert.inputs.numeric import BUDGET_S, REAL, TOLERANCE, Range, parse_number, parse_real
@@ -329,6 +328,8 @@ def progress_bar(enabled: bool) -> Iterator[ProgressFn | None]:
     if not enabled or not stream.isatty():
         yield _stage_logger(sys.stderr)
         return
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
     bar = Progress(
         TextColumn("{task.description}"),
         BarColumn(),

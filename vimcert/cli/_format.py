@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["covered_text", "matrix_text", "plain", "state_text"]
 
@@ -37,6 +38,8 @@ def covered_text(workspace: dict[str, Any]) -> str:
 
 def matrix_text(m: np.ndarray) -> str:
     """A gain matrix for a table: ``diag(...)`` when diagonal, else its rows."""
+    import numpy as np
+
     m = np.asarray(m, dtype=float)
     if np.allclose(m, np.diag(np.diag(m))):
         return "diag(" + ", ".join(f"{v:.6g}" for v in np.diag(m)) + ")"

@@ -6,7 +6,6 @@ import contextlib
 from typing import TYPE_CHECKING
 
 import click
-import numpy as np
 from rich.console import Console
 from rich.table import Table
 
@@ -159,6 +158,8 @@ def bounds(
 
     robot = load_robot(robot_name, urdf_path, select=JointSelection.parse(lock, joints))
     speed = parse_vector(vmax, "--vmax", positive=True, rng=JOINT_SPEED)
+    import numpy as np  # here: --help need not load numpy
+
     if speed is None and not np.all(np.isfinite(robot.v_max)):
         speed = [1.0]  # the bounds do not depend on the speed box; only validate it
     ws = Workspace.from_robot(

@@ -38,8 +38,7 @@ SUMMARIES: dict[str, str] = {
     "design": "Synthesise minimal gains that a condition certifies over the workspace.",
     "verify": "Re-check a gains file over its workspace; exit 1 if a certificate fails.",
     "simulate": "Simulate a scenario and check the stability conditions along the run.",
-    "refute": "Search THEOREM's hypotheses (e.g. park-choi-2020/theorem-2) for a diverging "
-    "system.",
+    "refute": "Search THEOREM's hypotheses (e.g. park-choi-2020/theorem-2) for a diverging system.",
     "report": "Write the audit report as HTML and PDF.",
     "bench": "Print performance figures, each measured against its peer in the same run.",
     "list": "List every name a command accepts: robots, scenarios, derivations, conditions.",

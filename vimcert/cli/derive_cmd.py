@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import click
 from rich.console import Console
 from rich.table import Table
 
 from vimcert.cli._common import emit, json_option, progress_bar
-from vimcert.proof import StepResult, audit
+
+if TYPE_CHECKING:  # the kernel (SymPy) loads when an audit runs, not for --help
+    from vimcert.proof import StepResult
 
 __all__ = ["derive"]
 
@@ -48,6 +52,8 @@ def derive(derivation: str, step_id: str | None, as_json: bool) -> None:
     inconclusive, 2 on a bad derivation file.
     """
     with progress_bar(not as_json) as progress:
+        from vimcert.proof import audit
+
         result = audit(derivation, step=step_id, progress=progress)
     if step_id is not None:
         result = result.only(step_id)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -20,18 +20,7 @@ from vimcert.cli._common import (
     robot_options,
     tol_option,
 )
-from vimcert.cli.design_view import design_human
-from vimcert.conditions import condition_class, names
-from vimcert.conditions.iss_weighted import UNITS
-from vimcert.design import (
-    OBJECTIVES,
-    STRUCTURES,
-    DesignSpec,
-    design_gains,
-    save_gains,
-)
-from vimcert.design.requirement import Requirement
-from vimcert.design.synthesis import DesignResult
+from vimcert.cli._names import DESIGNABLE_CONDITIONS, OBJECTIVES, STRUCTURES
 from vimcert.errors import InfeasibleDesign, InputError
 from vimcert.inputs.numeric import (
     ALPHA,
@@ -55,7 +44,11 @@ from vimcert.inputs.numeric import (
     Range,
 )
 
-__all__ = ["UNITS", "design"]
+if TYPE_CHECKING:  # the engines load when a design runs, not for --help
+    from vimcert.design import DesignSpec
+    from vimcert.design.synthesis import DesignResult
+
+__all__ = ["design"]
 
 
 def _check_output(output: str) -> None:
@@ -91,7 +84,8 @@ _DESIGN_NUMBERS: tuple[tuple[tuple[str, ...], Range, float | None, str], ...] = 
         BOXES,
         None,
         "Work budget of each certified check, in boxes (verify gives its checks the same) "
-        "[default: 64000 / the velocity-box vertices the check encloses].",
+        "[default: 64000 / the velocity vertices over the joints H depends on: 32000 for "
+        "planar2, 2000 for ur5].",
     ),
     (("--max-solves",), SOLVES, 400, "Work budget: SDP solves."),
     (
@@ -120,7 +114,7 @@ def _design_options(func: Callable[..., Any]) -> Callable[..., Any]:
             flag, type=click.Choice(values), default=default, show_default=True, help=text
         )
         for flag, values, default, text in (
-            ("--condition", list(names(designable=True)), "iss-weighted", "Condition to certify."),
+            ("--condition", list(DESIGNABLE_CONDITIONS), "iss-weighted", "Condition to certify."),
             ("--structure", list(STRUCTURES), "diagonal", "Gain matrix structure."),
             ("--objective", list(OBJECTIVES), "trace", "What 'minimal' means."),
         )
@@ -241,6 +235,9 @@ def design(
     """
     if output is not None:  # before the design: a run that cannot be saved is wasted
         _check_output(output)
+    from vimcert.design import DesignSpec, design_gains
+    from vimcert.design.requirement import Requirement
+
     wrench = _wrench_request(wrench_max, frame, condition)
     k_lo = parse_vector(k_min, "--k-min", positive=True, rng=STIFFNESS)
     k_hi = parse_vector(k_max, "--k-max", positive=True, rng=STIFFNESS)
@@ -358,6 +355,8 @@ def _wrench_request(
         if frame is not None:
             raise InputError("--frame: give --wrench-max F,TAU too (the wrench that acts there)")
         return None
+    from vimcert.conditions import condition_class
+
     if not condition_class(condition).requirement_driven:
         raise InputError(
             f"--wrench-max: {condition} is not designed to a requirement; use iss-weighted"
@@ -376,6 +375,9 @@ def _finish(
     as_json: bool,
     simulate: bool,
 ) -> None:
+    from vimcert.cli.design_view import design_human
+    from vimcert.design import save_gains
+
     if urdf_path and output and not os.path.isabs(urdf_path):
         # a gains file reads a relative URDF path from its own folder, not from the cwd
         urdf_path = os.path.relpath(

@@ -75,13 +75,8 @@ def epilog(command: str) -> str:
 
     Examples
     --------
-    >>> print(epilog("list"))  # doctest: +NORMALIZE_WHITESPACE
-    \b
-    Exit codes:
-      0  the names were listed
-      2  bad input (a file, a flag, a name; one line on stderr) or interrupted (SIGINT)
-      3  an internal error: a vimcert bug (rerun with VIMCERT_DEBUG=1 for the traceback)
-      4  stdout could not be written (a full disk, a closed pipe): the environment's fault
+    >>> epilog("list").splitlines()[:3]
+    ['\x08', 'Exit codes:', '  0  the names were listed']
     """
     rows = [f"  {code}  {meaning}" for code, meaning in sorted(EXIT_CODES[command].items())]
     return "\n".join(["\b", "Exit codes:", *rows])

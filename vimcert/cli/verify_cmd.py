@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 from rich.console import Console
@@ -16,11 +16,11 @@ from vimcert.cli._common import (
     progress_bar,
 )
 from vimcert.cli._format import covered_text, plain, state_text
-from vimcert.conditions import CONDITION_NAMES
-from vimcert.design import verify_gains
-from vimcert.design.verify import VerifyResult
-from vimcert.design.vmax import VMAX_PROBES
+from vimcert.cli._names import CONDITION_NAMES, VMAX_PROBES
 from vimcert.inputs.numeric import BOXES, PROBE_BOXES, PROBES, TOLERANCE
+
+if TYPE_CHECKING:  # the engines load when a check runs, not for --help
+    from vimcert.design.verify import VerifyResult
 
 __all__ = ["verify"]
 
@@ -147,9 +147,12 @@ def _work_line(res: VerifyResult) -> str:
     default=None,
     help="Work budget of each condition's certified check, in boxes [default: the "
     "design's final check's, as the gains file records it, else design's default: 64000 / "
-    "the velocity-box vertices].",
+    "the velocity vertices over the joints H depends on: 32000 for planar2, 2000 for ur5].",
 )
-@budget_option("Wall-clock budget of the whole check, all conditions and bisections [s].")
+@budget_option(
+    "Wall-clock guard of the whole check, all conditions and bisections [s] (the budgets "
+    "proper count work: --check-boxes, --vmax-probes)."
+)
 @click.option("--no-bisect", is_flag=True, help="Skip the vmax-range bisection.")
 @click.option(
     "--simulate",
@@ -185,8 +188,11 @@ def verify(
 ) -> None:
     """Re-check a gains file over its workspace; exit 1 if a certificate fails.
 
-    Always reports the largest uniform speed bound each condition certifies (bisection).
+    Also reports the largest uniform speed bound each condition certifies (a bisection;
+    --no-bisect skips it).
     """
+    from vimcert.design import verify_gains
+
     with progress_bar(not as_json) as progress:
         res = verify_gains(
             gains_file,

@@ -14,9 +14,9 @@ with one line naming what is wrong.
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING, Any
 
 from vimcert.errors import InputError
-from vimcert.inputs.files import decode_utf8, read_input_bytes, read_input_text
 from vimcert.inputs.limits import (
     MAX_DOF,
     MAX_INPUT_BYTES,
@@ -25,9 +25,33 @@ from vimcert.inputs.limits import (
     MAX_YAML_DEPTH,
     MAX_YAML_NODES,
 )
-from vimcert.inputs.matrices import gain_matrix, number_vector
 from vimcert.inputs.numeric import Range, check_number, parse_number
-from vimcert.inputs.yaml_safe import BoundedLoader, load_yaml
+
+if TYPE_CHECKING:
+    from vimcert.inputs.files import decode_utf8, read_input_bytes, read_input_text
+    from vimcert.inputs.matrices import gain_matrix, number_vector
+    from vimcert.inputs.yaml_safe import BoundedLoader, load_yaml
+
+#: Names imported on first use: every CLI option imports :mod:`.numeric`, and ``--help``
+#: should not pay for numpy (matrices) and PyYAML (yaml_safe) to print text.
+_LAZY = {
+    "decode_utf8": "files",
+    "read_input_bytes": "files",
+    "read_input_text": "files",
+    "gain_matrix": "matrices",
+    "number_vector": "matrices",
+    "BoundedLoader": "yaml_safe",
+    "load_yaml": "yaml_safe",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f"vimcert.inputs.{_LAZY[name]}"), name)
+    raise AttributeError(f"module 'vimcert.inputs' has no attribute {name!r}")
+
 
 __all__ = [
     "MAX_DOF",
@@ -62,5 +86,8 @@ def load_document(
     >>> doc["robot"], doc["alpha"]
     ('planar2', 0.75)
     """
+    from vimcert.inputs.files import read_input_text
+    from vimcert.inputs.yaml_safe import load_yaml
+
     text = read_input_text(path, what, error=error)
     return load_yaml(text, f"{what} {path}", error=error)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import doctest
 import importlib.util
+import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,12 @@ import pytest
 from _pytest.doctest import DoctestItem
 
 ROOT = Path(__file__).resolve().parent
+
+# A command run without a terminal logs its stages on stderr once it has run a while
+# (vimcert.cli._common.progress_bar); whether a test's run gets that far depends on the
+# machine's load, so tests see the quiet behaviour unless they ask for the lines
+# (tests/test_cli_help.py does). Set here so that CLI subprocesses inherit it.
+os.environ.setdefault("VIMCERT_PROGRESS", "0")
 
 #: Modules (paths relative to the repository root) whose examples are collected but not yet
 #: executed, mapped to the reason. Empty: every collected example runs.

@@ -60,8 +60,14 @@ def run_inproc(capsys: pytest.CaptureFixture[str], *args: str) -> CliResult:
 
 def assert_one_line_error(result: CliResult, code: int = 2, contains: str = "") -> None:
     """Assert a CLI failure is exactly one line on stderr, no traceback, with ``code``."""
+    from vimcert.cli._common import STAGE_PREFIX
+
     assert result.code == code, (result.code, result.stdout, result.stderr)
-    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    lines = [
+        line
+        for line in result.stderr.splitlines()
+        if line.strip() and not line.startswith(STAGE_PREFIX)  # a long run's stage lines
+    ]
     assert len(lines) == 1, result.stderr
     assert "Traceback" not in result.stderr
     assert contains.lower() in lines[0].lower(), lines[0]

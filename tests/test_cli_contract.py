@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import ROOT, CliResult, assert_one_line_error, run_cli
+from conftest import ROOT, CliResult, assert_one_line_error, run_inproc
 from contract_support import (
     CASE_TIMEOUT_S,
     Case,
@@ -123,19 +123,23 @@ def test_generated_cases_hold_the_contract_as_processes(case: Case) -> None:
 # --- one test per class of the issue that the generator does not reach -----------------------
 
 
-def test_fifo_is_refused_without_blocking(tmp_path: Path) -> None:
+def test_fifo_is_refused_without_blocking(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     fifo = tmp_path / "gains.yaml"
     os.mkfifo(fifo)
     for argv in (["verify", str(fifo)], ["simulate", "--scenario", str(fifo)]):
-        res = run_cli(*argv, "--json", timeout=60)
+        res = run_inproc(capsys, *argv, "--json")
         assert_one_line_error(res, 2, "FIFO")
         assert json.loads(res.stdout)["error"]["message"].endswith("not a regular file")
 
 
-def test_error_with_json_is_one_json_document_and_one_stderr_line(tmp_path: Path) -> None:
+def test_error_with_json_is_one_json_document_and_one_stderr_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     bad = tmp_path / "g.yaml"
     bad.write_bytes(b"robot: planar2\n# caf\xe9\nK0: [1, 1]\nD: [1, 1]\n")
-    res = run_cli("verify", str(bad), "--json")
+    res = run_inproc(capsys, "verify", str(bad), "--json")
     assert_one_line_error(res, 2, "not UTF-8")
     doc = json.loads(res.stdout)
     assert doc == {
@@ -143,16 +147,26 @@ def test_error_with_json_is_one_json_document_and_one_stderr_line(tmp_path: Path
     }
 
 
-def test_infeasible_design_with_json_gives_one_document() -> None:
-    res = run_cli(
-        "design", "--condition", "paper-eq34", "--alpha", "0.9", "--kdot-max", "0.5", "--json"
+def test_infeasible_design_with_json_gives_one_document(capsys: pytest.CaptureFixture[str]) -> None:
+    res = run_inproc(
+        capsys,
+        "design",
+        "--condition",
+        "paper-eq34",
+        "--alpha",
+        "0.9",
+        "--kdot-max",
+        "0.5",
+        "--json",
     )
     assert_one_line_error(res, 1, "Eq. (12) binds")
     assert json.loads(res.stdout)["error"]["kind"] == "infeasible_design"
 
 
-def test_budget_stopped_design_with_json_gives_one_document() -> None:
-    res = run_cli("design", "--robot", "planar2", "--budget", "0.2", "--json")
+def test_budget_stopped_design_with_json_gives_one_document(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    res = run_inproc(capsys, "design", "--robot", "planar2", "--budget", "0.2", "--json")
     assert res.code == 1, res.stderr
     doc = json.loads(res.stdout)  # the gains document, or the infeasible/error document
     assert doc.get("status") in ("budget", "infeasible") or "budget" in doc["error"]["message"]
@@ -256,82 +270,109 @@ def test_native_prints_do_not_reach_stdout() -> None:
     assert json.loads(proc.stdout) == {"ok": True}
 
 
-def test_simulate_write_failure_leaves_nothing_behind(tmp_path: Path) -> None:
+def test_simulate_write_failure_leaves_nothing_behind(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     out = tmp_path / "run"
     (out / "summary.json").mkdir(parents=True)  # a directory where a file goes
-    res = run_cli("simulate", "--scenario", "park-choi-fig3", "--t-end", "0.02", "--out", str(out))
+    res = run_inproc(
+        capsys,
+        "simulate",
+        "--scenario",
+        "park-choi-fig3",
+        "--t-end",
+        "0.02",
+        "--backend",
+        "pinocchio",
+        "--out",
+        str(out),
+    )
     assert_one_line_error(res, 2, "summary.json")
     assert listing(out) == {"summary.json"}
 
 
-def test_failed_report_leaves_no_out_directory(tmp_path: Path) -> None:
+def test_failed_report_leaves_no_out_directory(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     out = tmp_path / "new" / "reports"
-    res = run_cli("report", "--derivation", "nope", "--out", str(out), "--json")
+    res = run_inproc(capsys, "report", "--derivation", "nope", "--out", str(out), "--json")
     assert_one_line_error(res, 2, "nope")
     assert json.loads(res.stdout)["error"]["kind"] == "report"
     assert not (tmp_path / "new").exists()
 
 
 @pytest.mark.parametrize(("option", "value"), [("--dt", "1e-8"), ("--t-end", "1e5")])
-def test_huge_simulation_logs_are_refused_before_allocating(option: str, value: str) -> None:
-    res = run_cli("simulate", "--scenario", "park-choi-fig3", option, value, timeout=60)
+def test_huge_simulation_logs_are_refused_before_allocating(
+    capsys: pytest.CaptureFixture[str], option: str, value: str
+) -> None:
+    res = run_inproc(capsys, "simulate", "--scenario", "park-choi-fig3", option, value)
     assert_one_line_error(res, 2, "GB")
 
 
-def test_huge_horizon_in_a_scenario_file_is_refused(tmp_path: Path) -> None:
+def test_huge_horizon_in_a_scenario_file_is_refused(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     text = (ROOT / "examples" / "scenario-park-choi-fig3.yaml").read_text()
     path = tmp_path / "s.yaml"
     path.write_text(text.replace("t_end: 2.0", "t_end: 1e9"))
-    res = run_cli("simulate", "--scenario", str(path), timeout=60)
+    res = run_inproc(capsys, "simulate", "--scenario", str(path))
     assert_one_line_error(res, 2, "shorten t_end or raise dt")
 
 
-def test_huge_gains_matrix_is_refused_quickly(tmp_path: Path) -> None:
+def test_huge_gains_matrix_is_refused_quickly(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     n = 2000
     rows = "[" + ", ".join("[" + ", ".join(["1.0"] * n) + "]" for _ in range(n)) + "]"
     path = tmp_path / "big.yaml"  # 20 MB
     path.write_text(f"robot: planar2\nK0: {rows}\nD: {rows}\n")
     started = time.perf_counter()
-    assert_one_line_error(run_cli("verify", str(path), timeout=60), 2, "bytes")
+    assert_one_line_error(run_inproc(capsys, "verify", str(path)), 2, "bytes")
     small = tmp_path / "wide.json"  # under the byte and node limits, over the joint limit
     wide = [[1.0] * 100 for _ in range(100)]
     small.write_text(json.dumps({"robot": "planar2", "K0": wide, "D": wide}))
-    res = run_cli("verify", str(small), timeout=60)
+    res = run_inproc(capsys, "verify", str(small))
     assert_one_line_error(res, 2, "K0: 100 rows, but the robot has 2 joints")
     (tmp_path / "g64.json").write_text(  # at the joint limit, still checked against the robot
         json.dumps({"robot": "planar2", "K0": [[1.0] * 64] * 64, "D": [1.0] * 64})
     )
-    assert_one_line_error(run_cli("verify", str(tmp_path / "g64.json")), 2, "has 2 joints")
+    assert_one_line_error(
+        run_inproc(capsys, "verify", str(tmp_path / "g64.json")), 2, "has 2 joints"
+    )
     small.write_text(json.dumps({"urdf": "arm.urdf", "K0": wide, "D": wide}))
-    assert_one_line_error(run_cli("verify", str(small), timeout=60), 2, "limit of 64 joints")
+    assert_one_line_error(run_inproc(capsys, "verify", str(small)), 2, "limit of 64 joints")
     assert time.perf_counter() - started < 60
 
 
-def test_alias_bomb_is_refused_before_expansion(tmp_path: Path) -> None:
+def test_alias_bomb_is_refused_before_expansion(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     lines = ["a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]"]
     for p, c in zip("abcdefghi", "bcdefghij"):
         lines.append(f"{c}: &{c} [" + ", ".join([f"*{p}"] * 10) + "]")
     path = tmp_path / "bomb.yaml"
     path.write_text("\n".join(lines) + "\nrobot: planar2\nK0: *j\nD: [1, 1]\n")
     assert len(path.read_bytes()) < 1000
-    res = run_cli("verify", str(path), timeout=60)
+    res = run_inproc(capsys, "verify", str(path))
     assert_one_line_error(res, 2, "aliases are expanded")
 
 
-def test_tiny_stiffness_is_refused_not_run_past_the_budget(tmp_path: Path) -> None:
+def test_tiny_stiffness_is_refused_not_run_past_the_budget(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     path = tmp_path / "g.yaml"
     path.write_text("robot: planar2\ncondition: iss\nK0: [1e-300, 1e-300]\nD: [20, 20]\n")
-    res = run_cli("verify", str(path), "--budget", "5", timeout=60)
+    res = run_inproc(capsys, "verify", str(path), "--budget", "5")
     assert_one_line_error(res, 2, "physical range")
 
 
-def test_same_flag_rule_for_every_command() -> None:
+def test_same_flag_rule_for_every_command(capsys: pytest.CaptureFixture[str]) -> None:
     for argv in (
         ["verify", str(EXAMPLE), "--tol", "0"],
         ["bounds", "--tol", "0"],
         ["design", "--tol", "0"],
     ):
-        assert_one_line_error(run_cli(*argv), 2, "'0' is not a number in [1e-12, 1)")
+        assert_one_line_error(run_inproc(capsys, *argv), 2, "'0' is not a number in [1e-12, 1)")
 
 
 _SCS_SOLVE = """

@@ -155,6 +155,7 @@ def test_stage_lines_go_to_stderr_without_a_terminal(
     import vimcert.cli._common as common
 
     monkeypatch.setattr(common, "STAGE_LOG_AFTER_S", 0.0)
+    monkeypatch.delenv("VIMCERT_PROGRESS", raising=False)  # the suite turns the lines off
     argv = ("refute", "park-choi-2020/theorem-2", "--json")
     res = run_inproc(capsys, *argv)
     lines = res.stderr.splitlines()
@@ -163,6 +164,9 @@ def test_stage_lines_go_to_stderr_without_a_terminal(
     assert json.loads(res.stdout)["verdict"] == "refuted"  # stdout is still one document
     # a quick run before the delay logs nothing (the false variant of the same run)
     monkeypatch.setattr(common, "STAGE_LOG_AFTER_S", 3600.0)
+    assert run_inproc(capsys, *argv).stderr == ""
+    monkeypatch.setattr(common, "STAGE_LOG_AFTER_S", 0.0)
+    monkeypatch.setenv("VIMCERT_PROGRESS", "0")
     assert run_inproc(capsys, *argv).stderr == ""
 
 

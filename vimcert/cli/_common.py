@@ -322,11 +322,13 @@ def progress_bar(enabled: bool) -> Iterator[ProgressFn | None]:
 
     ``enabled`` is False under ``--json`` (stdout carries the document, so no bar); then,
     as without a terminal, each stage of a long run is one line on stderr
-    (:func:`_stage_logger`), so CI logs show progress.
+    (:func:`_stage_logger`), so CI logs show progress; ``VIMCERT_PROGRESS=0`` turns the
+    lines off.
     """
     stream = result_stream()
     if not enabled or not stream.isatty():
-        yield _stage_logger(sys.stderr)
+        quiet = os.environ.get("VIMCERT_PROGRESS", "").strip() == "0"
+        yield None if quiet else _stage_logger(sys.stderr)
         return
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 

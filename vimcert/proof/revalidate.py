@@ -84,7 +84,7 @@ def revalidate(derivation: Derivation) -> None:
 
 #: The attributes each declaration class has; anything else could shadow a method.
 _FIELDS: dict[type, set[str]] = {
-    Derivation: {"name", "title", "objects", "scalars", "norms", "tex", "theorems"},
+    Derivation: {"name", "title", "objects", "scalars", "norms", "tex", "theorems", "report_spec"},
     Theorem: {
         "derivation",
         "id",

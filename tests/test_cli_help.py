@@ -155,6 +155,7 @@ def test_stage_lines_go_to_stderr_without_a_terminal(
     import vimcert.cli._common as common
 
     monkeypatch.setattr(common, "STAGE_LOG_AFTER_S", 0.0)
+    monkeypatch.setattr(common, "STAGE_TICK_S", 0.001)  # a quick run is still seen
     monkeypatch.delenv("VIMCERT_PROGRESS", raising=False)  # the suite turns the lines off
     argv = ("refute", "park-choi-2020/theorem-2", "--json")
     res = run_inproc(capsys, *argv)
@@ -170,24 +171,33 @@ def test_stage_lines_go_to_stderr_without_a_terminal(
     assert run_inproc(capsys, *argv).stderr == ""
 
 
-def test_stage_logger_writes_one_line_per_stage(monkeypatch: pytest.MonkeyPatch) -> None:
-    import time
-
+def test_stage_log_writes_each_stage_once_and_repeats_a_long_one(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     import vimcert.cli._common as common
 
-    clock = iter(float(t) for t in range(100))
-    monkeypatch.setattr(time, "monotonic", lambda: next(clock))
-    monkeypatch.setattr(common, "STAGE_LOG_AFTER_S", 0.0)
+    now = [0.0]
+    monkeypatch.setattr(common, "STAGE_LOG_AFTER_S", 2.0)
     out = io.StringIO()
-    log = common._stage_logger(out)
-    for done, what in [(0, "a"), (1, "a"), (2, "b"), (3, "b"), (4, "c")]:
-        log(done, 4, what)
+    log = common._StageLog(out)
+    log._clock = lambda: now[0]  # type: ignore[method-assign]
+    log._start = 0.0
+    seen = []
+    for t, what in [(0.5, "a"), (1.0, "a"), (2.5, None), (3.6, "b"), (3.8, "c"), (4.7, None)]:
+        now[0] = t
+        if what is not None:
+            log(t, 10, what)
+        log.flush()
+        seen.append(out.getvalue().count("\n"))
+    # "a" waits for the delay (t = 2.5), "b" comes at once, "c" a second after "b"
     assert [line.split(" (")[0] for line in out.getvalue().splitlines()] == [
         common.STAGE_PREFIX + s for s in "abc"
     ]
-
-
-DASK_ARGS = ("--max-boxes", "40", "--workers", "2", "--json")
+    assert seen == [0, 0, 1, 2, 2, 3]
+    now[0] = 4.7 + common.STAGE_REPEAT_S  # the same stage, long after: logged again
+    log.flush()
+    assert out.getvalue().splitlines()[-1].startswith(common.STAGE_PREFIX + "c (")
+    assert len(out.getvalue().splitlines()) == 4
 
 
 def test_the_cli_drops_the_dashboard_port_warning(

@@ -31,6 +31,7 @@ __all__ = [
     "PIPE_WIDTH",
     "STAGE_LOG_AFTER_S",
     "STAGE_PREFIX",
+    "STAGE_REPEAT_S",
     "RangedNumber",
     "budget_option",
     "chain_options",
@@ -290,30 +291,68 @@ STAGE_LOG_AFTER_S = 2.0
 STAGE_PREFIX = "vimcert: progress: "
 
 
-def _stage_logger(stream: TextIO) -> ProgressFn:
-    """A progress callback writing one line per stage (a new description) to ``stream``.
+#: How often the watcher looks at the latest stage [s].
+STAGE_TICK_S = 0.25
 
-    Lines begin after :data:`STAGE_LOG_AFTER_S` and at most one a second, so a stage whose
-    description counts (``design iteration 3``) cannot flood the log.
+#: A stage still running after this long is logged again, so a CI log shows the run lives.
+STAGE_REPEAT_S = 30.0
+
+
+class _StageLog:
+    """One line per stage on ``stream``, from a watcher thread.
+
+    The engines report a stage when it starts (``design iteration 3``), which may be long
+    before the delay has passed or long before the next report; so the callback only
+    records the latest stage, and a thread writes it once it is older than
+    :data:`STAGE_LOG_AFTER_S` since the start: each new stage once (at most one line a
+    second), the same stage again every :data:`STAGE_REPEAT_S`.
     """
-    import time
 
-    start = time.monotonic()
-    state: dict[str, Any] = {"last": None, "at": -1.0}
+    def __init__(self, stream: TextIO, tick_s: float | None = None) -> None:
+        import threading
+        import time
 
-    def log(done: float, total: float, description: str) -> None:
-        now = time.monotonic()
-        if now - start < STAGE_LOG_AFTER_S or description == state["last"]:
+        self._clock = time.monotonic
+        self._stream = stream
+        self._start = self._clock()
+        self._latest: tuple[str, float, float] | None = None
+        self._shown: str | None = None
+        self._shown_at = -1.0e9
+        self._tick_s = STAGE_TICK_S if tick_s is None else tick_s
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, name="vimcert-stages", daemon=True)
+
+    def __call__(self, done: float, total: float, description: str) -> None:
+        self._latest = (description, float(done), float(total))
+
+    def _watch(self) -> None:
+        while not self._stop.wait(self._tick_s):
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the latest stage if it is due (see the class docstring)."""
+        latest, now = self._latest, self._clock()
+        if latest is None or now - self._start < STAGE_LOG_AFTER_S:
             return
-        if now - state["at"] < 1.0:
+        description, done, total = latest
+        if description == self._shown:
+            if now - self._shown_at < STAGE_REPEAT_S:
+                return
+        elif now - self._shown_at < 1.0:
             return
-        state["last"], state["at"] = description, now
+        self._shown, self._shown_at = description, now
         share = f", {100 * done / total:.0f}%" if total else ""
         with contextlib.suppress(OSError, ValueError):
-            stream.write(f"{STAGE_PREFIX}{description} ({now - start:.0f} s{share})\n")
-            stream.flush()
+            self._stream.write(f"{STAGE_PREFIX}{description} ({now - self._start:.0f} s{share})\n")
+            self._stream.flush()
 
-    return log
+    def __enter__(self) -> _StageLog:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
 
 
 @contextlib.contextmanager
@@ -322,13 +361,16 @@ def progress_bar(enabled: bool) -> Iterator[ProgressFn | None]:
 
     ``enabled`` is False under ``--json`` (stdout carries the document, so no bar); then,
     as without a terminal, each stage of a long run is one line on stderr
-    (:func:`_stage_logger`), so CI logs show progress; ``VIMCERT_PROGRESS=0`` turns the
+    (:class:`_StageLog`), so CI logs show progress; ``VIMCERT_PROGRESS=0`` turns the
     lines off.
     """
     stream = result_stream()
     if not enabled or not stream.isatty():
-        quiet = os.environ.get("VIMCERT_PROGRESS", "").strip() == "0"
-        yield None if quiet else _stage_logger(sys.stderr)
+        if os.environ.get("VIMCERT_PROGRESS", "").strip() == "0":
+            yield None
+            return
+        with _StageLog(sys.stderr) as log:
+            yield log
         return
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 

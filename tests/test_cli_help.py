@@ -221,6 +221,9 @@ def test_the_cli_drops_the_dashboard_port_warning(
     assert shown == ["a warning that says something else"], shown  # only that one dropped
 
 
+DASK_ARGS = ("--max-boxes", "40", "--workers", "2", "--json")
+
+
 @pytest.mark.slow  # a Dask cluster's start-up: 10-30 s
 def test_json_runs_on_dask_print_no_port_warnings() -> None:
     """A Dask run with the dashboard's port taken prints no "Port 8787" warning."""

@@ -15,14 +15,14 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import run_cli
+from conftest import run_inproc
 
 from tests.random_urdf import random_urdf
 
 
 @pytest.mark.parametrize(("damping", "completed"), [(1.0, False), (1e-4, True)])
 def test_diverging_safe_policy_run_is_not_completed_not_a_crash(
-    tmp_path: Path, damping: float, completed: bool
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, damping: float, completed: bool
 ) -> None:
     urdf = tmp_path / "r211.urdf"
     urdf.write_text(random_urdf(211, 3).text)
@@ -37,6 +37,6 @@ def test_diverging_safe_policy_run_is_not_completed_not_a_crash(
     }
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(scenario))
-    res = run_cli("simulate", "--scenario", str(path), "--json")
+    res = run_inproc(capsys, "simulate", "--scenario", str(path), "--json")
     assert res.code in (0, 1), res.stderr
     assert json.loads(res.stdout)["completed"] is completed

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import assert_one_line_error, run_cli
+from conftest import assert_one_line_error, run_inproc
 from scipy.integrate import solve_ivp
 
 from vimcert.errors import InputError
@@ -90,9 +90,18 @@ def test_bad_inputs_raise() -> None:
         refute_theorem("park-choi-2020/theorem-9", alpha=0.5)
 
 
-def test_cli_refute_json_and_errors() -> None:
-    r = run_cli(
-        "refute", THM, "--alpha", "0.3", "--damping", "0.5", "--target-growth", "100", "--json"
+def test_cli_refute_json_and_errors(capsys: pytest.CaptureFixture[str]) -> None:
+    r = run_inproc(
+        capsys,
+        "refute",
+        THM,
+        "--alpha",
+        "0.3",
+        "--damping",
+        "0.5",
+        "--target-growth",
+        "100",
+        "--json",
     )
     assert r.code == 0, r.stderr
     doc = r.json()
@@ -106,8 +115,10 @@ def test_cli_refute_json_and_errors() -> None:
         "dt_check",
     ):
         assert key in doc
-    assert_one_line_error(run_cli("refute", "nobody/theorem-1", "--json"), 2, "unknown theorem")
-    assert_one_line_error(run_cli("refute", THM, "--alpha", "1.5"), 2, "alpha")
+    assert_one_line_error(
+        run_inproc(capsys, "refute", "nobody/theorem-1", "--json"), 2, "unknown theorem"
+    )
+    assert_one_line_error(run_inproc(capsys, "refute", THM, "--alpha", "1.5"), 2, "alpha")
 
 
 def test_refute_on_planar2_uses_the_full_inertia() -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import assert_one_line_error, run_cli
+from conftest import assert_one_line_error, run_inproc
 
 GOOD = {
     "name": "yaml-test",
@@ -45,9 +45,13 @@ def _write(tmp_path: Path, spec: dict[str, object]) -> str:
     return str(path)
 
 
-def test_yaml_scenario_runs_and_writes_log_and_plots(tmp_path: Path) -> None:
+def test_yaml_scenario_runs_and_writes_log_and_plots(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     out = tmp_path / "out"
-    r = run_cli("simulate", "--scenario", _write(tmp_path, GOOD), "--out", str(out), "--json")
+    r = run_inproc(
+        capsys, "simulate", "--scenario", _write(tmp_path, GOOD), "--out", str(out), "--json"
+    )
     assert r.code in (0, 1), r.stderr
     doc = r.json()
     assert set(doc) >= KEYS
@@ -75,15 +79,17 @@ def test_yaml_scenario_runs_and_writes_log_and_plots(tmp_path: Path) -> None:
     ],
 )
 def test_bad_scenario_exits_2_with_one_line(
-    tmp_path: Path, change: dict[str, object], message: str
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, change: dict[str, object], message: str
 ) -> None:
-    r = run_cli("simulate", "--scenario", _write(tmp_path, {**GOOD, **change}), "--json")
+    r = run_inproc(capsys, "simulate", "--scenario", _write(tmp_path, {**GOOD, **change}), "--json")
     assert_one_line_error(r, 2, message)
     assert json.loads(r.stdout)["error"]["kind"] == "scenario"  # --json: the error document
 
 
-def test_unknown_named_scenario_exits_2() -> None:
-    assert_one_line_error(run_cli("simulate", "--scenario", "park-choi-fig9"), 2, "no scenario")
+def test_unknown_named_scenario_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
+    assert_one_line_error(
+        run_inproc(capsys, "simulate", "--scenario", "park-choi-fig9"), 2, "no scenario"
+    )
 
 
 def test_cli_policy_choices_match_the_library() -> None:

@@ -251,8 +251,10 @@ def _range_of(P: Derivation) -> dict[str, Any]:
     return out
 
 
+#: The default suite's slice: the same derandomised sequence's first 120 cases (~6 s);
+#: the 750 of that sequence (~40 s) and 10000 random ones run with ``-m slow``.
 _FAST = settings(
-    max_examples=750,  # ~40 s; the slow test below draws 10000
+    max_examples=120,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
@@ -262,6 +264,13 @@ _FAST = settings(
 @_FAST
 @given(_cases())
 def test_kernel_never_verifies_what_explicit_evaluation_refutes(case: Any) -> None:
+    _one(case)
+
+
+@pytest.mark.slow
+@settings(_FAST, max_examples=750)
+@given(_cases())
+def test_kernel_never_verifies_what_explicit_evaluation_refutes_750(case: Any) -> None:
     _one(case)
 
 

@@ -160,6 +160,32 @@ def test_a_server_that_is_not_a_scheduler_is_one_line_not_exit_3(garbage_server:
     _refused(outcome, "did not answer as a Dask scheduler")
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="hangs until the case timeout: the scheduler check's read timeout is the bounds "
+    "issue's fix; remove this mark when it lands",
+)
+def test_a_server_that_accepts_and_never_answers_is_refused_not_waited_for(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``--scheduler`` at a port that accepts and stays silent: one line, not a hang."""
+    import contract_support
+
+    monkeypatch.setattr(contract_support, "CASE_TIMEOUT_S", 10.0)  # a fix answers in ~1 s
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(8)  # the kernel accepts; nobody ever reads or writes
+    try:
+        outcome = run_in_process(
+            [*QUICK_BOUNDS, "--scheduler", f"tcp://127.0.0.1:{server.getsockname()[1]}"]
+        )
+    finally:
+        server.close()
+    assert outcome.code != -1, "hung until the case timeout"
+    _refused(outcome, "scheduler")
+    assert outcome.seconds < 30, outcome.seconds
+
+
 def test_a_bare_base_exception_from_a_derivation_is_one_line(tmp_path: Path) -> None:
     path = tmp_path / "d.py"
     path.write_text("raise BaseException('from user code')\n")

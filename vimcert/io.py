@@ -268,8 +268,10 @@ def check_writable_dir(path: str | os.PathLike[str], option: str) -> Path:
         raise InputError(f"{option}: empty path")
     target = Path(os.path.realpath(path))
     existing = next(p for p in [target, *target.parents] if p.exists())
-    if not existing.is_dir():
-        raise InputError(f"{option} {path}: {existing} exists and is not a directory")
+    kind = file_kind(os.stat(existing).st_mode)
+    if kind != "a directory":
+        what = "" if existing == target else f"{existing} "
+        raise InputError(f"{option} {path}: {what}is {kind or 'a file'}, not a directory")
     _probe(existing, option, path)
     return target
 

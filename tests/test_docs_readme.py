@@ -122,6 +122,23 @@ def test_numbers_are_compared_and_wall_times_are_not() -> None:
     assert numbers(["margin 34.147"]) - numbers(shown) == Counter({"34.147": 1})
 
 
+def _share_the_audit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``derive park-choi-2020`` prints the audit the other tests compute once per process
+    (:func:`report_support.engine_audit`, the same kernel call), not a second one."""
+    from report_support import engine_audit
+
+    import vimcert.proof
+
+    real, shared = vimcert.proof.audit, engine_audit()  # computed before the patch
+
+    def audit(derivation: str, step: str | None = None, **kwargs: object) -> object:
+        if derivation == "park-choi-2020" and step is None:
+            return shared
+        return real(derivation, step=step, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(vimcert.proof, "audit", audit)
+
+
 @pytest.mark.parametrize("block", _cases())
 def test_a_readme_block_prints_what_the_readme_shows(
     block: Block,
@@ -131,6 +148,7 @@ def test_a_readme_block_prints_what_the_readme_shows(
 ) -> None:
     (tmp_path / "examples").symlink_to(ROOT / "examples")
     monkeypatch.chdir(tmp_path)
+    _share_the_audit(monkeypatch)
     for command in block.commands:
         with monkeypatch.context() as env:
             for key, value in command.env.items():

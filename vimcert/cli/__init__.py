@@ -3,9 +3,10 @@
 Each command lives in its own module of this package and is registered on :data:`app`.
 :func:`main` enforces the contract of ``docs/cli-contract.md``:
 
-* exit 0 when everything a command checked holds, 1 when a check failed, 2 on bad input
-  (and on an interrupt), 3 for a vimcert bug, 4 when the environment's stdout cannot be
-  written (a full device, a closed pipe);
+* exit 0 when the command's question is answered yes, 1 when a check it ran failed (what
+  each means per command: :mod:`vimcert.cli.exit_codes`, printed by every ``--help``), 2 on
+  bad input (and on an interrupt), 3 for a vimcert bug, 4 when the environment's stdout
+  cannot be written (a full device, a closed pipe);
 * every error is one line on stderr, ``vimcert: error: ...``; with ``--json`` the same error
   is also one JSON document on stdout, ``{"error": {"kind": ..., "message": ...}}``;
 * what numerical libraries print while a command runs never reaches stdout: through Python

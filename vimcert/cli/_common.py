@@ -2,7 +2,7 @@
 
 Every command returns its result through :func:`emit`, which enforces the CLI contract
 (``docs/cli-contract.md``): with ``--json`` exactly one JSON document on stdout; otherwise a
-human table; exit 0 when everything checked holds, 1 when a check failed.
+human table; exit 0 or 1 as :mod:`vimcert.cli.exit_codes` says for the command.
 
 Every numeric option is declared with :func:`number` and a named range of
 :mod:`vimcert.inputs.numeric`, so one rule (finite, the same bounds for the same kind of

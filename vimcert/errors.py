@@ -15,7 +15,7 @@ Examples
 >>> from vimcert.errors import CheckFailed, RobotNotFound, SolverError, VimcertError
 >>> err = RobotNotFound("planar3", ["ur5", "planar2"])
 >>> err.message
-"unknown robot 'planar3'; built-in robots are: planar2, ur5 (or pass --urdf PATH)"
+"unknown robot 'planar3'; built-in robots are: planar2, ur5 (or erd:NAME for example-robot-data's robots, or --urdf PATH; `vimcert list robots` lists them)"
 >>> err.exit_code, CheckFailed("eq18 is refuted").exit_code
 (2, 1)
 >>> SolverError("SCS", "infeasible_inaccurate", "solving the design SDP").message

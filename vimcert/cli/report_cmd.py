@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 from rich.console import Console
@@ -19,11 +20,23 @@ from rich.table import Table
 
 from vimcert.cli._common import emit, json_option, out_dir_type, progress_bar
 
-__all__ = ["DEFAULT_DERIVATION", "report"]
+if TYPE_CHECKING:
+    from vimcert.progress import ProgressFn
+    from vimcert.report import ReportOptions
+    from vimcert.report.build import BuiltReport
+
+__all__ = ["DEFAULT_DERIVATION", "build_report", "report"]
 
 #: Mirrors vimcert.report.DEFAULT_DERIVATION (a test keeps them equal); spelled out here so
 #: that ``vimcert report --help`` does not import the report's engines.
 DEFAULT_DERIVATION = "park-choi-2020"
+
+
+def build_report(options: ReportOptions, progress: ProgressFn | None = None) -> BuiltReport:
+    """:func:`vimcert.report.build_report`, imported when a report is built (not for --help)."""
+    from vimcert.report import build_report as build
+
+    return build(options, progress=progress)
 
 
 @click.command()
@@ -55,7 +68,7 @@ def report(out_dir: Path, derivation: str, no_cache: bool, quick: bool, as_json:
     it), 1 when a section could not be built (the reason is printed), 2 on bad input.
     """
     from vimcert.io import check_writable_dir, removed_on_failure
-    from vimcert.report import ReportOptions, build_report, check_output_dir
+    from vimcert.report import ReportOptions, check_output_dir
     from vimcert.report.build import write_report
 
     started = time.perf_counter()

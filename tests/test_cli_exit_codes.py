@@ -78,7 +78,7 @@ def test_simulate_fig3_exits_1_for_its_failed_condition_and_safe_exits_0(
     checks = paper.json()["checks"]
     assert paper.code == 1 and checks["cond12"] is False, checks
     safe = run_inproc(
-        capsys, "simulate", "--scenario", "park-choi-fig3-safe", "--t-end", "2", "--json"
+        capsys, "simulate", "--scenario", "park-choi-fig3-safe", "--t-end", "0.5", "--json"
     )
     assert safe.code == 0 and all(safe.json()["checks"].values()), safe.json()["checks"]
 

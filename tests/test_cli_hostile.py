@@ -171,7 +171,7 @@ def test_a_server_that_accepts_and_never_answers_is_refused_not_waited_for(
     """``--scheduler`` at a port that accepts and stays silent: one line, not a hang."""
     import contract_support
 
-    monkeypatch.setattr(contract_support, "CASE_TIMEOUT_S", 10.0)  # a fix answers in ~1 s
+    monkeypatch.setattr(contract_support, "CASE_TIMEOUT_S", 5.0)  # a fix answers in ~1 s
     server = socket.socket()
     server.bind(("127.0.0.1", 0))
     server.listen(8)  # the kernel accepts; nobody ever reads or writes

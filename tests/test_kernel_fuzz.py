@@ -251,10 +251,10 @@ def _range_of(P: Derivation) -> dict[str, Any]:
     return out
 
 
-#: The default suite's slice: the same derandomised sequence's first 120 cases (~6 s);
+#: The default suite's slice: the same derandomised sequence's first 60 cases (~5 s);
 #: the 750 of that sequence (~40 s) and 10000 random ones run with ``-m slow``.
 _FAST = settings(
-    max_examples=120,
+    max_examples=60,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],

@@ -188,9 +188,9 @@ def test_unwritable_output_refused_before_work(
 
 
 def test_writable_output_probe_leaves_nothing(tmp_path: Path) -> None:
-    from vimcert.io import probe_writable
+    from vimcert.io import check_writable_target
 
-    probe_writable(tmp_path / "g.yaml")
+    check_writable_target(tmp_path / "g.yaml", "--output")
     assert list(tmp_path.iterdir()) == []
 
 

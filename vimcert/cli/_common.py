@@ -2,7 +2,7 @@
 
 Every command returns its result through :func:`emit`, which enforces the CLI contract
 (``docs/cli-contract.md``): with ``--json`` exactly one JSON document on stdout; otherwise a
-human table; exit 0 when everything checked holds, 1 when a check failed.
+human table; exit 0 or 1 as :mod:`vimcert.cli.exit_codes` says for the command.
 
 Every numeric option is declared with :func:`number` and a named range of
 :mod:`vimcert.inputs.numeric`, so one rule (finite, the same bounds for the same kind of
@@ -16,11 +16,11 @@ import contextlib
 import os
 import sys
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any, TextIO
 
 import click
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from vimcert.errors import InputError, WorkspaceError
 from vimcert.inputs.numeric import BUDGET_S, REAL, TOLERANCE, Range, parse_number, parse_real
@@ -29,18 +29,24 @@ from vimcert.progress import ProgressFn
 
 __all__ = [
     "GUARD_S",
+    "PIPE_WIDTH",
+    "STAGE_LOG_AFTER_S",
+    "STAGE_PREFIX",
+    "STAGE_REPEAT_S",
     "RangedNumber",
     "budget_option",
     "chain_options",
     "emit",
     "json_option",
     "number",
+    "out_dir_type",
     "parse_vector",
     "progress_bar",
     "quiet_stdout",
     "ranged_option",
     "result_stream",
     "robot_options",
+    "table_console",
     "tol_option",
 ]
 
@@ -103,6 +109,34 @@ class RangedNumber(click.ParamType):
         return int(x) if self.rng.integer else float(x)
 
 
+class OutDir(click.ParamType):
+    """An output directory: a non-empty path (``--out ''`` would mean the current directory).
+
+    Examples
+    --------
+    >>> OutDir().convert("runs/a", None, None)
+    PosixPath('runs/a')
+    >>> OutDir().convert(" ", None, None)
+    Traceback (most recent call last):
+    ...
+    click.exceptions.BadParameter: an empty path names no directory
+    """
+
+    name = "directory"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, Path):
+            return value
+        if not str(value).strip():
+            self.fail("an empty path names no directory", param, ctx)
+        return Path(value)
+
+
+def out_dir_type() -> OutDir:
+    """The click type of an ``--out DIR`` option (see :class:`OutDir`)."""
+    return OutDir()
+
+
 def number(rng: Range) -> RangedNumber:
     """The click type of a numeric option in ``rng`` (see :class:`RangedNumber`)."""
     return RangedNumber(rng)
@@ -128,6 +162,31 @@ def budget_option(help_text: str) -> Callable[[Callable[..., Any]], Callable[...
     )
 
 
+#: Width of the tables when stdout is not a terminal and ``COLUMNS`` is unset: a piped or
+#: logged table keeps one line per row instead of wrapping at rich's default of 80.
+PIPE_WIDTH = 200
+
+
+def table_console(stream: TextIO) -> Console:
+    """The console a command's table is printed on: the terminal's width, else ``COLUMNS``,
+    else :data:`PIPE_WIDTH`.
+
+    Examples
+    --------
+    >>> import io, os
+    >>> table_console(io.StringIO()).width == int(os.environ.get("COLUMNS") or PIPE_WIDTH)
+    True
+    """
+    width = None
+    with contextlib.suppress(AttributeError, ValueError, OSError):
+        if not stream.isatty():
+            width = PIPE_WIDTH
+    columns = os.environ.get("COLUMNS", "")
+    if width is not None and columns.strip().isdigit() and int(columns) > 0:
+        width = int(columns)
+    return Console(file=stream, soft_wrap=False, width=width)
+
+
 def emit(
     payload: dict[str, Any],
     ok: bool,
@@ -151,7 +210,7 @@ def emit(
     if as_json:
         click.echo(dumps_json(payload), file=stream)
     else:
-        human(Console(file=stream, soft_wrap=False))
+        human(table_console(stream))
     stream.flush()  # a full device or a closed pipe fails here, inside the command
     sys.exit(0 if ok else 1)
 
@@ -211,7 +270,11 @@ def robot_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """Add ``--robot``, ``--urdf``, ``--q-min``, ``--q-max`` and ``--vmax`` to a command."""
     options = [
         click.option(
-            "--robot", "robot_name", default=None, help="Built-in robot name (default planar2)."
+            "--robot",
+            "robot_name",
+            default=None,
+            help="Built-in robot (default planar2) or erd:NAME, a fixed-base robot of "
+            "example-robot-data (erd:panda); `vimcert list robots` lists them.",
         ),
         click.option("--urdf", "urdf_path", default=None, help="Path of a fixed-base URDF."),
         click.option(
@@ -229,13 +292,97 @@ def robot_options(func: Callable[..., Any]) -> Callable[..., Any]:
     return func
 
 
+#: A command quiet for this long logs its stages when no bar can be shown (CI logs); shorter
+#: runs print nothing, so a quick command's stderr stays empty or one error line.
+STAGE_LOG_AFTER_S = 2.0
+
+#: Every stage line starts so; the contract's one error line starts ``vimcert: error:``.
+STAGE_PREFIX = "vimcert: progress: "
+
+
+#: How often the watcher looks at the latest stage [s].
+STAGE_TICK_S = 0.25
+
+#: A stage still running after this long is logged again, so a CI log shows the run lives.
+STAGE_REPEAT_S = 30.0
+
+
+class _StageLog:
+    """One line per stage on ``stream``, from a watcher thread.
+
+    The engines report a stage when it starts (``design iteration 3``), which may be long
+    before the delay has passed or long before the next report; so the callback only
+    records the latest stage, and a thread writes it once it is older than
+    :data:`STAGE_LOG_AFTER_S` since the start: each new stage once (at most one line a
+    second), the same stage again every :data:`STAGE_REPEAT_S`.
+    """
+
+    def __init__(self, stream: TextIO, tick_s: float | None = None) -> None:
+        import threading
+        import time
+
+        self._clock = time.monotonic
+        self._stream = stream
+        self._start = self._clock()
+        self._latest: tuple[str, float, float] | None = None
+        self._shown: str | None = None
+        self._shown_at = -1.0e9
+        self._tick_s = STAGE_TICK_S if tick_s is None else tick_s
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, name="vimcert-stages", daemon=True)
+
+    def __call__(self, done: float, total: float, description: str) -> None:
+        self._latest = (description, float(done), float(total))
+
+    def _watch(self) -> None:
+        while not self._stop.wait(self._tick_s):
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the latest stage if it is due (see the class docstring)."""
+        latest, now = self._latest, self._clock()
+        if latest is None or now - self._start < STAGE_LOG_AFTER_S:
+            return
+        description, done, total = latest
+        if description == self._shown:
+            if now - self._shown_at < STAGE_REPEAT_S:
+                return
+        elif now - self._shown_at < 1.0:
+            return
+        self._shown, self._shown_at = description, now
+        share = f", {100 * done / total:.0f}%" if total else ""
+        with contextlib.suppress(OSError, ValueError):
+            self._stream.write(f"{STAGE_PREFIX}{description} ({now - self._start:.0f} s{share})\n")
+            self._stream.flush()
+
+    def __enter__(self) -> _StageLog:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
 @contextlib.contextmanager
 def progress_bar(enabled: bool) -> Iterator[ProgressFn | None]:
-    """Yield a rich progress callback when ``enabled`` and stdout is a terminal, else None."""
+    """Yield a progress callback: a rich bar on a terminal, else stage lines on stderr.
+
+    ``enabled`` is False under ``--json`` (stdout carries the document, so no bar); then,
+    as without a terminal, each stage of a long run is one line on stderr
+    (:class:`_StageLog`), so CI logs show progress; ``VIMCERT_PROGRESS=0`` turns the
+    lines off.
+    """
     stream = result_stream()
     if not enabled or not stream.isatty():
-        yield None
+        if os.environ.get("VIMCERT_PROGRESS", "").strip() == "0":
+            yield None
+            return
+        with _StageLog(sys.stderr) as log:
+            yield log
         return
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
     bar = Progress(
         TextColumn("{task.description}"),
         BarColumn(),
@@ -263,7 +410,8 @@ def chain_options(func: Callable[..., Any]) -> Callable[..., Any]:
         "--joints",
         default=None,
         metavar="NAME,...",
-        help="Certify only these joints; the others are locked (--lock value, else 0).",
+        help="Keep only these joints free (the model the command uses); the others are locked "
+        "(--lock value, else 0).",
     )(func)
     return click.option(
         "--lock",

@@ -16,9 +16,8 @@ from rich.table import Table
 
 from vimcert.cli._common import emit, json_option, progress_bar
 from vimcert.errors import InputError
-from vimcert.proof.loader import load, start
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the kernel (SymPy) loads when an audit runs, not for --help
     from vimcert.proof.results import StepResult
 
 __all__ = ["derive"]
@@ -82,6 +81,8 @@ def derive(derivation: str, step_id: str | None, save_to: str | None, as_json: b
     """
     if save_to is not None:
         _check_target(save_to)  # before the child starts: a bad target costs nothing
+    from vimcert.proof.loader import load, start
+
     started = start(derivation)  # the child runs while this process imports the kernel
     from vimcert.io import atomic_write_text
     from vimcert.proof.api import audit_loaded

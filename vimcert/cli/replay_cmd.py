@@ -18,8 +18,11 @@ _STYLE = {"replayed": "green", "bound": "cyan", "rejected": "bold red"}
 @click.argument("derivation", metavar="DERIVATION.json")
 @json_option
 def replay(records: str, derivation: str, as_json: bool) -> None:
-    """Replay RECORDS.json (`vimcert derive X --json`) against DERIVATION.json (`vimcert
-    derive X --save-derivation DERIVATION.json`) with an independent plain-SymPy checker.
+    """Re-check the evidence records of a derive run against its saved derivation.
+
+    RECORDS.json is the output of `vimcert derive X --json`, DERIVATION.json that of `vimcert
+    derive X --save-derivation DERIVATION.json`; an independent plain-SymPy checker replays
+    each record.
 
     Every record must be bound to its step's statement in DERIVATION.json (hashes of the
     document and of the step), and every verified step's record must replay. Exits 0 when

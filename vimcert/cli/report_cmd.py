@@ -12,17 +12,31 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 from rich.console import Console
 from rich.table import Table
 
-from vimcert.cli._common import emit, json_option, progress_bar
-from vimcert.io import removed_on_failure
-from vimcert.report import DEFAULT_DERIVATION, ReportOptions, build_report, check_output_dir
-from vimcert.report.build import write_report
+from vimcert.cli._common import emit, json_option, out_dir_type, progress_bar
 
-__all__ = ["report"]
+if TYPE_CHECKING:
+    from vimcert.progress import ProgressFn
+    from vimcert.report import ReportOptions
+    from vimcert.report.build import BuiltReport
+
+__all__ = ["DEFAULT_DERIVATION", "build_report", "report"]
+
+#: Mirrors vimcert.report.DEFAULT_DERIVATION (a test keeps them equal); spelled out here so
+#: that ``vimcert report --help`` does not import the report's engines.
+DEFAULT_DERIVATION = "park-choi-2020"
+
+
+def build_report(options: ReportOptions, progress: ProgressFn | None = None) -> BuiltReport:
+    """:func:`vimcert.report.build_report`, imported when a report is built (not for --help)."""
+    from vimcert.report import build_report as build
+
+    return build(options, progress=progress)
 
 
 @click.command()
@@ -31,8 +45,8 @@ __all__ = ["report"]
     "out_dir",
     default="reports",
     show_default=True,
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Directory for NAME.html, NAME.pdf and NAME.json.",
+    type=out_dir_type(),
+    help="Directory for NAME.html, NAME.pdf and NAME.json (created if missing).",
 )
 @click.option(
     "--derivation",
@@ -53,7 +67,12 @@ def report(out_dir: Path, derivation: str, no_cache: bool, quick: bool, as_json:
     Exits 0 when the whole report was written (its verdicts are findings, reported inside
     it), 1 when a section could not be built (the reason is printed), 2 on bad input.
     """
+    from vimcert.io import check_writable_dir, removed_on_failure
+    from vimcert.report import ReportOptions, check_output_dir
+    from vimcert.report.build import write_report
+
     started = time.perf_counter()
+    check_writable_dir(out_dir, "--out")  # before any work, nothing created
     with removed_on_failure(out_dir):  # a failed report leaves no --out directory behind
         check_output_dir(out_dir)  # fail fast, before minutes of computation
         options = ReportOptions(

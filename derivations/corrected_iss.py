@@ -141,3 +141,8 @@ TF.step(
     hint=certificate(square(1, edot, H - t_eff * u * u.T)),
     note="e'^T (H - t u u^T) e' >= 0",
 )
+
+# -- What this derivation's report contains beyond its theorems (vimcert/report/spec.py) ---
+P.declare_report(
+    corrected={"robot": "planar2", "gains": "park-choi-2link.yaml"},
+)

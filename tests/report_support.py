@@ -36,6 +36,22 @@ def engine_audit() -> Any:
     return audit("park-choi-2020")
 
 
+@functools.lru_cache(maxsize=4)
+def declared_spec(derivation: str = "park-choi-2020") -> Any:
+    """The report declaration of a shipped derivation (:func:`vimcert.report.spec.load_spec`)."""
+    from vimcert.proof.loader import resolve
+    from vimcert.report.spec import load_spec
+
+    return load_spec(Path(resolve(derivation)))
+
+
+def paper_equations(derivation: str = "park-choi-2020") -> Any:
+    """The printed equations a shipped derivation declares for its report."""
+    from vimcert.report.paper import equations_from_spec
+
+    return equations_from_spec(declared_spec(derivation).section("paper"))
+
+
 def pdf_text(pdf: bytes) -> str:
     """All text pypdf extracts from a PDF."""
     from pypdf import PdfReader

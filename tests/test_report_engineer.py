@@ -29,7 +29,7 @@ def test_the_constant_stiffness_design_is_certified_with_its_region_and_checked(
     # every number with its unit, and the exact command that regenerates the row
     for unit in ("N m/rad", "N m s/rad", "1/s", "(rad, rad/s) per N m"):
         assert unit in html
-    args = " ".join((*DESIGNS[0][2], *COMMON))
+    args = " ".join(("--robot", "planar2", *DESIGNS[0][2], *COMMON))
     assert f"vimcert design {args} -o constant.yaml" in html
     assert "vimcert verify constant.yaml --simulate" in html
 

@@ -112,15 +112,16 @@ def test_every_section_of_the_report_is_available() -> None:
 
 
 def test_every_numbered_equation_of_the_paper_is_typeset_with_its_number() -> None:
-    from vimcert.report.paper import PAPER_EQUATIONS
+    from report_support import paper_equations
 
     built = quick_build()
-    numbers = [eq.number for eq in PAPER_EQUATIONS]
+    numbers = [eq.number for eq in paper_equations()]
     assert {"12", "13", "14", "26", "37"} <= set(numbers)
     assert [str(n) for n in range(14, 38)] == [n for n in numbers if 14 <= int(n) <= 37]
     for number in numbers:
         match = re.search(
-            rf'<div class="equation paper" id="paper-{number}">.*?<span class="tag">\({number}\)</span>',
+            rf'<h3 id="paper-{number}">Eq\. \({number}\)</h3>.*?<div class="equation paper" '
+            rf'id="paper-{number}-printed">.*?<span class="tag">\({number}\)</span>',
             built.html,
             re.S,
         )

@@ -5,16 +5,16 @@ from __future__ import annotations
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from report_support import paper_equations
 
 from vimcert.proof import Derivation, audit, certificate, square
 from vimcert.report.evidence import evidence_parts, expression_tex, value_tex
 from vimcert.report.model import Tex, Verdict
-from vimcert.report.paper import PAPER_EQUATIONS
 from vimcert.report.tex import sympy_tex, tex_mathml, tex_typst, tex_width
 
 
 def test_every_paper_equation_converts_to_both_formats() -> None:
-    for eq in PAPER_EQUATIONS:
+    for eq in paper_equations():
         for row in eq.rows:
             for part in row:
                 if part:

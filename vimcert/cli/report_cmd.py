@@ -11,6 +11,7 @@ unwritable ``--out``) exits 2 with one line and leaves no files.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import click
@@ -23,6 +24,18 @@ from vimcert.report import DEFAULT_DERIVATION, ReportOptions, build_report, chec
 from vimcert.report.build import write_report
 
 __all__ = ["report"]
+
+
+def _log_line(enabled: bool) -> Callable[[str, str, float, str], None] | None:
+    """Without a progress bar (no terminal, or --json): one stderr line per job and section."""
+    if not enabled:
+        return None
+
+    def log(section: str, what: str, seconds: float, how: str) -> None:
+        timing = "" if how == "cached" else f" in {seconds:.1f} s"
+        click.echo(f"vimcert report: {section}: {what} {how}{timing}", err=True)
+
+    return log
 
 
 @click.command()
@@ -60,7 +73,7 @@ def report(out_dir: Path, derivation: str, no_cache: bool, quick: bool, as_json:
             derivation=derivation, profile="quick" if quick else "full", use_cache=not no_cache
         )
         with progress_bar(not as_json) as progress:
-            built = build_report(options, progress=progress)
+            built = build_report(options, progress=progress, log=_log_line(progress is None))
         paths = write_report(built, out_dir)
     wall = time.perf_counter() - started
     verdicts = built.json.get("verdicts", {})

@@ -22,11 +22,13 @@ from vimcert.progress import ProgressFn, report_progress
 from vimcert.report.cache import ReportCache, default_cache_dir
 from vimcert.report.context import PROFILES, BuildContext
 from vimcert.report.html import render_html
+from vimcert.report.jobs import LogFn, default_workers, run_jobs
 from vimcert.report.model import Report, Section
-from vimcert.report.paper import PAPER
-from vimcert.report.sections import SECTION_BUILDERS, build_summary
+from vimcert.report.paper import paper_from_spec
+from vimcert.report.sections import applicable, build_summary, section_jobs
 from vimcert.report.sections.repro import build_repro
 from vimcert.report.sources import resolve_derivation
+from vimcert.report.spec import ReportSpec, load_spec
 from vimcert.report.typst_doc import compile_pdf
 
 __all__ = [
@@ -56,12 +58,16 @@ class ReportOptions:
         Reuse cached section results (never stale: see :mod:`vimcert.report.cache`).
     cache_dir
         Cache directory; None means :func:`~vimcert.report.cache.default_cache_dir`.
+    workers
+        Processes for the sections' jobs (None: :func:`~vimcert.report.jobs.default_workers`).
+        The report's bytes do not depend on it.
     """
 
     derivation: str = DEFAULT_DERIVATION
     profile: str = "full"
     use_cache: bool = True
     cache_dir: Path | None = None
+    workers: int | None = None
 
 
 @dataclass(frozen=True)
@@ -120,7 +126,24 @@ def _report_command(options: ReportOptions) -> str:
     return " ".join(parts)
 
 
-def build_report(options: ReportOptions, progress: ProgressFn | None = None) -> BuiltReport:
+def _titles(spec: ReportSpec, derivation: str, profile: str) -> tuple[str, str]:
+    """The report's title and subtitle, from the derivation's declared paper or its own title."""
+    if spec.has("paper"):
+        paper = paper_from_spec(spec.section("paper"))
+        return (
+            f"Audit of {paper.title}",
+            f"{paper.citation}. Every step checked by vimcert ({profile} profile).",
+        )
+    what = spec.title or spec.name or derivation
+    return (
+        f"Audit of {what}",
+        f"Derivation {spec.name or derivation}, checked by vimcert ({profile} profile).",
+    )
+
+
+def build_report(
+    options: ReportOptions, progress: ProgressFn | None = None, log: LogFn | None = None
+) -> BuiltReport:
     """Compute every section and render the HTML and PDF in memory.
 
     Parameters
@@ -128,7 +151,10 @@ def build_report(options: ReportOptions, progress: ProgressFn | None = None) -> 
     options
         What to build.
     progress
-        Called once per section (``done``, ``total``, section title).
+        Called once per job and per section (``done``, ``total``, what finished).
+    log
+        Called once per job and per section as it finishes (section id, what, seconds, how:
+        ``cached``, ``computed`` or ``built``): the CLI's log lines without a terminal.
 
     Returns
     -------
@@ -150,6 +176,7 @@ def build_report(options: ReportOptions, progress: ProgressFn | None = None) -> 
         raise ReportError(f"unknown profile {options.profile!r}; profiles: {', '.join(PROFILES)}")
     name, path = resolve_derivation(options.derivation)
     cache = ReportCache((options.cache_dir or default_cache_dir()) if options.use_cache else None)
+    spec = load_spec(path, cache)
     ctx = BuildContext(
         derivation=options.derivation,
         derivation_name=name,
@@ -157,29 +184,40 @@ def build_report(options: ReportOptions, progress: ProgressFn | None = None) -> 
         profile=PROFILES[options.profile],
         cache=cache,
         progress=progress,
+        spec=spec,
     )
-    total = len(SECTION_BUILDERS) + 4  # + summary, reproducibility, HTML, PDF
+    entries = applicable(frozenset(spec.entries))
     timings: dict[str, float] = {}
+    jobs = section_jobs(ctx, [e[0] for e in entries])
+    total = len(jobs) + len(entries) + 4  # + summary, reproducibility, HTML, PDF
+    done = 0
+
+    def finished(section_id: str, name: str, seconds: float, how: str) -> None:
+        nonlocal done
+        done += 1
+        report_progress(progress, done, total, f"{section_id}: {name} {how}")
+        if log is not None:
+            log(section_id, name, seconds, how)
+
+    start = time.perf_counter()
+    run_jobs(jobs, cache, options.workers or default_workers(), finished)
+    timings["jobs"] = time.perf_counter() - start
     built: list[Section] = []
-    for i, (section_id, title, builder) in enumerate(SECTION_BUILDERS):
-        report_progress(progress, i, total, f"section {title}")
+    for i, (section_id, title, builder) in enumerate(entries):
+        report_progress(progress, done + i, total, f"section {title}")
         start = time.perf_counter()
         built.append(builder(ctx))
         timings[section_id] = time.perf_counter() - start
-    step = len(SECTION_BUILDERS)
+        if log is not None:
+            log(section_id, "section", timings[section_id], "built")
+    done += len(entries)
+    step = done
     report_progress(progress, step, total, "section Summary")
     summary = build_summary(ctx)
     command = _report_command(options)
     repro = build_repro(ctx, [summary, *built], command)
-    report = Report(
-        title=f"Audit of {PAPER.title}" if name == DEFAULT_DERIVATION else f"Audit of {name}",
-        subtitle=(
-            f"{PAPER.citation}. Every step checked by vimcert ({ctx.profile.name} profile)."
-            if name == DEFAULT_DERIVATION
-            else f"Derivation {options.derivation}, checked by vimcert ({ctx.profile.name} profile)"
-        ),
-        sections=(summary, *built, repro),
-    )
+    title, subtitle = _titles(spec, options.derivation, ctx.profile.name)
+    report = Report(title=title, subtitle=subtitle, sections=(summary, *built, repro))
     report_progress(progress, step + 2, total, "writing HTML")
     start = time.perf_counter()
     html = render_html(report)

@@ -15,13 +15,14 @@ directory cannot leave anything behind.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.metadata
 import json
 import os
 import pickle
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
@@ -47,6 +48,37 @@ def default_cache_dir() -> Path:
 
 
 def source_digest(paths: Iterable[str | Path]) -> str:
+    """SHA-256 over the sources ``paths`` (see :func:`_source_digest`), memoised per file state.
+
+    A build asks for the same directories many times; the digest is recomputed only when a
+    file's size or modification time under them changed.
+    """
+    names = tuple(sorted(str(p) for p in paths))
+    return _memo_digest(names, _stamp(names))
+
+
+def _stamp(names: tuple[str, ...]) -> tuple[tuple[str, int, int], ...]:
+    out = []
+    for raw in names:
+        path = Path(raw) if Path(raw).is_absolute() else _PACKAGE_ROOT / raw
+        files = sorted(path.rglob("*")) if path.is_dir() else [path]
+        for file in files:
+            try:
+                st = file.stat()
+            except OSError:
+                out.append((str(file), -1, -1))
+                continue
+            out.append((str(file), st.st_size, st.st_mtime_ns))
+    return tuple(out)
+
+
+@functools.lru_cache(maxsize=256)
+def _memo_digest(names: tuple[str, ...], stamp: tuple[tuple[str, int, int], ...]) -> str:
+    del stamp  # part of the memo key only
+    return _source_digest(names)
+
+
+def _source_digest(paths: Iterable[str | Path]) -> str:
     """SHA-256 over the contents of files and of every ``.py``/data file under directories.
 
     Parameters
@@ -75,6 +107,7 @@ def source_digest(paths: Iterable[str | Path]) -> str:
     return digest.hexdigest()
 
 
+@functools.lru_cache(maxsize=1)
 def _library_versions() -> dict[str, str]:
     out = {}
     for name in _LIBRARIES:
@@ -113,6 +146,8 @@ class ReportCache:
     directory: Path | None
     hits: int = 0
     misses: int = 0
+    #: Values computed by this build's worker processes, by full key (see :mod:`.jobs`).
+    memory: dict[str, Any] = field(default_factory=dict)
 
     def key(self, name: str, inputs: dict[str, Any], depends_on: Iterable[str | Path]) -> str:
         """The entry key of ``name`` for these inputs and dependency sources."""
@@ -163,21 +198,44 @@ class ReportCache:
         compute
             Produces the value on a miss; it must be picklable.
         """
+        if self.memory:
+            key = self.key(name, inputs, depends_on)
+            if key in self.memory:
+                return cast(T, self.memory[key])
         if self.directory is None:
             self.misses += 1
             return compute()
-        key = self.key(name, inputs, depends_on)
-        path = self.directory / f"{name}-{key[:32]}.pickle"
-        found, cached = self._read(path, key)
+        found, cached = self.lookup(name, inputs, depends_on)
         if found:
             self.hits += 1
             return cast(T, cached)
         self.misses += 1
         value = compute()
+        self.store(name, inputs, depends_on, value)
+        return value
+
+    def lookup(
+        self, name: str, inputs: dict[str, Any], depends_on: Iterable[str | Path]
+    ) -> tuple[bool, Any]:
+        """``(True, value)`` when the entry is in memory or on disk (counters untouched)."""
+        key = self.key(name, inputs, depends_on)
+        if key in self.memory:
+            return True, self.memory[key]
+        if self.directory is None:
+            return False, None
+        return self._read(self.directory / f"{name}-{key[:32]}.pickle", key)
+
+    def store(
+        self, name: str, inputs: dict[str, Any], depends_on: Iterable[str | Path], value: Any
+    ) -> None:
+        """Write an entry (nothing when the cache is disabled; a failed write is ignored)."""
+        if self.directory is None:
+            return
+        key = self.key(name, inputs, depends_on)
+        path = self.directory / f"{name}-{key[:32]}.pickle"
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
             entry = {"key": key, "value": value}
             atomic_write_bytes(path, pickle.dumps(entry, protocol=pickle.HIGHEST_PROTOCOL))
         except (OSError, pickle.PicklingError, TypeError, AttributeError):
             pass  # caching is an optimisation; an unwritable cache must not fail the report
-        return value

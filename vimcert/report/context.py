@@ -13,6 +13,7 @@ from typing import Any
 
 from vimcert.progress import ProgressFn
 from vimcert.report.cache import ReportCache
+from vimcert.report.spec import ReportSpec
 
 __all__ = ["PROFILES", "BuildContext", "Profile"]
 
@@ -121,6 +122,10 @@ class BuildContext:
         Progress callback for long sections.
     facts
         Facts per section id, filled in as sections are built (the summary reads them).
+    derivation_path
+        The derivation's file.
+    spec
+        What the derivation declared for its report (:mod:`vimcert.report.spec`).
     """
 
     derivation: str
@@ -130,3 +135,4 @@ class BuildContext:
     progress: ProgressFn | None = None
     facts: dict[str, dict[str, Any]] = field(default_factory=dict)
     derivation_path: Path | None = None
+    spec: ReportSpec = field(default_factory=lambda: ReportSpec(""))

@@ -164,10 +164,11 @@ def _fixed_parts(text: str) -> list[Inline]:
     return parts
 
 
-#: The kernel's note on clearing an inverse: "X^-1 removed by the substitution d = (X) w_d
-#: (bijective since X > 0)", with X an expression.
+#: The kernel's note on clearing an inverse: "X^-1 removed by the substitution d = (X) _w_d
+#: (bijective since X > 0)", with X an expression (the inverse is of all of X, and _w_d is
+#: the new variable w_d).
 _INVERSE = re.compile(
-    r"(?P<m>[^;]+?)\^-1 removed by the substitution (?P<v>\w+) = \((?P=m)\) w_(?P=v) "
+    r"(?P<m>[^;]+?)\^-1 removed by the substitution (?P<v>\w+) = \((?P=m)\) _?w_(?P=v) "
     r"\(bijective since (?P=m) > 0\)"
 )
 

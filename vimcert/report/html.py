@@ -7,15 +7,20 @@ anywhere else, so it reads the same offline and in a sandboxed viewer.
 from __future__ import annotations
 
 import html
+import re
 from collections.abc import Iterable
+from contextvars import ContextVar
 
+from vimcert.report.anchors import anchor_of, anchors, safe_label
 from vimcert.report.model import (
     Block,
     Code,
     Display,
     Equation,
+    Heading,
     Inline,
     ItemList,
+    Link,
     Math,
     Paragraph,
     Plot,
@@ -65,11 +70,15 @@ math { font-family: "DejaVu Math TeX Gyre", "STIX Two Math", "Latin Modern Math"
 .equation .tag { flex: none; color: var(--muted); font-size: .9rem; white-space: nowrap; }
 .equation.paper { background: #f6f8fb; border-left: 3px solid var(--accent); padding: 0 .6rem; }
 mo.dot { font-size: 1.35em; font-weight: bold; }
-.equation mtd { text-align: left; padding: .15rem 0; }
-.equation mtd:first-child { text-align: right; }
+.equation mtable.align > mtr > mtd { text-align: left; padding: .15rem 0; }
+.equation mtable.align > mtr > mtd:first-child { text-align: right; }
+.equation mtable:not(.align) mtd { padding: .1rem .6em; text-align: center; }
 .premise { color: var(--muted); }
-td { overflow-wrap: anywhere; }
-td .verdict, td code { white-space: nowrap; overflow-wrap: normal; }
+.table { overflow-x: auto; }
+td { overflow-wrap: break-word; }
+td .verdict, td code, td.num { white-space: nowrap; overflow-wrap: normal; }
+h3 { font-size: 1.08rem; margin: 1.8rem 0 .4rem; color: var(--accent); }
+.status { color: var(--muted); font-size: .95rem; }
 li code { overflow-wrap: anywhere; }
 figure { margin: 1.2rem 0; }
 figure svg { width: 100%; height: auto; }
@@ -80,7 +89,29 @@ footer { color: var(--muted); font-size: .85rem; margin-top: 3rem; }
 """
 
 
+#: Anchors of the report being rendered (a link to anything else is plain text).
+_KNOWN: ContextVar[frozenset[str]] = ContextVar("known_anchors", default=frozenset())
+#: Anchors already given to a block (an id appears once in the page).
+_GIVEN: ContextVar[set[str] | None] = ContextVar("given_anchors", default=None)
+#: A short cell that starts with a number ("0.0132", "< 2.5 1/s", "1.2e+03x in 400 s").
+_NUMERIC = re.compile(r"^[<>=~\s]*[-+]?\.?\d")
+_NUMERIC_MAX = 28
+
+
+def _id_attr(anchor: str | None) -> str:
+    """` id="..."` the first time an anchor is given, "" after that."""
+    given = _GIVEN.get()
+    if not anchor or given is None or anchor in given:
+        return ""
+    given.add(anchor)
+    return f' id="{html.escape(safe_label(anchor))}"'
+
+
 def _inline(part: Inline | tuple[Inline, ...]) -> str:
+    if isinstance(part, Link):
+        if part.target in _KNOWN.get():
+            return f'<a href="#{html.escape(safe_label(part.target))}">{html.escape(part.text)}</a>'
+        return html.escape(part.text)
     if isinstance(part, tuple):
         return "".join(_inline(p) for p in part)
     if isinstance(part, str):
@@ -105,6 +136,8 @@ def _inlines(parts: Iterable[Inline]) -> str:
 def _block(block: Block) -> str:
     if isinstance(block, Paragraph):
         return f"<p>{_inlines(block.parts)}</p>"
+    if isinstance(block, Heading):
+        return f"<h3{_id_attr(anchor_of(block))}>{html.escape(block.text)}</h3>"
     if isinstance(block, Equation):
         rows = equation_rows(block.lhs, block.relation, block.rhs, dict(block.names))
         return _display(block.label, rows, f"({block.label})", "equation")
@@ -114,16 +147,17 @@ def _block(block: Block) -> str:
     if isinstance(block, Table):
         caption = f"<caption>{html.escape(block.caption)}</caption>" if block.caption else ""
         head = "".join(f"<th>{html.escape(h)}</th>" for h in block.header)
-        body = "".join(
-            "<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in row) + "</tr>" for row in block.rows
+        body = "".join("<tr>" + "".join(_cell(c) for c in row) + "</tr>" for row in block.rows)
+        return (
+            f'<div class="table"><table>{caption}<thead><tr>{head}</tr></thead>'
+            f"<tbody>{body}</tbody></table></div>"
         )
-        return f"<table>{caption}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
     if isinstance(block, ItemList):
         items = "".join(f"<li>{_inlines(i.parts)}</li>" for i in block.items)
         return f"<ul>{items}</ul>"
     if isinstance(block, Plot):
         return (
-            f'<figure id="plot-{html.escape(block.name)}">{block.svg}'
+            f"<figure{_id_attr(anchor_of(block))}>{block.svg}"
             f"<figcaption>{html.escape(block.caption)}</figcaption></figure>"
         )
     if isinstance(block, Unavailable):
@@ -132,6 +166,16 @@ def _block(block: Block) -> str:
             f"in this build ({html.escape(block.reason)}).</p>"
         )
     raise TypeError(f"unknown block {type(block).__name__}")
+
+
+def _cell(content: Inline | tuple[Inline, ...]) -> str:
+    """A table cell; a numeric one is never broken inside a number."""
+    numeric = (
+        isinstance(content, str)
+        and len(content) <= _NUMERIC_MAX
+        and bool(_NUMERIC.match(content.strip()))
+    )
+    return f'<td class="num">{_inline(content)}</td>' if numeric else f"<td>{_inline(content)}</td>"
 
 
 def _display(label: str, rows: tuple[tuple[str, str, str], ...], tag: str, css: str) -> str:
@@ -146,13 +190,12 @@ def _display(label: str, rows: tuple[tuple[str, str, str], ...], tag: str, css: 
             rcell = tex_inner_mathml(" ".join(p for p in (rel, right) if p))
             cells.append(f"<mtr><mtd>{lcell}</mtd><mtd>{rcell}</mtd></mtr>")
         inner = (
-            '<mtable columnalign="right left" columnspacing="0.3em" displaystyle="true">'
-            + "".join(cells)
-            + "</mtable>"
+            '<mtable class="align" columnalign="right left" columnspacing="0.3em" '
+            'displaystyle="true">' + "".join(cells) + "</mtable>"
         )
     math = f'<math xmlns="http://www.w3.org/1998/Math/MathML" display="block">{inner}</math>'
     return (
-        f'<div class="{css}" id="{html.escape(label)}"><div class="body">{math}</div>'
+        f'<div class="{css}"{_id_attr(label)}><div class="body">{math}</div>'
         f'<span class="tag">{html.escape(tag)}</span></div>'
     )
 
@@ -195,6 +238,16 @@ def render_html(report: Report) -> str:
     >>> '<section id="a">' in page and "http-equiv" not in page
     True
     """
+    known = _KNOWN.set(frozenset(anchors(report)))
+    given = _GIVEN.set({s.id for s in report.sections})
+    try:
+        return _page(report)
+    finally:
+        _KNOWN.reset(known)
+        _GIVEN.reset(given)
+
+
+def _page(report: Report) -> str:
     toc = "".join(
         f'<li><a href="#{html.escape(s.id)}">{html.escape(s.title)}</a></li>'
         for s in report.sections

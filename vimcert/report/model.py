@@ -15,9 +15,11 @@ __all__ = [
     "Code",
     "Display",
     "Equation",
+    "Heading",
     "Inline",
     "Item",
     "ItemList",
+    "Link",
     "Math",
     "Paragraph",
     "Plot",
@@ -114,7 +116,40 @@ class Verdict:
         return self.text
 
 
-Inline: TypeAlias = str | Math | Tex | Code | Strong | Verdict
+@dataclass(frozen=True)
+class Link:
+    """A cross-reference to an anchor of the report (a section, an equation, a step).
+
+    Attributes
+    ----------
+    text
+        The words shown.
+    target
+        The anchor id (``"eq18"``, ``"paper-18"``, ``"theorem2"``); a writer shows plain text
+        when no block of the report carries that anchor.
+    """
+
+    text: str
+    target: str
+
+
+Inline: TypeAlias = str | Math | Tex | Code | Strong | Verdict | Link
+
+
+@dataclass(frozen=True)
+class Heading:
+    """A sub-heading inside a section (an equation of the paper): anchored, and a PDF bookmark.
+
+    Attributes
+    ----------
+    id
+        Anchor id.
+    text
+        Heading text.
+    """
+
+    id: str
+    text: str
 
 
 @dataclass(frozen=True)
@@ -226,7 +261,7 @@ class Unavailable:
     reason: str
 
 
-Block: TypeAlias = Paragraph | Equation | Display | Table | ItemList | Plot | Unavailable
+Block: TypeAlias = Paragraph | Equation | Display | Table | ItemList | Plot | Unavailable | Heading
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,10 @@
-"""Where the report finds the shipped example gain files, in a checkout and in a wheel.
+"""Where the report finds the shipped example files a derivation names, in a checkout and in
+a wheel.
 
 A checkout (or editable install) has them in ``examples/`` next to the package; a wheel
 installs them as data files under ``<prefix>/share/vimcert/examples`` (``pyproject.toml``),
 or a vendored copy can sit in the package as ``vimcert/data/examples`` (found through
-:mod:`importlib.resources`). The first folder that has every file is used.
+:mod:`importlib.resources`). The first folder that has the file is used.
 """
 
 from __future__ import annotations
@@ -14,10 +15,7 @@ from pathlib import Path
 
 from vimcert.errors import ReportError
 
-__all__ = ["EXAMPLE_FILES", "example_path", "examples_dir"]
-
-#: The paper's gains per robot.
-EXAMPLE_FILES = {"planar2": "park-choi-2link.yaml", "ur5": "park-choi-6dof.yaml"}
+__all__ = ["example_path", "examples_dir"]
 
 
 def _candidates() -> list[Path]:
@@ -29,21 +27,23 @@ def _candidates() -> list[Path]:
     ]
 
 
-def examples_dir() -> Path:
-    """The folder with the shipped example files.
+def examples_dir(name: str) -> Path:
+    """The first candidate folder that has the shipped file ``name``.
 
     Raises
     ------
     ReportError
-        When no candidate folder has them (a broken install).
+        When no candidate folder has it (a broken install, or a name that is not shipped).
     """
+    if Path(name).name != name:
+        raise ReportError(f"example file {name!r}: give a shipped file name, not a path")
     for folder in _candidates():
-        if all((folder / name).is_file() for name in EXAMPLE_FILES.values()):
+        if (folder / name).is_file():
             return folder
     looked = ", ".join(str(c) for c in _candidates())
-    raise ReportError(f"the shipped example gain files are missing (looked in {looked})")
+    raise ReportError(f"the shipped example file {name} is missing (looked in {looked})")
 
 
-def example_path(robot: str) -> Path:
-    """The shipped gains file of ``robot`` (``planar2`` or ``ur5``)."""
-    return examples_dir() / EXAMPLE_FILES[robot]
+def example_path(name: str) -> Path:
+    """The shipped example file ``name`` (``park-choi-2link.yaml``...)."""
+    return examples_dir(name) / name

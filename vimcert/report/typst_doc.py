@@ -10,16 +10,20 @@ from __future__ import annotations
 
 import re
 import tempfile
+from contextvars import ContextVar
 from pathlib import Path
 
 from vimcert.errors import ReportError
+from vimcert.report.anchors import anchor_of, anchors, safe_label
 from vimcert.report.model import (
     Block,
     Code,
     Display,
     Equation,
+    Heading,
     Inline,
     ItemList,
+    Link,
     Math,
     Paragraph,
     Plot,
@@ -80,7 +84,26 @@ def _tall(svg: str) -> bool:
     return float(match.group(2)) > 0.8 * float(match.group(1))
 
 
+#: Anchors of the report being typeset (a link to anything else is plain text).
+_KNOWN: ContextVar[frozenset[str]] = ContextVar("known_labels", default=frozenset())
+#: Labels already attached (typst refuses a link to a label that occurs twice).
+_GIVEN: ContextVar[set[str] | None] = ContextVar("given_labels", default=None)
+
+
+def _label(anchor: str | None) -> str:
+    """`` <label>`` the first time an anchor is attached, "" after that."""
+    given = _GIVEN.get()
+    if not anchor or given is None or anchor in given:
+        return ""
+    given.add(anchor)
+    return f" <{safe_label(anchor)}>"
+
+
 def _inline(part: Inline | tuple[Inline, ...]) -> str:
+    if isinstance(part, Link):
+        if part.target in _KNOWN.get():
+            return f"#link(<{safe_label(part.target)}>)[{_text(part.text)}]"
+        return _text(part.text)
     if isinstance(part, tuple):
         return "".join(_inline(p) for p in part)
     if isinstance(part, str):
@@ -101,11 +124,18 @@ def _inline(part: Inline | tuple[Inline, ...]) -> str:
 def _block(block: Block, images: dict[str, str]) -> str:
     if isinstance(block, Paragraph):
         return "".join(_inline(p) for p in block.parts) + "\n"
+    if isinstance(block, Heading):
+        # a bookmark in the PDF outline, not a numbered entry of the table of contents
+        return (
+            "#heading(level: 2, numbering: none, outlined: false, bookmarked: true)"
+            f"[{_text(block.text)}]{_label(anchor_of(block))}\n"
+        )
     if isinstance(block, Equation):
         rows = equation_rows(block.lhs, block.relation, block.rhs, dict(block.names))
-        return _display(rows, f"({block.label})", paper=False)
+        return _display(rows, f"({block.label})", paper=False) + _label(block.label) + "\n"
     if isinstance(block, Display):
-        return _display(block.rows, block.tag, paper=block.kind == "paper")
+        shown = _display(block.rows, block.tag, paper=block.kind == "paper")
+        return shown + _label(block.label) + "\n"
     if isinstance(block, Table):
         cells = [f"[#strong({_string(h)})]" for h in block.header]
         for row in block.rows:
@@ -131,7 +161,7 @@ def _block(block: Block, images: dict[str, str]) -> str:
         placement = "placement: auto, " if _tall(block.svg) else ""
         return (
             f'#figure(image("{filename}", width: 100%), {placement}'
-            f"caption: [{_text(block.caption)}])\n"
+            f"caption: [{_text(block.caption)}]){_label(anchor_of(block))}\n"
         )
     if isinstance(block, Unavailable):
         return (
@@ -159,12 +189,12 @@ def _display(rows: tuple[tuple[str, str, str], ...], tag: str, *, paper: bool) -
     return (
         f"#block({fill}inset: (x: 4pt, y: 2pt), width: 100%, breakable: false)"
         f"[#grid(columns: (1fr, auto), align: (center + horizon, right + horizon), "
-        f"[$ {math} $], [{tagged}])]\n"
+        f"[$ {math} $], [{tagged}])]"
     )
 
 
 def _section(section: Section, images: dict[str, str]) -> str:
-    parts = [f"= {_text(section.title)} <{section.id}>\n"]
+    parts = [f"= {_text(section.title)} <{safe_label(section.id)}>\n"]
     parts.extend(_block(b, images) + "\n" for b in section.blocks)
     if section.command:
         shown = (
@@ -197,7 +227,13 @@ def render_typst(report: Report) -> tuple[str, dict[str, str]]:
     True
     """
     images: dict[str, str] = {}
-    body = "\n".join(_section(s, images) for s in report.sections)
+    known = _KNOWN.set(frozenset(anchors(report)))
+    given = _GIVEN.set({s.id for s in report.sections})
+    try:
+        body = "\n".join(_section(s, images) for s in report.sections)
+    finally:
+        _KNOWN.reset(known)
+        _GIVEN.reset(given)
     head = _PREAMBLE.format(title=_string(report.title))
     title = (
         f'#align(center)[#text(size: 18pt, weight: "bold")[{_text(report.title)}]\\ '

@@ -1,8 +1,9 @@
-"""Section 7, Claims against evidence: each claim of the paper's text next to what vimcert
-measured or proved, and what the 6-DoF run shows.
+"""Claims against evidence: each claim of the paper's text next to what vimcert measured or
+proved, and what the 6-DoF run shows.
 
 Built from the facts of the earlier sections only (no engine runs here); a claim whose
-evidence section is not available says so.
+evidence section is not available says so. The derivation's ``claims`` report entry names the
+scenarios (``fig3``, ``fig5``) and the design robot the claims are measured on.
 """
 
 from __future__ import annotations
@@ -26,14 +27,25 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
     sim = ctx.facts.get("simulation", {})
     design = ctx.facts.get("design", {})
     runs = sim.get("scenarios", {}) if sim.get("available") else {}
-    fig3, fig5 = runs.get("park-choi-fig3"), runs.get("park-choi-fig5")
+    claims = ctx.spec.section("claims")
+    fig3, fig5 = runs.get(str(claims.get("fig3"))), runs.get(str(claims.get("fig5")))
+    robot = str(claims.get("design_robot", ""))
     thm = steps.get("theorem_verdicts", {})
     own = steps.get("own_errors", {})
     verdicts = steps.get("verdicts", {})
     na = "not available in this run"
     rows: list[tuple[Inline, ...]] = []
 
-    proof = f"proof {thm.get('theorem-2', '-')}: first error eq18" if steps.get("available") else na
+    refuted = str(ctx.spec.section("refute").get("target", "")).split("/")[-1]
+    first = next(
+        (t.get("first_broken_step") for t in steps.get("theorems", []) if t["id"] == refuted),
+        None,
+    )
+    proof = (
+        f"proof {thm.get(refuted, '-')}: first error {first or '-'}"
+        if steps.get("available")
+        else na
+    )
     statement = (
         f"statement {t2['verdict']}: a loop meeting (12) and (13) whose |e| grows "
         f"{fmt(t2['growth_factor'])}-fold (Section 3)"
@@ -94,13 +106,13 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
             + f"{asym}.",
         )
     )
-    eq37 = (design.get("planar2") or {}).get("designs", {}).get("paper-eq37")
-    d37 = (design.get("planar2") or {}).get("design_D", {}).get("paper-eq37")
+    eq37 = (design.get(robot) or {}).get("designs", {}).get("paper-eq37")
+    d37 = (design.get(robot) or {}).get("design_D", {}).get("paper-eq37")
     d_text = ""
     if d37:
         d_diag = [row[i] for i, row in enumerate(d37)]
         d_text = (
-            "; the minimal planar2 design certified by (37) has damping entries of at most "
+            f"; the minimal {robot} design certified by (37) has damping entries of at most "
             f"{fmt(max(d_diag))} N m s/rad"
         )
     rows.append(
@@ -138,7 +150,8 @@ def build_conclusions(ctx: BuildContext) -> Section:
     """
     rows = _rows(ctx)
     sim = ctx.facts.get("simulation", {})
-    fig5 = (sim.get("scenarios", {}) or {}).get("park-choi-fig5") if sim.get("available") else None
+    fig5_name = str(ctx.spec.section("claims").get("fig5"))
+    fig5 = (sim.get("scenarios", {}) or {}).get(fig5_name) if sim.get("available") else None
     blocks: list[Block] = [
         paragraph(
             "Each claim the paper makes in its text, with what vimcert measured or proved. ",

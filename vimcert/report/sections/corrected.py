@@ -1,7 +1,9 @@
-"""Section 4, The corrected certificate: its verified steps and what it asks of the hardware.
+"""The corrected certificate: its verified steps and what it asks of the hardware.
 
-The steps come from the proof kernel's audit of ``corrected-iss``. The physical reading is
-computed for the paper's 2-link arm and gains: Q >= cI needs D - eps H - 1/2 Hdot > 0, so
+The derivation's ``corrected`` report entry names the certificate's derivation (default: the
+derivation itself), a robot and a shipped gains file. The steps come from the proof
+kernel's audit of that derivation (not repeated when it is the report's own). The physical
+reading is computed for that robot and gains: Q >= cI needs D - eps H - 1/2 Hdot > 0, so
 eps < (lambda_min(D) - 1/2 zeta vbar) / lambda_max(H), and eps K - 1/2 Kdot > 0, so the
 stiffness may grow no faster than Kdot <= 2 mu K with mu < eps. zeta and lambda_max(H)
 are upper bounds from :func:`vimcert.bounds.workspace_bounds` (the table says whether the
@@ -10,6 +12,7 @@ enclosure certified them within the profile's budget).
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 from typing import Any
@@ -20,17 +23,16 @@ from vimcert.bounds import workspace_bounds
 from vimcert.design import load_gains
 from vimcert.dynamics import build_dynamics
 from vimcert.report.context import BuildContext
+from vimcert.report.jobs import Job
 from vimcert.report.model import Block, Section, Strong, Table, Tex, Verdict, paragraph
 from vimcert.report.sections._guard import guarded
 from vimcert.report.sections.formatting import fmt
-from vimcert.report.sections.steps import run_audit, step_blocks
+from vimcert.report.sections.steps import audit_job, run_audit, step_blocks
 from vimcert.report.shipped import example_path
 from vimcert.robot import Workspace, load_robot
 
-__all__ = ["CORRECTED", "build_corrected", "physical_requirements"]
+__all__ = ["build_corrected", "corrected_jobs", "physical_requirements"]
 
-CORRECTED = "corrected-iss"
-ROBOT = "planar2"
 DEPENDS: list[str | Path] = ["bounds", "dynamics", "robot"]
 
 
@@ -38,10 +40,11 @@ def _csv(values: Any) -> str:
     return ",".join(f"{float(v):.6g}" for v in np.atleast_1d(values))
 
 
-def physical_requirements(ctx: BuildContext) -> dict[str, Any]:
-    """eps and stiffness-rate limits of the corrected certificate for the paper's 2-link arm."""
-    gains_file = load_gains(str(example_path(ROBOT)))
-    robot = load_robot(name=gains_file.robot or ROBOT)
+def physical_requirements(ctx: BuildContext, robot_name: str, gains: str) -> dict[str, Any]:
+    """eps and stiffness-rate limits of the corrected certificate for ``robot_name`` with the
+    shipped gains file ``gains``."""
+    gains_file = load_gains(str(example_path(gains)))
+    robot = load_robot(name=gains_file.robot or robot_name)
     workspace = gains_file.workspace
     ws = Workspace.from_robot(
         robot,
@@ -50,7 +53,7 @@ def physical_requirements(ctx: BuildContext) -> dict[str, Any]:
         vmax=workspace.get("v_max", workspace.get("vmax")),
     )
     dyn = build_dynamics(robot)
-    boxes = ctx.profile.boxes_for(ROBOT)
+    boxes = ctx.profile.boxes_for(robot_name)
     wb = workspace_bounds(dyn, ws, tol=0.01, budget_s=ctx.profile.bounds_budget_s, max_boxes=boxes)
     zeta, h_max = float(wb.zeta.upper), float(wb.H_eig_max.upper)
     method = (
@@ -64,7 +67,7 @@ def physical_requirements(ctx: BuildContext) -> dict[str, Any]:
     damping_margin, eps_max = iss_eps_limit(d_min, 0.5 * zeta * vbar, h_max)
     return {
         "robot": robot.name,
-        "gains_file": f"examples/{example_path(ROBOT).name}",
+        "gains_file": f"examples/{gains}",
         "lambda_min_D": d_min,
         "zeta": zeta,
         "vbar": vbar,
@@ -83,25 +86,55 @@ def physical_requirements(ctx: BuildContext) -> dict[str, Any]:
     }
 
 
+def _target(ctx: BuildContext) -> tuple[str, str, str]:
+    entry = ctx.spec.section("corrected")
+    derivation = str(entry.get("derivation") or ctx.derivation)
+    return derivation, str(entry.get("robot", "")), str(entry.get("gains", ""))
+
+
+def _physical_job(ctx: BuildContext) -> Job:
+    _, robot, gains = _target(ctx)
+    return Job(
+        "corrected",
+        "corrected-physical",
+        {"profile": ctx.profile.to_dict(), "robot": robot, "gains": gains},
+        (*DEPENDS, example_path(gains)),
+        functools.partial(physical_requirements, ctx, robot, gains),
+        weight=3.0,
+    )
+
+
+def corrected_jobs(ctx: BuildContext) -> list[Job]:
+    """The certificate's audit (when it is another derivation) and its physical reading."""
+    derivation, _, _ = _target(ctx)
+    jobs = [_physical_job(ctx)]
+    if derivation not in (ctx.derivation, ctx.spec.name):
+        jobs.insert(0, audit_job(ctx, derivation, "corrected"))
+    return jobs
+
+
 def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
-    result = run_audit(ctx, CORRECTED)
+    derivation, _, _ = _target(ctx)
+    own = derivation in (ctx.derivation, ctx.spec.name)
+    result = run_audit(ctx, None if own else derivation)
     blocks: list[Block] = [
         paragraph(
             "The corrected certificate (Kronander-Billard style, extended to H(q), Hdot and d) ",
             "for the closed loop H e'' + D e' + K(t) e = d uses the cross-term Lyapunov function ",
-            "V = 1/2 x^T P x with x = (e, e'). The kernel audited every step:",
+            "V = 1/2 x^T P x with x = (e, e')."
+            + (
+                " Its steps are shown in the steps section."
+                if own
+                else f" The kernel audited every step of {derivation}:"
+            ),
         )
     ]
     for thm in result.theorems:
         blocks.append(paragraph(Strong(thm.title or thm.id), ": ", Verdict(thm.verdict), "."))
-    for step in result.steps:
-        blocks.extend(step_blocks(step))
-    req = ctx.cache.get_or_compute(
-        "corrected-physical",
-        {"profile": ctx.profile.to_dict()},
-        [*DEPENDS, example_path(ROBOT)],
-        lambda: physical_requirements(ctx),
-    )
+    if not own:
+        for step in result.steps:
+            blocks.extend(step_blocks(step))
+    req = _physical_job(ctx).get(ctx.cache)
     blocks.append(
         paragraph(
             "What it requires physically. Q >= cI asks for two things. Damping, not stiffness, ",
@@ -110,7 +143,8 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
             ", so eps < (lambda_min(D) - 1/2 sup||Hdot||) / lambda_max(H). And the stiffness may ",
             "grow only slowly: ",
             Tex(r"\epsilon K - \frac{1}{2} \dot{K} \succ 0"),
-            ", i.e. Kdot <= 2 mu K with mu < eps. For the paper's 2-link arm and D:",
+            f", i.e. Kdot <= 2 mu K with mu < eps. For {req['robot']} and the damping D of "
+            f"{req['gains_file']}:",
         )
     )
     blocks.append(
@@ -130,12 +164,13 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
                     f"< {fmt(req['mu_max'])} 1/s",
                 ),
             ),
-            caption="The corrected certificate's physical requirements for planar2 with the "
-            f"paper's D (zeta and lambda_max(H): {req.get('bounds_command', 'vimcert bounds')})",
+            caption=f"The corrected certificate's physical requirements for {req['robot']} with "
+            f"the D of {req['gains_file']} (zeta and lambda_max(H): "
+            f"{req.get('bounds_command', 'vimcert bounds')})",
         )
     )
     facts = {
-        "derivation": CORRECTED,
+        "derivation": derivation,
         "theorem_verdicts": {t.id: t.verdict for t in result.theorems},
         "verdicts": {s.id: s.verdict for s in result.steps},
         "requirements": req,
@@ -151,6 +186,7 @@ def build_corrected(ctx: BuildContext) -> Section:
     ctx
         The build context.
     """
+    derivation, _, _ = _target(ctx)
     return guarded(
-        "corrected", "The corrected certificate", f"vimcert derive {CORRECTED}", ctx, _body
+        "corrected", "The corrected certificate", f"vimcert derive {derivation}", ctx, _body
     )

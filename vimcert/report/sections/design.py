@@ -1,13 +1,16 @@
-"""Section 5, Gain design: paper-eq37, paper-eq34 and iss side by side, and the paper's gains.
+"""Gain design: every designable condition side by side, and the declared gains checked.
 
-For planar2 and the 6-DoF arm: the minimal damping each condition needs with the paper's
-stiffness as the floor (:func:`vimcert.design.design_gains`), and the certified vmax range
-of the paper's own gains under each condition (:func:`vimcert.design.verify_gains` on the
-shipped example files).
+For each robot of the derivation's ``design`` report entry (``{"gains": {robot: file}}``,
+limited to the profile's design robots): the minimal damping each condition needs with the
+gains file's stiffness as the floor (:func:`vimcert.design.design_gains`), and the certified
+vmax range of the file's own gains under each condition (:func:`vimcert.design.verify_gains`
+on the shipped example files).
 """
 
 from __future__ import annotations
 
+import functools
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -15,8 +18,10 @@ import numpy as np
 from vimcert.conditions.registry import condition_class
 from vimcert.conditions.registry import names as condition_names
 from vimcert.design import DesignSpec, design_gains, load_gains, verify_gains
+from vimcert.design.context import gains_context
 from vimcert.errors import InputError, VimcertError
 from vimcert.report.context import BuildContext
+from vimcert.report.jobs import Job
 from vimcert.report.model import (
     Block,
     Code,
@@ -31,9 +36,16 @@ from vimcert.report.model import (
 )
 from vimcert.report.sections._guard import guarded
 from vimcert.report.sections.formatting import fmt, fmt_matrix
-from vimcert.report.shipped import EXAMPLE_FILES, example_path
+from vimcert.report.shipped import example_path
 
-__all__ = ["CONDITIONS", "build_design", "design_command", "verify_command"]
+__all__ = [
+    "CONDITIONS",
+    "build_design",
+    "design_command",
+    "design_gains_files",
+    "design_jobs",
+    "verify_command",
+]
 
 #: The conditions designed on their own floors (the requirement-driven ones need a requirement).
 CONDITIONS = condition_names(designable=True, requirement_driven=False)
@@ -60,10 +72,16 @@ def design_command(robot: str, spec: Any, vmax: list[float]) -> str:
     return " ".join(parts)
 
 
-def verify_command(robot: str, budget: float, boxes: int | None) -> str:
-    """The ``vimcert verify`` command of a robot's shipped gains file."""
+def verify_command(gains: str, budget: float, boxes: int | None) -> str:
+    """The ``vimcert verify`` command of a shipped gains file."""
     work = "" if boxes is None else f" --vmax-boxes {boxes}"
-    return f"vimcert verify examples/{EXAMPLE_FILES[robot]} --budget {fmt(budget, 6)}{work}"
+    return f"vimcert verify examples/{gains} --budget {fmt(budget, 6)}{work}"
+
+
+def design_gains_files(ctx: BuildContext) -> dict[str, str]:
+    """Robot -> shipped gains file, as declared, for the robots this profile designs."""
+    declared = ctx.spec.section("design").get("gains") or {}
+    return {r: str(declared[r]) for r in ctx.profile.design_robots if r in declared}
 
 
 def _design_row(
@@ -110,40 +128,83 @@ def _design_row(
     }
 
 
-def _compute(ctx: BuildContext) -> dict[str, Any]:
+def _verify(ctx: BuildContext, robot: str, gains: str) -> dict[str, Any]:
+    """The certified checks and vmax ranges of the shipped gains file ``gains``."""
+    path = example_path(gains)
+    gains_file = load_gains(str(path))
+    # Work (boxes per check, probes per bisection) decides; the budget is the guard.
     budget = ctx.profile.bounds_budget_s
-    out: dict[str, Any] = {}
-    for robot in ctx.profile.design_robots:
-        path = example_path(robot)
-        gains_file = load_gains(str(path))
-        # Work (boxes per check, probes per bisection) decides; the budget is the guard.
-        verify_budget = budget
-        vmax_boxes = ctx.profile.vmax_boxes_for(robot)
-        verified = verify_gains(str(path), budget_s=verify_budget, vmax_boxes=vmax_boxes)
-        checks = [c.to_dict() for c in verified.checks]
-        vmax = [float(v) for v in np.atleast_1d(verified.workspace["v_max"])]
-        designs = [
-            {
-                "condition": cond,
-                "status": "not run",
-                "message": f"not run in the {ctx.profile.name} profile (too slow for a report "
-                f"build); run it with the command beside it",
-                "command": f"vimcert design --robot {robot} --condition {cond}",
-            }
-            if f"{robot}:{cond}" in ctx.profile.design_skip
-            else _design_row(
-                robot, cond, gains_file.gains, vmax, budget, ctx.profile.boxes_for(robot)
-            )
-            for cond in CONDITIONS
-        ]
-        out[robot] = {
-            "file": f"examples/{path.name}",
-            "file_has_vmax": "v_max" in gains_file.workspace or "vmax" in gains_file.workspace,
-            "workspace": verified.workspace,
-            "verify_command": verify_command(robot, verify_budget, vmax_boxes),
-            "checks": checks,
-            "designs": designs,
+    vmax_boxes = ctx.profile.vmax_boxes_for(robot)
+    verified = verify_gains(str(path), budget_s=budget, vmax_boxes=vmax_boxes)
+    return {
+        "file": f"examples/{path.name}",
+        "file_has_vmax": "v_max" in gains_file.workspace or "vmax" in gains_file.workspace,
+        "workspace": verified.workspace,
+        "verify_command": verify_command(gains, budget, vmax_boxes),
+        "checks": [c.to_dict() for c in verified.checks],
+    }
+
+
+def _design_one(ctx: BuildContext, robot: str, gains: str, cond: str) -> dict[str, Any]:
+    """The minimal design for ``cond`` over the gains file's workspace."""
+    if f"{robot}:{cond}" in ctx.profile.design_skip:
+        return {
+            "condition": cond,
+            "status": "not run",
+            "message": f"not run in the {ctx.profile.name} profile (too slow for a report "
+            f"build); run it with the command beside it",
+            "command": f"vimcert design --robot {robot} --condition {cond}",
         }
+    gains_file = load_gains(str(example_path(gains)))
+    # the workspace verify_gains certifies over (its v_max), without running the checks
+    workspace = gains_context(gains_file).ws.to_dict()
+    vmax = [float(v) for v in np.atleast_1d(workspace["v_max"])]
+    budget = ctx.profile.bounds_budget_s
+    return _design_row(robot, cond, gains_file.gains, vmax, budget, ctx.profile.boxes_for(robot))
+
+
+def _robot_inputs(ctx: BuildContext, robot: str, gains: str) -> dict[str, Any]:
+    return {"profile": ctx.profile.to_dict(), "robot": robot, "gains": gains}
+
+
+def design_jobs(ctx: BuildContext) -> list[Job]:
+    """Per robot: the verification of its gains file, and one design per condition."""
+    jobs: list[Job] = []
+    for robot, gains in design_gains_files(ctx).items():
+        depends: tuple[str | Path, ...] = (*DEPENDS, example_path(gains))
+        heavy = float(ctx.profile.boxes_for(robot)) / 100.0
+        jobs.append(
+            Job(
+                "design",
+                "design-verify",
+                _robot_inputs(ctx, robot, gains),
+                depends,
+                functools.partial(_verify, ctx, robot, gains),
+                weight=heavy,
+            )
+        )
+        for cond in CONDITIONS:
+            jobs.append(
+                Job(
+                    "design",
+                    f"design-{cond}",
+                    {**_robot_inputs(ctx, robot, gains), "condition": cond},
+                    depends,
+                    functools.partial(_design_one, ctx, robot, gains, cond),
+                    weight=heavy,
+                )
+            )
+    return jobs
+
+
+def _compute(ctx: BuildContext) -> dict[str, Any]:
+    """Per robot: the verification and the designs, from the jobs (cached)."""
+    jobs = iter(design_jobs(ctx))
+    out: dict[str, Any] = {}
+    for robot in design_gains_files(ctx):
+        entry = dict(next(jobs).get(ctx.cache))
+        entry["designs"] = [next(jobs).get(ctx.cache) for _ in CONDITIONS]
+        out[robot] = entry
     return out
 
 
@@ -329,14 +390,8 @@ def build_design(ctx: BuildContext) -> Section:
     """
 
     def body(c: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
-        data = c.cache.get_or_compute(
-            "design",
-            {"profile": c.profile.to_dict()},
-            # The example gain files too: an edited file is re-verified.
-            [*DEPENDS, *(example_path(r) for r in c.profile.design_robots)],
-            lambda: _compute(c),
-        )
-        return _blocks(data)
+        # The example gain files are among each job's sources: an edited file is re-verified.
+        return _blocks(_compute(c))
 
     command = "each table caption and design row shows the command that regenerates it"
     return guarded("design", "Gain design", command, ctx, body)

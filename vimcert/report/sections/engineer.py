@@ -15,6 +15,7 @@ Three computations, each printed with the command that regenerates it:
 
 from __future__ import annotations
 
+import functools
 import json
 import tempfile
 from collections import defaultdict
@@ -27,6 +28,7 @@ from click.testing import CliRunner
 from vimcert.crosscheck import falsify_gains
 from vimcert.errors import ReportError
 from vimcert.report.context import BuildContext
+from vimcert.report.jobs import Job
 from vimcert.report.model import (
     Block,
     Code,
@@ -42,25 +44,25 @@ from vimcert.report.model import (
 from vimcert.report.sections._guard import guarded
 from vimcert.report.sections.formatting import fmt, fmt_matrix
 from vimcert.report.svg import figure_svg, new_figure
+from vimcert.simulate.certified import SAFE_SCENARIO
 
-__all__ = ["DESIGNS", "build_engineer"]
+__all__ = ["COMMON", "DESIGNS", "build_engineer", "engineer_jobs"]
 
 DEPENDS: list[str] = ["design", "conditions", "crosscheck", "simulate", "bounds", "dynamics"]
 
-#: The requirements designed to (issue 11): name, CLI arguments after ``vimcert design``.
+#: The requirements designed to: name, words, CLI arguments after ``vimcert design --robot R``
+#: (R: the ``robot`` of the derivation's ``engineer`` report entry).
 DESIGNS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     (
         "constant",
         "constant stiffness K = 30 I, |d| <= 5 N m, |x(0)| <= 0.2",
-        ("--robot", "planar2", "--k-min", "30", "--vmax", "16", "--d-max", "5"),
+        ("--k-min", "30", "--vmax", "16", "--d-max", "5"),
     ),
     (
         "variable",
         "variable stiffness 30 I <= K(t) <= 45 I, Kdot <= 2 mu K with mu = 0.5 1/s, "
         "|d| <= 2 N m, |x(0)| <= 0.2",
         (
-            "--robot",
-            "planar2",
             "--k-min",
             "30",
             "--k-max",
@@ -76,23 +78,6 @@ DESIGNS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
 )
 #: Shared by every requirement: the initial-error radius, the objective, the guard.
 COMMON = ("--x0-max", "0.2", "--objective", "damping-only", "--budget", "900")
-#: A design to the paper's (37) with the paper's 2-link stiffness (diverges under (12)).
-PAPER_DESIGN = (
-    "--robot",
-    "planar2",
-    "--condition",
-    "paper-eq37",
-    "--vmax",
-    "2,2",
-    "--k-min",
-    "180,120",
-    "--alpha",
-    "0.75",
-    "--objective",
-    "trace",
-    "--budget",
-    "900",
-)
 FIG3_COMMAND = (
     'python -c "from vimcert.simulate.certified import compare_fig3; '
     'print(compare_fig3(budget_s=900).summary())"'
@@ -215,21 +200,84 @@ def _fig3() -> dict[str, Any]:
     }
 
 
-def _compute(ctx: BuildContext) -> dict[str, Any]:
+def _declared(ctx: BuildContext) -> tuple[str, tuple[str, ...], bool]:
+    """The ``engineer`` entry: robot, the paper-condition design's arguments, the Fig. 3 run."""
+    entry = ctx.spec.section("engineer")
+    robot = str(entry.get("robot", ""))
+    if not robot:
+        raise ReportError("report entry 'engineer': needs a robot")
+    paper = tuple(str(a) for a in entry.get("paper_design", ()) or ())
+    return robot, paper, bool(entry.get("fig3", False))
+
+
+def _requirement(ctx: BuildContext, key: str, args: tuple[str, ...]) -> dict[str, Any]:
+    """One requirement's design and (when the profile runs it) its falsification."""
+    robot, _, _ = _declared(ctx)
     full = ctx.profile.name == "full"
-    out: dict[str, Any] = {"designs": {}, "full": full}
     with tempfile.TemporaryDirectory(prefix="vimcert-report-") as tmp:
-        for key, _, args in DESIGNS:
-            path = Path(tmp) / f"{key}.yaml"
-            doc = _design((*args, *COMMON), path)
-            entry: dict[str, Any] = {"doc": doc, "falsification": None}
-            if full or key == "constant":
-                entry["falsification"] = _falsify(path, f"iss-weighted ({key} stiffness)")
-            out["designs"][key] = entry
-        if full:
-            path = Path(tmp) / "paper-eq37.yaml"
-            out["paper"] = {"doc": _design(PAPER_DESIGN, path), "falsification": _falsify(path, "")}
-            out["fig3"] = _fig3()
+        path = Path(tmp) / f"{key}.yaml"
+        doc = _design(("--robot", robot, *args, *COMMON), path)
+        entry: dict[str, Any] = {"doc": doc, "falsification": None}
+        if full or key == "constant":
+            entry["falsification"] = _falsify(path, f"iss-weighted ({key} stiffness)")
+    return entry
+
+
+def _paper(paper_design: tuple[str, ...]) -> dict[str, Any]:
+    """The design to the paper's condition and its falsification."""
+    with tempfile.TemporaryDirectory(prefix="vimcert-report-") as tmp:
+        path = Path(tmp) / "paper-design.yaml"
+        return {
+            "doc": _design(paper_design, path),
+            "falsification": _falsify(path, ""),
+            "args": list(paper_design),
+        }
+
+
+def engineer_jobs(ctx: BuildContext) -> list[Job]:
+    """One job per requirement, the paper-condition design, and the Fig. 3 comparison."""
+    robot, paper_design, fig3 = _declared(ctx)
+    full = ctx.profile.name == "full"
+    base = {"profile": ctx.profile.to_dict(), "robot": robot}
+    deps = tuple(DEPENDS)
+    jobs = [
+        Job(
+            "engineer",
+            f"engineer-{key}",
+            {**base, "args": list(args), "common": list(COMMON)},
+            deps,
+            functools.partial(_requirement, ctx, key, args),
+            weight=6.0,
+        )
+        for key, _, args in DESIGNS
+    ]
+    if full and paper_design:
+        jobs.append(
+            Job(
+                "engineer",
+                "engineer-paper",
+                {**base, "args": list(paper_design)},
+                deps,
+                functools.partial(_paper, paper_design),
+                weight=6.0,
+            )
+        )
+    if full and fig3:
+        jobs.append(Job("engineer", "engineer-fig3", base, deps, _fig3, weight=4.0))
+    return jobs
+
+
+def _compute(ctx: BuildContext) -> dict[str, Any]:
+    """The section's data from its jobs (cached)."""
+    out: dict[str, Any] = {"designs": {}, "full": ctx.profile.name == "full"}
+    for job in engineer_jobs(ctx):
+        value = job.get(ctx.cache)
+        if job.name == "engineer-paper":
+            out["paper"] = value
+        elif job.name == "engineer-fig3":
+            out["fig3"] = value
+        else:
+            out["designs"][job.name.removeprefix("engineer-")] = value
     return out
 
 
@@ -307,9 +355,8 @@ def _falsification_blocks(name: str, f: dict[str, Any], command: str) -> list[Bl
 
 
 def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
-    data = ctx.cache.get_or_compute(
-        "engineer", {"profile": ctx.profile.to_dict()}, DEPENDS, lambda: _compute(ctx)
-    )
+    robot, _, _ = _declared(ctx)
+    data = _compute(ctx)
     blocks: list[Block] = [
         paragraph(
             "What an engineer asks: given the arm, the operating envelope and what must be ",
@@ -326,7 +373,7 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
     for key, title, args in DESIGNS:
         entry = data["designs"][key]
         doc = entry["doc"]
-        command = _command((*args, *COMMON), key)
+        command = _command(("--robot", robot, *args, *COMMON), key)
         k_lo = np.asarray(doc.get("K_lo", doc["K0"]), dtype=float)
         k_hi = np.asarray(doc.get("K_hi", doc["K0"]), dtype=float)
         rows = _region_rows(doc)
@@ -383,7 +430,7 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
     if paper is not None:
         f = paper["falsification"]
         div = f["divergence"]
-        command = _command(PAPER_DESIGN, "paper-eq37")
+        command = _command(tuple(paper["args"]), "paper-eq37")
         blocks.append(
             paragraph(
                 Strong("A finding: the paper's guideline (37) certifies a loop that diverges. "),
@@ -409,7 +456,7 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
             paragraph(
                 Strong("A certified variable-stiffness controller. "),
                 "The paper's Fig. 3 task (scenario ",
-                Code("park-choi-fig3-safe"),
+                Code(SAFE_SCENARIO),
                 ") with the ",
                 Code("safe"),
                 " policy, which keeps rule (26)'s stiffness inside the envelope "

@@ -1,9 +1,10 @@
-"""Section 6, Simulation: the paper's Figures 3 and 5 regenerated on the full dynamics.
+"""Simulation: the derivation's declared scenarios rerun on the full dynamics.
 
-Each scenario runs through :func:`vimcert.simulate.run_scenario`; the paper's panels are
-redrawn from its log by :func:`vimcert.report.figures.paper_figure_svg` (Fig. 3: (a)-(h),
-Fig. 5: (a)-(g), as the paper lays them out), and the sign of Vdot over time is drawn here
-from the same log.
+The ``scenarios`` report entry lists ``{"name", "figure", "caption"}``: each scenario runs
+through :func:`vimcert.simulate.run_scenario`; a declared paper figure (3 or 5) is redrawn
+from its log by :func:`vimcert.report.figures.paper_figure_svg` (Fig. 3: (a)-(h), Fig. 5:
+(a)-(g), as the paper lays them out), and the sign of Vdot over time is drawn here from the
+same log.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 
 from vimcert.report.context import BuildContext
 from vimcert.report.figures import paper_figure_svg
+from vimcert.report.jobs import Job
 from vimcert.report.model import (
     Block,
     Code,
@@ -32,10 +34,8 @@ from vimcert.report.sections.formatting import fmt
 from vimcert.report.svg import figure_svg, new_figure
 from vimcert.simulate import load_scenario, run_scenario
 
-__all__ = ["SCENARIOS", "build_simulation"]
+__all__ = ["build_simulation", "scenarios", "simulation_jobs"]
 
-#: The paper's scenarios: Figure 3 (planar 2-link) and Figure 5 (6-DoF arm).
-SCENARIOS = ("park-choi-fig3", "park-choi-fig5")
 DEPENDS = ["simulate", "robot", "dynamics"]
 
 
@@ -55,16 +55,30 @@ def _vdot_sign_svg(t: np.ndarray, vdot: np.ndarray, title: str, bins: int = 400)
         return figure_svg(fig)
 
 
-def _run(name: str, ctx: BuildContext) -> dict[str, Any]:
+def scenarios(ctx: BuildContext) -> list[tuple[str, int | None, str]]:
+    """``(name, paper figure or None, caption)`` of each declared scenario, in order."""
+    out: list[tuple[str, int | None, str]] = []
+    for entry in ctx.spec.get("scenarios", []) or []:
+        if isinstance(entry, str):
+            out.append((entry, None, ""))
+            continue
+        figure = entry.get("figure")
+        out.append(
+            (str(entry["name"]), int(figure) if figure else None, str(entry.get("caption", "")))
+        )
+    return out
+
+
+def _run(name: str, figure: int | None, ctx: BuildContext) -> dict[str, Any]:
     base = load_scenario(name)
     t_end = float(base.t_end) * ctx.profile.sim_horizon_scale
     result = run_scenario(name, t_end=t_end, dt=ctx.profile.sim_dt)
-    figure = 3 if name.endswith("fig3") else 5
     panels, panel_error = "", ""
-    try:
-        panels = paper_figure_svg(result.log, figure, float(base.alpha))
-    except (ValueError, OverflowError) as exc:  # a diverged run has non-finite axis limits
-        panel_error = f"the panels could not be drawn from this run ({exc})"
+    if figure is not None:
+        try:
+            panels = paper_figure_svg(result.log, figure, float(base.alpha))
+        except (ValueError, OverflowError) as exc:  # a diverged run has non-finite axis limits
+            panel_error = f"the panels could not be drawn from this run ({exc})"
     log = result.log
     share = float(np.mean(log.Vdot > 0)) if log.Vdot.size else float("nan")
     sign = _vdot_sign_svg(
@@ -82,18 +96,10 @@ def _run(name: str, ctx: BuildContext) -> dict[str, Any]:
     }
 
 
-def _caption(name: str) -> str:
-    if name.endswith("fig3"):
-        return (
-            f"{name}: the paper's Fig. 3 regenerated, panels (a)-(h) as in the paper, then the "
-            "margin of (12) and the asymmetry of K. Panel (b) is the exact Vdot (the paper's "
-            "Fig. 3b plots the bound (21)); shaded where Vdot > 0."
-        )
-    return (
-        f"{name}: the paper's Fig. 5 regenerated, panels (a)-(g) as in the paper ((e) joint "
-        "torques, (f) velocity error, (g) position error), then the margin of (12) and the "
-        "asymmetry of K. Panel (b) is the exact Vdot (the paper's Fig. 5b plots the bound (21))."
-    )
+def _caption(name: str, figure: int | None, declared: str) -> str:
+    if declared:
+        return f"{name}: {declared}"
+    return f"{name}: the paper's Fig. {figure} regenerated from the run's log."
 
 
 def _row(name: str, s: dict[str, Any]) -> tuple[Any, ...]:
@@ -111,21 +117,35 @@ def _row(name: str, s: dict[str, Any]) -> tuple[Any, ...]:
     )
 
 
-def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
-    runs: dict[str, dict[str, Any]] = {}
-    for name in SCENARIOS:
-        runs[name] = ctx.cache.get_or_compute(
+def simulation_jobs(ctx: BuildContext) -> list[Job]:
+    """One job per declared scenario."""
+    return [
+        Job(
+            "simulation",
             f"simulation-{name}",
-            {"scenario": name, "profile": ctx.profile.to_dict()},
-            DEPENDS,
-            functools.partial(_run, name, ctx),
+            {"scenario": name, "profile": ctx.profile.to_dict(), "figure": figure},
+            tuple(DEPENDS),
+            functools.partial(_run, name, figure, ctx),
+            weight=4.0,
         )
+        for name, figure, _ in scenarios(ctx)
+    ]
+
+
+def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+    declared = scenarios(ctx)
+    runs = {
+        name: job.get(ctx.cache)
+        for (name, _, _), job in zip(declared, simulation_jobs(ctx), strict=True)
+    }
+    captions = {name: (figure, caption) for name, figure, caption in declared}
     blocks: list[Block] = [
         paragraph(
-            "The paper's two scenarios, rerun on the full rigid-body dynamics (Pinocchio plant, ",
-            "controller Eq. (6) on its own model copy) with the paper's update rule (26). ",
-            "Vdot is the exact derivative of V (14) with the actual Kdot; the margin of (12) is ",
-            "lambda_max(sym(Kdot) - (1-alpha)/alpha K), violated when > 0.",
+            "The declared scenarios, rerun on the full rigid-body dynamics (Pinocchio plant, ",
+            "the impedance controller on its own model copy) with each scenario's stiffness ",
+            "rule. Vdot is the exact derivative of V = 1/2 x2^T H x2 + alpha/2 x1^T K x1 with ",
+            "the actual Kdot; the margin of (12) is lambda_max(sym(Kdot) - (1-alpha)/alpha K), ",
+            "violated when > 0.",
         ),
         Table(
             (
@@ -167,16 +187,11 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
         notes = "; ".join(str(n) for n in s.get("notes", []))
         if notes:
             blocks.append(paragraph(f"{name}: ", notes, "."))
+        figure, caption = captions[name]
         if run["panel_error"]:
             blocks.append(Unavailable(f"{name} panels", run["panel_error"]))
-        else:
-            blocks.append(
-                Plot(
-                    f"{name}-panels",
-                    run["panels"],
-                    _caption(name),
-                )
-            )
+        elif run["panels"]:
+            blocks.append(Plot(f"{name}-panels", run["panels"], _caption(name, figure, caption)))
         blocks.append(
             Plot(
                 f"{name}-vdot-sign",

@@ -1,16 +1,20 @@
 """Section 2, The steps: the paper's numbered equations as printed, each next to what the
 proof kernel checked.
 
-For the Park & Choi derivation the section walks the paper's equations (10), (12)-(39) in
-order (:mod:`vimcert.report.paper`): the printed form, how the kernel's form relates to it,
-the kernel's steps with their verdicts (typeset from the kernel's own SymPy sides, never
-retyped), the premises they start from, and where the relation is an identity the
-kernel's verdict on it (:mod:`vimcert.report.equivalences`). Any other derivation is shown
-step by step.
+A derivation that declares the paper it audits (``declare_report(paper={...})``) gets a walk
+through the paper's numbered equations in order: the printed form, what it is (a claim with
+the verdict of the step that checks it, or a definition, hypothesis, assumption: not a
+claim), how the kernel's form relates to it, the kernel's steps with their verdicts
+(typeset from the kernel's own SymPy sides, never retyped), the premises they start from,
+and where the relation is an identity the kernel's verdict on it
+(:mod:`vimcert.report.equivalences`). Any other derivation is shown theorem by theorem, step
+by step, as its author wrote it.
 """
 
 from __future__ import annotations
 
+import ast
+import functools
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -23,12 +27,15 @@ from vimcert.proof.loader import resolve
 from vimcert.report.context import BuildContext
 from vimcert.report.equivalences import CHECKS, check_summary, equivalence_audit
 from vimcert.report.evidence import evidence_parts, value_tex
+from vimcert.report.jobs import Job
 from vimcert.report.model import (
     Block,
     Code,
     Display,
     Equation,
+    Heading,
     Inline,
+    Link,
     Paragraph,
     Section,
     Strong,
@@ -37,24 +44,81 @@ from vimcert.report.model import (
     Verdict,
     paragraph,
 )
-from vimcert.report.paper import PAPER_EQUATIONS, PaperEquation
+from vimcert.report.paper import PaperEquation, equations_from_spec
 from vimcert.report.sections._guard import guarded
 from vimcert.report.tex import equation_rows
 
 __all__ = [
     "SEED_RULE",
+    "audit_job",
     "build_steps",
     "own_errors",
     "premise_block",
     "run_audit",
     "step_blocks",
     "step_facts",
+    "steps_jobs",
 ]
 
 #: How the kernel seeds its counterexample search (reported under Reproducibility).
 SEED_RULE = "crc32 of '<derivation>/<step id>' (deterministic)"
-#: The Park–Choi step that asks whether the update rule's Kdot is symmetric.
-SYMMETRY_STEP = "eq31-sym"
+#: What an equation that is not a claim is, as the status line says it.
+ROLES: dict[str, str] = {
+    "definition": "a definition, not a claim: nothing to verify",
+    "hypothesis": "a hypothesis, assumed by the theorem, not a claim",
+    "assumption": "an assumption (a property taken as given), not a claim",
+    "model property": "a property of the rigid-body model, not a step of the proof",
+    "data": "data (gains), not a claim; checked where they are used",
+    "conclusion": "the theorem's conclusion",
+    "arithmetic": "an arithmetic claim",
+}
+
+
+def audit_job(ctx: BuildContext, derivation: str | None = None, section: str = "steps") -> Job:
+    """The job of the proof kernel's audit of a derivation (the build's own when None)."""
+    target = derivation if derivation is not None else str(ctx.derivation_path or ctx.derivation)
+    path = Path(resolve(target)).resolve()
+    return Job(
+        section,
+        "audit",
+        {"derivation": path.name},
+        ("proof", path),
+        functools.partial(audit, str(path)),
+        weight=5.0,
+    )
+
+
+def _equivalences_job() -> Job:
+    return Job(
+        "steps",
+        "equivalences",
+        {"checks": sorted(CHECKS)},
+        ("proof", "report"),
+        equivalence_audit,
+        weight=2.0,
+    )
+
+
+def _sampled_job(robot: str) -> Job:
+    return Job(
+        "steps",
+        "eq24-sampled",
+        {"robot": robot, "samples": 500},
+        ("dynamics", "robot"),
+        functools.partial(_sampled_hdot, robot),
+    )
+
+
+def steps_jobs(ctx: BuildContext) -> list[Job]:
+    """The audit, and the report-side checks the declared paper's equations name."""
+    jobs = [audit_job(ctx)]
+    if ctx.spec.has("paper"):
+        equations = equations_from_spec(ctx.spec.section("paper"))
+        if any(eq.check in CHECKS for eq in equations):
+            jobs.append(_equivalences_job())
+        if ctx.spec.has("robot") and any(eq.check == "hdot-sampled" for eq in equations):
+            jobs.append(_sampled_job(str(ctx.spec.get("robot"))))
+    return jobs
 
 
 def run_audit(ctx: BuildContext, derivation: str | None = None) -> Any:
@@ -70,11 +134,7 @@ def run_audit(ctx: BuildContext, derivation: str | None = None) -> Any:
     derivation
         A shipped name or path.
     """
-    target = derivation if derivation is not None else str(ctx.derivation_path or ctx.derivation)
-    path = Path(resolve(target)).resolve()
-    return ctx.cache.get_or_compute(
-        "audit", {"derivation": path.name}, ["proof", path], lambda: audit(str(path))
-    )
+    return audit_job(ctx, derivation).get(ctx.cache)
 
 
 def _names(step: Any) -> dict[str, str]:
@@ -110,7 +170,7 @@ def step_blocks(step: Any, known: set[str] | None = None) -> list[Block]:
     head: list[Inline] = [
         Strong(step.id),
         f": relation {step.relation} to ",
-        Code(step.ref),
+        Link(step.ref, step.ref),
         ". Verdict ",
         Verdict(step.verdict),
         ", chain ",
@@ -212,6 +272,31 @@ def _theorem_head(result: Any, thm: Any) -> Paragraph:
     return Paragraph(tuple(parts))
 
 
+def _premise_list(ctx: BuildContext, thm: Any) -> list[Block]:
+    """A theorem's declared premises (dynamics, hypotheses) and claim, as its author wrote them."""
+    declared = ctx.spec.premises.get(thm.id) or {}
+    names = tuple(ctx.spec.names.items())
+    out: list[Block] = []
+    dynamics = declared.get("dynamics", [])
+    if dynamics:
+        out.append(paragraph("Dynamics (premises of every step):"))
+        for i, (lhs, rhs) in enumerate(dynamics):
+            out.append(Equation(f"{thm.id}-dynamics-{i + 1}", lhs, "=", rhs, names))
+    assumptions = declared.get("assumptions", [])
+    if assumptions:
+        out.append(paragraph("Hypotheses:"))
+        for i, (label, expr, strict) in enumerate(assumptions):
+            rel = r"\succ" if strict else r"\succeq"
+            tag = f"{thm.id}-hypothesis-{i + 1}"
+            out.append(Equation(tag, expr, rel, sp.Integer(0), names))
+            if label:
+                out.append(paragraph("(", label, ")"))
+    conclusion = declared.get("conclusion") or getattr(thm, "conclusion", "")
+    if conclusion:
+        out.append(paragraph(Strong("Claim"), ": ", str(conclusion), "."))
+    return out
+
+
 def _check_blocks(equiv: Any, check: str, cex_step: Any | None) -> list[Block]:
     summary = check_summary(equiv, check)
     blocks: list[Block] = [
@@ -258,12 +343,12 @@ def _key_at_counterexample(cex: Any) -> Block:
     )
 
 
-def _sampled_24(ctx: BuildContext) -> dict[str, Any]:
-    """max |Hdot - (C + C^T)| over seeded samples of the 2-link arm (sampled, not certified)."""
+def _sampled_hdot(robot: str) -> dict[str, Any]:
+    """max |Hdot - (C + C^T)| over seeded samples of ``robot`` (sampled, not certified)."""
     from vimcert.dynamics import build_dynamics
     from vimcert.robot import load_robot
 
-    dyn = build_dynamics(load_robot(name="planar2"))
+    dyn = build_dynamics(load_robot(name=robot))
     rng = np.random.default_rng(0)
     count = 500
     q = rng.uniform(-np.pi, np.pi, size=(count, dyn.n))
@@ -272,66 +357,176 @@ def _sampled_24(ctx: BuildContext) -> dict[str, Any]:
     c = dyn.C_batch(q, qd)
     residual = float(np.max(np.abs(hdot - c - np.swapaxes(c, 1, 2))))
     scale = float(np.max(np.abs(hdot)))
-    return {"robot": "planar2", "samples": count, "max_residual": residual, "max_Hdot": scale}
+    return {"robot": robot, "samples": count, "max_residual": residual, "max_Hdot": scale}
+
+
+_ARITH_NODES = (
+    ast.Expression,
+    ast.BinOp,
+    ast.UnaryOp,
+    ast.Constant,
+    ast.Add,
+    ast.Sub,
+    ast.Mult,
+    ast.Div,
+    ast.USub,
+    ast.UAdd,
+)
+
+
+def exact_value(text: str) -> Fraction:
+    """The exact value of an arithmetic expression of numbers, + - * / and parentheses.
+
+    Raises
+    ------
+    ReportError
+        On anything else (names, calls, powers): a declared claim is data, never code.
+    """
+    from vimcert.errors import ReportError
+
+    try:
+        tree = ast.parse(text, mode="eval")
+    except SyntaxError as exc:
+        raise ReportError(f"report entry 'paper': not arithmetic: {text!r}") from exc
+    for node in ast.walk(tree):
+        if not isinstance(node, _ARITH_NODES) or (
+            isinstance(node, ast.Constant) and not isinstance(node.value, int | float)
+        ):
+            raise ReportError(f"report entry 'paper': not arithmetic: {text!r}")
+
+    def value(node: ast.AST) -> Fraction:
+        if isinstance(node, ast.Expression):
+            return value(node.body)
+        if isinstance(node, ast.Constant):
+            return Fraction(str(node.value))
+        if isinstance(node, ast.UnaryOp):
+            return -value(node.operand) if isinstance(node.op, ast.USub) else value(node.operand)
+        assert isinstance(node, ast.BinOp)
+        left, right = value(node.left), value(node.right)
+        if isinstance(node.op, ast.Add):
+            return left + right
+        if isinstance(node.op, ast.Sub):
+            return left - right
+        if isinstance(node.op, ast.Mult):
+            return left * right
+        if right == 0:
+            raise ReportError(f"report entry 'paper': division by zero in {text!r}")
+        return left / right
+
+    return value(tree)
+
+
+def arithmetic_verdict(claims: Any) -> tuple[str, list[tuple[str, str, str]]]:
+    """``verified`` when every ``[tex, expression, value]`` claim holds exactly, else ``refuted``."""
+    rows = [(str(t), str(e), str(v)) for t, e, v in claims]
+    ok = bool(rows) and all(exact_value(e) == exact_value(v) for _, e, v in rows)
+    return ("verified" if ok else "refuted"), rows
+
+
+def _sampled_block(ctx: BuildContext, facts: dict[str, Any]) -> Block:
+    robot = str(ctx.spec.get("robot", ""))
+    if "hdot_sampled" not in facts:
+        facts["hdot_sampled"] = _sampled_job(robot).get(ctx.cache)
+    r = facts["hdot_sampled"]
+    return paragraph(
+        Strong("Sampled check"),
+        f" ({r['samples']} seeded states of {r['robot']}, q uniform in [-π, π] rad, q̇ in "
+        "[-5, 5] rad/s): max entry of ",
+        Tex(r"\dot{H} - (C + C^T)"),
+        f" = {r['max_residual']:.2e} (max |Ḣ| entry {r['max_Hdot']:.3g} kg m²/s); ",
+        Verdict(
+            "supported (sampled)"
+            if r["max_residual"] <= 1e-9 * max(1.0, r["max_Hdot"])
+            else "refuted"
+        ),
+        ", not a proof.",
+    )
 
 
 def _special_blocks(ctx: BuildContext, eq: PaperEquation, facts: dict[str, Any]) -> list[Block]:
-    if eq.check == "eq24-sampled":
-        if "eq24" not in facts:
-            facts["eq24"] = ctx.cache.get_or_compute(
-                "eq24-sampled",
-                {"robot": "planar2", "samples": 500},
-                ["dynamics", "robot"],
-                lambda: _sampled_24(ctx),
-            )
-        r = facts["eq24"]
-        if eq.number != "24":
-            return []
-        return [
-            paragraph(
-                Strong("Sampled check"),
-                f" ({r['samples']} seeded states of {r['robot']}, q uniform in [-pi, pi], qdot in "
-                "[-5, 5] rad/s): max entry of ",
-                Tex(r"\dot{H} - (C + C^T)"),
-                f" = {r['max_residual']:.2e} (max |Hdot| entry {r['max_Hdot']:.3g}); sampled, ",
-                "not a proof.",
-            )
-        ]
-    if eq.check == "eq38-arithmetic":
-        alpha, zeta = Fraction(3, 4), Fraction(1)
-        ok = (1 - alpha) / 2 == Fraction(1, 8) and zeta / 2 == Fraction(1, 2)
-        return [
-            paragraph(
-                Strong("Arithmetic"),
-                ": ",
-                Tex(r"\frac{1 - 0.75}{2} = 0.125"),
-                " and ",
-                Tex(r"\frac{\zeta}{2} = 0.5"),
-                ": ",
-                Verdict("verified" if ok else "refuted"),
-                " (exact fractions).",
-            )
-        ]
+    if eq.check == "hdot-sampled" and ctx.spec.has("robot"):
+        return [_sampled_block(ctx, facts)]
     return []
 
 
+def _status(
+    ctx: BuildContext,
+    eq: PaperEquation,
+    steps: dict[str, Any],
+    theorems: dict[str, Any],
+    checks: dict[str, str],
+) -> Paragraph:
+    """What the equation is, with its computed verdict, linked to the evidence."""
+    parts: list[Inline] = [Strong("Status"), ": "]
+    role = eq.role
+    checked = [sid for sid in eq.steps if sid in steps]
+    if role:
+        parts.append(ROLES.get(role, role))
+        if role == "hypothesis" and eq.theorem:
+            parts[-1] = f"a hypothesis of {eq.theorem}, assumed, not a claim"
+        if role == "conclusion" and eq.theorem:
+            thm = theorems.get(eq.theorem)
+            verdict = thm.verdict if thm is not None else "not available"
+            parts.extend([f" of {eq.theorem}; its proof is ", Verdict(verdict)])
+            if ctx.spec.has("refute") and str(
+                ctx.spec.section("refute").get("target", "")
+            ).endswith("/" + eq.theorem):
+                parts.extend(
+                    [
+                        "; the statement itself is tested in ",
+                        Link("the refutation section", "theorem2"),
+                    ]
+                )
+        if role == "arithmetic" and eq.arithmetic:
+            verdict, _ = arithmetic_verdict(eq.arithmetic)
+            parts.extend([": ", Verdict(verdict), " (exact fractions, below)"])
+    elif checked:
+        last = steps[checked[-1]]
+        parts.extend(
+            ["a claim; checked by step ", Link(last.id, last.id), ": ", Verdict(last.verdict)]
+        )
+        if last.chain and last.chain != "intact":
+            parts.extend([", chain ", Verdict(last.chain)])
+    else:
+        parts.append("not checked by a kernel step")
+    if eq.check in checks:
+        parts.extend(["; equivalence with the kernel's form: ", Verdict(checks[eq.check])])
+    parts.append(".")
+    return Paragraph(tuple(parts))
+
+
+def _arithmetic_block(eq: PaperEquation) -> Block:
+    verdict, rows = arithmetic_verdict(eq.arithmetic)
+    parts: list[Inline] = [Strong("Arithmetic"), ": "]
+    for i, (tex, _, _) in enumerate(rows):
+        parts.extend(([" and "] if i else []) + [Tex(tex)])
+    parts.extend([": ", Verdict(verdict), " (exact fractions)."])
+    return Paragraph(tuple(parts))
+
+
 def _paper_walk(ctx: BuildContext, result: Any, facts: dict[str, Any]) -> list[Block]:
-    equiv = ctx.cache.get_or_compute(
-        "equivalences", {"checks": sorted(CHECKS)}, ["proof", "report"], equivalence_audit
-    )
-    facts["equivalences"] = {c: check_summary(equiv, c)["verdict"] for c in CHECKS}
+    equations = equations_from_spec(ctx.spec.section("paper"))
+    wanted = sorted({eq.check for eq in equations if eq.check in CHECKS})
+    equiv = None
+    checks: dict[str, str] = {}
+    if wanted:
+        equiv = _equivalences_job().get(ctx.cache)
+        checks = {c: check_summary(equiv, c)["verdict"] for c in wanted}
+    facts["equivalences"] = checks
     steps = {s.id: s for s in result.steps}
     theorems = {t.id: t for t in result.theorems}
     starts = {s.ref: s for s in result.steps if s.ref not in steps}
     shown: set[str] = set()
     blocks: list[Block] = []
     current = None
-    for eq in PAPER_EQUATIONS:
+    for eq in equations:
         if eq.theorem and eq.theorem != current and eq.theorem in theorems:
             current = eq.theorem
             blocks.append(_theorem_head(result, theorems[current]))
-        blocks.append(paragraph(Strong(f"Eq. ({eq.number})"), ", as the paper prints it:"))
-        blocks.append(Display(f"paper-{eq.number}", eq.rows, f"({eq.number})"))
+        blocks.append(Heading(f"paper-{eq.number}", f"Eq. ({eq.number})"))
+        blocks.append(paragraph("As the paper prints it:"))
+        blocks.append(Display(f"paper-{eq.number}-printed", eq.rows, f"({eq.number})"))
+        blocks.append(_status(ctx, eq, steps, theorems, checks))
         if eq.reading:
             blocks.append(paragraph("What vimcert checks: ", eq.reading))
         for sid in eq.steps:
@@ -341,12 +536,15 @@ def _paper_walk(ctx: BuildContext, result: Any, facts: dict[str, Any]) -> list[B
                 blocks.append(paragraph("Premise ", Code(sid), ":"))
                 blocks.append(premise_block(starts[sid]))
                 shown.add(sid)
-        if eq.check in CHECKS:
-            blocks.extend(_check_blocks(equiv, eq.check, steps.get("eq18")))
+        if equiv is not None and eq.check in CHECKS:
+            last = steps.get(eq.steps[-1]) if eq.steps else None
+            blocks.extend(_check_blocks(equiv, eq.check, last))
+        if eq.arithmetic:
+            blocks.append(_arithmetic_block(eq))
         blocks.extend(_special_blocks(ctx, eq, facts))
     rest = [s for s in result.steps if s.id not in shown]
     if rest:
-        blocks.append(paragraph(Strong("Other steps of the derivation")))
+        blocks.append(Heading("other-steps", "Other steps of the derivation"))
         for step in rest:
             blocks.extend(step_blocks(step, shown))
     return blocks
@@ -360,31 +558,37 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
             "An identity is verified by exact symbolic expansion; an inequality only by a ",
             "certificate the kernel checks itself; a refutation is an exact counterexample ",
             "that satisfies every assumption. A valid step after a refuted one is verified ",
-            "but its chain is broken. Shaded: the equation as the paper prints it, with the ",
-            "paper's number; below it, the kernel's steps, tagged with their ids.",
+            "but its chain is broken. ",
+            (
+                "Shaded: the equation as the paper prints it, with the paper's number; below "
+                "it, what it is (a claim and its verdict, or a definition or hypothesis), and "
+                "the kernel's steps, tagged with their ids."
+                if ctx.spec.has("paper")
+                else "Each theorem's premises as its author declared them, then its steps, "
+                "tagged with their ids."
+            ),
         )
     ]
     facts = step_facts(result)
     facts["own_errors"] = {t.id: [s.id for s in own_errors(result, t.id)] for t in result.theorems}
-    step_ids = {s.id for s in result.steps}
-    paper_like = all(
-        sid in step_ids or any(s.ref == sid for s in result.steps)
-        for eq in PAPER_EQUATIONS
-        for sid in eq.steps
-    )
-    if paper_like:
+    if ctx.spec.ranges:
+        blocks.append(paragraph("Scalars: ", "; ".join(ctx.spec.ranges), "."))
+    if ctx.spec.has("paper"):
         blocks.extend(_paper_walk(ctx, result, facts))
     else:
         by_theorem: dict[str, list[Any]] = {}
         for s in result.steps:
             by_theorem.setdefault(s.theorem, []).append(s)
+        shown: set[str] = set()
         for thm in result.theorems:
+            blocks.append(Heading(f"theorem-{thm.id}", thm.title or thm.id))
             blocks.append(_theorem_head(result, thm))
-            shown: set[str] = set()
+            blocks.extend(_premise_list(ctx, thm))
             for step in by_theorem.get(thm.id, []):
                 blocks.extend(step_blocks(step, shown))
     facts["seeds"] = {"counterexample search": SEED_RULE}
-    symmetry = next((s for s in result.steps if s.id == SYMMETRY_STEP), None)
+    symmetry_id = ctx.spec.get("symmetry_step")
+    symmetry = next((s for s in result.steps if s.id == symmetry_id), None)
     if symmetry is not None:
         word = {
             "refuted": "not symmetric",

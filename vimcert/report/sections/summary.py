@@ -20,10 +20,10 @@ from vimcert.report.model import (
     Verdict,
     paragraph,
 )
-from vimcert.report.paper import PAPER
+from vimcert.report.paper import paper_from_spec
 from vimcert.report.sections.formatting import fmt, fmt_exact
 
-__all__ = ["build_summary", "counterexample_text", "findings"]
+__all__ = ["build_summary", "counterexample_text", "findings", "theorem_title"]
 
 
 def counterexample_text(cex: dict[str, Any] | None) -> str:
@@ -55,104 +55,86 @@ def _unavailable(fid: str, label: str, what: str) -> dict[str, Any]:
     }
 
 
-def findings(ctx: BuildContext) -> list[dict[str, Any]]:
-    """The headline findings: ``{"id", "verdict", "sentence"}`` each, computed from facts."""
+def _step_finding(ctx: BuildContext, entry: dict[str, Any]) -> dict[str, Any]:
+    """A declared finding about one step: its verdict, counterexample and why."""
     steps = ctx.facts.get("steps", {})
-    out: list[dict[str, Any]] = []
-    key = steps.get("equivalences", {}).get("key-identity")
-    eq18 = _step(steps, "eq18") if steps.get("available") else None
-    if eq18 is None:
-        out.append(_unavailable("eq18", "Eq. (18)", "the proof kernel's section"))
-    else:
-        cex = counterexample_text(eq18.get("counterexample"))
-        why = (
-            " The right side of (18) minus that of (17) is (alpha - 1)/2 (x1 - x2)^T K (x1 - x2), "
-            "which is <= 0 (kernel: proven): the paper's bound is the wrong way round."
-            if key == "proven" and eq18["verdict"] == "refuted"
-            else ""
-        )
-        out.append(
-            {
-                "id": "eq18",
-                "verdict": eq18["verdict"],
-                "sentence": f"Eq. (18), the step Theorem 2's proof rests on, is {eq18['verdict']}"
-                + (f"; exact counterexample {cex}." if cex else ".")
-                + why,
-            }
-        )
-    eq33 = _step(steps, "eq33") if steps.get("available") else None
-    if eq33 is None:
-        out.append(_unavailable("eq33", "Case 1, Eq. (33)", "the proof kernel's section"))
-    else:
-        cex = counterexample_text(eq33.get("counterexample"))
-        out.append(
-            {
-                "id": "eq33",
-                "verdict": eq33["verdict"],
-                "sentence": f"Case 1's bound (33), on which the guideline (34)-(37) rests, is "
-                f"{eq33['verdict']}"
-                + (
-                    " (it drops the cross term the way (18) does)"
-                    if eq33["verdict"] == "refuted"
-                    else ""
-                )
-                + (f"; exact counterexample {cex}." if cex else "."),
-            }
-        )
+    sid = str(entry["step"])
+    step = _step(steps, sid) if steps.get("available") else None
+    text = str(entry.get("text", "Step " + sid + " is {verdict}"))
+    if step is None:
+        return _unavailable(sid, sid, "the proof kernel's section")
+    sentence = text.replace("{verdict}", step["verdict"])
+    refuted = step["verdict"] == "refuted"
+    if refuted and entry.get("when_refuted"):
+        sentence += f" ({entry['when_refuted']})"
+    cex = counterexample_text(step.get("counterexample"))
+    sentence += f"; exact counterexample {cex}." if cex else "."
+    check = entry.get("check")
+    checked = steps.get("equivalences", {}).get(check) if check else None
+    if entry.get("because") and refuted and (check is None or checked == "proven"):
+        sentence += " " + str(entry["because"])
+    return {"id": sid, "verdict": step["verdict"], "sentence": sentence}
+
+
+def _refute_finding(ctx: BuildContext) -> dict[str, Any]:
     t2 = ctx.facts.get("theorem2", {})
-    if t2.get("available"):
-        out.append(
-            {
-                "id": "theorem-2",
-                "verdict": t2["verdict"],
-                "sentence": (
-                    f"Theorem 2's statement itself is {t2['verdict']}: the scalar loop H = 1, D = "
-                    f"{fmt(t2['system']['D'][0][0])}, alpha = {fmt(t2['system']['alpha'])} with "
-                    f"stiffness {t2['K_schedule']} meets (12) and (13) at every sample (worst "
-                    f"margin {fmt(t2['min_margin'])} >= 0), yet with d = 0 its error |e| grows "
-                    f"{fmt(t2['growth_factor'])}-fold in {fmt(t2['horizon_s'])} s."
-                ),
-            }
-        )
-    else:
-        out.append(_unavailable("theorem-2", "Theorem 2", "the refutation section"))
-    out.append(_theorem3_finding(ctx))
+    label = str(ctx.spec.section("refute").get("title", "the refuted theorem"))
+    theorem = str(ctx.spec.section("refute").get("target", "")).split("/")[-1]
+    if not t2.get("available"):
+        return _unavailable(theorem, label, "the refutation section")
+    name = theorem_title(ctx, theorem)
+    return {
+        "id": theorem,
+        "verdict": t2["verdict"],
+        "sentence": (
+            f"{name}'s statement itself is {t2['verdict']}: the scalar loop H = 1, D = "
+            f"{fmt(t2['system']['D'][0][0])}, alpha = {fmt(t2['system']['alpha'])} with "
+            f"stiffness {t2['K_schedule']} meets every hypothesis at every sample (worst "
+            f"margin {fmt(t2['min_margin'])} >= 0), yet with d = 0 its error |e| grows "
+            f"{fmt(t2['growth_factor'])}-fold in {fmt(t2['horizon_s'])} s."
+        ),
+    }
+
+
+def _corrected_finding(ctx: BuildContext) -> dict[str, Any]:
     corrected = ctx.facts.get("corrected", {})
-    if corrected.get("available"):
-        verdicts = corrected.get("theorem_verdicts", {})
-        word = (
-            "proven" if verdicts and all(v == "proven" for v in verdicts.values()) else "not proven"
-        )
-        req = corrected.get("requirements", {})
-        out.append(
-            {
-                "id": "corrected",
-                "verdict": word,
-                "sentence": (
-                    f"The fix: the corrected ISS certificate (Section 4) is {word} by the kernel "
-                    "step by step. It needs the damping, not the stiffness, to dominate half the "
-                    "inertia rate, and the stiffness to grow no faster than Kdot <= 2 mu K; for the "
-                    f"paper's 2-link gains that allows mu < {fmt(req.get('mu_max'))} 1/s."
-                ),
-            }
-        )
-    else:
-        out.append(_unavailable("corrected", "The corrected certificate", "its section"))
-    return out
+    if not corrected.get("available"):
+        return _unavailable("corrected", "The corrected certificate", "its section")
+    verdicts = corrected.get("theorem_verdicts", {})
+    word = "proven" if verdicts and all(v == "proven" for v in verdicts.values()) else "not proven"
+    req = corrected.get("requirements", {})
+    return {
+        "id": "corrected",
+        "verdict": word,
+        "sentence": (
+            f"The fix: the corrected ISS certificate ({corrected.get('derivation')}) is {word} by "
+            "the kernel step by step. It needs the damping, not the stiffness, to dominate half the "
+            "inertia rate, and the stiffness to grow no faster than Kdot <= 2 mu K; for "
+            f"{req.get('robot')} with the gains of {req.get('gains_file')} that allows "
+            f"mu < {fmt(req.get('mu_max'))} 1/s."
+        ),
+    }
 
 
-def _theorem3_finding(ctx: BuildContext) -> dict[str, Any]:
+def theorem_title(ctx: BuildContext, theorem: str) -> str:
+    """The declared title of ``theorem`` up to its first colon (its id when it has none)."""
+    for t in ctx.facts.get("steps", {}).get("theorems", []):
+        if t["id"] == theorem and t.get("title"):
+            return str(t["title"]).split(":")[0]
+    return theorem
+
+
+def _theorem_finding(ctx: BuildContext, entry: dict[str, Any]) -> dict[str, Any]:
     steps = ctx.facts.get("steps", {})
-    sim = ctx.facts.get("simulation", {})
+    tid = str(entry["theorem"])
+    name = theorem_title(ctx, tid)
     if not steps.get("available"):
-        return _unavailable("theorem-3", "Theorem 3", "the proof kernel's section")
-    own = steps.get("own_errors", {}).get("theorem-3", [])
+        return _unavailable(tid, name, "the proof kernel's section")
+    own = steps.get("own_errors", {}).get(tid, [])
     verdicts = steps.get("verdicts", {})
-    thm = steps.get("theorem_verdicts", {}).get("theorem-3", "not available")
-    sym = steps.get("rule_symmetry") or {}
+    thm = steps.get("theorem_verdicts", {}).get(tid, "not available")
     first = next(
-        (t.get("first_broken_step") for t in steps.get("theorems", []) if t["id"] == "theorem-3"),
-        None,
+        (t.get("first_broken_step") for t in steps.get("theorems", []) if t["id"] == tid), None
     )
     inherited = (
         f" (its first broken step {first} is verified and inherits an earlier error)"
@@ -160,29 +142,58 @@ def _theorem3_finding(ctx: BuildContext) -> dict[str, Any]:
         else ""
     )
     parts = [
-        f"Theorem 3 is {thm}. Its own errors: "
+        f"{name} is {thm}. Its own errors: "
         + (", ".join(f"{s} ({verdicts.get(s, '?')})" for s in own) or "none")
         + inherited
         + "."
     ]
-    if "eq29" in own:
+    for sid, text in (entry.get("notes") or {}).items():
+        if sid in own:
+            parts.append(str(text).replace("{verdict}", str(verdicts.get(sid, "?"))))
+    sym = steps.get("rule_symmetry") or {}
+    if sym and sym.get("step") in own:
         parts.append(
-            f"That the update rule (26) makes A1 of (29) positive definite is {verdicts['eq29']} "
-            "(eq29)."
+            f"The rule's Kdot is {sym.get('verdict')} ({sym.get('step')}; the term x2 d^T is an "
+            "outer product of two different vectors), so K(t) leaves the symmetric matrices the "
+            "proof assumes."
         )
-    if sym and "eq31-sym" in own:
+    sim = ctx.facts.get("simulation", {})
+    scenario = entry.get("scenario")
+    run = sim.get("scenarios", {}).get(scenario) if (scenario and sim.get("available")) else None
+    if run is not None:
         parts.append(
-            f"The rule's Kdot is {sym.get('verdict')} (eq31-sym; the term x2 d^T is an outer "
-            "product of two different vectors), so K(t) leaves the symmetric matrices the proof "
-            "assumes."
+            f"In the run {scenario} max ||K - K^T|| = {fmt(run['max_asymmetry'])} N m/rad and "
+            f"(12) is violated on {fmt(100 * run['frac_cond12_violated'], 3)}% of the samples."
         )
-    fig3 = sim.get("scenarios", {}).get("park-choi-fig3") if sim.get("available") else None
-    if fig3 is not None:
-        parts.append(
-            f"In the paper's 2-link run max ||K - K^T|| = {fmt(fig3['max_asymmetry'])} N m/rad and "
-            f"(12) is violated on {fmt(100 * fig3['frac_cond12_violated'], 3)}% of the samples."
-        )
-    return {"id": "theorem-3", "verdict": thm, "sentence": " ".join(parts)}
+    return {"id": tid, "verdict": thm, "sentence": " ".join(parts)}
+
+
+def findings(ctx: BuildContext) -> list[dict[str, Any]]:
+    """The headline findings: ``{"id", "verdict", "sentence"}`` each, computed from facts.
+
+    A derivation lists them with its ``findings`` report entry; without one, there is one
+    finding per theorem.
+    """
+    declared = ctx.spec.get("findings")
+    if declared is None:
+        theorems = ctx.facts.get("steps", {}).get("theorems", [])
+        declared = [
+            *({"kind": "theorem", "theorem": t["id"]} for t in theorems),
+            {"kind": "refute"},
+            {"kind": "corrected"},
+        ]
+    out: list[dict[str, Any]] = []
+    for entry in declared:
+        kind = entry.get("kind")
+        if kind == "step":
+            out.append(_step_finding(ctx, entry))
+        elif kind == "refute" and ctx.spec.has("refute"):
+            out.append(_refute_finding(ctx))
+        elif kind == "theorem":
+            out.append(_theorem_finding(ctx, entry))
+        elif kind == "corrected" and ctx.spec.has("corrected"):
+            out.append(_corrected_finding(ctx))
+    return out
 
 
 def build_summary(ctx: BuildContext) -> Section:
@@ -194,18 +205,32 @@ def build_summary(ctx: BuildContext) -> Section:
         The build context, after the other sections were built.
     """
     found = findings(ctx)
+    if ctx.spec.has("paper"):
+        audited = paper_from_spec(ctx.spec.section("paper")).citation
+        guide = (
+            "The steps section shows each numbered equation of the paper next to what the "
+            "kernel checked"
+            + (
+                "; Claims against evidence sets every claim of the paper's text against the "
+                "evidence."
+                if ctx.spec.has("claims")
+                else "."
+            )
+        )
+    else:
+        audited = f"the derivation {ctx.spec.name or ctx.derivation}" + (
+            f" ({ctx.spec.title})" if ctx.spec.title else ""
+        )
+        guide = "The steps section shows every step as its author wrote it, with its evidence."
     blocks: list[Block] = [
         paragraph(
             "This report audits ",
-            PAPER.citation,
+            audited,
             ". Every verdict below was computed by vimcert's engines in this build; none was "
             "typed in. In short:",
         ),
         ItemList(tuple(Item((Verdict(f["verdict"]), " ", f["sentence"])) for f in found)),
-        paragraph(
-            "Section 2 shows each numbered equation of the paper next to what the kernel "
-            "checked; Section 7 sets every claim of the paper's text against the evidence."
-        ),
+        paragraph(guide),
     ]
     steps = ctx.facts.get("steps", {})
     rows: list[tuple[Inline, ...]] = []
@@ -231,9 +256,10 @@ def build_summary(ctx: BuildContext) -> Section:
         rows.append((Code(thm["id"]), "theorem (proof)", "-", Verdict(thm["verdict"]), note))
     t2 = ctx.facts.get("theorem2", {})
     if t2.get("available"):
+        refuted = str(ctx.spec.section("refute").get("target", "")).split("/")[-1]
         rows.append(
             (
-                Code("theorem-2"),
+                Code(refuted),
                 "theorem (statement)",
                 "-",
                 Verdict(t2["verdict"]),

@@ -1,6 +1,8 @@
-"""Section 3, Theorem 2 refuted: a system meeting every hypothesis whose error diverges.
+"""A theorem refuted: a system meeting every hypothesis of a theorem whose error diverges.
 
-The refutation engine (:mod:`vimcert.refute`) searches the hypotheses and re-checks its
+The theorem is the derivation's ``refute`` report entry (:mod:`vimcert.report.spec`): its
+target ``<derivation>/<theorem>``, the setting (alpha, damping) and a hand-found resonant
+schedule (amplitude, w). The refutation engine (:mod:`vimcert.refute`) searches the hypotheses and re-checks its
 candidate; this section also re-checks a hand-found resonant example through the same
 engine. The |e|(t) curves are integrated here again with SciPy's adaptive DOP853, an
 integrator independent of the engine's fixed-step RK4, so the plot doubles as a
@@ -9,28 +11,63 @@ cross-check of the growth factor.
 
 from __future__ import annotations
 
+import functools
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from vimcert.errors import ReportError
 from vimcert.refute import ParametricSchedule, refute_theorem, verify_scalar_counterexample
 from vimcert.report.context import BuildContext
+from vimcert.report.jobs import Job
 from vimcert.report.model import Block, Code, Math, Plot, Section, Table, Verdict, paragraph
 from vimcert.report.sections._guard import guarded
 from vimcert.report.sections.formatting import fmt
 from vimcert.report.svg import figure_svg, new_figure
 
-__all__ = ["ALPHA", "DAMPING", "build_theorem2", "error_curve"]
+__all__ = ["Setting", "build_theorem2", "error_curve", "setting", "theorem2_jobs"]
 
-THEOREM = "park-choi-2020/theorem-2"
-#: The paper's alpha and a small damping: the setting the section is about.
-ALPHA = 0.75
-DAMPING = 0.01
-#: A hand-found schedule K(t) = 1 + 0.1357 cos(2 t) at twice the natural frequency, re-checked by the engine.
-HAND_AMPLITUDE = 0.1357
-HAND_W = 1.0
-COMMAND = f"vimcert refute {THEOREM} --alpha {ALPHA} --damping {DAMPING}"
+
+@dataclass(frozen=True)
+class Setting:
+    """What the section refutes, from the ``refute`` report entry."""
+
+    target: str
+    title: str
+    alpha: float
+    damping: float
+    hand_amplitude: float | None
+    hand_w: float
+
+    @property
+    def command(self) -> str:
+        """The ``vimcert refute`` command of the search."""
+        return f"vimcert refute {self.target} --alpha {self.alpha} --damping {self.damping}"
+
+    @property
+    def theorem(self) -> str:
+        """The theorem id."""
+        return self.target.split("/")[-1]
+
+
+def setting(ctx: BuildContext) -> Setting:
+    """The :class:`Setting` the derivation declared."""
+    entry = ctx.spec.section("refute")
+    hand = entry.get("hand") or {}
+    target = str(entry.get("target", ""))
+    try:
+        return Setting(
+            target,
+            str(entry.get("title") or f"{target.split('/')[-1]} refuted"),
+            float(entry.get("alpha", 0.75)),
+            float(entry.get("damping", 0.01)),
+            float(hand["amplitude"]) if "amplitude" in hand else None,
+            float(hand.get("w", 1.0)),
+        )
+    except (TypeError, ValueError) as exc:
+        raise ReportError(f"report entry 'refute': {exc}") from exc
 
 
 def error_curve(
@@ -81,14 +118,23 @@ def _describe(result: Any) -> dict[str, Any]:
     }
 
 
-def _compute(ctx: BuildContext) -> dict[str, Any]:
-    found = refute_theorem(THEOREM, alpha=ALPHA, damping=DAMPING)
-    hand_schedule = ParametricSchedule(np.array([[1.0]]), HAND_AMPLITUDE, HAND_W)
-    horizon = ctx.profile.refute_horizon_s
-    hand = verify_scalar_counterexample(
-        ALPHA, 1.0, DAMPING, hand_schedule, horizon, 0.02, target_growth=10.0, theorem=THEOREM
-    )
-    runs = {"search": _describe(found), "hand": _describe(hand)}
+def _compute(ctx: BuildContext, st: Setting) -> dict[str, Any]:
+    found = refute_theorem(st.target, alpha=st.alpha, damping=st.damping)
+    runs = {"search": _describe(found)}
+    if st.hand_amplitude is not None:
+        hand_schedule = ParametricSchedule(np.array([[1.0]]), st.hand_amplitude, st.hand_w)
+        horizon = ctx.profile.refute_horizon_s
+        hand = verify_scalar_counterexample(
+            st.alpha,
+            1.0,
+            st.damping,
+            hand_schedule,
+            horizon,
+            0.02,
+            target_growth=10.0,
+            theorem=st.target,
+        )
+        runs["hand"] = _describe(hand)
     curves = {}
     for key, run in runs.items():
         sched = run["schedule"]
@@ -110,15 +156,17 @@ def _compute(ctx: BuildContext) -> dict[str, Any]:
     return {"runs": runs, "curves": curves}
 
 
-def _plot(curves: dict[str, tuple[np.ndarray, np.ndarray]], runs: dict[str, Any]) -> Plot:
+def _plot(
+    curves: dict[str, tuple[np.ndarray, np.ndarray]], runs: dict[str, Any], name: str
+) -> Plot:
     labels = {"search": "found by the search", "hand": "hand-found, resonant"}
     with new_figure(width=7.0, height=3.0) as (fig, ax):
         for key, (t, e) in curves.items():
             ax.semilogy(t, e, lw=0.9, label=f"{labels[key]}: {runs[key]['K_schedule']}")
         ax.set_xlabel("t [s]")
         ax.set_ylabel("|e| [rad]")
-        ax.set_title("Theorem 2's hypotheses hold, yet |e|(t) grows without bound (d = 0)")
-        ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+        ax.set_title(f"{name}'s hypotheses hold, yet |e|(t) grows without bound (d = 0)")
+        ax.legend(loc="lower right", fontsize=8, framealpha=0.9)
         svg = figure_svg(fig)
     return Plot(
         "theorem2-error",
@@ -128,12 +176,12 @@ def _plot(curves: dict[str, tuple[np.ndarray, np.ndarray]], runs: dict[str, Any]
     )
 
 
-def _blocks(data: dict[str, Any]) -> tuple[tuple[Block, ...], dict[str, Any]]:
+def _blocks(data: dict[str, Any], st: Setting) -> tuple[tuple[Block, ...], dict[str, Any]]:
     runs = data["runs"]
     main = runs["search"]
     blocks: list[Block] = [
         paragraph(
-            "Theorem 2 claims that conditions (12) and (13) make the closed loop (10) ISS. ",
+            f"{st.target} claims that its hypotheses make the closed loop ISS. ",
             "The refutation engine searched the hypotheses for a counterexample: a system that ",
             "meets every hypothesis at every time sample and analytically, yet whose error grows ",
             "without bound with d = 0. Verdict: ",
@@ -193,16 +241,17 @@ def _blocks(data: dict[str, Any]) -> tuple[tuple[Block, ...], dict[str, Any]]:
                 )
                 for name in names
             ),
-            caption="Margins by which the searched system meets Theorem 2's hypotheses (>= 0: holds)",
+            caption=f"Margins by which the searched system meets {st.theorem}'s hypotheses "
+            "(>= 0: holds)",
         )
     )
     if data["curves"]:
-        blocks.append(_plot(data["curves"], runs))
+        blocks.append(_plot(data["curves"], runs, st.theorem))
     blocks.append(
         paragraph(
-            "Why: with constant H, (13) only asks ",
+            "Why: with constant H, the damping hypothesis only asks ",
             Math(_sym("(1-alpha)/2*K + D")),
-            " > 0, and (12) ",
+            " > 0, and the stiffness-rate hypothesis ",
             "allows K to oscillate at any frequency as long as its rate is bounded by ",
             Math(_sym("(1-alpha)/alpha*K")),
             ". Modulating the stiffness at twice the natural ",
@@ -223,7 +272,9 @@ def _blocks(data: dict[str, Any]) -> tuple[tuple[Block, ...], dict[str, Any]]:
             "verdict": runs["hand"]["verdict"],
             "growth_factor": runs["hand"]["growth_factor"],
             "horizon_s": runs["hand"]["horizon_s"],
-        },
+        }
+        if "hand" in runs
+        else None,
         "system": main["system"],
     }
     return tuple(blocks), facts
@@ -235,6 +286,20 @@ def _sym(text: str) -> Any:
     return sp.sympify(text, locals={"K": sp.Symbol("K"), "D": sp.Symbol("D")})
 
 
+def theorem2_jobs(ctx: BuildContext) -> list[Job]:
+    """The refutation search and the hand example, one job."""
+    st = setting(ctx)
+    inputs: dict[str, Any] = {
+        "alpha": st.alpha,
+        "damping": st.damping,
+        "profile": ctx.profile.to_dict(),
+        "setting": [st.target, st.hand_amplitude, st.hand_w],
+    }
+    return [
+        Job("theorem2", "theorem2", inputs, ("refute",), functools.partial(_compute, ctx, st), 2.0)
+    ]
+
+
 def build_theorem2(ctx: BuildContext) -> Section:
     """Section 3, built from the refutation engine (cached).
 
@@ -244,13 +309,9 @@ def build_theorem2(ctx: BuildContext) -> Section:
         The build context.
     """
 
-    def body(c: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
-        data = c.cache.get_or_compute(
-            "theorem2",
-            {"alpha": ALPHA, "damping": DAMPING, "profile": c.profile.to_dict()},
-            ["refute"],
-            lambda: _compute(c),
-        )
-        return _blocks(data)
+    st = setting(ctx)
 
-    return guarded("theorem2", "Theorem 2 refuted", COMMAND, ctx, body)
+    def body(c: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+        return _blocks(theorem2_jobs(c)[0].get(c.cache), st)
+
+    return guarded("theorem2", st.title, st.command, ctx, body)

@@ -688,7 +688,23 @@ P.declare_report(
     },
     corrected={"derivation": "corrected-iss", "robot": "planar2", "gains": "park-choi-2link.yaml"},
     design={"gains": {"planar2": "park-choi-2link.yaml", "ur5": "park-choi-6dof.yaml"}},
-    scenarios=[{"name": "park-choi-fig3", "figure": 3}, {"name": "park-choi-fig5", "figure": 5}],
+    scenarios=[
+        {
+            "name": "park-choi-fig3",
+            "figure": 3,
+            "caption": "the paper's Fig. 3 regenerated, panels (a)-(h) as in the paper, then the "
+            "margin of (12) and the asymmetry of K. Panel (b) is the exact Vdot (the paper's "
+            "Fig. 3b plots the bound (21)); shaded where Vdot > 0.",
+        },
+        {
+            "name": "park-choi-fig5",
+            "figure": 5,
+            "caption": "the paper's Fig. 5 regenerated, panels (a)-(g) as in the paper ((e) joint "
+            "torques, (f) velocity error, (g) position error), then the margin of (12) and the "
+            "asymmetry of K. Panel (b) is the exact Vdot (the paper's Fig. 5b plots the bound "
+            "(21)).",
+        },
+    ],
     engineer={
         "robot": "planar2",
         "fig3": True,
@@ -712,4 +728,15 @@ P.declare_report(
     claims={"fig3": "park-choi-fig3", "fig5": "park-choi-fig5", "design_robot": "planar2"},
     robot="planar2",
     symmetry_step="eq31-sym",
+    witness_checks=[
+        {
+            "step": "eq29",
+            "label": "hypothesis (12) of Theorem 2",
+            "matrix": "(1 - alpha)/alpha*K - Kdot",
+            "rule": {"Kdot": "2/(alpha*nsq(x2))*x2*d.T + 1/alpha*Hdot"},
+            "then": "So the update rule (26) itself breaks (12) at this state, and A1 of (29) "
+            "is not positive definite there: Theorem 3's claim fails under its own rule (the "
+            "theorem is false as stated, not merely circular).",
+        },
+    ],
 )

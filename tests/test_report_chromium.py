@@ -123,3 +123,71 @@ def test_no_equation_is_wider_than_its_column(tmp_path: Path) -> None:
     clipped_tags = [r[0] for r in rows if int(r[3]) > int(r[4])]
     assert too_wide == [], too_wide
     assert clipped_tags == [], clipped_tags
+
+
+_LAYOUT_JS = Path(__file__).parent / "data" / "report_layout.js"
+#: The rules the reviewed report had: matrix cells without horizontal padding and table
+#: cells that break anywhere (inside numbers). A page with them must fail the checks.
+_OLD_RULES = (
+    "<style>.equation mtd { padding: .15rem 0 !important; }"
+    " td, td .n, td.num { white-space: normal !important; overflow-wrap: anywhere !important;"
+    " word-break: break-all !important; }</style>"
+)
+
+
+def _layout(page: str, width: int, tmp_path: Path) -> dict[str, object]:
+    """The layout probe's findings for ``page`` at ``width`` px (headless Chromium)."""
+    import json
+    import re
+
+    probe = tmp_path / f"layout-{width}.html"
+    script = _LAYOUT_JS.read_text(encoding="utf-8")
+    probe.write_text(page.replace("</body>", f"<script>{script}</script></body>"), "utf-8")
+    assert CHROMIUM is not None
+    proc = subprocess.run(
+        [
+            CHROMIUM,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            f"--window-size={width},2000",
+            "--virtual-time-budget=5000",
+            "--dump-dom",
+            probe.resolve().as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=False,
+    )
+    match = re.search(r'<pre id="vimcert-measure">(.*?)</pre>', proc.stdout, re.S)
+    assert match is not None, proc.stderr[-500:]
+    import html as html_lib
+
+    found: dict[str, object] = json.loads(html_lib.unescape(match.group(1)))
+    return found
+
+
+@pytest.mark.chromium
+@pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary (apt-get install chromium)")
+@pytest.mark.parametrize("width", [1280, 800])
+def test_matrices_equations_and_numbers_lay_out(tmp_path: Path, width: int) -> None:
+    """Every matrix keeps a gap between its columns, no equation needs its scroll bar at
+    800 px, the page never scrolls sideways, and no number in a table cell is split across
+    two lines."""
+    found = _layout(quick_files()["html"].read_text(encoding="utf-8"), width, tmp_path)
+    assert found["collapsed"] == [], found["collapsed"]
+    assert found["broken"] == [], found["broken"]
+    assert found["overflow"] == [], found["overflow"]
+    assert int(str(found["page_overflow"])) <= 0
+
+
+@pytest.mark.chromium
+@pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary (apt-get install chromium)")
+def test_the_layout_probe_catches_the_old_rules(tmp_path: Path) -> None:
+    page = quick_files()["html"].read_text(encoding="utf-8")
+    found = _layout(page.replace("</head>", _OLD_RULES + "</head>"), 800, tmp_path)
+    assert found["collapsed"], "collapsed matrix columns not detected"
+    assert found["broken"], "numbers broken across lines not detected"

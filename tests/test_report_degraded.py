@@ -60,7 +60,7 @@ def test_report_exits_1_naming_the_section_that_could_not_be_built(
     degraded = dataclasses.replace(
         built, report=dataclasses.replace(built.report, sections=sections)
     )
-    monkeypatch.setattr(report_cmd, "build_report", lambda options, progress=None: degraded)
+    monkeypatch.setattr(report_cmd, "build_report", lambda options, **_: degraded)
     result = CliRunner().invoke(report, ["--out", str(tmp_path), "--json"])
     assert result.exit_code == 1
     doc = json.loads(result.stdout)

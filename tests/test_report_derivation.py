@@ -31,7 +31,7 @@ FOREIGN = ("Park", "Choi", "park-choi", "theorem-2", "Theorem 2", "eq18", "(12)"
 def _derivation(name: str, coeff: Fraction, true: bool, two_steps: bool) -> str:
     wrong = "" if true else " + 1"
     extra = (
-        '\nT.step("s2", "=", x.T * K * x * c, note="scalar moved to the right")'
+        f'\nT.step("s2", "=", x.T * K * x * (c{wrong}), note="scalar moved to the right")'
         if two_steps
         else ""
     )
@@ -57,14 +57,15 @@ def _build(tmp_path: Path, source: str, name: str) -> object:
     )
 
 
-@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=3, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(
     num=st.integers(-9, 9).filter(lambda v: v != 0),
     den=st.integers(1, 7),
     true=st.booleans(),
     two=st.booleans(),
 )
-@pytest.mark.slow
 def test_generated_derivations_get_their_own_report(
     tmp_path: Path, num: int, den: int, true: bool, two: bool
 ) -> None:
@@ -79,7 +80,7 @@ def test_a_user_derivation_report_names_only_that_derivation(tmp_path: Path, tru
 def _check_own_report(tmp_path: Path, coeff: Fraction, true: bool, two: bool) -> None:
     name = f"user-scaling-{'true' if true else 'false'}"
     built = _build(tmp_path, _derivation(name, coeff, true, two), name)
-    assert built.name == name.replace("-", "_")
+    assert built.name == name
     assert [s.id for s in built.report.sections] == ["summary", "steps", "reproducibility"]
     assert built.report.title == "Audit of Generated: scaling a quadratic form"
     verdicts = built.json["verdicts"]

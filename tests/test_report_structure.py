@@ -53,12 +53,17 @@ def test_sidecar_lists_sections_and_findings() -> None:
 
 
 def test_theorem2_section_matches_the_refutation_engine() -> None:
+    from report_support import declared_spec
+
     from vimcert.refute import refute_theorem
-    from vimcert.report.sections.theorem2 import ALPHA, DAMPING
 
     built = quick_build()
     facts = built.report.section("theorem2").facts
-    engine = refute_theorem("park-choi-2020/theorem-2", alpha=ALPHA, damping=DAMPING)
+    declared = declared_spec().section("refute")
+    assert declared["target"] == "park-choi-2020/theorem-2"
+    engine = refute_theorem(
+        declared["target"], alpha=declared["alpha"], damping=declared["damping"]
+    )
     assert facts["verdict"] == engine.verdict
     assert facts["growth_factor"] == engine.growth_factor
     assert 'id="plot-theorem2-error"' in built.html

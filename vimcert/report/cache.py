@@ -209,9 +209,10 @@ class ReportCache:
         if found:
             self.hits += 1
             return cast(T, cached)
+        key = self.key(name, inputs, depends_on)
         self.misses += 1
         value = compute()
-        self.store(name, inputs, depends_on, value)
+        self.store(name, inputs, depends_on, value, key)
         return value
 
     def lookup(
@@ -226,12 +227,20 @@ class ReportCache:
         return self._read(self.directory / f"{name}-{key[:32]}.pickle", key)
 
     def store(
-        self, name: str, inputs: dict[str, Any], depends_on: Iterable[str | Path], value: Any
+        self,
+        name: str,
+        inputs: dict[str, Any],
+        depends_on: Iterable[str | Path],
+        value: Any,
+        key: str | None = None,
     ) -> None:
-        """Write an entry (nothing when the cache is disabled; a failed write is ignored)."""
+        """Write an entry (nothing when the cache is disabled; a failed write is ignored).
+
+        ``key``: the entry's key when it was computed (default: computed now).
+        """
         if self.directory is None:
             return
-        key = self.key(name, inputs, depends_on)
+        key = key or self.key(name, inputs, depends_on)
         path = self.directory / f"{name}-{key[:32]}.pickle"
         try:
             self.directory.mkdir(parents=True, exist_ok=True)

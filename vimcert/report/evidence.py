@@ -47,7 +47,9 @@ def _name(name: str, names: Mapping[str, str]) -> str:
         return f"{core}_{{{digits}}}"
     if name.endswith("dot") and len(name) > 3:
         return rf"\dot{{{name[:-3]}}}"
-    if name in {"alpha", "epsilon", "mu", "zeta", "lambda"}:
+    if name in {"eps", "epsilon"}:
+        return r"\varepsilon"
+    if name in {"alpha", "mu", "zeta", "lambda", "kappa", "theta", "gamma", "delta"}:
         return "\\" + name
     return name
 
@@ -168,7 +170,7 @@ def _fixed_parts(text: str) -> list[Inline]:
 #: (bijective since X > 0)", with X an expression (the inverse is of all of X, and _w_d is
 #: the new variable w_d).
 _INVERSE = re.compile(
-    r"(?P<m>[^;]+?)\^-1 removed by the substitution (?P<v>\w+) = \((?P=m)\) _?w_(?P=v) "
+    r"(?P<m>[^;]+?)\^-1 removed by the substitution (?P<v>\w+) = \((?P=m)\) w_(?P=v) "
     r"\(bijective since (?P=m) > 0\)"
 )
 
@@ -202,23 +204,35 @@ def evidence_parts(text: str, names: Mapping[str, str] | None = None) -> tuple[I
     ('dynamics used as ', 'd = D x_{2} + H \\\\dot{x}_{2}')
     """
     table = dict(names or {})
+    # the kernel's name of a substituted variable (_w_d) and an empty "since" clause
+    text = re.sub(r" _w_(\w+)", r" w_\1", text).replace(" (bijective since )", " (bijective)")
     parts = _inverse_parts(text, table)
     if parts is None:
         parts = _plain_parts(text, table)
     return tuple(p for p in parts if p != "")
 
 
+#: A certificate term's coefficient as the kernel lists it: "; c/(2*eps**2 + 2) >= 0, M: ...".
+_COEFFICIENT = re.compile(r"(?:(?<=; )|(?<=^))([^;]+? >= 0)(?=, M: )")
+
+
 def _plain_parts(text: str, table: Mapping[str, str]) -> list[Inline]:
     parts: list[Inline] = []
     last = 0
-    for match in _EXPRESSIONS.finditer(text):
-        expr = match.group(2)
+    matches = sorted(
+        [*_EXPRESSIONS.finditer(text), *_COEFFICIENT.finditer(text)], key=lambda m: m.start()
+    )
+    for match in matches:
+        if match.start() < last:
+            continue
+        group = match.lastindex or 0
+        expr = match.group(group)
         tex = _relation_tex(expr, dict(table))
         if tex is None:
             continue
-        parts.extend(_fixed_parts(text[last : match.start(2)]))
+        parts.extend(_fixed_parts(text[last : match.start(group)]))
         parts.append(Tex(tex))
-        last = match.end(2)
+        last = match.end(group)
     parts.extend(_fixed_parts(text[last:]))
     return parts
 

@@ -43,9 +43,10 @@ def _curve(ax: Any, t: np.ndarray, y: np.ndarray, **kw: Any) -> None:
 
 
 def _legend(ax: Any, ncol: int) -> None:
+    """A legend in one row just above the axes, with the panel's title lifted above it."""
     ax.legend(
-        loc="lower right",
-        bbox_to_anchor=(1.0, 1.0),
+        loc="lower left",
+        bbox_to_anchor=(0.0, 1.0),
         ncol=max(1, min(ncol, 6)),
         fontsize=7.5,
         frameon=False,
@@ -53,6 +54,9 @@ def _legend(ax: Any, ncol: int) -> None:
         columnspacing=0.8,
         borderaxespad=0.1,
     )
+    title = ax.get_title(loc="left")
+    if title:
+        ax.set_title(title, loc="left", fontsize=9, pad=15)
 
 
 def paper_figure_svg(log: Any, figure: int, alpha: float) -> str:
@@ -90,7 +94,7 @@ def paper_figure_svg(log: Any, figure: int, alpha: float) -> str:
             if name == "V":
                 _curve(ax, t, log.V)
                 ax.set_title(f"{tag} V, Eq. (14)", loc="left", fontsize=9)
-                ax.set_ylabel("V [J]")
+                ax.set_ylabel("V [J]", fontsize=8)
             elif name == "Vdot":
                 _curve(ax, t, log.Vdot, color="#1f4e89")
                 pos = np.asarray(log.Vdot) > 0
@@ -116,13 +120,13 @@ def paper_figure_svg(log: Any, figure: int, alpha: float) -> str:
                     loc="left",
                     fontsize=9,
                 )
-                ax.set_ylabel("Vdot [W] (symlog)")
+                ax.set_ylabel("Vdot [W] (symlog)", fontsize=8)
                 _legend(ax, 1)
             elif name == "K":
                 for i in range(n):
                     _curve(ax, t, log.K[:, i, i], label=f"K{i + 1}{i + 1}")
                 ax.set_title(f"{tag} K(t), Eq. (26)", loc="left", fontsize=9)
-                ax.set_ylabel("K_ii [N m/rad]")
+                ax.set_ylabel("K_ii [N m/rad]", fontsize=8)
                 twin = ax.twinx()
                 for i in range(n):
                     tt, lo, hi = _envelope(t, log.Kdot[:, i, i])
@@ -135,13 +139,13 @@ def paper_figure_svg(log: Any, figure: int, alpha: float) -> str:
                 _curve(ax, t, log.cond13, color="#146c2e")
                 ax.axhline(0, color="#a4161a", lw=0.8)
                 ax.set_title(f"{tag} margin of (13) (< 0: violated)", loc="left", fontsize=9)
-                ax.set_ylabel("margin [N m s/rad]")
+                ax.set_ylabel("margin [N m s/rad]", fontsize=8)
             elif name == "f":
                 for k2, label in enumerate(("fx", "fy", "fz", "mx", "my", "mz")):
                     if np.any(log.f_ext[:, k2]):
                         _curve(ax, t, log.f_ext[:, k2], label=label)
                 ax.set_title(f"{tag} external force", loc="left", fontsize=9)
-                ax.set_ylabel("f_ext [N]")
+                ax.set_ylabel("f_ext [N]", fontsize=8)
                 _legend(ax, 2)
             elif name in {"d", "edot", "e"}:
                 data = {"d": log.d, "edot": log.edot, "e": log.e}[name]
@@ -153,7 +157,7 @@ def paper_figure_svg(log: Any, figure: int, alpha: float) -> str:
                     "e": ("position error", "e [rad]"),
                 }[name]
                 ax.set_title(f"{tag} {title}", loc="left", fontsize=9)
-                ax.set_ylabel(unit)
+                ax.set_ylabel(unit, fontsize=8)
                 _legend(ax, n)
             elif name == "c12":
                 _curve(ax, t, log.cond12, color="#a4161a")
@@ -164,14 +168,14 @@ def paper_figure_svg(log: Any, figure: int, alpha: float) -> str:
                     loc="left",
                     fontsize=9,
                 )
-                ax.set_ylabel("lambda_max [N m/(rad s)]")
+                ax.set_ylabel("λ_max [N m/(rad s)]", fontsize=8)
             elif name == "asym":
                 _curve(ax, t, log.K_asymmetry, color="0.3")
                 ax.set_title(f"{tag} asymmetry of K(t)", loc="left", fontsize=9)
-                ax.set_ylabel("||K - K^T|| [N m/rad]")
+                ax.set_ylabel("||K - K^T|| [N m/rad]", fontsize=8)
         for ax in flat[len(panels) :]:
             ax.set_visible(False)
         for ax in flat[: len(panels)]:
             ax.set_xlabel("t [s]", fontsize=8)
-        fig.tight_layout(h_pad=1.6)
+        fig.tight_layout(h_pad=2.2, w_pad=2.0)
         return figure_svg(fig)

@@ -76,7 +76,7 @@ mo.dot { font-size: 1.35em; font-weight: bold; }
 .premise { color: var(--muted); }
 .table { overflow-x: auto; }
 td { overflow-wrap: break-word; }
-td .verdict, td code, td.num { white-space: nowrap; overflow-wrap: normal; }
+td .verdict, td code, td.num, td .n { white-space: nowrap; overflow-wrap: normal; }
 h3 { font-size: 1.08rem; margin: 1.8rem 0 .4rem; color: var(--accent); }
 .status { color: var(--muted); font-size: .95rem; }
 li code { overflow-wrap: anywhere; }
@@ -86,6 +86,7 @@ figcaption { color: var(--muted); font-size: .9rem; }
 .unavailable { border-left: 4px solid #c98a00; background: #fff7e0; padding: .5rem .8rem; }
 ul { padding-left: 1.3rem; }
 footer { color: var(--muted); font-size: .85rem; margin-top: 3rem; }
+@media (max-width: 900px) { main { padding: 1.5rem 1rem 3rem; } .equation math { font-size: 1rem; } }
 """
 
 
@@ -168,14 +169,23 @@ def _block(block: Block) -> str:
     raise TypeError(f"unknown block {type(block).__name__}")
 
 
+#: A number in running text of a cell (``9.443e-07``, ``-1.5``): never broken inside.
+_NUMBER = re.compile(r"[-+]?\d[\d.,]*(?:e[-+]?\d+)?")
+
+
 def _cell(content: Inline | tuple[Inline, ...]) -> str:
-    """A table cell; a numeric one is never broken inside a number."""
-    numeric = (
-        isinstance(content, str)
-        and len(content) <= _NUMERIC_MAX
-        and bool(_NUMERIC.match(content.strip()))
-    )
-    return f'<td class="num">{_inline(content)}</td>' if numeric else f"<td>{_inline(content)}</td>"
+    """A table cell; no number in it is ever broken across lines."""
+    if not isinstance(content, str):
+        return f"<td>{_inline(content)}</td>"
+    if len(content) <= _NUMERIC_MAX and _NUMERIC.match(content.strip()):
+        return f'<td class="num">{_inline(content)}</td>'
+    parts, last = [], 0
+    for match in _NUMBER.finditer(content):
+        parts.append(html.escape(content[last : match.start()]))
+        parts.append(f'<span class="n">{html.escape(match.group(0))}</span>')
+        last = match.end()
+    parts.append(html.escape(content[last:]))
+    return f"<td>{''.join(parts)}</td>"
 
 
 def _display(label: str, rows: tuple[tuple[str, str, str], ...], tag: str, css: str) -> str:

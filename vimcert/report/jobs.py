@@ -106,9 +106,10 @@ def run_jobs(
     that needs it computes it again in the parent, where its error is handled the way the
     section handles it (a "not available" block, or a bug).
     """
-    pending: list[Job] = []
+    pending: list[tuple[str, Job]] = []
     seen: set[str] = set()
     for job in jobs:
+        # the key as the sources are now: a source edited while the jobs run does not move it
         key = cache.key(job.name, job.inputs, job.depends)
         if key in seen:
             continue
@@ -118,22 +119,22 @@ def run_jobs(
             if log is not None:
                 log(job.section, job.name, 0.0, "cached")
             continue
-        pending.append(job)
+        pending.append((key, job))
     if not pending:
         return
-    pending.sort(key=lambda j: -j.weight)
+    pending.sort(key=lambda kj: -kj[1].weight)
     if workers <= 1 or len(pending) == 1 or not _fork_available():
-        for job in pending:
+        for key, job in pending:
             start = time.perf_counter()
             try:
                 value = job.compute()
             except Exception:  # the section recomputes it and handles the error itself
                 continue
-            _keep(cache, job, value)
+            _keep(cache, key, job, value)
             if log is not None:
                 log(job.section, job.name, time.perf_counter() - start, "computed")
         return
-    _PENDING[:] = pending
+    _PENDING[:] = [job for _, job in pending]
     try:
         context = multiprocessing.get_context("fork")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
@@ -147,15 +148,15 @@ def run_jobs(
                         index, value, seconds = future.result()
                     except Exception:  # recomputed by its section in the parent
                         continue
-                    job = pending[index]
-                    _keep(cache, job, value)
+                    key, job = pending[index]
+                    _keep(cache, key, job, value)
                     if log is not None:
                         log(job.section, job.name, seconds, "computed")
     finally:
         _PENDING.clear()
 
 
-def _keep(cache: ReportCache, job: Job, value: Any) -> None:
-    cache.memory[cache.key(job.name, job.inputs, job.depends)] = value
-    cache.store(job.name, job.inputs, job.depends, value)
+def _keep(cache: ReportCache, key: str, job: Job, value: Any) -> None:
+    cache.memory[key] = value
+    cache.store(job.name, job.inputs, job.depends, value, key)
     cache.misses += 1

@@ -39,6 +39,8 @@ KEYS: dict[str, str] = {
     "claims": "claims against evidence: {fig3, fig5 (scenario names), design_robot}",
     "robot": "the robot of sampled model checks (e.g. Hdot = C + C^T)",
     "symmetry_step": "the step asking whether a rule's Kdot is symmetric",
+    "witness_checks": "matrices evaluated exactly at a refuted step's counterexample: "
+    "[{step, label, matrix, rule: {name: expression}, then}]",
 }
 
 
@@ -95,7 +97,7 @@ def _check(name: str, entries: Mapping[str, Any]) -> None:
     for key in mappings:
         if key in entries and not isinstance(entries[key], Mapping):
             raise ReportError(f"derivation {name}: report entry {key!r} must be a mapping")
-    for key in ("findings", "scenarios"):
+    for key in ("findings", "scenarios", "witness_checks"):
         if key in entries and not isinstance(entries[key], list | tuple):
             raise ReportError(f"derivation {name}: report entry {key!r} must be a list")
     refute = entries.get("refute")

@@ -132,8 +132,18 @@ _FENCES = {
 }
 
 
+#: A subscript of several letters written without braces (``K_lo``, a plain name): in LaTeX
+#: only its first character would be subscripted (K_l followed by o).
+_BARE_SUBSCRIPT = re.compile(r"(?<![\\A-Za-z])([A-Za-z])_([A-Za-z0-9]{2,})\b")
+
+
+def _braced(tex: str) -> str:
+    """``K_lo`` -> ``K_{lo}``: a bare multi-letter subscript kept whole."""
+    return _BARE_SUBSCRIPT.sub(r"\1_{\2}", tex)
+
+
 def _tokens(tex: str) -> list[str]:
-    return list(_TOKEN.findall(tex))
+    return list(_TOKEN.findall(_braced(tex)))
 
 
 class _Typst:
@@ -325,7 +335,7 @@ def tex_mathml(tex: str, *, display: bool = False) -> str:
     from latex2mathml.converter import convert
 
     try:
-        out = convert(tex, display="block" if display else "inline")
+        out = convert(_braced(tex), display="block" if display else "inline")
     except Exception as exc:  # latex2mathml raises its own exception types
         raise TexError(f"latex2mathml cannot convert {tex!r}: {exc}") from exc
     return _DOT.sub('<mo class="dot" stretchy="false">&#x002D9;</mo>', out)

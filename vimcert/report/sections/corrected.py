@@ -22,13 +22,24 @@ import numpy as np
 from vimcert.bounds import workspace_bounds
 from vimcert.design import load_gains
 from vimcert.dynamics import build_dynamics
+from vimcert.proof.loader import resolve
 from vimcert.report.context import BuildContext
 from vimcert.report.jobs import Job
-from vimcert.report.model import Block, Section, Strong, Table, Tex, Verdict, paragraph
+from vimcert.report.model import (
+    Block,
+    Heading,
+    Section,
+    Strong,
+    Table,
+    Tex,
+    Verdict,
+    paragraph,
+)
 from vimcert.report.sections._guard import guarded
 from vimcert.report.sections.formatting import fmt
-from vimcert.report.sections.steps import audit_job, run_audit, step_blocks
+from vimcert.report.sections.steps import audit_job, premise_list, run_audit, step_blocks
 from vimcert.report.shipped import example_path
+from vimcert.report.spec import load_spec
 from vimcert.robot import Workspace, load_robot
 
 __all__ = ["build_corrected", "corrected_jobs", "physical_requirements"]
@@ -129,8 +140,15 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
             ),
         )
     ]
+    spec = ctx.spec if own else load_spec(Path(resolve(derivation)), ctx.cache)
+    if spec.ranges:
+        blocks.append(paragraph("Scalars: ", "; ".join(spec.ranges), "."))
     for thm in result.theorems:
-        blocks.append(paragraph(Strong(thm.title or thm.id), ": ", Verdict(thm.verdict), "."))
+        blocks.append(Heading(f"corrected-{thm.id}", thm.title or thm.id))
+        blocks.append(paragraph(Strong("Verdict"), ": ", Verdict(thm.verdict), "."))
+        if not own:
+            # the theorem stated formally: its dynamics, every hypothesis, its claim
+            blocks.extend(premise_list(spec, thm))
     if not own:
         for step in result.steps:
             blocks.extend(step_blocks(step))

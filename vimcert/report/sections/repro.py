@@ -10,7 +10,7 @@ import vimcert
 from vimcert.report.context import BuildContext
 from vimcert.report.model import Code, Paragraph, Section, Table, paragraph
 
-__all__ = ["LIBRARIES", "build_repro", "versions"]
+__all__ = ["LIBRARIES", "build_repro", "plain_value", "versions"]
 
 #: Libraries whose versions can change a computed number, in the order shown.
 LIBRARIES = (
@@ -37,6 +37,19 @@ def versions() -> dict[str, str]:
         except importlib.metadata.PackageNotFoundError:
             out[name] = "not installed"
     return out
+
+
+def plain_value(value: object) -> str:
+    """A setting in words: lists and maps without Python brackets, None as "not set"."""
+    if value is None:
+        return "not set (the engine's default)"
+    if isinstance(value, dict):
+        return ", ".join(f"{k}: {plain_value(v)}" for k, v in value.items()) or "none"
+    if isinstance(value, list | tuple):
+        return ", ".join(plain_value(v) for v in value) or "none"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    return str(value)
 
 
 def build_repro(ctx: BuildContext, sections: Sequence[Section], report_command: str) -> Section:
@@ -67,7 +80,7 @@ def build_repro(ctx: BuildContext, sections: Sequence[Section], report_command: 
     profile = ctx.profile.to_dict()
     profile_table = Table(
         ("setting", "value"),
-        tuple((k, str(v)) for k, v in profile.items()),
+        tuple((k.replace("_", " "), plain_value(v)) for k, v in profile.items()),
         caption="Computation profile of this build",
     )
     commands = Table(

@@ -46,7 +46,8 @@ from vimcert.report.model import (
 )
 from vimcert.report.paper import PaperEquation, equations_from_spec
 from vimcert.report.sections._guard import guarded
-from vimcert.report.tex import equation_rows
+from vimcert.report.tex import equation_rows, sympy_tex
+from vimcert.report.witness import witness_facts
 
 __all__ = [
     "SEED_RULE",
@@ -54,6 +55,7 @@ __all__ = [
     "build_steps",
     "own_errors",
     "premise_block",
+    "premise_list",
     "run_audit",
     "step_blocks",
     "step_facts",
@@ -179,9 +181,31 @@ def step_blocks(step: Any, known: set[str] | None = None) -> list[Block]:
     ]
     blocks.append(Paragraph(tuple(head)))
     if step.lhs_sympy is not None and step.rhs_sympy is not None:
-        blocks.append(
-            Equation(step.id, step.lhs_sympy, step.relation, step.rhs_sympy, tuple(names.items()))
-        )
+        if step.relation == "=" and sympy_tex(step.lhs_sympy, names) == sympy_tex(
+            step.rhs_sympy, names
+        ):
+            # SymPy's normal form undoes the author's regrouping: show the line once
+            blocks.append(
+                paragraph(
+                    "Both sides print alike in SymPy's normal form (the step regroups ",
+                    Link(step.ref, step.ref),
+                    " as the author wrote it; the kernel checks the regrouping exactly):",
+                )
+            )
+            blocks.append(
+                Display(
+                    step.id,
+                    equation_rows(None, "", step.rhs_sympy, names),
+                    f"({step.id})",
+                    kind="kernel",
+                )
+            )
+        else:
+            blocks.append(
+                Equation(
+                    step.id, step.lhs_sympy, step.relation, step.rhs_sympy, tuple(names.items())
+                )
+            )
     blocks.append(Paragraph(("Evidence: ", *evidence_parts(step.evidence, names))))
     if step.note:
         blocks.append(paragraph("Note: ", step.note))
@@ -272,10 +296,18 @@ def _theorem_head(result: Any, thm: Any) -> Paragraph:
     return Paragraph(tuple(parts))
 
 
-def _premise_list(ctx: BuildContext, thm: Any) -> list[Block]:
-    """A theorem's declared premises (dynamics, hypotheses) and claim, as its author wrote them."""
-    declared = ctx.spec.premises.get(thm.id) or {}
-    names = tuple(ctx.spec.names.items())
+def premise_list(spec: Any, thm: Any) -> list[Block]:
+    """A theorem's declared premises (dynamics, hypotheses) and claim, as its author wrote them.
+
+    Parameters
+    ----------
+    spec
+        The :class:`~vimcert.report.spec.ReportSpec` of the theorem's derivation.
+    thm
+        The kernel's :class:`~vimcert.proof.TheoremResult`.
+    """
+    declared = spec.premises.get(thm.id) or {}
+    names = tuple(spec.names.items())
     out: list[Block] = []
     dynamics = declared.get("dynamics", [])
     if dynamics:
@@ -495,6 +527,52 @@ def _status(
     return Paragraph(tuple(parts))
 
 
+def _witness_blocks(ctx: BuildContext, step: Any, facts: dict[str, Any]) -> list[Block]:
+    """The declared checks at this step's counterexample (``witness_checks``), computed."""
+    cex = step.counterexample
+    if cex is None:
+        return []
+    blocks: list[Block] = []
+    for entry in ctx.spec.get("witness_checks", []) or []:
+        if entry.get("step") != step.id:
+            continue
+        found = witness_facts(entry, cex.values)
+        facts.setdefault("witness_checks", {}).setdefault(step.id, []).append(found)
+        parts: list[Inline] = [
+            Strong(f"At the counterexample of {step.id}"),
+            f": {found['label']}: the least eigenvalue of the symmetric part of ",
+            Tex(sympy_tex(_expr(found["matrix"]), dict(ctx.spec.names))),
+            " is ",
+            Tex(value_tex(found["least_eigenvalue"])),
+            ": ",
+            Verdict("holds" if found["holds"] else "violated"),
+            ".",
+        ]
+        for name, same in found["rule"].items():
+            parts.extend(
+                [
+                    f" The declared rule gives these values of {name}: ",
+                    Verdict("yes" if same else "no"),
+                    ".",
+                ]
+            )
+        if not found["holds"] and all(found["rule"].values()) and entry.get("then"):
+            parts.extend([" ", str(entry["then"])])
+        blocks.append(Paragraph(tuple(parts)))
+    return blocks
+
+
+def _expr(text: str) -> Any:
+    """A declared expression as SymPy, for display only (names as symbols)."""
+    tree = ast.parse(text, mode="eval")
+    names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    symbols = {n: sp.Symbol(n) for n in names if n != "nsq"}
+    try:
+        return sp.sympify(text.replace(".T", ""), locals=symbols, evaluate=False)
+    except (sp.SympifyError, SyntaxError, TypeError):
+        return sp.Symbol(text)
+
+
 def _arithmetic_block(eq: PaperEquation) -> Block:
     verdict, rows = arithmetic_verdict(eq.arithmetic)
     parts: list[Inline] = [Strong("Arithmetic"), ": "]
@@ -532,6 +610,7 @@ def _paper_walk(ctx: BuildContext, result: Any, facts: dict[str, Any]) -> list[B
         for sid in eq.steps:
             if sid in steps:
                 blocks.extend(step_blocks(steps[sid], shown))
+                blocks.extend(_witness_blocks(ctx, steps[sid], facts))
             elif sid in starts and sid not in shown:
                 blocks.append(paragraph("Premise ", Code(sid), ":"))
                 blocks.append(premise_block(starts[sid]))
@@ -569,6 +648,21 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
             ),
         )
     ]
+    blocks.append(
+        paragraph(
+            Strong("What is trusted, and why a small n suffices"),
+            ": the verdicts rest on SymPy's exact rational and polynomial arithmetic (no ",
+            "floating point), on the kernel's own check of each certificate (a sum of terms ",
+            "c w^T M w with c >= 0 and M >= 0 proved, not assumed), and on Python. No numerical ",
+            "solver decides a verdict here. An identity between matrix expressions of symbolic ",
+            "size n is expanded at a fixed n = N: expanded, every monomial of matrix entries ",
+            "has at most N summation indices, and renaming its index values into {1..N} maps ",
+            "its occurrences at any larger n one-to-one onto those at n = N, so the identity ",
+            "holds for every n exactly when it holds at n = N (the evidence of each step says ",
+            "which N it used; vimcert/proof/kernel/dimension.py). A counterexample is a ",
+            "concrete rational instance, re-checked against every declared assumption.",
+        )
+    )
     facts = step_facts(result)
     facts["own_errors"] = {t.id: [s.id for s in own_errors(result, t.id)] for t in result.theorems}
     if ctx.spec.ranges:
@@ -583,7 +677,7 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
         for thm in result.theorems:
             blocks.append(Heading(f"theorem-{thm.id}", thm.title or thm.id))
             blocks.append(_theorem_head(result, thm))
-            blocks.extend(_premise_list(ctx, thm))
+            blocks.extend(premise_list(ctx.spec, thm))
             for step in by_theorem.get(thm.id, []):
                 blocks.extend(step_blocks(step, shown))
     facts["seeds"] = {"counterexample search": SEED_RULE}

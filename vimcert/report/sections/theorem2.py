@@ -166,7 +166,7 @@ def _plot(
         ax.set_xlabel("t [s]")
         ax.set_ylabel("|e| [rad]")
         ax.set_title(f"{name}'s hypotheses hold, yet |e|(t) grows without bound (d = 0)")
-        ax.legend(loc="lower right", fontsize=8, framealpha=0.9)
+        ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
         svg = figure_svg(fig)
     return Plot(
         "theorem2-error",

@@ -45,6 +45,7 @@ __all__ = [
     "design_gains_files",
     "design_jobs",
     "verify_command",
+    "verify_names",
 ]
 
 #: The conditions designed on their own floors (the requirement-driven ones need a requirement).
@@ -128,14 +129,28 @@ def _design_row(
     }
 
 
-def _verify(ctx: BuildContext, robot: str, gains: str) -> dict[str, Any]:
-    """The certified checks and vmax ranges of the shipped gains file ``gains``."""
+def verify_names(gains_file: Any) -> list[str]:
+    """The conditions ``vimcert verify`` checks for a file: the file's conditions with their
+    companions (empty when the file names none; then one verify job checks them all)."""
+    names = list(gains_file.conditions or ())
+    for name in list(names):
+        names += [c for c in condition_class(name).companions if c not in names]
+    return names
+
+
+def _verify(ctx: BuildContext, robot: str, gains: str, cond: str | None) -> dict[str, Any]:
+    """The certified checks (of ``cond`` only, when given) of the shipped gains file."""
     path = example_path(gains)
     gains_file = load_gains(str(path))
     # Work (boxes per check, probes per bisection) decides; the budget is the guard.
     budget = ctx.profile.bounds_budget_s
     vmax_boxes = ctx.profile.vmax_boxes_for(robot)
-    verified = verify_gains(str(path), budget_s=budget, vmax_boxes=vmax_boxes)
+    verified = verify_gains(
+        str(path),
+        conditions=None if cond is None else [cond],
+        budget_s=budget,
+        vmax_boxes=vmax_boxes,
+    )
     return {
         "file": f"examples/{path.name}",
         "file_has_vmax": "v_max" in gains_file.workspace or "vmax" in gains_file.workspace,
@@ -173,16 +188,19 @@ def design_jobs(ctx: BuildContext) -> list[Job]:
     for robot, gains in design_gains_files(ctx).items():
         depends: tuple[str | Path, ...] = (*DEPENDS, example_path(gains))
         heavy = float(ctx.profile.boxes_for(robot)) / 100.0
-        jobs.append(
-            Job(
-                "design",
-                "design-verify",
-                _robot_inputs(ctx, robot, gains),
-                depends,
-                functools.partial(_verify, ctx, robot, gains),
-                weight=heavy,
+        # one job per condition the file is verified for: they are independent checks
+        names: list[str | None] = [*verify_names(load_gains(str(example_path(gains))))]
+        for cond in names or [None]:
+            jobs.append(
+                Job(
+                    "design",
+                    "design-verify" if cond is None else f"design-verify-{cond}",
+                    {**_robot_inputs(ctx, robot, gains), "verify": cond},
+                    depends,
+                    functools.partial(_verify, ctx, robot, gains, cond),
+                    weight=2.0 * heavy,
+                )
             )
-        )
         for cond in CONDITIONS:
             jobs.append(
                 Job(
@@ -199,11 +217,13 @@ def design_jobs(ctx: BuildContext) -> list[Job]:
 
 def _compute(ctx: BuildContext) -> dict[str, Any]:
     """Per robot: the verification and the designs, from the jobs (cached)."""
-    jobs = iter(design_jobs(ctx))
     out: dict[str, Any] = {}
+    jobs = design_jobs(ctx)
     for robot in design_gains_files(ctx):
-        entry = dict(next(jobs).get(ctx.cache))
-        entry["designs"] = [next(jobs).get(ctx.cache) for _ in CONDITIONS]
+        mine = [j for j in jobs if j.inputs["robot"] == robot]
+        verifies = [j.get(ctx.cache) for j in mine if j.name.startswith("design-verify")]
+        entry = {**verifies[0], "checks": [c for v in verifies for c in v["checks"]]}
+        entry["designs"] = [j.get(ctx.cache) for j in mine if "condition" in j.inputs]
         out[robot] = entry
     return out
 

@@ -55,3 +55,27 @@ def test_a_short_table_keeps_its_caption_on_its_page(filler: int) -> None:
     caption = [k for k, page in enumerate(pages) if "Probe table" in page]
     last_row = [k for k, page in enumerate(pages) if "row5" in page]
     assert caption == [k for k, page in enumerate(pages) if "row0" in page] and last_row == caption
+
+
+def test_the_pdf_has_a_bookmark_per_paper_equation_and_internal_links() -> None:
+    from pypdf import PdfReader
+    from report_support import paper_equations
+
+    reader = PdfReader(io.BytesIO(quick_build().pdf))
+
+    def titles(outline: list[object]) -> list[str]:
+        out: list[str] = []
+        for item in outline:
+            out.extend(titles(item) if isinstance(item, list) else [str(item.title)])
+        return out
+
+    marks = titles(reader.outline)
+    for eq in paper_equations():
+        assert f"Eq. ({eq.number})" in marks, eq.number
+    links = [
+        a.get_object()
+        for page in reader.pages
+        for a in (page.get("/Annots") or [])
+        if a.get_object().get("/Subtype") == "/Link"
+    ]
+    assert len(links) >= len(paper_equations())  # each status line links to its step

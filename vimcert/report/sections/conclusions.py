@@ -106,6 +106,26 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
             + f"{asym}.",
         )
     )
+    rule_runs = [(name, r) for name, r in (("Fig. 3", fig3), ("Fig. 5", fig5)) if r]
+    if rule_runs:
+        symmetric = all(r["max_asymmetry"] == 0 for _, r in rule_runs)
+        positive = all(r["min_eig_K"] > 0 for _, r in rule_runs)
+        rows.append(
+            (
+                "(implicit in Theorem 3) rule (26) keeps K(t) a symmetric positive definite "
+                "stiffness",
+                Verdict("holds" if symmetric and positive else "refuted"),
+                "; ".join(
+                    f"{name} run: max ||K - K^T|| = {fmt(r['max_asymmetry'])} N m/rad, "
+                    f"eigenvalues of sym(K) in [{fmt(r['min_eig_K'])}, {fmt(r['max_eig_K'])}] "
+                    "N m/rad"
+                    for name, r in rule_runs
+                )
+                + " (the proof's (15)-(17) need K = K^T; (26) gives no bound on K)."
+                if rule_runs
+                else na,
+            )
+        )
     eq37 = (design.get(robot) or {}).get("designs", {}).get("paper-eq37")
     d37 = (design.get(robot) or {}).get("design_D", {}).get("paper-eq37")
     d_text = ""

@@ -209,6 +209,8 @@ def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
             "frac_cond12_violated": s["cond12"]["frac_violated"],
             "max_cond12": s["cond12"]["max"],
             "max_asymmetry": s["K"]["max_asymmetry"],
+            "min_eig_K": s["K"]["min_eig"],
+            "max_eig_K": s["K"].get("max_eig"),
             "min_cond13": s["cond13"]["min_margin"],
             "max_V": run.get("max_V"),
             "frac_cond13_violated": run.get("frac_cond13_violated"),

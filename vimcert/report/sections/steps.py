@@ -600,7 +600,9 @@ def _paper_walk(ctx: BuildContext, result: Any, facts: dict[str, Any]) -> list[B
     for eq in equations:
         if eq.theorem and eq.theorem != current and eq.theorem in theorems:
             current = eq.theorem
-            blocks.append(_theorem_head(result, theorems[current]))
+            thm = theorems[current]
+            blocks.append(Heading(f"theorem-{thm.id}", thm.title or thm.id))
+            blocks.append(_theorem_head(result, thm))
         blocks.append(Heading(f"paper-{eq.number}", f"Eq. ({eq.number})"))
         blocks.append(paragraph("As the paper prints it:"))
         blocks.append(Display(f"paper-{eq.number}-printed", eq.rows, f"({eq.number})"))

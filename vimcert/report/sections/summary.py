@@ -11,10 +11,10 @@ from typing import Any
 from vimcert.report.context import BuildContext
 from vimcert.report.model import (
     Block,
-    Code,
     Inline,
     Item,
     ItemList,
+    Link,
     Section,
     Table,
     Verdict,
@@ -237,7 +237,7 @@ def build_summary(ctx: BuildContext) -> Section:
     for step in steps.get("steps", []):
         rows.append(
             (
-                Code(step["id"]),
+                Link(step["id"], step["id"]),
                 "step",
                 step["relation"],
                 Verdict(step["verdict"]),
@@ -253,13 +253,16 @@ def build_summary(ctx: BuildContext) -> Section:
             note = f"first broken step {broken}"
             if errors and errors[0] != broken:
                 note += f" (inherited); own errors {', '.join(errors)}"
-        rows.append((Code(thm["id"]), "theorem (proof)", "-", Verdict(thm["verdict"]), note))
+        anchor = f"theorem-{thm['id']}"
+        rows.append(
+            (Link(thm["id"], anchor), "theorem (proof)", "-", Verdict(thm["verdict"]), note)
+        )
     t2 = ctx.facts.get("theorem2", {})
     if t2.get("available"):
         refuted = str(ctx.spec.section("refute").get("target", "")).split("/")[-1]
         rows.append(
             (
-                Code(refuted),
+                Link(refuted, "theorem2"),
                 "theorem (statement)",
                 "-",
                 Verdict(t2["verdict"]),

@@ -28,7 +28,10 @@ def test_changed_dependency_source_is_a_miss(tmp_path: Path) -> None:
     cache = ReportCache(tmp_path / "c")
     first = cache.get_or_compute("s", {}, [dep], lambda: "old")
     (dep / "engine.py").write_text("X = 2\n")
-    second = cache.get_or_compute("s", {}, [dep], lambda: "new")
+    # one build keys its entries by the sources it started with (the code it runs) ...
+    assert cache.get_or_compute("s", {}, [dep], lambda: "new") == "old"
+    # ... the next build (a new cache) sees the edited source: a miss
+    second = ReportCache(tmp_path / "c").get_or_compute("s", {}, [dep], lambda: "new")
     assert (first, second) == ("old", "new")
     assert source_digest([dep]) != ""
 

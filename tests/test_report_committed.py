@@ -28,10 +28,14 @@ def test_committed_step_and_theorem_verdicts_are_current(committed: dict) -> Non
 
 
 def test_committed_theorem2_refutation_is_current(committed: dict) -> None:
-    from vimcert.refute import refute_theorem
-    from vimcert.report.sections.theorem2 import ALPHA, DAMPING
+    from report_support import declared_spec
 
-    engine = refute_theorem("park-choi-2020/theorem-2", alpha=ALPHA, damping=DAMPING)
+    from vimcert.refute import refute_theorem
+
+    declared = declared_spec().section("refute")
+    engine = refute_theorem(
+        declared["target"], alpha=declared["alpha"], damping=declared["damping"]
+    )
     facts = committed["facts"]["theorem2"]
     assert facts["verdict"] == engine.verdict
     assert facts["growth_factor"] == pytest.approx(engine.growth_factor, rel=1e-9)

@@ -48,37 +48,6 @@ def default_cache_dir() -> Path:
 
 
 def source_digest(paths: Iterable[str | Path]) -> str:
-    """SHA-256 over the sources ``paths`` (see :func:`_source_digest`), memoised per file state.
-
-    A build asks for the same directories many times; the digest is recomputed only when a
-    file's size or modification time under them changed.
-    """
-    names = tuple(sorted(str(p) for p in paths))
-    return _memo_digest(names, _stamp(names))
-
-
-def _stamp(names: tuple[str, ...]) -> tuple[tuple[str, int, int], ...]:
-    out = []
-    for raw in names:
-        path = Path(raw) if Path(raw).is_absolute() else _PACKAGE_ROOT / raw
-        files = sorted(path.rglob("*")) if path.is_dir() else [path]
-        for file in files:
-            try:
-                st = file.stat()
-            except OSError:
-                out.append((str(file), -1, -1))
-                continue
-            out.append((str(file), st.st_size, st.st_mtime_ns))
-    return tuple(out)
-
-
-@functools.lru_cache(maxsize=256)
-def _memo_digest(names: tuple[str, ...], stamp: tuple[tuple[str, int, int], ...]) -> str:
-    del stamp  # part of the memo key only
-    return _source_digest(names)
-
-
-def _source_digest(paths: Iterable[str | Path]) -> str:
     """SHA-256 over the contents of files and of every ``.py``/data file under directories.
 
     Parameters
@@ -148,6 +117,9 @@ class ReportCache:
     misses: int = 0
     #: Values computed by this build's worker processes, by full key (see :mod:`.jobs`).
     memory: dict[str, Any] = field(default_factory=dict)
+    #: Source digests as first computed by this cache: one build keys every entry by the
+    #: sources as they were when it started (the code it runs), even if a file changes.
+    digests: dict[tuple[str, ...], str] = field(default_factory=dict)
 
     def key(self, name: str, inputs: dict[str, Any], depends_on: Iterable[str | Path]) -> str:
         """The entry key of ``name`` for these inputs and dependency sources."""
@@ -158,11 +130,17 @@ class ReportCache:
             "libraries": _library_versions(),
             # the bounds' kernel (compiled or NumPy) may move enclosures by a few ulps
             "bounds_kernel": kernel_name(),
-            "sources": source_digest([*depends_on, "report"]),
+            "sources": self._sources([*depends_on, "report"]),
         }
         return hashlib.sha256(
             json.dumps(material, sort_keys=True, default=str).encode()
         ).hexdigest()
+
+    def _sources(self, paths: list[str | Path]) -> str:
+        names = tuple(sorted(str(p) for p in paths))
+        if names not in self.digests:  # once per build: hashing the sources is not free
+            self.digests[names] = source_digest(names)
+        return self.digests[names]
 
     @staticmethod
     def _read(path: Path, key: str) -> tuple[bool, Any]:

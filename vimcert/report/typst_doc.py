@@ -48,6 +48,7 @@ _PREAMBLE = """#set document(title: {title}, author: "vimcert", date: none)
 #set par(justify: false)
 #set heading(numbering: "1.")
 #show heading.where(level: 1): set text(size: 14pt, fill: rgb("#1f4e89"))
+#show heading: set block(sticky: true)
 #show raw: set text(font: "DejaVu Sans Mono", size: 8.5pt)
 #show figure: set block(breakable: true)
 #show figure.where(kind: table): set figure.caption(position: top)
@@ -137,7 +138,9 @@ def _block(block: Block, images: dict[str, str]) -> str:
         shown = _display(block.rows, block.tag, paper=block.kind == "paper")
         return shown + _label(block.label) + "\n"
     if isinstance(block, Table):
-        cells = [f"[#strong({_string(h)})]" for h in block.header]
+        # the header row repeats on every page a long table continues on
+        header = ", ".join(f"[#strong({_string(h)})]" for h in block.header)
+        cells = [f"table.header({header})"]
         for row in block.rows:
             cells.extend(f"[{_inline(c)}]" for c in row)
         table = (

@@ -83,9 +83,11 @@ def test_every_step_appears_with_the_engines_verdict() -> None:
         if hasattr(row[0], "text")
     }
     for step in engine.steps:
-        # In the HTML: the summary row (id, kind, relation, verdict) and the typeset equation.
+        # In the HTML: the summary row (id linked to the step, kind, relation, verdict) and
+        # the typeset equation.
         pattern = (
-            rf"<td><code>{re.escape(step.id)}</code></td><td>step</td><td>[^<]*</td>"
+            rf'<td><a href="#{re.escape(step.id)}">{re.escape(step.id)}</a></td><td>step</td>'
+            rf"<td>[^<]*</td>"
             rf'<td><span class="verdict \w+">{re.escape(step.verdict)}</span>'
         )
         assert re.search(pattern, built.html), step.id

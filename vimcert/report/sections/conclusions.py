@@ -11,7 +11,19 @@ from __future__ import annotations
 from typing import Any
 
 from vimcert.report.context import BuildContext
-from vimcert.report.model import Block, Inline, Section, Strong, Table, Verdict, paragraph
+from vimcert.report.model import (
+    Block,
+    Inline,
+    Item,
+    ItemList,
+    Link,
+    Section,
+    Strong,
+    Table,
+    Verdict,
+    paragraph,
+)
+from vimcert.report.paper import equations_from_spec
 from vimcert.report.sections.formatting import fmt
 
 __all__ = ["build_conclusions"]
@@ -160,6 +172,40 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
     return rows
 
 
+def _believe(ctx: BuildContext) -> list[Block]:
+    """What to believe now: the paper's equations whose check holds, and those that fail."""
+    steps = ctx.facts.get("steps", {})
+    if not steps.get("available") or not ctx.spec.has("paper"):
+        return []
+    by_id = {s["id"]: s for s in steps.get("steps", [])}
+    holds: list[Inline] = []
+    fails: list[Inline] = []
+    for eq in equations_from_spec(ctx.spec.section("paper")):
+        checked = [by_id[s] for s in eq.steps if s in by_id]
+        if eq.role or not checked:
+            continue
+        last = checked[-1]
+        good = last["verdict"] == "verified" and last.get("chain") == "intact"
+        target = holds if good else fails
+        if target:
+            target.append(", ")
+        target.append(Link(f"({eq.number})", f"paper-{eq.number}"))
+        if not good:
+            word = last["verdict"] if last["verdict"] != "verified" else f"chain {last['chain']}"
+            target.append(f" {word}")
+    items = []
+    if holds:
+        items.append(Item(("Holds (verified, on an intact chain): ", *holds, ".")))
+    if fails:
+        items.append(Item(("Does not hold as printed, or rests on an error: ", *fails, ".")))
+    if not items:
+        return []
+    return [
+        paragraph(Strong("What to believe now"), ", equation by equation:"),
+        ItemList(tuple(items)),
+    ]
+
+
 def build_conclusions(ctx: BuildContext) -> Section:
     """Section 7 from the facts of sections 2-6.
 
@@ -202,6 +248,7 @@ def build_conclusions(ctx: BuildContext) -> Section:
                 ),
             )
         )
+    blocks.extend(_believe(ctx))
     facts = {"claims": len(rows)}
     ctx.facts["conclusions"] = facts
     return Section(

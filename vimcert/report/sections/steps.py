@@ -519,9 +519,13 @@ def _status(
         )
         if last.chain and last.chain != "intact":
             parts.extend([", chain ", Verdict(last.chain)])
+    elif eq.check in checks:
+        parts.extend(
+            ["a claim; checked by the kernel as an identity (below): ", Verdict(checks[eq.check])]
+        )
     else:
         parts.append("not checked by a kernel step")
-    if eq.check in checks:
+    if eq.check in checks and (role or checked):
         parts.extend(["; equivalence with the kernel's form: ", Verdict(checks[eq.check])])
     parts.append(".")
     return Paragraph(tuple(parts))

@@ -725,7 +725,22 @@ P.declare_report(
             "900",
         ],
     },
-    claims={"fig3": "park-choi-fig3", "fig5": "park-choi-fig5", "design_robot": "planar2"},
+    claims={
+        "fig3": "park-choi-fig3",
+        "fig5": "park-choi-fig5",
+        "design_robot": "planar2",
+        "ids": {
+            "bound_step": "eq18",
+            "rule_theorem": "theorem-3",
+            "guideline_theorem": "case-1",
+            "guideline_conditions": "case-1-conditions",
+            "guideline_step": "eq33",
+        },
+        "rule_errors": {
+            "eq29": "the rule is not shown to give A1 > 0",
+            "eq31-sym": "its Kdot is not shown to be symmetric",
+        },
+    },
     robot="planar2",
     symmetry_step="eq31-sym",
     witness_checks=[

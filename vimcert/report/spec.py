@@ -36,7 +36,9 @@ KEYS: dict[str, str] = {
     "scenarios": "simulations: [{name, figure}] (figure: the paper's figure redrawn, or absent)",
     "engineer": "designs to a requirement: {designs: [{key, label, args}], common: [...], "
     "paper_design: [...], fig3: bool}",
-    "claims": "claims against evidence: {fig3, fig5 (scenario names), design_robot}",
+    "claims": "claims against evidence: {fig3, fig5 (scenario names), design_robot, ids: "
+    "{bound_step, rule_theorem, guideline_theorem, guideline_conditions, guideline_step}, "
+    "rule_errors: {step: words}}",
     "robot": "the robot of sampled model checks (e.g. Hdot = C + C^T)",
     "symmetry_step": "the step asking whether a rule's Kdot is symmetric",
     "witness_checks": "matrices evaluated exactly at a refuted step's counterexample: "

@@ -33,6 +33,16 @@ def _pct(x: Any) -> str:
     return "-" if x is None else f"{fmt(100 * float(x), 3)}%"
 
 
+#: The theorem and step ids the claims are measured on (the ``claims`` entry's ``ids``).
+_IDS: dict[str, str] = {
+    "bound_step": "",
+    "rule_theorem": "",
+    "guideline_theorem": "",
+    "guideline_conditions": "",
+    "guideline_step": "",
+}
+
+
 def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
     steps = ctx.facts.get("steps", {})
     t2 = ctx.facts.get("theorem2", {})
@@ -42,6 +52,7 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
     claims = ctx.spec.section("claims")
     fig3, fig5 = runs.get(str(claims.get("fig3"))), runs.get(str(claims.get("fig5")))
     robot = str(claims.get("design_robot", ""))
+    ids = {**_IDS, **(claims.get("ids") or {})}
     thm = steps.get("theorem_verdicts", {})
     own = steps.get("own_errors", {})
     verdicts = steps.get("verdicts", {})
@@ -78,7 +89,7 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
                 Verdict("refuted" if fig3["frac_Vdot_positive"] > 0 else "holds"),
                 f"the exact Vdot (actual Kdot) is > 0 on {_pct(fig3['frac_Vdot_positive'])} of "
                 "the samples of the 2-link run. The paper's Fig. 3b plots the bound (21), "
-                f"which rests on (18) (kernel: {verdicts.get('eq18', '-')}); this report plots "
+                f"which rests on (18) (kernel: {verdicts.get(ids['bound_step'], '-')}); this report plots "
                 "the exact Vdot.",
             )
         )
@@ -94,15 +105,10 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
         )
     else:
         rows.append(("Fig. 3: Vdot negative, (12) and (13) hold", Verdict("not available"), na))
-    t3_own = own.get("theorem-3", [])
+    t3_own = own.get(ids["rule_theorem"], [])
     t3_errors = ", ".join(f"{s} ({verdicts.get(s, '-')})" for s in t3_own) or "none"
     t3_reasons = [
-        text
-        for step, text in (
-            ("eq29", "the rule is not shown to give A1 > 0"),
-            ("eq31-sym", "its Kdot is not shown to be symmetric"),
-        )
-        if step in t3_own
+        text for step, text in (claims.get("rule_errors") or {}).items() if step in t3_own
     ]
     asym = (
         f"; max ||K - K^T|| = {fmt(fig3['max_asymmetry'])} N m/rad in the 2-link run"
@@ -112,7 +118,7 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
     rows.append(
         (
             "Theorem 3: the update rule (26) makes the loop asymptotically stable or ISS",
-            Verdict(thm.get("theorem-3", "not available")),
+            Verdict(thm.get(ids["rule_theorem"], "not available")),
             f"own errors {t3_errors}"
             + (": " + " and ".join(t3_reasons) if t3_reasons else "")
             + f"{asym}.",
@@ -150,9 +156,9 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
     rows.append(
         (
             "Guideline (37): gains meeting (37) guarantee Vdot < 0 in free motion (Case 1)",
-            Verdict(thm.get("case-1", "not available")),
-            f"(35)/(37) imply the non-strict (34): kernel {thm.get('case-1-conditions', '-')}; "
-            f"(33), which turns (34) into Vdot < 0: kernel {verdicts.get('eq33', '-')}; "
+            Verdict(thm.get(ids["guideline_theorem"], "not available")),
+            f"(35)/(37) imply the non-strict (34): kernel {thm.get(ids['guideline_conditions'], '-')}; "
+            f"(33), which turns (34) into Vdot < 0: kernel {verdicts.get(ids['guideline_step'], '-')}; "
             f"design of (37): {eq37 or '-'}{d_text}.",
         )
     )

@@ -104,7 +104,7 @@ def _equivalences_job() -> Job:
 def _sampled_job(robot: str) -> Job:
     return Job(
         "steps",
-        "eq24-sampled",
+        "hdot-sampled",
         {"robot": robot, "samples": 500},
         ("dynamics", "robot"),
         functools.partial(_sampled_hdot, robot),

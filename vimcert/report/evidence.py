@@ -23,7 +23,8 @@ __all__ = ["evidence_parts", "expression_tex", "value_tex"]
 _NORM_SQ = re.compile(r"\|(\w+)\|\^2")
 #: Expressions inside the kernel's evidence lines, and how the line names them.
 _EXPRESSIONS = re.compile(
-    r"(dynamics used as |coefficient |substitution |identity: )([^;]*?)(?=;| is | \(bij| \(valid|$)"
+    r"(dynamics used as |coefficient |substitution |identity: |the dynamics )"
+    r"([^;]*?)(?=;| is | \(bij| \(valid| contradict|$)"
 )
 _FIXED = (
     ("|x2|^2", r"\|x_2\|^2"),

@@ -122,6 +122,14 @@ def _inline(part: Inline | tuple[Inline, ...]) -> str:
     raise TypeError(f"unknown inline part {type(part).__name__}")
 
 
+def _cell(content: Inline | tuple[Inline, ...]) -> str:
+    """A table cell; a matrix is set as display math, so the row grows to hold it (inline,
+    its brackets would spill over the rows above and below)."""
+    if isinstance(content, Tex) and "matrix" in content.tex:
+        return f"$ {tex_typst(content.tex)} $"
+    return _inline(content)
+
+
 def _block(block: Block, images: dict[str, str]) -> str:
     if isinstance(block, Paragraph):
         return "".join(_inline(p) for p in block.parts) + "\n"
@@ -142,7 +150,7 @@ def _block(block: Block, images: dict[str, str]) -> str:
         header = ", ".join(f"[#strong({_string(h)})]" for h in block.header)
         cells = [f"table.header({header})"]
         for row in block.rows:
-            cells.extend(f"[{_inline(c)}]" for c in row)
+            cells.extend(f"[{_cell(c)}]" for c in row)
         table = (
             f"#table(columns: {len(block.header)}, stroke: 0.4pt + luma(200), "
             f"inset: 4pt, align: left, {', '.join(cells)})"

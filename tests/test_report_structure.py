@@ -53,12 +53,17 @@ def test_sidecar_lists_sections_and_findings() -> None:
 
 
 def test_theorem2_section_matches_the_refutation_engine() -> None:
+    from report_support import declared_spec
+
     from vimcert.refute import refute_theorem
-    from vimcert.report.sections.theorem2 import ALPHA, DAMPING
 
     built = quick_build()
     facts = built.report.section("theorem2").facts
-    engine = refute_theorem("park-choi-2020/theorem-2", alpha=ALPHA, damping=DAMPING)
+    declared = declared_spec().section("refute")
+    assert declared["target"] == "park-choi-2020/theorem-2"
+    engine = refute_theorem(
+        declared["target"], alpha=declared["alpha"], damping=declared["damping"]
+    )
     assert facts["verdict"] == engine.verdict
     assert facts["growth_factor"] == engine.growth_factor
     assert 'id="plot-theorem2-error"' in built.html
@@ -78,9 +83,11 @@ def test_every_step_appears_with_the_engines_verdict() -> None:
         if hasattr(row[0], "text")
     }
     for step in engine.steps:
-        # In the HTML: the summary row (id, kind, relation, verdict) and the typeset equation.
+        # In the HTML: the summary row (id linked to the step, kind, relation, verdict) and
+        # the typeset equation.
         pattern = (
-            rf"<td><code>{re.escape(step.id)}</code></td><td>step</td><td>[^<]*</td>"
+            rf'<td><a href="#{re.escape(step.id)}">{re.escape(step.id)}</a></td><td>step</td>'
+            rf"<td>[^<]*</td>"
             rf'<td><span class="verdict \w+">{re.escape(step.verdict)}</span>'
         )
         assert re.search(pattern, built.html), step.id
@@ -112,15 +119,16 @@ def test_every_section_of_the_report_is_available() -> None:
 
 
 def test_every_numbered_equation_of_the_paper_is_typeset_with_its_number() -> None:
-    from vimcert.report.paper import PAPER_EQUATIONS
+    from report_support import paper_equations
 
     built = quick_build()
-    numbers = [eq.number for eq in PAPER_EQUATIONS]
+    numbers = [eq.number for eq in paper_equations()]
     assert {"12", "13", "14", "26", "37"} <= set(numbers)
     assert [str(n) for n in range(14, 38)] == [n for n in numbers if 14 <= int(n) <= 37]
     for number in numbers:
         match = re.search(
-            rf'<div class="equation paper" id="paper-{number}">.*?<span class="tag">\({number}\)</span>',
+            rf'<h3 id="paper-{number}">Eq\. \({number}\)</h3>.*?<div class="equation paper" '
+            rf'id="paper-{number}-printed">.*?<span class="tag">\({number}\)</span>',
             built.html,
             re.S,
         )

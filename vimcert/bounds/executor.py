@@ -218,7 +218,7 @@ def handshake(address: str, timeout_s: float | None = None) -> dict[str, Any]:
     except TimeoutError as exc:
         raise SolverError(
             "dask",
-            f"the server at {address} accepted the connection but did not answer Dask's "
+            f"the scheduler address {address} accepted the connection but did not answer Dask's "
             f"handshake within {timeout_s:g} s",
             "connecting",
         ) from exc

@@ -35,7 +35,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 #: command -> the first line of its docstring (``vimcert --help`` prints it whole).
 SUMMARIES: dict[str, str] = {
-    "derive": "Audit DERIVATION (park-choi-2020, corrected-iss, or PATH.py) step by step.",
+    "derive": "Audit DERIVATION (park-choi-2020, corrected-iss, PATH.py or a saved PATH.json).",
     "replay": "Re-check the evidence records of a derive run against its saved derivation.",
     "bounds": "Certified sandwiches of c_H, zeta and the eigenvalues of H over the joint box.",
     "design": "Synthesise minimal gains that a condition certifies over the workspace.",

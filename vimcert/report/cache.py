@@ -15,13 +15,14 @@ directory cannot leave anything behind.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.metadata
 import json
 import os
 import pickle
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
@@ -75,6 +76,7 @@ def source_digest(paths: Iterable[str | Path]) -> str:
     return digest.hexdigest()
 
 
+@functools.lru_cache(maxsize=1)
 def _library_versions() -> dict[str, str]:
     out = {}
     for name in _LIBRARIES:
@@ -113,6 +115,11 @@ class ReportCache:
     directory: Path | None
     hits: int = 0
     misses: int = 0
+    #: Values computed by this build's worker processes, by full key (see :mod:`.jobs`).
+    memory: dict[str, Any] = field(default_factory=dict)
+    #: Source digests as first computed by this cache: one build keys every entry by the
+    #: sources as they were when it started (the code it runs), even if a file changes.
+    digests: dict[tuple[str, ...], str] = field(default_factory=dict)
 
     def key(self, name: str, inputs: dict[str, Any], depends_on: Iterable[str | Path]) -> str:
         """The entry key of ``name`` for these inputs and dependency sources."""
@@ -123,11 +130,17 @@ class ReportCache:
             "libraries": _library_versions(),
             # the bounds' kernel (compiled or NumPy) may move enclosures by a few ulps
             "bounds_kernel": kernel_name(),
-            "sources": source_digest([*depends_on, "report"]),
+            "sources": self._sources([*depends_on, "report"]),
         }
         return hashlib.sha256(
             json.dumps(material, sort_keys=True, default=str).encode()
         ).hexdigest()
+
+    def _sources(self, paths: list[str | Path]) -> str:
+        names = tuple(sorted(str(p) for p in paths))
+        if names not in self.digests:  # once per build: hashing the sources is not free
+            self.digests[names] = source_digest(names)
+        return self.digests[names]
 
     @staticmethod
     def _read(path: Path, key: str) -> tuple[bool, Any]:
@@ -163,21 +176,53 @@ class ReportCache:
         compute
             Produces the value on a miss; it must be picklable.
         """
+        if self.memory:
+            key = self.key(name, inputs, depends_on)
+            if key in self.memory:
+                return cast(T, self.memory[key])
         if self.directory is None:
             self.misses += 1
             return compute()
-        key = self.key(name, inputs, depends_on)
-        path = self.directory / f"{name}-{key[:32]}.pickle"
-        found, cached = self._read(path, key)
+        found, cached = self.lookup(name, inputs, depends_on)
         if found:
             self.hits += 1
             return cast(T, cached)
+        key = self.key(name, inputs, depends_on)
         self.misses += 1
         value = compute()
+        self.store(name, inputs, depends_on, value, key)
+        return value
+
+    def lookup(
+        self, name: str, inputs: dict[str, Any], depends_on: Iterable[str | Path]
+    ) -> tuple[bool, Any]:
+        """``(True, value)`` when the entry is in memory or on disk (counters untouched)."""
+        key = self.key(name, inputs, depends_on)
+        if key in self.memory:
+            return True, self.memory[key]
+        if self.directory is None:
+            return False, None
+        return self._read(self.directory / f"{name}-{key[:32]}.pickle", key)
+
+    def store(
+        self,
+        name: str,
+        inputs: dict[str, Any],
+        depends_on: Iterable[str | Path],
+        value: Any,
+        key: str | None = None,
+    ) -> None:
+        """Write an entry (nothing when the cache is disabled; a failed write is ignored).
+
+        ``key``: the entry's key when it was computed (default: computed now).
+        """
+        if self.directory is None:
+            return
+        key = key or self.key(name, inputs, depends_on)
+        path = self.directory / f"{name}-{key[:32]}.pickle"
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
             entry = {"key": key, "value": value}
             atomic_write_bytes(path, pickle.dumps(entry, protocol=pickle.HIGHEST_PROTOCOL))
         except (OSError, pickle.PicklingError, TypeError, AttributeError):
             pass  # caching is an optimisation; an unwritable cache must not fail the report
-        return value

@@ -23,7 +23,8 @@ __all__ = ["evidence_parts", "expression_tex", "value_tex"]
 _NORM_SQ = re.compile(r"\|(\w+)\|\^2")
 #: Expressions inside the kernel's evidence lines, and how the line names them.
 _EXPRESSIONS = re.compile(
-    r"(dynamics used as |coefficient |substitution |identity: )([^;]*?)(?=;| is | \(bij| \(valid|$)"
+    r"(dynamics used as |coefficient |substitution |identity: |the dynamics )"
+    r"([^;]*?)(?=;| is | \(bij| \(valid| contradict|$)"
 )
 _FIXED = (
     ("|x2|^2", r"\|x_2\|^2"),
@@ -47,7 +48,9 @@ def _name(name: str, names: Mapping[str, str]) -> str:
         return f"{core}_{{{digits}}}"
     if name.endswith("dot") and len(name) > 3:
         return rf"\dot{{{name[:-3]}}}"
-    if name in {"alpha", "epsilon", "mu", "zeta", "lambda"}:
+    if name in {"eps", "epsilon"}:
+        return r"\varepsilon"
+    if name in {"alpha", "mu", "zeta", "lambda", "kappa", "theta", "gamma", "delta"}:
         return "\\" + name
     return name
 
@@ -164,8 +167,9 @@ def _fixed_parts(text: str) -> list[Inline]:
     return parts
 
 
-#: The kernel's note on clearing an inverse: "X^-1 removed by the substitution d = (X) w_d
-#: (bijective since X > 0)", with X an expression.
+#: The kernel's note on clearing an inverse: "X^-1 removed by the substitution d = (X) _w_d
+#: (bijective since X > 0)", with X an expression (the inverse is of all of X, and _w_d is
+#: the new variable w_d).
 _INVERSE = re.compile(
     r"(?P<m>[^;]+?)\^-1 removed by the substitution (?P<v>\w+) = \((?P=m)\) w_(?P=v) "
     r"\(bijective since (?P=m) > 0\)"
@@ -201,23 +205,35 @@ def evidence_parts(text: str, names: Mapping[str, str] | None = None) -> tuple[I
     ('dynamics used as ', 'd = D x_{2} + H \\\\dot{x}_{2}')
     """
     table = dict(names or {})
+    # the kernel's name of a substituted variable (_w_d) and an empty "since" clause
+    text = re.sub(r" _w_(\w+)", r" w_\1", text).replace(" (bijective since )", " (bijective)")
     parts = _inverse_parts(text, table)
     if parts is None:
         parts = _plain_parts(text, table)
     return tuple(p for p in parts if p != "")
 
 
+#: A certificate term's coefficient as the kernel lists it: "; c/(2*eps**2 + 2) >= 0, M: ...".
+_COEFFICIENT = re.compile(r"(?:(?<=; )|(?<=^))([^;]+? >= 0)(?=, M: )")
+
+
 def _plain_parts(text: str, table: Mapping[str, str]) -> list[Inline]:
     parts: list[Inline] = []
     last = 0
-    for match in _EXPRESSIONS.finditer(text):
-        expr = match.group(2)
+    matches = sorted(
+        [*_EXPRESSIONS.finditer(text), *_COEFFICIENT.finditer(text)], key=lambda m: m.start()
+    )
+    for match in matches:
+        if match.start() < last:
+            continue
+        group = match.lastindex or 0
+        expr = match.group(group)
         tex = _relation_tex(expr, dict(table))
         if tex is None:
             continue
-        parts.extend(_fixed_parts(text[last : match.start(2)]))
+        parts.extend(_fixed_parts(text[last : match.start(group)]))
         parts.append(Tex(tex))
-        last = match.end(2)
+        last = match.end(group)
     parts.extend(_fixed_parts(text[last:]))
     return parts
 

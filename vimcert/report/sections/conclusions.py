@@ -1,8 +1,9 @@
-"""Section 7, Claims against evidence: each claim of the paper's text next to what vimcert
-measured or proved, and what the 6-DoF run shows.
+"""Claims against evidence: each claim of the paper's text next to what vimcert measured or
+proved, and what the 6-DoF run shows.
 
 Built from the facts of the earlier sections only (no engine runs here); a claim whose
-evidence section is not available says so.
+evidence section is not available says so. The derivation's ``claims`` report entry names the
+scenarios (``fig3``, ``fig5``) and the design robot the claims are measured on.
 """
 
 from __future__ import annotations
@@ -10,7 +11,19 @@ from __future__ import annotations
 from typing import Any
 
 from vimcert.report.context import BuildContext
-from vimcert.report.model import Block, Inline, Section, Strong, Table, Verdict, paragraph
+from vimcert.report.model import (
+    Block,
+    Inline,
+    Item,
+    ItemList,
+    Link,
+    Section,
+    Strong,
+    Table,
+    Verdict,
+    paragraph,
+)
+from vimcert.report.paper import equations_from_spec
 from vimcert.report.sections.formatting import fmt
 
 __all__ = ["build_conclusions"]
@@ -20,20 +33,42 @@ def _pct(x: Any) -> str:
     return "-" if x is None else f"{fmt(100 * float(x), 3)}%"
 
 
+#: The theorem and step ids the claims are measured on (the ``claims`` entry's ``ids``).
+_IDS: dict[str, str] = {
+    "bound_step": "",
+    "rule_theorem": "",
+    "guideline_theorem": "",
+    "guideline_conditions": "",
+    "guideline_step": "",
+}
+
+
 def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
     steps = ctx.facts.get("steps", {})
     t2 = ctx.facts.get("theorem2", {})
     sim = ctx.facts.get("simulation", {})
     design = ctx.facts.get("design", {})
     runs = sim.get("scenarios", {}) if sim.get("available") else {}
-    fig3, fig5 = runs.get("park-choi-fig3"), runs.get("park-choi-fig5")
+    claims = ctx.spec.section("claims")
+    fig3, fig5 = runs.get(str(claims.get("fig3"))), runs.get(str(claims.get("fig5")))
+    robot = str(claims.get("design_robot", ""))
+    ids = {**_IDS, **(claims.get("ids") or {})}
     thm = steps.get("theorem_verdicts", {})
     own = steps.get("own_errors", {})
     verdicts = steps.get("verdicts", {})
     na = "not available in this run"
     rows: list[tuple[Inline, ...]] = []
 
-    proof = f"proof {thm.get('theorem-2', '-')}: first error eq18" if steps.get("available") else na
+    refuted = str(ctx.spec.section("refute").get("target", "")).split("/")[-1]
+    first = next(
+        (t.get("first_broken_step") for t in steps.get("theorems", []) if t["id"] == refuted),
+        None,
+    )
+    proof = (
+        f"proof {thm.get(refuted, '-')}: first error {first or '-'}"
+        if steps.get("available")
+        else na
+    )
     statement = (
         f"statement {t2['verdict']}: a loop meeting (12) and (13) whose |e| grows "
         f"{fmt(t2['growth_factor'])}-fold (Section 3)"
@@ -54,7 +89,7 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
                 Verdict("refuted" if fig3["frac_Vdot_positive"] > 0 else "holds"),
                 f"the exact Vdot (actual Kdot) is > 0 on {_pct(fig3['frac_Vdot_positive'])} of "
                 "the samples of the 2-link run. The paper's Fig. 3b plots the bound (21), "
-                f"which rests on (18) (kernel: {verdicts.get('eq18', '-')}); this report plots "
+                f"which rests on (18) (kernel: {verdicts.get(ids['bound_step'], '-')}); this report plots "
                 "the exact Vdot.",
             )
         )
@@ -70,15 +105,10 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
         )
     else:
         rows.append(("Fig. 3: Vdot negative, (12) and (13) hold", Verdict("not available"), na))
-    t3_own = own.get("theorem-3", [])
+    t3_own = own.get(ids["rule_theorem"], [])
     t3_errors = ", ".join(f"{s} ({verdicts.get(s, '-')})" for s in t3_own) or "none"
     t3_reasons = [
-        text
-        for step, text in (
-            ("eq29", "the rule is not shown to give A1 > 0"),
-            ("eq31-sym", "its Kdot is not shown to be symmetric"),
-        )
-        if step in t3_own
+        text for step, text in (claims.get("rule_errors") or {}).items() if step in t3_own
     ]
     asym = (
         f"; max ||K - K^T|| = {fmt(fig3['max_asymmetry'])} N m/rad in the 2-link run"
@@ -88,27 +118,47 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
     rows.append(
         (
             "Theorem 3: the update rule (26) makes the loop asymptotically stable or ISS",
-            Verdict(thm.get("theorem-3", "not available")),
+            Verdict(thm.get(ids["rule_theorem"], "not available")),
             f"own errors {t3_errors}"
             + (": " + " and ".join(t3_reasons) if t3_reasons else "")
             + f"{asym}.",
         )
     )
-    eq37 = (design.get("planar2") or {}).get("designs", {}).get("paper-eq37")
-    d37 = (design.get("planar2") or {}).get("design_D", {}).get("paper-eq37")
+    rule_runs = [(name, r) for name, r in (("Fig. 3", fig3), ("Fig. 5", fig5)) if r]
+    if rule_runs:
+        symmetric = all(r["max_asymmetry"] == 0 for _, r in rule_runs)
+        positive = all(r["min_eig_K"] > 0 for _, r in rule_runs)
+        rows.append(
+            (
+                "(implicit in Theorem 3) rule (26) keeps K(t) a symmetric positive definite "
+                "stiffness",
+                Verdict("holds" if symmetric and positive else "refuted"),
+                "; ".join(
+                    f"{name} run: max ||K - K^T|| = {fmt(r['max_asymmetry'])} N m/rad, "
+                    f"eigenvalues of sym(K) in [{fmt(r['min_eig_K'])}, {fmt(r['max_eig_K'])}] "
+                    "N m/rad"
+                    for name, r in rule_runs
+                )
+                + " (the proof's (15)-(17) need K = K^T; (26) gives no bound on K)."
+                if rule_runs
+                else na,
+            )
+        )
+    eq37 = (design.get(robot) or {}).get("designs", {}).get("paper-eq37")
+    d37 = (design.get(robot) or {}).get("design_D", {}).get("paper-eq37")
     d_text = ""
     if d37:
         d_diag = [row[i] for i, row in enumerate(d37)]
         d_text = (
-            "; the minimal planar2 design certified by (37) has damping entries of at most "
+            f"; the minimal {robot} design certified by (37) has damping entries of at most "
             f"{fmt(max(d_diag))} N m s/rad"
         )
     rows.append(
         (
             "Guideline (37): gains meeting (37) guarantee Vdot < 0 in free motion (Case 1)",
-            Verdict(thm.get("case-1", "not available")),
-            f"(35)/(37) imply the non-strict (34): kernel {thm.get('case-1-conditions', '-')}; "
-            f"(33), which turns (34) into Vdot < 0: kernel {verdicts.get('eq33', '-')}; "
+            Verdict(thm.get(ids["guideline_theorem"], "not available")),
+            f"(35)/(37) imply the non-strict (34): kernel {thm.get(ids['guideline_conditions'], '-')}; "
+            f"(33), which turns (34) into Vdot < 0: kernel {verdicts.get(ids['guideline_step'], '-')}; "
             f"design of (37): {eq37 or '-'}{d_text}.",
         )
     )
@@ -128,6 +178,40 @@ def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
     return rows
 
 
+def _believe(ctx: BuildContext) -> list[Block]:
+    """What to believe now: the paper's equations whose check holds, and those that fail."""
+    steps = ctx.facts.get("steps", {})
+    if not steps.get("available") or not ctx.spec.has("paper"):
+        return []
+    by_id = {s["id"]: s for s in steps.get("steps", [])}
+    holds: list[Inline] = []
+    fails: list[Inline] = []
+    for eq in equations_from_spec(ctx.spec.section("paper")):
+        checked = [by_id[s] for s in eq.steps if s in by_id]
+        if eq.role or not checked:
+            continue
+        last = checked[-1]
+        good = last["verdict"] == "verified" and last.get("chain") == "intact"
+        target = holds if good else fails
+        if target:
+            target.append(", ")
+        target.append(Link(f"({eq.number})", f"paper-{eq.number}"))
+        if not good:
+            word = last["verdict"] if last["verdict"] != "verified" else f"chain {last['chain']}"
+            target.append(f" {word}")
+    items = []
+    if holds:
+        items.append(Item(("Holds (verified, on an intact chain): ", *holds, ".")))
+    if fails:
+        items.append(Item(("Does not hold as printed, or rests on an error: ", *fails, ".")))
+    if not items:
+        return []
+    return [
+        paragraph(Strong("What to believe now"), ", equation by equation:"),
+        ItemList(tuple(items)),
+    ]
+
+
 def build_conclusions(ctx: BuildContext) -> Section:
     """Section 7 from the facts of sections 2-6.
 
@@ -138,7 +222,8 @@ def build_conclusions(ctx: BuildContext) -> Section:
     """
     rows = _rows(ctx)
     sim = ctx.facts.get("simulation", {})
-    fig5 = (sim.get("scenarios", {}) or {}).get("park-choi-fig5") if sim.get("available") else None
+    fig5_name = str(ctx.spec.section("claims").get("fig5"))
+    fig5 = (sim.get("scenarios", {}) or {}).get(fig5_name) if sim.get("available") else None
     blocks: list[Block] = [
         paragraph(
             "Each claim the paper makes in its text, with what vimcert measured or proved. ",
@@ -169,6 +254,7 @@ def build_conclusions(ctx: BuildContext) -> Section:
                 ),
             )
         )
+    blocks.extend(_believe(ctx))
     facts = {"claims": len(rows)}
     ctx.facts["conclusions"] = facts
     return Section(

@@ -11,12 +11,13 @@ from __future__ import annotations
 from typing import Any
 
 from vimcert.report.context import BuildContext
+from vimcert.report.jobs import Job
 from vimcert.report.model import Block, Code, Plot, Section, Strong, Table, Verdict, paragraph
 from vimcert.report.sections._guard import guarded
 from vimcert.report.sections.formatting import fmt, fmt_matrix
 from vimcert.report.svg import figure_svg
 
-__all__ = ["build_runtime_filter"]
+__all__ = ["build_runtime_filter", "runtime_filter_jobs"]
 
 DEPENDS: list[str] = ["runtime", "simulate", "conditions", "design", "dynamics"]
 COMMAND = (
@@ -59,11 +60,26 @@ def _pct(x: float) -> str:
     return f"{fmt(100.0 * x, 4)} %"
 
 
-def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+def _comparison_job(ctx: BuildContext) -> Job:
     quick = ctx.profile.name != "full"
-    data = ctx.cache.get_or_compute(
-        "runtime_filter", {"quick": quick}, DEPENDS, lambda: _compute(quick)
+    return Job(
+        "runtime_filter",
+        "runtime_filter",
+        {"quick": quick},
+        tuple(DEPENDS),
+        lambda: _compute(quick),
+        weight=4.0,
     )
+
+
+def runtime_filter_jobs(ctx: BuildContext) -> list[Job]:
+    """The filter comparison as one job (computed in parallel with the other sections')."""
+    return [_comparison_job(ctx)]
+
+
+def _comparison_blocks(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+    quick = ctx.profile.name != "full"
+    data = _comparison_job(ctx).get(ctx.cache)
     blocks: list[Block] = [
         paragraph(
             "A certificate reaches the robot as an envelope the controller must keep. ",
@@ -162,4 +178,6 @@ def build_runtime_filter(ctx: BuildContext) -> Section:
     ctx
         The build context.
     """
-    return guarded("runtime_filter", "The certificate at run time", COMMAND, ctx, _body)
+    return guarded(
+        "runtime_filter", "The certificate at run time", COMMAND, ctx, _comparison_blocks
+    )

@@ -33,11 +33,15 @@ __all__ = ["DEFAULT_DERIVATION", "build_report", "report"]
 DEFAULT_DERIVATION = "park-choi-2020"
 
 
-def build_report(options: ReportOptions, progress: ProgressFn | None = None) -> BuiltReport:
+def build_report(
+    options: ReportOptions,
+    progress: ProgressFn | None = None,
+    log: Callable[[str, str, float, str], None] | None = None,
+) -> BuiltReport:
     """:func:`vimcert.report.build_report`, imported when a report is built (not for --help)."""
     from vimcert.report import build_report as build
 
-    return build(options, progress=progress)
+    return build(options, progress=progress, log=log)
 
 
 def _log_line(enabled: bool) -> Callable[[str, str, float, str], None] | None:

@@ -18,12 +18,12 @@ from conftest import run_cli
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vimcert.crosscheck import FalsifyBudget, falsify_gains, floquet_multipliers
+from vimcert.crosscheck import FalsifyBudget, falsify_gains
 from vimcert.crosscheck.batch import integrate_batch
 from vimcert.crosscheck.families import RATE_SAFETY, parametric_amplitude
 from vimcert.design import DesignSpec, design_gains, save_gains
 from vimcert.design.gainsfile import gains_from_dict
-from vimcert.refute.floquet import mathieu_multipliers
+from vimcert.refute.floquet import floquet_multipliers, mathieu_multipliers
 
 
 def _design(condition: str) -> dict:

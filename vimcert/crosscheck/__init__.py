@@ -10,7 +10,7 @@ search that, for the paper's conditions, finds the divergence Theorem 2 rules ou
 from __future__ import annotations
 
 from vimcert.crosscheck.claim import IssBound, StiffnessAssumption, iss_bound, stiffness_assumption
-from vimcert.crosscheck.divergence import DivergenceSearch, floquet_multipliers
+from vimcert.crosscheck.divergence import DivergenceSearch
 from vimcert.crosscheck.falsify import (
     BOUND_TOLERANCE,
     FalsificationResult,
@@ -26,7 +26,6 @@ __all__ = [
     "IssBound",
     "StiffnessAssumption",
     "falsify_gains",
-    "floquet_multipliers",
     "iss_bound",
     "stiffness_assumption",
 ]

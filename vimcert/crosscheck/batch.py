@@ -126,6 +126,12 @@ def integrate_batch(
         sample), or None.
     progress
         Progress callback.
+
+    Notes
+    -----
+    Kept whole: the right-hand side and the recorder are closures over the batch's arrays,
+    and the step loop touches each of those arrays every step; apart, they would travel as
+    one mutable record, which hides what each step reads and writes.
     """
     M, n = params["x0"].shape[0], q_d.size
     y = np.concatenate([params["x0"], params["f0"][:, None]], axis=1)

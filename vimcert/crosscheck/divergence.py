@@ -28,58 +28,14 @@ import scipy.linalg
 from vimcert.crosscheck.batch import integrate_batch
 from vimcert.crosscheck.claim import StiffnessAssumption
 from vimcert.crosscheck.families import Modes, parametric_amplitude
+from vimcert.refute.floquet import floquet_multipliers
+from vimcert.refute.resonance import violated
 from vimcert.refute.theorems import HypothesisSamples, get_theorem
-from vimcert.simulate.integrate import rk4_step
 
-__all__ = ["DivergenceSearch", "floquet_multipliers", "search_divergence"]
+__all__ = ["DivergenceSearch", "search_divergence"]
 
 #: Detunings scanned around each principal resonance, in units of a quarter amplitude.
 DETUNINGS = np.linspace(-1.5, 1.5, 31)
-
-
-def floquet_multipliers(
-    H: np.ndarray, D: np.ndarray, B: np.ndarray, a: np.ndarray, w: np.ndarray, steps: int
-) -> np.ndarray:
-    """Largest Floquet multiplier modulus of ``H e'' + D e' + B (1 + a (1 + cos 2wt)) e = 0``.
-
-    Parameters
-    ----------
-    H, D, B
-        Constant ``(n, n)`` matrices.
-    a, w
-        Candidate amplitudes and half-frequencies (rad/s), ``(m,)``.
-    steps
-        RK4 steps per period ``pi / w``.
-
-    Examples
-    --------
-    >>> I = np.eye(1)
-    >>> mu = floquet_multipliers(I, 0 * I, I, np.array([0.0]), np.array([1.0]), 200)
-    >>> bool(abs(mu[0] - 1.0) < 1e-8)
-    True
-    """
-    n, m = H.shape[0], a.size
-    Minv = np.linalg.inv(H)
-    MD, MB = Minv @ D, Minv @ B
-    Y = np.broadcast_to(np.eye(2 * n), (m, 2 * n, 2 * n)).copy()
-    h = (np.pi / w / steps)[:, None, None]
-    amp, ww = a[:, None, None], w[:, None, None]
-
-    def rhs(t: np.ndarray, Y: np.ndarray) -> np.ndarray:
-        E, V = Y[:, :n, :], Y[:, n:, :]
-        f = 1.0 + amp * (1.0 + np.cos(2.0 * ww * t))
-        return np.concatenate([V, -(MD @ V) - f * (MB @ E)], axis=1)
-
-    t = np.zeros((m, 1, 1))
-    with np.errstate(over="ignore", invalid="ignore"):
-        for _ in range(steps):
-            Y = rk4_step(rhs, t, Y, h)
-            t = t + h
-    mu = np.full(m, np.nan)  # NaN where the step was too coarse and RK4 blew up
-    finite = np.isfinite(Y).all(axis=(1, 2))
-    if np.any(finite):
-        mu[finite] = np.abs(np.linalg.eigvals(Y[finite])).max(axis=1)
-    return mu
 
 
 @dataclass(frozen=True)
@@ -163,7 +119,114 @@ def search_divergence(
         RK4 steps per excitation period.
     max_steps
         Work budget of the time-domain check.
+
+    Notes
+    -----
+    The phases are :func:`_sweep_tongues`, :func:`_time_domain_check`,
+    :func:`_sampled_margins` and :func:`_missing_evidence`; what stays here is the two
+    outcomes' records (an eleven-field result each), which read best side by side.
     """
+    B = stiffness.base
+    sweep = _sweep_tongues(D, stiffness, modes, steps_per_period)
+    best = sweep.best
+    a, w = float(sweep.a[best]), float(sweep.w[best])
+    mu_best, mu_fine = float(sweep.mu[best]), sweep.mu_fine
+    schedule = {
+        "K_base": B.tolist(),
+        "a": a,
+        "w_rad_s": w,
+        "formula": f"K(t) = K_lo (1 + {a:.6g} (1 + cos({2 * w:.6g} t)))",
+    }
+    system = {"q_d": q_d.tolist(), "H_at_q_d": modes.H.tolist(), "D": D.tolist(), "alpha": alpha}
+    if not (mu_best > 1.0 and mu_fine > 1.0):
+        return DivergenceSearch(
+            False,
+            mu_best,
+            mu_fine,
+            int(sweep.mu.size),
+            schedule,
+            math.nan,
+            0.0,
+            True,
+            {},
+            system,
+            f"every Floquet multiplier <= 1 (best {mu_best:.9g}): no parametric "
+            "resonance inside the rate bound outweighs the damping",
+        )
+    check = _time_domain_check(
+        dyn,
+        ws,
+        q_d,
+        D,
+        B,
+        modes,
+        a,
+        w,
+        mu_fine,
+        sweep.w_fast,
+        target_growth,
+        steps_per_period,
+        max_steps,
+    )
+    margins: dict[str, float] = {}
+    if alpha is not None:
+        margins = _sampled_margins(dyn, q_d, D, B, a, w, alpha, check.run)
+    reasons = _missing_evidence(check, margins, target_growth)
+    found = not reasons
+    if found:
+        reasons.append(
+            f"Floquet multiplier {mu_fine:.9g} > 1 (linearised at q_d): |x| grows without bound; "
+            f"on the full inertia it grew {check.growth:.4g}x in {check.steps * check.dt:.4g} s "
+            "with d = 0, inside the region, with the stiffness inside the rate bound"
+        )
+    n = check.e0.size
+    system["e0"] = check.e0.tolist()
+    system["edot0"] = [0.0] * n
+    return DivergenceSearch(
+        found,
+        mu_best,
+        mu_fine,
+        int(sweep.mu.size),
+        schedule,
+        check.growth,
+        check.steps * check.dt,
+        check.inside,
+        margins,
+        system,
+        "; ".join(reasons),
+    )
+
+
+@dataclass(frozen=True)
+class _TongueSweep:
+    """The Floquet sweep over every mode's principal resonance tongue.
+
+    Attributes
+    ----------
+    w, a
+        Candidate half-frequencies (rad/s) and amplitudes.
+    mu
+        Their multipliers (``-inf`` where RK4 blew up).
+    best
+        Index of the largest multiplier.
+    mu_fine
+        The best candidate's multiplier at twice its step count.
+    w_fast
+        Fastest time scale of the closed loop (rad/s), which every step must resolve.
+    """
+
+    w: np.ndarray
+    a: np.ndarray
+    mu: np.ndarray
+    best: int
+    mu_fine: float
+    w_fast: float
+
+
+def _sweep_tongues(
+    D: np.ndarray, stiffness: StiffnessAssumption, modes: Modes, steps_per_period: int
+) -> _TongueSweep:
+    """Floquet multipliers of the detunings around each natural frequency, and the best one."""
     B, r, f_hi = stiffness.base, stiffness.rate, stiffness.f_hi
     ws_list, as_list = [], []
     for w_n in modes.frequencies:
@@ -191,34 +254,56 @@ def search_divergence(
         mu[sel] = floquet_multipliers(modes.H, D, B, a_arr[sel], w_arr[sel], steps_of[i])
     mu = np.where(np.isfinite(mu), mu, -np.inf)
     best = int(np.argmax(mu))
-    a, w = float(a_arr[best]), float(w_arr[best])
     mu_fine = float(
         floquet_multipliers(
             modes.H, D, B, a_arr[[best]], w_arr[[best]], 2 * steps_of[int(groups[best])]
         )[0]
     )
-    schedule = {
-        "K_base": B.tolist(),
-        "a": a,
-        "w_rad_s": w,
-        "formula": f"K(t) = K_lo (1 + {a:.6g} (1 + cos({2 * w:.6g} t)))",
-    }
-    system = {"q_d": q_d.tolist(), "H_at_q_d": modes.H.tolist(), "D": D.tolist(), "alpha": alpha}
-    if not (mu[best] > 1.0 and mu_fine > 1.0):
-        return DivergenceSearch(
-            False,
-            float(mu[best]),
-            mu_fine,
-            int(mu.size),
-            schedule,
-            math.nan,
-            0.0,
-            True,
-            {},
-            system,
-            f"every Floquet multiplier <= 1 (best {mu[best]:.9g}): no parametric "
-            "resonance inside the rate bound outweighs the damping",
-        )
+    return _TongueSweep(w_arr, a_arr, mu, best, mu_fine, w_fast)
+
+
+@dataclass(frozen=True)
+class _TimeDomainCheck:
+    """The best schedule simulated on the full closed loop.
+
+    Attributes
+    ----------
+    run
+        The batch run (states kept).
+    e0
+        Initial position error (rad), along the resonant mode.
+    dt, steps
+        RK4 step (s) and steps taken.
+    growth
+        ``max |e|`` over the last period over ``|e(0)|``.
+    inside
+        The trajectory stayed in the joint box and the speed box.
+    """
+
+    run: Any
+    e0: np.ndarray
+    dt: float
+    steps: int
+    growth: float
+    inside: bool
+
+
+def _time_domain_check(
+    dyn: Any,
+    ws: Any,
+    q_d: np.ndarray,
+    D: np.ndarray,
+    B: np.ndarray,
+    modes: Modes,
+    a: float,
+    w: float,
+    mu_fine: float,
+    w_fast: float,
+    target_growth: float,
+    steps_per_period: int,
+    max_steps: int,
+) -> _TimeDomainCheck:
+    """Simulate ``K(t) = B (1 + a (1 + cos 2wt))`` from a small ``e(0)`` along its mode."""
     period = math.pi / w
     # RK4 only has to stay stable on the unexcited fast modes: h w_fast <= 1
     per_period = max(steps_per_period, math.ceil(period * w_fast))
@@ -265,45 +350,42 @@ def search_divergence(
     last = run.t >= run.t[-1] - period
     growth = float(np.nanmax(e_norm[last]) / e_norm[0])
     inside = bool(run.speed_ratio[0] <= 1.0 and not run.box_exit[0])
-    margins: dict[str, float] = {}
-    if alpha is not None:
-        n = shape.size
-        X = run.states[0]
-        Q, QD = q_d + X[:, :n], X[:, n:]
-        H, Hdot = dyn.H_Hdot_batch(Q, QD)
-        f = 1.0 + a * (1.0 + np.cos(2.0 * w * run.t))
-        fdot = -2.0 * a * w * np.sin(2.0 * w * run.t)
-        samples = HypothesisSamples(
-            alpha, f[:, None, None] * B, fdot[:, None, None] * B, D, H, Hdot
-        )
-        margins = get_theorem("park-choi-2020/theorem-2").margins(samples)
+    return _TimeDomainCheck(run, x0[: shape.size], dt, steps, growth, inside)
+
+
+def _missing_evidence(
+    check: _TimeDomainCheck, margins: dict[str, float], target_growth: float
+) -> list[str]:
+    """Why the simulated run is not a divergence finding (empty: it is one)."""
     reasons = []
-    if not growth >= target_growth:
-        reasons.append(f"time-domain growth {growth:.4g} below {target_growth:g} in {steps} steps")
-    if not inside:
+    if not check.growth >= target_growth:
+        reasons.append(
+            f"time-domain growth {check.growth:.4g} below {target_growth:g} in {check.steps} steps"
+        )
+    if not check.inside:
         reasons.append("the trajectory left the region before reaching the target")
-    failed = [k for k, v in margins.items() if not v >= 0]
+    failed = violated(margins)
     if failed:
         reasons.append(f"hypotheses violated along it: {', '.join(failed)}")
-    found = not reasons
-    if found:
-        reasons.append(
-            f"Floquet multiplier {mu_fine:.9g} > 1 (linearised at q_d): |x| grows without bound; "
-            f"on the full inertia it grew {growth:.4g}x in {steps * dt:.4g} s with d = 0, "
-            "inside the region, with the stiffness inside the rate bound"
-        )
-    system["e0"] = x0[: shape.size].tolist()
-    system["edot0"] = [0.0] * shape.size
-    return DivergenceSearch(
-        found,
-        float(mu[best]),
-        mu_fine,
-        int(mu.size),
-        schedule,
-        growth,
-        steps * dt,
-        inside,
-        margins,
-        system,
-        "; ".join(reasons),
-    )
+    return reasons
+
+
+def _sampled_margins(
+    dyn: Any,
+    q_d: np.ndarray,
+    D: np.ndarray,
+    B: np.ndarray,
+    a: float,
+    w: float,
+    alpha: float,
+    run: Any,
+) -> dict[str, float]:
+    """Theorem 2's hypothesis margins sampled along the simulated trajectory."""
+    n = q_d.size
+    X = run.states[0]
+    Q, QD = q_d + X[:, :n], X[:, n:]
+    H, Hdot = dyn.H_Hdot_batch(Q, QD)
+    f = 1.0 + a * (1.0 + np.cos(2.0 * w * run.t))
+    fdot = -2.0 * a * w * np.sin(2.0 * w * run.t)
+    samples = HypothesisSamples(alpha, f[:, None, None] * B, fdot[:, None, None] * B, D, H, Hdot)
+    return get_theorem("park-choi-2020/theorem-2").margins(samples)

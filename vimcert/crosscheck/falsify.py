@@ -197,9 +197,10 @@ def _condition(gf: GainsFile, condition: str | None) -> str:
     raise GainsError("the gains file names no condition to falsify")
 
 
-def _rows(
+def _scenario_verdicts(
     batch: Any, run: BatchRun, bound: IssBound, x0_norms: np.ndarray, d_bars: np.ndarray
 ) -> list[dict[str, Any]]:
+    """One row per scenario: its worst ratio to the certified bound and whether it holds."""
     rows = []
     weighted = bound.weight_floor is not None and run.w_norm is not None
     for m, name in enumerate(batch.names):
@@ -312,64 +313,100 @@ def falsify_gains(
     )
     if bound is None and condition_class(name).has_region:
         bound = iss_bound(gf, name)
-    rows: list[dict[str, Any]] = []
-    joints = None
-    run = None
-    work: dict[str, Any] = {"budget": budget.to_dict()}
-    d_bar = 0.0
+    sweep = _ScenarioSweep([], None, None, {}, 0.0)
     if bound is not None:
-        d_bar = D_SAFETY * bound.d_max
-        eps = float(g.eps or 0.0)
-        zero = np.zeros_like(H_d)
-        P = iss_matrices(stiffness.base, stiffness.base, D, H_d, zero, eps, NUMPY)[0]
-        batch = build_batch(stiffness, modes, d_bar, bound.x0_max, P, budget.max_scenarios)
-        p = batch.arrays()
-        f_top = float(np.max(p["f_cap"]))
-        w_top = float(modes.frequencies.max()) * math.sqrt(f_top)
-        # resolve the fastest mode and the fastest damping rate D/H (RK4: h D/H <= 1/2)
-        damping_rate = float(np.max(np.linalg.eigvals(np.linalg.solve(H_d, D)).real))
-        dt = min(2.0 * math.pi / w_top / budget.steps_per_period, 0.5 / damping_rate)
-        report_progress(progress, 1, 2, f"falsify: {len(batch)} scenarios")
-        run = integrate_batch(
-            dyn,
-            q_d,
-            D,
-            stiffness.base,
-            RATE_SAFETY * stiffness.rate,
-            p,
-            eps=eps,
-            dt=dt,
-            steps=budget.steps,
-            v_max=ws.v_max,
-            q_min=ws.q_min,
-            q_max=ws.q_max,
-            energy_weight=None if bound.weight_floor is None else stiffness.base,
-        )
-        rows = _rows(batch, run, bound, np.linalg.norm(p["x0"], axis=1), p["d_bar"])
-        joints = joint_check(gf, batch, run, p)
-        work.update(
-            {
-                "q_d": q_d.tolist(),
-                "scenarios": len(batch),
-                "steps": budget.steps,
-                "dt_s": dt,
-                "horizon_s": budget.steps * dt,
-            }
-        )
+        sweep = _scenario_sweep(gf, ctx, stiffness, modes, q_d, H_d, D, bound, budget, progress)
     report_progress(progress, 2, 2, "falsify: done")
     return FalsificationResult(
         condition=name,
         robot=ctx.robot.name,
         stiffness=stiffness,
         bound=bound,
-        d_bar=d_bar,
-        scenarios=rows,
+        d_bar=sweep.d_bar,
+        scenarios=sweep.rows,
         divergence=divergence,
-        work=work,
-        run=run,
+        work={"budget": budget.to_dict(), **sweep.work},
+        run=sweep.run,
         wall_s=time.perf_counter() - started,
-        joints=joints,
+        joints=sweep.joints,
     )
+
+
+@dataclass(frozen=True)
+class _ScenarioSweep:
+    """The scenario families run against the certified bound.
+
+    Attributes
+    ----------
+    rows
+        One verdict per scenario (:func:`_scenario_verdicts`).
+    joints
+        The per-joint check (:func:`joint_check`).
+    run
+        The batch's samples.
+    work
+        Set point, scenarios, steps, dt and horizon.
+    d_bar
+        Disturbance bound used (N m).
+    """
+
+    rows: list[dict[str, Any]]
+    joints: dict[str, Any] | None
+    run: BatchRun | None
+    work: dict[str, Any]
+    d_bar: float
+
+
+def _scenario_sweep(
+    gf: GainsFile,
+    ctx: Context,
+    stiffness: StiffnessAssumption,
+    modes: Any,
+    q_d: np.ndarray,
+    H_d: np.ndarray,
+    D: np.ndarray,
+    bound: IssBound,
+    budget: FalsifyBudget,
+    progress: ProgressFn | None,
+) -> _ScenarioSweep:
+    """Run every scenario family on the full closed loop and compare with the bound."""
+    ws, dyn, g = ctx.ws, ctx.dyn, gf.gains
+    d_bar = D_SAFETY * bound.d_max
+    eps = float(g.eps or 0.0)
+    zero = np.zeros_like(H_d)
+    P = iss_matrices(stiffness.base, stiffness.base, D, H_d, zero, eps, NUMPY)[0]
+    batch = build_batch(stiffness, modes, d_bar, bound.x0_max, P, budget.max_scenarios)
+    p = batch.arrays()
+    f_top = float(np.max(p["f_cap"]))
+    w_top = float(modes.frequencies.max()) * math.sqrt(f_top)
+    # resolve the fastest mode and the fastest damping rate D/H (RK4: h D/H <= 1/2)
+    damping_rate = float(np.max(np.linalg.eigvals(np.linalg.solve(H_d, D)).real))
+    dt = min(2.0 * math.pi / w_top / budget.steps_per_period, 0.5 / damping_rate)
+    report_progress(progress, 1, 2, f"falsify: {len(batch)} scenarios")
+    run = integrate_batch(
+        dyn,
+        q_d,
+        D,
+        stiffness.base,
+        RATE_SAFETY * stiffness.rate,
+        p,
+        eps=eps,
+        dt=dt,
+        steps=budget.steps,
+        v_max=ws.v_max,
+        q_min=ws.q_min,
+        q_max=ws.q_max,
+        energy_weight=None if bound.weight_floor is None else stiffness.base,
+    )
+    rows = _scenario_verdicts(batch, run, bound, np.linalg.norm(p["x0"], axis=1), p["d_bar"])
+    work = {
+        "q_d": q_d.tolist(),
+        "scenarios": len(batch),
+        "steps": budget.steps,
+        "dt_s": dt,
+        "horizon_s": budget.steps * dt,
+    }
+    return _ScenarioSweep(rows, joint_check(gf, batch, run, p), run, work, d_bar)
 
 
 def joint_check(

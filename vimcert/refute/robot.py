@@ -22,16 +22,19 @@ import numpy as np
 
 from vimcert.progress import ProgressFn, report_progress
 from vimcert.refute.floquet import mathieu_multipliers
-from vimcert.refute.schedules import ParametricSchedule, rate_coefficient
-from vimcert.refute.search import (
-    AMPLITUDE_SAFETY,
+from vimcert.refute.resonance import (
+    DETUNING_RATIOS,
     DT_TOLERANCE,
-    RefutationResult,
+    NATURAL_FREQUENCY_SCALES,
     check_damping,
+    dt_check,
     log_growth,
-    not_refuted,
     periods_to_reach,
+    pushed_amplitude,
+    violated,
 )
+from vimcert.refute.schedules import ParametricSchedule, rate_coefficient
+from vimcert.refute.search import RefutationResult, not_refuted
 from vimcert.refute.theorems import HypothesisSamples, Theorem, get_theorem
 from vimcert.simulate.integrate import rk4_step_second_order
 
@@ -132,11 +135,10 @@ class _Sweep:
 
 def _sweep(c: float, h: float, damping: float) -> _Sweep:
     """Phase 2: Floquet multipliers of the top mode over natural frequency and detuning."""
-    w0s = c * np.array([0.25, 0.5, 1.0, 2.0])
-    ratios = np.linspace(0.5, 1.3, 33)
-    W0, R = np.meshgrid(w0s, ratios, indexing="ij")
+    w0s = c * NATURAL_FREQUENCY_SCALES
+    W0, R = np.meshgrid(w0s, DETUNING_RATIOS, indexing="ij")
     w = (W0 * R).ravel()
-    a = AMPLITUDE_SAFETY * c / np.sqrt(c * c + 4.0 * w * w)
+    a = pushed_amplitude(c, w)
     k0 = (W0**2).ravel() * h  # top mode of K0 = w0^2 H*: stiffness w0^2 h on inertia h
     mu = mathieu_multipliers(np.full_like(w, h), np.full_like(w, damping), k0, a, w, steps=300)
     growth = log_growth(mu)
@@ -178,15 +180,37 @@ def _verdict_reasons(
     target_growth: float,
 ) -> list[str]:
     """Phase 4: why the candidate is not a counterexample (empty: it is one)."""
-    reasons = [
-        f"hypothesis {k} violated (margin {v:.3g})" for k, v in margins.items() if not v >= 0
-    ]
-    reasons += [f"{k} violated analytically" for k, v in analytic.items() if not v >= 0]
+    reasons = [f"hypothesis {k} violated (margin {margins[k]:.3g})" for k in violated(margins)]
+    reasons += [f"{k} violated analytically" for k in violated(analytic)]
     if not coarse >= target_growth:
         reasons.append(f"growth factor {coarse:.4g} below {target_growth:.4g}")
     if not rel < DT_TOLERANCE:
         reasons.append(f"halving dt changed the growth factor by {rel:.2%}")
     return reasons
+
+
+def _search_record(mode: _TopMode, sweep: _Sweep) -> dict[str, Any]:
+    """What the robot search swept, as the result states it."""
+    return {
+        "method": "parametric excitation of the top inertia mode at q*, Floquet sweep over "
+        "natural frequency and detuning; amplitude at (1 - 1e-3) of the (12) limit",
+        "candidates": int(sweep.mu.size),
+        "unstable_candidates": int(np.sum(sweep.growth > 0)),
+        "q_star": mode.q_star.tolist(),
+    }
+
+
+def _robot_system(mode: _TopMode, D: np.ndarray, alpha: float) -> dict[str, Any]:
+    """The arm's closed loop at ``q*`` (the initial state is added once it is chosen)."""
+    return {
+        "n": mode.q_star.size,
+        "robot": mode.robot_name,
+        "q_star": mode.q_star.tolist(),
+        "H_at_q_star": mode.H_star.tolist(),
+        "D": D.tolist(),
+        "alpha": alpha,
+        "d": 0.0,
+    }
 
 
 def refute_on_robot(
@@ -228,6 +252,12 @@ def refute_on_robot(
         target, and a dt/2 change below 1 %; ``not refuted`` otherwise (for instance when the
         robot's inertia cannot outweigh the damping).
 
+    Notes
+    -----
+    The phases are :func:`_top_mode`, :func:`_sweep`, :func:`_time_domain_check` and
+    :func:`_verdict_reasons`; what stays here is the schedule they share and the result's
+    record, which read best in one place.
+
     Examples
     --------
     >>> r = refute_on_robot("park-choi-2020/theorem-2", "planar2", 0.5, 0.01, target_growth=20.0)
@@ -244,22 +274,8 @@ def refute_on_robot(
     sweep = _sweep(c, mode.h, damping)
     best = sweep.best
     D = damping * np.eye(n)
-    search: dict[str, Any] = {
-        "method": "parametric excitation of the top inertia mode at q*, Floquet sweep over "
-        "natural frequency and detuning; amplitude at (1 - 1e-3) of the (12) limit",
-        "candidates": int(sweep.mu.size),
-        "unstable_candidates": int(np.sum(sweep.growth > 0)),
-        "q_star": mode.q_star.tolist(),
-    }
-    system = {
-        "n": n,
-        "robot": mode.robot_name,
-        "q_star": mode.q_star.tolist(),
-        "H_at_q_star": mode.H_star.tolist(),
-        "D": D.tolist(),
-        "alpha": alpha,
-        "d": 0.0,
-    }
+    search = _search_record(mode, sweep)
+    system = _robot_system(mode, D, alpha)
     if not sweep.growth[best] > 0:
         return not_refuted(
             theorem,
@@ -277,14 +293,14 @@ def refute_on_robot(
     dt = period / steps_per_period
     report_progress(progress, 1, 3, "refute: time-domain check on the full inertia")
     e0, coarse, fine, margins = _time_domain_check(thm, mode, D, schedule, alpha, horizon, dt)
-    rel = abs(fine - coarse) / max(fine, 1e-300)
+    step_check = dt_check(dt, coarse, dt / 2, fine)
     analytic = {
         "cond12": schedule.analytic_rate_margin(alpha),
         "K_symmetric_pd": schedule.analytic_min_eig(),
         "D_constant_pd": damping,
         "alpha_in_0_1": min(alpha, 1.0 - alpha),
     }
-    reasons = _verdict_reasons(margins, analytic, coarse, rel, target_growth)
+    reasons = _verdict_reasons(margins, analytic, coarse, step_check["rel_change"], target_growth)
     verdict = "not refuted" if reasons else "refuted"
     if not reasons:
         reasons.append(
@@ -305,15 +321,7 @@ def refute_on_robot(
         analytic_margin=analytic,
         growth_factor=coarse,
         horizon_s=horizon,
-        dt_check={
-            "dt": dt,
-            "growth_factor": coarse,
-            "dt_half": dt / 2,
-            "growth_factor_half": fine,
-            "rel_change": rel,
-            "tolerance": DT_TOLERANCE,
-            "ok": rel < DT_TOLERANCE,
-        },
+        dt_check=step_check,
         floquet_multiplier=float(sweep.mu[best]),
         search=search,
         reason="; ".join(reasons),

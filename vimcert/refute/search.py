@@ -25,19 +25,24 @@ from typing import Any
 import numpy as np
 
 from vimcert.conditions.blocks import paper_eq13_lower_matrix
-from vimcert.errors import InputError
 from vimcert.progress import ProgressFn, report_progress
 from vimcert.refute.floquet import mathieu_multipliers
+from vimcert.refute.resonance import (
+    DETUNING_RATIOS,
+    DT_TOLERANCE,
+    NATURAL_FREQUENCY_SCALES,
+    check_damping,
+    dt_check,
+    log_growth,
+    periods_to_reach,
+    pushed_amplitude,
+    violated,
+)
 from vimcert.refute.scalar import simulate_scalar
 from vimcert.refute.schedules import ParametricSchedule, rate_coefficient
 from vimcert.refute.theorems import get_theorem
 
-__all__ = ["RefutationResult", "refute_theorem", "verify_scalar_counterexample"]
-
-#: Fraction of the largest admissible amplitude used, so (12) holds with a positive margin.
-AMPLITUDE_SAFETY = 1.0 - 1e-3
-#: Halving dt may change the growth factor by less than this (relative).
-DT_TOLERANCE = 0.01
+__all__ = ["RefutationResult", "not_refuted", "refute_theorem", "verify_scalar_counterexample"]
 
 
 @dataclass(frozen=True)
@@ -108,26 +113,6 @@ class RefutationResult:
             "search": self.search,
             "reason": self.reason,
         }
-
-
-def check_damping(damping: float) -> None:
-    """Reject a damping (``--damping``) that is not a finite number > 0."""
-    if not (math.isfinite(damping) and damping > 0):
-        raise InputError(f"--damping must be a finite number > 0, got {damping}")
-
-
-def log_growth(mu: np.ndarray) -> np.ndarray:
-    """Growth per period, ``log mu``, of Floquet multipliers; ``-inf`` where ``mu`` is not finite."""
-    return np.where(np.isfinite(mu), np.log(np.maximum(np.nan_to_num(mu), 1e-300)), -np.inf)
-
-
-def periods_to_reach(target_growth: float, growth_per_period: float, max_periods: int) -> int:
-    """Periods for the predicted growth to reach the target, plus a margin of 20 %.
-
-    At least 2 periods and at most ``max_periods`` (the budget).
-    """
-    periods = math.ceil(1.2 * math.log(target_growth) / growth_per_period) + 1
-    return min(max(periods, 2), max_periods)
 
 
 def not_refuted(
@@ -214,31 +199,13 @@ def verify_scalar_counterexample(
     thm = get_theorem(theorem)
     coarse = simulate_scalar(thm, alpha, h, delta, schedule, horizon, dt, e0)
     fine = simulate_scalar(thm, alpha, h, delta, schedule, horizon, dt / 2, e0)
-    rel = abs(fine.growth_factor - coarse.growth_factor) / max(fine.growth_factor, 1e-300)
-    mu = float(
-        mathieu_multipliers(
-            np.array([h]),
-            np.array([delta]),
-            np.array([float(schedule.K0[0, 0])]),
-            np.array([schedule.a]),
-            np.array([schedule.w]),
-            steps=800,
-        )[0]
-    )
+    step_check = dt_check(coarse.dt, coarse.growth_factor, fine.dt, fine.growth_factor)
+    mu = _scalar_multiplier(h, delta, schedule)
     analytic = _analytic_margins(alpha, h, delta, schedule)
     margins = {k: min(coarse.margins[k], fine.margins[k]) for k in coarse.margins}
-    failed = [k for k, v in margins.items() if not v >= 0] + [
-        k for k, v in analytic.items() if not v >= 0
-    ]
-    reasons = []
-    if failed:
-        reasons.append(f"hypotheses violated: {', '.join(sorted(set(failed)))}")
-    if not mu > 1.0:
-        reasons.append(f"Floquet multiplier {mu:.6g} <= 1 (no unbounded growth)")
-    if not coarse.growth_factor >= target_growth:
-        reasons.append(f"growth factor {coarse.growth_factor:.4g} below {target_growth:.4g}")
-    if not rel < DT_TOLERANCE:
-        reasons.append(f"halving dt changed the growth factor by {rel:.2%}")
+    reasons = _scalar_reasons(
+        margins, analytic, mu, coarse.growth_factor, step_check["rel_change"], target_growth
+    )
     verdict = "not refuted" if reasons else "refuted"
     if not reasons:
         reasons.append(
@@ -248,36 +215,72 @@ def verify_scalar_counterexample(
     return RefutationResult(
         verdict=verdict,
         theorem=theorem,
-        system={
-            "n": 1,
-            "H": [[h]],
-            "D": [[delta]],
-            "alpha": alpha,
-            "d": 0.0,
-            "e0": [e0],
-            "edot0": [0.0],
-            # The hypotheses are not scale invariant: what matters is the damping ratio.
-            "natural_frequency": math.sqrt(float(schedule.K0[0, 0]) / h),
-            "damping_ratio": delta / (2.0 * math.sqrt(float(schedule.K0[0, 0]) * h)),
-        },
+        system=_scalar_system(alpha, h, delta, schedule, e0),
         schedule=schedule,
         hypotheses_margin=margins,
         analytic_margin=analytic,
         growth_factor=coarse.growth_factor,
         horizon_s=horizon,
-        dt_check={
-            "dt": coarse.dt,
-            "growth_factor": coarse.growth_factor,
-            "dt_half": fine.dt,
-            "growth_factor_half": fine.growth_factor,
-            "rel_change": rel,
-            "tolerance": DT_TOLERANCE,
-            "ok": rel < DT_TOLERANCE,
-        },
+        dt_check=step_check,
         floquet_multiplier=mu,
         search=search or {},
         reason="; ".join(reasons),
     )
+
+
+def _scalar_multiplier(h: float, delta: float, schedule: ParametricSchedule) -> float:
+    """The candidate's Floquet multiplier at 800 steps per period (finer than the sweep's)."""
+    return float(
+        mathieu_multipliers(
+            np.array([h]),
+            np.array([delta]),
+            np.array([float(schedule.K0[0, 0])]),
+            np.array([schedule.a]),
+            np.array([schedule.w]),
+            steps=800,
+        )[0]
+    )
+
+
+def _scalar_reasons(
+    margins: dict[str, float],
+    analytic: dict[str, float],
+    mu: float,
+    growth: float,
+    rel: float,
+    target_growth: float,
+) -> list[str]:
+    """Why the scalar candidate is not a counterexample (empty: it is one)."""
+    failed = violated(margins) + violated(analytic)
+    reasons = []
+    if failed:
+        reasons.append(f"hypotheses violated: {', '.join(sorted(set(failed)))}")
+    if not mu > 1.0:
+        reasons.append(f"Floquet multiplier {mu:.6g} <= 1 (no unbounded growth)")
+    if not growth >= target_growth:
+        reasons.append(f"growth factor {growth:.4g} below {target_growth:.4g}")
+    if not rel < DT_TOLERANCE:
+        reasons.append(f"halving dt changed the growth factor by {rel:.2%}")
+    return reasons
+
+
+def _scalar_system(
+    alpha: float, h: float, delta: float, schedule: ParametricSchedule, e0: float
+) -> dict[str, Any]:
+    """The scalar closed loop as the result states it."""
+    k0 = float(schedule.K0[0, 0])
+    return {
+        "n": 1,
+        "H": [[h]],
+        "D": [[delta]],
+        "alpha": alpha,
+        "d": 0.0,
+        "e0": [e0],
+        "edot0": [0.0],
+        # The hypotheses are not scale invariant: what matters is the damping ratio.
+        "natural_frequency": math.sqrt(k0 / h),
+        "damping_ratio": delta / (2.0 * math.sqrt(k0 * h)),
+    }
 
 
 def _scalar_candidates(alpha: float, delta: float) -> dict[str, np.ndarray]:
@@ -286,12 +289,24 @@ def _scalar_candidates(alpha: float, delta: float) -> dict[str, np.ndarray]:
     # Smallest inertia first, so the answer is as natural as the damping allows.
     hs = np.unique(np.array([1.0, *(delta / c * np.array([4.0, 40.0, 400.0, 4000.0]))]))
     hs = np.sort(hs[hs > 0])
-    w0s = c * np.array([0.25, 0.5, 1.0, 2.0])
-    ratios = np.linspace(0.5, 1.3, 33)
-    H, W0, R = np.meshgrid(hs, w0s, ratios, indexing="ij")
+    w0s = c * NATURAL_FREQUENCY_SCALES
+    H, W0, R = np.meshgrid(hs, w0s, DETUNING_RATIOS, indexing="ij")
     w = (W0 * R).ravel()
-    a = AMPLITUDE_SAFETY * c / np.sqrt(c * c + 4.0 * w * w)
+    a = pushed_amplitude(c, w)
     return {"h": H.ravel(), "k0": (H * W0**2).ravel(), "w": w, "a": a}
+
+
+def _least_inertia_unstable(h: np.ndarray, growth_per_period: np.ndarray) -> int | None:
+    """The fastest-growing unstable candidate of the smallest inertia that has one (None: none).
+
+    Ascending inertia: the most natural system the damping allows.
+    """
+    for value in np.unique(h):
+        mask = (h == value) & (growth_per_period > 0.0)
+        if np.any(mask):
+            idx = np.flatnonzero(mask)
+            return int(idx[np.argmax(growth_per_period[idx])])
+    return None
 
 
 def refute_theorem(
@@ -353,13 +368,7 @@ def refute_theorem(
         "candidates": int(mu.size),
         "unstable_candidates": int(np.sum(growth_per_period > 0.0)),
     }
-    best = None
-    for h in np.unique(cand["h"]):  # ascending inertia: prefer the most natural system
-        mask = (cand["h"] == h) & (growth_per_period > 0.0)
-        if np.any(mask):
-            idx = np.flatnonzero(mask)
-            best = int(idx[np.argmax(growth_per_period[idx])])
-            break
+    best = _least_inertia_unstable(cand["h"], growth_per_period)
     if best is None:
         return not_refuted(
             theorem,

@@ -11,19 +11,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from vimcert.conditions.base import Gains, MissingValue
 from vimcert.io import to_jsonable
 
-if TYPE_CHECKING:  # the prepared condition carries sigma, h_max and the scaling
-    from vimcert.conditions.iss_weighted import WeightedIss
-
 __all__ = [
     "C_P",
     "UNITS",
+    "PreparedWeights",
     "WeightedRegion",
     "beta_bound",
     "dyadic_scale",
@@ -40,6 +38,34 @@ C_P = 0.5
 
 #: Relative safety factor on float-computed scalar bounds (a few ulps would do).
 _UP = 1.0 + 1e-9
+
+
+class PreparedWeights(Protocol):
+    """What the region needs of a prepared weighted condition (:class:`.iss_weighted.WeightedIss`).
+
+    Stated here, not imported, so that the formulas depend on no condition class: the
+    condition depends on its formulas, never the other way round.
+    """
+
+    @property
+    def scale_v(self) -> np.ndarray | None:
+        """The speed half of the power-of-two congruence ``S``."""
+
+    @property
+    def sigma(self) -> float | None:
+        """Certified lower bound of ``lambda_min(S_v H S_v)``."""
+
+    @property
+    def h_max(self) -> float | None:
+        """Certified upper bound of ``lambda_max(H)``."""
+
+    @property
+    def t_eff(self) -> np.ndarray | None:
+        """Per-joint effective inertia bounds of the speed facets, or None."""
+
+    @property
+    def prep_certified(self) -> bool:
+        """Whether ``sigma`` and ``h_max`` are rigorous."""
 
 
 def dyadic_scale(values: np.ndarray) -> np.ndarray:
@@ -284,7 +310,7 @@ def sublevel_gains(
 
 def weighted_region(
     gains: Gains,
-    prep: WeightedIss,
+    prep: PreparedWeights,
     ws: Any,
     q_d: np.ndarray | None = None,
     *,
@@ -339,7 +365,7 @@ def weighted_region(
 
 
 def _joint_fields(
-    gains: Gains, prep: WeightedIss, beta: float, kappa: float, theta: float
+    gains: Gains, prep: PreparedWeights, beta: float, kappa: float, theta: float
 ) -> dict[str, list[float] | None]:
     """``gamma_position``/``gamma_speed`` of the region (None without a finite gain)."""
     if not theta > 0:

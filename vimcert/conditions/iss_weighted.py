@@ -110,7 +110,7 @@ __all__ = [
 #: enters the Euclidean conversion w and the fallback speed facets, so an easy one).
 _SIGMA_TRIES = (0.5, 0.25)
 #: Fractions of the sampled effective inertias tried as the certified t_i (they set the
-#: region's speed facets; 0.9 took 30000 boxes and failed on the UR5 home box, 0.5 took 399).
+#: region's speed facets; on the UR5 home box 0.9 fails after 30000 boxes, 0.5 needs 399).
 _T_TRIES = (0.8, 0.6, 0.4)
 #: Boxes one preparation try may bound.
 PREP_BOXES = 6_000

@@ -40,7 +40,7 @@ __all__ = ["C_H_MAX_BOXES", "C_H_MIN_GUARD_S", "PaperEq37", "certified_c_H"]
 C_H_MAX_BOXES = 6000
 #: The wall-clock guard of that computation is never below this: callers hand down small time
 #: shares of their own budgets, and a guard that fires would make c_H depend on the machine's
-#: speed. The box count bounds the work (about 3 s for a 6-DoF arm on this project's machine).
+#: speed. The box count bounds the work; the guard only stops a run that would never end.
 C_H_MIN_GUARD_S = 120.0
 
 

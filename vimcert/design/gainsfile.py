@@ -202,18 +202,7 @@ def gains_from_dict(data: Any, *, n: int | None = None, base: Path | None = None
     from vimcert.design.gains_schema import check_blocks
 
     check_blocks(data)  # a misspelt requirement key would weaken what verify judges
-    robot, urdf = data.get("robot"), data.get("urdf")
-    if robot is None and urdf is None:
-        raise GainsError("missing 'robot' (a built-in name) or 'urdf' (a path)")
-    if robot is not None and urdf is not None:
-        raise GainsError("give either 'robot' or 'urdf', not both")
-    if robot is not None and not isinstance(robot, str):
-        raise GainsError(f"robot: {robot!r} is not a name")
-    if urdf is not None:
-        if not isinstance(urdf, str):
-            raise GainsError(f"urdf: {urdf!r} is not a path")
-        if base is not None and not os.path.isabs(urdf):
-            urdf = str(base / urdf)
+    robot, urdf = _robot_source(data, base)
     for key in ("K0", "D"):
         if key not in data:
             raise GainsError(f"missing '{key}'")
@@ -221,60 +210,11 @@ def gains_from_dict(data: Any, *, n: int | None = None, base: Path | None = None
     if data.get("selection") is not None:
         selection = ChainRecord.from_dict(data["selection"])
         n = len(selection.joints)  # the reduced chain: one row per free joint
-    K0 = _matrix(data, "K0", n)
+    K0, D, K_lo, K_hi = _gain_matrices(data, n)
     n = K0.shape[0]
-    D = _matrix(data, "D", n)
-    K_lo = _matrix(data, "K_lo", n) if data.get("K_lo") is not None else None
-    K_hi = _matrix(data, "K_hi", n) if data.get("K_hi") is not None else None
-    if K_lo is not None and not exact_pd(K0 - K_lo + 1e-12 * np.abs(K0).max() * np.eye(n)):
-        raise GainsError("K0 is not inside the envelope: K0 - K_lo is not positive semidefinite")
-    if K_hi is not None and not exact_pd(K_hi - K0 + 1e-12 * np.abs(K0).max() * np.eye(n)):
-        raise GainsError("K0 is not inside the envelope: K_hi - K0 is not positive semidefinite")
-    alpha = _scalar(data, "alpha", None)
-    if alpha is not None and not 0.0 < alpha < 1.0:
-        raise GainsError(f"alpha: {alpha:g} is outside (0, 1)")
-    eps = _scalar(data, "eps", None)
-    if eps is not None and eps <= 0.0:
-        raise GainsError(f"eps: {eps:g} must be > 0")
-    mu = _scalar(data, "mu", None) or 0.0
-    if mu < 0.0:
-        raise GainsError(f"mu: {mu:g} must be >= 0 (Kdot <= 2 mu K)")
-    margin = _scalar(data, "margin", None) or 0.0
-    if margin < 0.0:
-        raise GainsError(f"margin: {margin:g} must be >= 0")
-    # the same ranges as the command-line options (no denormal margins, no alpha of 1e-300)
-    for key, value, rng in (("alpha", alpha, ALPHA), ("eps", eps, EPS), ("mu", mu, RATE)):
-        if value is not None:
-            check_number(value, key, rng, error=GainsError)
-    check_number(margin, "margin", MARGIN, error=GainsError)
-    cond = data.get("condition", [])
-    if not isinstance(cond, str | list) or not all(isinstance(c, str) for c in cond or []):
-        raise GainsError(f"condition: {cond!r} is not a condition name or a list of names")
-    conditions = tuple([cond] if isinstance(cond, str) else list(cond or []))
-    for c in conditions:
-        if c not in CONDITION_NAMES:
-            raise GainsError(
-                f"condition: unknown {c!r}; conditions are: {', '.join(CONDITION_NAMES)}"
-            )
-    ws = data.get("workspace") or {}
-    if not isinstance(ws, dict) or set(ws) - {"q_min", "q_max", "vmax", "v_max", "joint_names"}:
-        raise GainsError("workspace: give a mapping with q_min, q_max, vmax")
-    if "v_max" in ws and "vmax" not in ws:
-        ws = {**ws, "vmax": ws["v_max"]}
-    names = ws.get("joint_names")
-    if names is not None and (
-        not isinstance(names, list)
-        or not all(isinstance(name, str) for name in names)
-        or (n is not None and len(names) != n)
-    ):
-        raise GainsError(f"workspace.joint_names: {names!r} is not a list of {n or 'the'} names")
-    ws = {
-        k: number_vector(ws[k], f"workspace.{k}", n, rng, scalar_ok=True, error=GainsError)
-        for k, rng in (("q_min", JOINT_POSITION), ("q_max", JOINT_POSITION), ("vmax", JOINT_SPEED))
-        if k in ws
-    }
-    if names is not None:  # compared with the robot's joints when it is loaded
-        ws["joint_names"] = list(names)
+    alpha, eps, mu, margin = _gain_scalars(data)
+    conditions = _condition_names(data)
+    ws = _workspace(data, n)
     q_d = data.get("q_d")
     if q_d is not None:
         q_d = number_vector(q_d, "q_d", n, JOINT_POSITION, error=GainsError)
@@ -295,6 +235,99 @@ def gains_from_dict(data: Any, *, n: int | None = None, base: Path | None = None
         report=report,
         selection=selection,
     )
+
+
+def _robot_source(data: dict[str, Any], base: Path | None) -> tuple[str | None, str | None]:
+    """The ``robot`` name or the ``urdf`` path (relative ones taken from ``base``)."""
+    robot, urdf = data.get("robot"), data.get("urdf")
+    if robot is None and urdf is None:
+        raise GainsError("missing 'robot' (a built-in name) or 'urdf' (a path)")
+    if robot is not None and urdf is not None:
+        raise GainsError("give either 'robot' or 'urdf', not both")
+    if robot is not None and not isinstance(robot, str):
+        raise GainsError(f"robot: {robot!r} is not a name")
+    if urdf is not None:
+        if not isinstance(urdf, str):
+            raise GainsError(f"urdf: {urdf!r} is not a path")
+        if base is not None and not os.path.isabs(urdf):
+            urdf = str(base / urdf)
+    return robot, urdf
+
+
+def _gain_matrices(
+    data: dict[str, Any], n: int | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """``K0``, ``D`` and the stiffness envelope ``K_lo``/``K_hi``, with ``K0`` inside it."""
+    K0 = _matrix(data, "K0", n)
+    n = K0.shape[0]
+    D = _matrix(data, "D", n)
+    K_lo = _matrix(data, "K_lo", n) if data.get("K_lo") is not None else None
+    K_hi = _matrix(data, "K_hi", n) if data.get("K_hi") is not None else None
+    if K_lo is not None and not exact_pd(K0 - K_lo + 1e-12 * np.abs(K0).max() * np.eye(n)):
+        raise GainsError("K0 is not inside the envelope: K0 - K_lo is not positive semidefinite")
+    if K_hi is not None and not exact_pd(K_hi - K0 + 1e-12 * np.abs(K0).max() * np.eye(n)):
+        raise GainsError("K0 is not inside the envelope: K_hi - K0 is not positive semidefinite")
+    return K0, D, K_lo, K_hi
+
+
+def _gain_scalars(data: dict[str, Any]) -> tuple[float | None, float | None, float, float]:
+    """``alpha``, ``eps``, ``mu`` and ``margin``, each inside its command-line option's range."""
+    alpha = _scalar(data, "alpha", None)
+    if alpha is not None and not 0.0 < alpha < 1.0:
+        raise GainsError(f"alpha: {alpha:g} is outside (0, 1)")
+    eps = _scalar(data, "eps", None)
+    if eps is not None and eps <= 0.0:
+        raise GainsError(f"eps: {eps:g} must be > 0")
+    mu = _scalar(data, "mu", None) or 0.0
+    if mu < 0.0:
+        raise GainsError(f"mu: {mu:g} must be >= 0 (Kdot <= 2 mu K)")
+    margin = _scalar(data, "margin", None) or 0.0
+    if margin < 0.0:
+        raise GainsError(f"margin: {margin:g} must be >= 0")
+    # the same ranges as the command-line options (no denormal margins, no alpha of 1e-300)
+    for key, value, rng in (("alpha", alpha, ALPHA), ("eps", eps, EPS), ("mu", mu, RATE)):
+        if value is not None:
+            check_number(value, key, rng, error=GainsError)
+    check_number(margin, "margin", MARGIN, error=GainsError)
+    return alpha, eps, mu, margin
+
+
+def _condition_names(data: dict[str, Any]) -> tuple[str, ...]:
+    """The ``condition`` key: one known name or a list of them."""
+    cond = data.get("condition", [])
+    if not isinstance(cond, str | list) or not all(isinstance(c, str) for c in cond or []):
+        raise GainsError(f"condition: {cond!r} is not a condition name or a list of names")
+    conditions = tuple([cond] if isinstance(cond, str) else list(cond or []))
+    for c in conditions:
+        if c not in CONDITION_NAMES:
+            raise GainsError(
+                f"condition: unknown {c!r}; conditions are: {', '.join(CONDITION_NAMES)}"
+            )
+    return conditions
+
+
+def _workspace(data: dict[str, Any], n: int | None) -> dict[str, Any]:
+    """The ``workspace`` block: joint box, speed bound and joint names, each of length ``n``."""
+    ws = data.get("workspace") or {}
+    if not isinstance(ws, dict) or set(ws) - {"q_min", "q_max", "vmax", "v_max", "joint_names"}:
+        raise GainsError("workspace: give a mapping with q_min, q_max, vmax")
+    if "v_max" in ws and "vmax" not in ws:
+        ws = {**ws, "vmax": ws["v_max"]}
+    names = ws.get("joint_names")
+    if names is not None and (
+        not isinstance(names, list)
+        or not all(isinstance(name, str) for name in names)
+        or (n is not None and len(names) != n)
+    ):
+        raise GainsError(f"workspace.joint_names: {names!r} is not a list of {n or 'the'} names")
+    ws = {
+        k: number_vector(ws[k], f"workspace.{k}", n, rng, scalar_ok=True, error=GainsError)
+        for k, rng in (("q_min", JOINT_POSITION), ("q_max", JOINT_POSITION), ("vmax", JOINT_SPEED))
+        if k in ws
+    }
+    if names is not None:  # compared with the robot's joints when it is loaded
+        ws["joint_names"] = list(names)
+    return ws
 
 
 def load_gains(path: str | os.PathLike[str], *, n: int | None = None) -> GainsFile:

@@ -28,6 +28,7 @@ document: :mod:`vimcert.design.result`.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -104,6 +105,165 @@ def _check_binds(outcome: CegisOutcome, spec: DesignSpec, boxes: int) -> Infeasi
     )
 
 
+def _search_parameter(
+    spec: DesignSpec,
+    ctx: Context,
+    condition: Any,
+    sdp: DesignSDP,
+    samples: Any,
+    slack0: float,
+    budget: Budget,
+    progress: ProgressFn | None,
+) -> tuple[Any, list[dict[str, Any]]]:
+    """Search the condition's scalar parameter on the samples: the best point and its table.
+
+    Raises
+    ------
+    BudgetSpent
+        The work ran out before any point was feasible.
+    InfeasibleDesign
+        No point is feasible (diagnosed: the binding constraint and the best alternative).
+    """
+    grid, lo, hi = parameter_grid(spec, ctx.ws.n)
+    name = condition.parameter
+    report_progress(progress, 0, 1, f"searching {name}")
+    best, tried = search(sdp, grid, lo, hi, slack0, log=name == "eps", budget=budget)
+    table = search_table(tried, best, name)
+    if best.gains is None:
+        if budget.spent:  # nothing was shown infeasible: the work ran out
+            raise BudgetSpent(f"the {name} search (no feasible point yet)", budget)
+        raise diagnose_infeasible(
+            spec, ctx, condition, samples, [s.parameter for s in tried], budget=budget
+        )
+    return best, table
+
+
+def _certify(
+    spec: DesignSpec,
+    ctx: Context,
+    condition: Any,
+    build: Callable[[Any], DesignSDP],
+    sdp: DesignSDP,
+    best: Any,
+    samples: Any,
+    slack0: float,
+    budget: Budget,
+    progress: ProgressFn | None,
+) -> CegisOutcome:
+    """The counterexample-guided certification from the searched point; raises if it fails.
+
+    Raises
+    ------
+    InfeasibleDesign
+        The certifying check binds (the slack ran out) or no gains survive the loop.
+    BudgetSpent
+        The work ran out before a certificate was proved.
+    """
+    required = spec.margin if condition.margin_name is not None else 0.0
+    outcome = run_cegis(
+        condition,
+        build,
+        best.parameter,
+        samples,
+        ctx.dyn,
+        ctx.ws,
+        required=required,
+        tol=spec.tol,
+        budget=budget,
+        max_iterations=spec.max_iterations,
+        slack0=slack0,
+        check_boxes=check_allowance(spec.check_boxes, ctx),
+        progress=progress,
+        sdp=sdp,
+        first=best,
+    )
+    if outcome.solution.gains is None and _slack_ran_out(outcome):
+        raise _check_binds(outcome, spec, check_allowance(spec.check_boxes, ctx))
+    if (outcome.solution.gains is None or outcome.certificate is None) and budget.spent:
+        raise BudgetSpent("the counterexample-guided certification", budget)
+    if outcome.solution.gains is None or outcome.certificate is None:
+        raise diagnose_infeasible(
+            spec, ctx, condition, outcome.samples, [best.parameter], budget=budget
+        )
+    return outcome
+
+
+def _companion_check(
+    condition: Any, gains: Any, spec: DesignSpec, ctx: Context, budget: Budget
+) -> Certificate | None:
+    """The certified check verify makes of the condition's companion (None: it has none)."""
+    eq12 = None
+    for companion in condition.companions:
+        eq12 = certified_check(
+            prepared_condition(companion, ctx, tol=spec.tol, budget_s=budget.share()),
+            gains,
+            ctx.dyn,
+            ctx.ws,
+            tol=spec.tol,
+            boxes=budget.allowance(check_allowance(spec.check_boxes, ctx)),
+            budget_s=budget.share(),
+            charge=budget.boxes,
+        )
+    return eq12
+
+
+def _region_and_notes(
+    condition: Any,
+    gains: Any,
+    cert: Certificate,
+    parameter: Any,
+    spec: DesignSpec,
+    ctx: Context,
+    budget: Budget,
+) -> tuple[Any, list[str]]:
+    """The region a certified design restates (None without one) and the notes on it."""
+    notes: list[str] = []
+    iss = None
+    if condition.parameter == "alpha":
+        notes.append(ALPHA_NOTE)
+        notes.append(
+            f"V of Eq. (14) at the chosen alpha = {parameter:.4g}: its x1 weight alpha/2 K0 has smallest eigenvalue "
+            f"{parameter / 2 * float(lambda_min(gains.K0)):.4g}"
+        )
+    elif condition.has_region and cert.certified:
+        iss, more = iss_region(  # the region verify restates, on the same work
+            condition,
+            gains,
+            ctx,
+            tol=spec.tol,
+            boxes=check_allowance(spec.check_boxes, ctx),
+            budget_s=budget.share(0.5),
+            charge=budget.boxes,
+        )
+        notes += more
+    return iss, notes
+
+
+def _design_status(
+    spec: DesignSpec,
+    cert: Certificate,
+    eq12: Certificate | None,
+    outcome: CegisOutcome,
+    iss: Any,
+    budget: Budget,
+    notes: list[str],
+) -> str:
+    """The design's status, judged as verify judges the file; a spent budget adds a note."""
+    status = design_status(cert, eq12, outcome)
+    if status == "certified" and iss is not None:
+        misses = spec.requirement.misses(iss)  # verify judges the file's likewise
+        if misses:
+            status = "not certified: requirement missed (" + "; ".join(misses) + ")"
+    if status == "budget":
+        flag, used = budget.exhausted()
+        notes.append(
+            f"the work budget ran out after {outcome.iterations} iterations before the "
+            f"certificate was proved ({used}; certified lower margin "
+            f"{cert.margin_lower:.4g}, required {cert.required:.4g}); raise {flag}"
+        )
+    return status
+
+
 def design_gains(
     spec: DesignSpec,
     *,
@@ -157,90 +317,16 @@ def design_gains(
         return replace(res, wall_s=time.perf_counter() - start, work=_work(budget, res.certificate))
     report_progress(progress, 0, 1, "preparing")
     condition, samples, slack0 = prepare(spec, ctx, budget)
-    grid, lo, hi = parameter_grid(spec, ctx.ws.n)
     build = lambda s: DesignSDP(condition, spec, ctx.ws.n, s, budget)  # noqa: E731
     sdp = build(samples)
-    name = condition.parameter
-    report_progress(progress, 0, 1, f"searching {name}")
-    best, tried = search(sdp, grid, lo, hi, slack0, log=name == "eps", budget=budget)
-    table = search_table(tried, best, name)
-    if best.gains is None:
-        if budget.spent:  # nothing was shown infeasible: the work ran out
-            raise BudgetSpent(f"the {name} search (no feasible point yet)", budget)
-        raise diagnose_infeasible(
-            spec, ctx, condition, samples, [s.parameter for s in tried], budget=budget
-        )
-    required = spec.margin if condition.margin_name is not None else 0.0
-    outcome = run_cegis(
-        condition,
-        build,
-        best.parameter,
-        samples,
-        ctx.dyn,
-        ctx.ws,
-        required=required,
-        tol=spec.tol,
-        budget=budget,
-        max_iterations=spec.max_iterations,
-        slack0=slack0,
-        check_boxes=check_allowance(spec.check_boxes, ctx),
-        progress=progress,
-        sdp=sdp,
-        first=best,
-    )
-    if outcome.solution.gains is None and _slack_ran_out(outcome):
-        raise _check_binds(outcome, spec, check_allowance(spec.check_boxes, ctx))
-    if (outcome.solution.gains is None or outcome.certificate is None) and budget.spent:
-        raise BudgetSpent("the counterexample-guided certification", budget)
-    if outcome.solution.gains is None or outcome.certificate is None:
-        raise diagnose_infeasible(
-            spec, ctx, condition, outcome.samples, [best.parameter], budget=budget
-        )
+    best, table = _search_parameter(spec, ctx, condition, sdp, samples, slack0, budget, progress)
+    outcome = _certify(spec, ctx, condition, build, sdp, best, samples, slack0, budget, progress)
+    assert outcome.solution.gains is not None and outcome.certificate is not None
     gains, cert = outcome.solution.gains, outcome.certificate
     solvers = compare_solvers(outcome, budget)
-    notes: list[str] = []
-    eq12 = None
-    iss = None
-    for companion in condition.companions:  # the check verify makes of the companion
-        eq12 = certified_check(
-            prepared_condition(companion, ctx, tol=spec.tol, budget_s=budget.share()),
-            gains,
-            ctx.dyn,
-            ctx.ws,
-            tol=spec.tol,
-            boxes=budget.allowance(check_allowance(spec.check_boxes, ctx)),
-            budget_s=budget.share(),
-            charge=budget.boxes,
-        )
-    if condition.parameter == "alpha":
-        notes.append(ALPHA_NOTE)
-        notes.append(
-            f"V of Eq. (14) at the chosen alpha = {best.parameter:.4g}: its x1 weight alpha/2 K0 has smallest eigenvalue "
-            f"{best.parameter / 2 * float(lambda_min(gains.K0)):.4g}"
-        )
-    elif condition.has_region and cert.certified:
-        iss, more = iss_region(  # the region verify restates, on the same work
-            condition,
-            gains,
-            ctx,
-            tol=spec.tol,
-            boxes=check_allowance(spec.check_boxes, ctx),
-            budget_s=budget.share(0.5),
-            charge=budget.boxes,
-        )
-        notes += more
-    status = design_status(cert, eq12, outcome)
-    if status == "certified" and iss is not None:
-        misses = spec.requirement.misses(iss)  # verify judges the file's likewise
-        if misses:
-            status = "not certified: requirement missed (" + "; ".join(misses) + ")"
-    if status == "budget":
-        flag, used = budget.exhausted()
-        notes.append(
-            f"the work budget ran out after {outcome.iterations} iterations before the "
-            f"certificate was proved ({used}; certified lower margin "
-            f"{cert.margin_lower:.4g}, required {cert.required:.4g}); raise {flag}"
-        )
+    eq12 = _companion_check(condition, gains, spec, ctx, budget)
+    iss, notes = _region_and_notes(condition, gains, cert, best.parameter, spec, ctx, budget)
+    status = _design_status(spec, cert, eq12, outcome, iss, budget, notes)
     return DesignResult.from_outcome(
         ctx,
         spec,

@@ -327,17 +327,7 @@ def verify_gains(
     budget = Budget(budget_s)
     gf = source if isinstance(source, GainsFile) else load_gains(source)
     ctx = context or gains_context(gf)
-    if gf.gains.n != ctx.ws.n:
-        raise GainsError(
-            f"K0 is {gf.gains.n}x{gf.gains.n} but robot {ctx.robot.name} has {ctx.ws.n} joints"
-        )
-    if gf.q_d is not None and not np.all((ctx.ws.q_min <= gf.q_d) & (gf.q_d <= ctx.ws.q_max)):
-        # the region is a ball about q_d inside the box: outside it there is none (the facet
-        # formulas square the negative distance and would report a positive radius)
-        raise GainsError(
-            f"q_d: {np.asarray(gf.q_d).tolist()} is outside the joint box "
-            f"[{ctx.ws.q_min.tolist()}, {ctx.ws.q_max.tolist()}]"
-        )
+    _check_fits_robot(gf, ctx)
     request = check_request(gf, ctx, boxes=check_boxes, tol=tol)
     names = _condition_names(gf, conditions)
     checks: list[ConditionCheck] = []
@@ -371,6 +361,21 @@ def verify_gains(
         mass_matrix=mass_matrix,
         check=request,
     )
+
+
+def _check_fits_robot(gf: GainsFile, ctx: Context) -> None:
+    """Reject gains of another size than the robot, or a set point outside its joint box."""
+    if gf.gains.n != ctx.ws.n:
+        raise GainsError(
+            f"K0 is {gf.gains.n}x{gf.gains.n} but robot {ctx.robot.name} has {ctx.ws.n} joints"
+        )
+    if gf.q_d is not None and not np.all((ctx.ws.q_min <= gf.q_d) & (gf.q_d <= ctx.ws.q_max)):
+        # the region is a ball about q_d inside the box: outside it there is none (the facet
+        # formulas square the negative distance and would report a positive radius)
+        raise GainsError(
+            f"q_d: {np.asarray(gf.q_d).tolist()} is outside the joint box "
+            f"[{ctx.ws.q_min.tolist()}, {ctx.ws.q_max.tolist()}]"
+        )
 
 
 def _condition_names(gf: GainsFile, asked: Sequence[str] | None) -> list[str]:

@@ -176,50 +176,122 @@ def largest_vmax(
     VmaxRange
     """
     start = time.perf_counter()
-    guard = Budget(budget_s)
     required = condition.required_margin(gains)
-    steps = 0
-    guard_hit = False
-    boxes_left = max_probes * probe_boxes if max_boxes is None else int(max_boxes)
+    boxes = max_probes * probe_boxes if max_boxes is None else int(max_boxes)
+    prober = _Prober(
+        condition,
+        gains,
+        dyn,
+        ws,
+        tol,
+        required,
+        samples,
+        Budget(budget_s),
+        max_probes,
+        probe_boxes,
+        boxes,
+    )
 
-    def probe(v: float) -> str | None:
+    def result(lo: float, hi: float, by: str) -> VmaxRange:
+        return VmaxRange(
+            condition.name,
+            lo,
+            hi,
+            by,
+            prober.steps,
+            time.perf_counter() - start,
+            prober.guard_hit,
+        )
+
+    crossing = _sampled_crossing(condition, gains, dyn, ws, required, samples, v_cap)
+    if crossing is None:
+        ok = prober.probe(v_cap) == "certified"
+        return result(v_cap if ok else 0.0, float("inf"), "budget")
+    s_lo, hi = crossing
+    lo = 0.0
+    refuted_by = "counterexample"
+    v0 = float(np.max(ws.v_max))
+    uniform = bool(np.all(ws.v_max == v0))
+    if known is not None and uniform and v0 < hi:
+        if known == "certified":
+            lo = v0
+        else:
+            hi, refuted_by = v0, known
+    lo, hi, refuted_by = _first_certified_below(prober, s_lo, lo, hi, refuted_by)
+    return result(*_bisect(prober, lo, hi, refuted_by, rel_precision))
+
+
+class _Prober:
+    """The certified checks of one bisection, counted: probes, boxes, and the clock guard."""
+
+    def __init__(
+        self,
+        condition: Any,
+        gains: Gains,
+        dyn: Any,
+        ws: Any,
+        tol: float,
+        required: float,
+        samples: int,
+        guard: Budget,
+        max_probes: int,
+        probe_boxes: int,
+        boxes_left: int,
+    ) -> None:
+        self.condition, self.gains, self.dyn, self.ws = condition, gains, dyn, ws
+        self.tol, self.required, self.samples = tol, required, samples
+        self.guard, self.max_probes, self.probe_boxes = guard, max_probes, probe_boxes
+        self.boxes_left = boxes_left
+        self.steps = 0
+        self.guard_hit = False
+
+    def probe(self, v: float) -> str | None:
         """``"certified"``, ``"counterexample"``, ``"budget"``, or None when the guard fired."""
-        nonlocal steps, guard_hit, boxes_left
-        if steps >= max_probes or guard_hit or boxes_left <= 0:
+        if self.steps >= self.max_probes or self.guard_hit or self.boxes_left <= 0:
             return None
-        if guard.guard_hit:
-            guard_hit = True
+        if self.guard.guard_hit:
+            self.guard_hit = True
             return None
-        steps += 1
+        self.steps += 1
+        condition, gains, dyn = self.condition, self.gains, self.dyn
         # The probe's work is its box allowance; the clock is handed down only as the guard.
-        with capped_allowance(min(probe_boxes, boxes_left)) as counter:
-            cert = condition.certify(gains, dyn, with_vmax(ws, v), tol=tol, budget_s=guard.share())
-        boxes_left -= max(counter.used, 1)
-        if guard.guard_hit:
+        with capped_allowance(min(self.probe_boxes, self.boxes_left)) as counter:
+            cert = condition.certify(
+                gains, dyn, with_vmax(self.ws, v), tol=self.tol, budget_s=self.guard.share()
+            )
+        self.boxes_left -= max(counter.used, 1)
+        if self.guard.guard_hit:
             # interrupted by the clock: its verdict is machine dependent, so it is not used
-            guard_hit = True
+            self.guard_hit = True
             return None
         if cert.certified:
             return "certified"
-        if violated_at(condition, gains, dyn, cert.worst_state, required):
+        if violated_at(condition, gains, dyn, cert.worst_state, self.required):
             return "counterexample"
-        if _refuted(condition, gains, dyn, with_vmax(ws, v), required, samples):
+        if _refuted(condition, gains, dyn, with_vmax(self.ws, v), self.required, self.samples):
             return "counterexample"
         return "budget"
 
-    def result(lo: float, hi: float, by: str) -> VmaxRange:
-        return VmaxRange(condition.name, lo, hi, by, steps, time.perf_counter() - start, guard_hit)
 
-    # a bracket: hi refuted by a sampled state (growing geometrically from the given bound)
-    v0 = float(np.max(ws.v_max))
-    hi = v0
+def _sampled_crossing(
+    condition: Any,
+    gains: Gains,
+    dyn: Any,
+    ws: Any,
+    required: float,
+    samples: int,
+    v_cap: float,
+) -> tuple[float, float] | None:
+    """The sampled bracket ``(s_lo, s_hi)`` of the speed where the margin first fails.
+
+    ``s_hi`` is refuted by a sampled state (found by doubling the workspace's bound, then 30
+    bisections, all cheap numpy); None when no speed up to ``v_cap`` is refuted.
+    """
+    hi = float(np.max(ws.v_max))
     while not _refuted(condition, gains, dyn, with_vmax(ws, hi), required, samples):
         hi *= 2.0
         if hi > v_cap:
-            ok = probe(v_cap) == "certified"
-            return result(v_cap if ok else 0.0, float("inf"), "budget")
-    # the sampled crossing (cheap, numpy) is an upper end; certified probes start just below
-    # it, so a good lower end usually costs one or two certified checks
+            return None
     s_lo, s_hi = 0.0, hi
     for _ in range(30):
         mid = 0.5 * (s_lo + s_hi)
@@ -227,35 +299,43 @@ def largest_vmax(
             s_hi = mid
         else:
             s_lo = mid
-    hi = s_hi
-    lo = 0.0
-    refuted_by = "counterexample"
-    uniform = bool(np.all(ws.v_max == v0))
-    if known is not None and uniform and v0 < hi:
-        if known == "certified":
-            lo = v0
-        else:
-            hi, refuted_by = v0, known
+    return s_lo, s_hi
+
+
+def _first_certified_below(
+    prober: _Prober, s_lo: float, lo: float, hi: float, refuted_by: str
+) -> tuple[float, float, str]:
+    """Certified probes stepping down from the sampled crossing until one certifies.
+
+    A good lower end usually costs one or two certified checks this way.
+    """
     for frac in (0.97, 0.9, 0.75, 0.5, 0.25, 0.1, 0.01):
         v = frac * s_lo
         if v >= hi:
             continue  # already refuted there
         if v <= lo:
             break  # already certified there
-        verdict = probe(v)
+        verdict = prober.probe(v)
         if verdict is None:
             break
         if verdict == "certified":
             lo = v
             break
         hi, refuted_by = v, verdict
+    return lo, hi, refuted_by
+
+
+def _bisect(
+    prober: _Prober, lo: float, hi: float, refuted_by: str, rel_precision: float
+) -> tuple[float, float, str]:
+    """Certified bisection of ``[lo, hi]`` to ``rel_precision`` (or until the work runs out)."""
     while lo > 0 and (hi - lo) / hi > rel_precision:
         mid = 0.5 * (lo + hi)
-        verdict = probe(mid)
+        verdict = prober.probe(mid)
         if verdict is None:
             break
         if verdict == "certified":
             lo = mid
         else:
             hi, refuted_by = mid, verdict
-    return result(lo, hi, refuted_by)
+    return lo, hi, refuted_by

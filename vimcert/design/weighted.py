@@ -52,8 +52,9 @@ class Targets:
 
 
 #: Clarabel iterations per design solve: a well-posed point converges in 20-40; at the
-#: kappa grid's ill-conditioned ends the default 200 took 43 s on the UR5 for a point the
-#: search then discards (a capped one comes back inaccurate or fails over to SCS).
+#: kappa grid's ill-conditioned ends Clarabel's default of 200 costs many times a middle
+#: point's work for a point the search then discards (a capped one comes back inaccurate or
+#: fails over to SCS).
 MAX_ITER = 60
 
 #: Headroom of the imposed ``P <= beta W`` over its floor (searched around this value).
@@ -239,8 +240,8 @@ def weighted_search(
     else:
         # the objective is unimodal in kappa in every design measured: scan from the middle
         # of the grid upwards, then downwards, each way until a point is worse than the best
-        # so far (an infeasible one included); this spares the slow, ill-conditioned solves
-        # at the grid's ends (35-44 s each on the UR5, against 2-3 s in the middle)
+        # so far (an infeasible one included); this spares the ill-conditioned solves at the
+        # grid's ends, each many times the work of a solve in the middle
         grid = _grid(spec)
         mid = len(grid) // 2
         for side in (grid[mid:], grid[:mid][::-1]):

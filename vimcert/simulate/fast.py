@@ -124,15 +124,38 @@ _CACHE: dict[tuple[Any, ...], _Compiled] = {}
 
 #: gcc flags for the generated step (compiled once per model and policy, then cached on disk;
 #: the cache key includes the CPU, so a -march=native library never runs on another one).
-#: -O3 -march=native runs a 6-DoF step about 20 % faster than -O2.
+#: The step is straight-line floating-point code, what -O3 -march=native speed up over -O2.
 FLAGS = ("-O3", "-march=native")
 
 
-def _build(scenario: Scenario) -> _Compiled:
+def _rigid_body_terms(scenario: Scenario) -> ca.Function:
+    """``(theta, v) -> (H, Hdot, g, 1/2 grad_q(v^T H v), J)`` of the plant, symbolic."""
     from vimcert.dynamics import build_dynamics
 
     loop = scenario.loop
     robot = scenario.robot
+    n = loop.n
+    dyn = build_dynamics(robot)  # type: ignore[arg-type]
+    frame = loop.frame if loop.frame >= 0 else loop.plant.frame_id(robot.ee_frame)
+    theta_s, v_s = ca.SX.sym("theta", n), ca.SX.sym("v", n)
+    _, J_s = frame_kinematics(robot, theta_s, frame)
+    H_s = dyn.H_fn(theta_s)
+    dH = ca.horzsplit(dyn.dH_fn(theta_s), n)  # [dH/dq_0, ..., dH/dq_{n-1}]
+    # Christoffel C from the partials of H: Hdot = sum_i dH/dq_i v_i, and
+    # C v = Hdot v - 1/2 grad_q(v^T H v), C^T v = 1/2 grad_q(v^T H v), where
+    # grad_q(v^T H v)_i = v^T dH/dq_i v; cheaper than forming the n^3-term matrix C.
+    Hdot_s = sum((dH[i] * v_s[i] for i in range(n)), ca.SX.zeros(n, n))
+    half_grad_s = ca.vertcat(*[0.5 * ca.bilin(dH[i], v_s, v_s) for i in range(n)])
+    return ca.Function("rigid", [theta_s, v_s], [H_s, Hdot_s, dyn.g_fn(theta_s), half_grad_s, J_s])
+
+
+def _build(scenario: Scenario) -> _Compiled:
+    """The scenario's closed loop as one compiled RK4 step and its per-sample values.
+
+    The closed loop's terms (``parts``) are one expression graph that both the step and the
+    values read, so they stay in one function; the plant's rigid-body terms are built apart.
+    """
+    loop = scenario.loop
     n = loop.n
     policy = loop.policy
     varying = policy.varying
@@ -146,18 +169,7 @@ def _build(scenario: Scenario) -> _Compiled:
     D = ca.reshape(prm[: n * n], n, n)
     K0 = ca.reshape(prm[n * n : 2 * n * n], n, n)
     alpha, eps, scale, ko, dt = (prm[2 * n * n + i] for i in range(5))
-    dyn = build_dynamics(robot)  # type: ignore[arg-type]
-    frame = loop.frame if loop.frame >= 0 else loop.plant.frame_id(robot.ee_frame)
-    theta_s, v_s = ca.SX.sym("theta", n), ca.SX.sym("v", n)
-    _, J_s = frame_kinematics(robot, theta_s, frame)
-    H_s = dyn.H_fn(theta_s)
-    dH = ca.horzsplit(dyn.dH_fn(theta_s), n)  # [dH/dq_0, ..., dH/dq_{n-1}]
-    # Christoffel C from the partials of H: Hdot = sum_i dH/dq_i v_i, and
-    # C v = Hdot v - 1/2 grad_q(v^T H v), C^T v = 1/2 grad_q(v^T H v), where
-    # grad_q(v^T H v)_i = v^T dH/dq_i v; cheaper than forming the n^3-term matrix C.
-    Hdot_s = sum((dH[i] * v_s[i] for i in range(n)), ca.SX.zeros(n, n))
-    half_grad_s = ca.vertcat(*[0.5 * ca.bilin(dH[i], v_s, v_s) for i in range(n)])
-    rigid = ca.Function("rigid", [theta_s, v_s], [H_s, Hdot_s, dyn.g_fn(theta_s), half_grad_s, J_s])
+    rigid = _rigid_body_terms(scenario)
 
     def parts(xs: ca.SX) -> dict[str, ca.SX]:
         theta, v = xs[:n], xs[n : 2 * n]

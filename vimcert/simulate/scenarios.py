@@ -330,6 +330,61 @@ def _targets(spec: Any, n: int, body: RigidBody, ee: int, q0: np.ndarray) -> Pie
     return PiecewiseConstant.from_pieces(pieces)
 
 
+def _apply_overrides(
+    data: dict[str, Any], dt: float | None, policy: str | None, t_end: float | None
+) -> None:
+    """Write the command line's ``--dt``, ``--policy`` and ``--t-end`` into the scenario."""
+    if dt is not None:
+        data["dt"] = dt
+    if t_end is not None:
+        data["t_end"] = t_end
+    if policy is not None:
+        data["policy"] = {**(data.get("policy") or {}), "kind": policy}
+        if policy == "constant":
+            data["policy"] = {"kind": "constant"}
+
+
+def _scenario_robot(spec: Mapping[str, Any], select: JointSelection | None) -> Any:
+    """The scenario's ``robot`` (a built-in name, default ``planar2``) or ``urdf``."""
+    if ("robot" in spec) and ("urdf" in spec):
+        raise ScenarioError("give either 'robot' or 'urdf', not both")
+    for key in ("robot", "urdf"):
+        if key in spec and not isinstance(spec[key], str):
+            raise ScenarioError(f"{key}: {spec[key]!r} is not a robot name or a URDF path")
+    try:
+        return (
+            load_robot(urdf=spec["urdf"], select=select)
+            if "urdf" in spec
+            else load_robot(spec.get("robot", "planar2"), select=select)
+        )
+    except ScenarioError:
+        raise
+    except VimcertError as exc:
+        raise ScenarioError(f"scenario robot: {exc.message}") from exc
+
+
+def _controller_law(spec: Mapping[str, Any]) -> tuple[str, float]:
+    """The ``controller`` block: its law and the scale of its model's masses."""
+    ctrl = spec.get("controller") or {}
+    _keys("controller", ctrl, {"mass_scale", "law"})
+    law = str(ctrl.get("law", "eq6"))
+    if law not in ("eq6", "pd_gravity"):
+        raise ScenarioError(f"controller.law must be 'eq6' or 'pd_gravity', got {law!r}")
+    scale = _number("controller.mass_scale", ctrl.get("mass_scale", 1.0), positive=True)
+    return law, scale
+
+
+def _torque_source(spec: Mapping[str, Any]) -> tuple[str, float]:
+    """The ``torque_source`` block: ``true`` or ``observer``, and the observer's gain."""
+    src = spec.get("torque_source") or {"kind": "true"}
+    _keys("torque_source", src, {"kind", "gain"}, ["kind"])
+    kind = str(src["kind"]).lower()
+    if kind not in ("true", "observer"):
+        raise ScenarioError(f"torque_source.kind must be 'true' or 'observer', got {src['kind']!r}")
+    gain = _number("torque_source.gain", src.get("gain", 50.0), positive=True)
+    return kind, gain
+
+
 def build_scenario(
     spec: Mapping[str, Any],
     *,
@@ -360,29 +415,8 @@ def build_scenario(
     notes = data.get("notes", [])
     if not isinstance(notes, list) or not all(isinstance(x, str) for x in notes):
         raise ScenarioError("notes must be a list of strings")
-    if dt is not None:
-        data["dt"] = dt
-    if t_end is not None:
-        data["t_end"] = t_end
-    if policy is not None:
-        data["policy"] = {**(data.get("policy") or {}), "kind": policy}
-        if policy == "constant":
-            data["policy"] = {"kind": "constant"}
-    if ("robot" in spec) and ("urdf" in spec):
-        raise ScenarioError("give either 'robot' or 'urdf', not both")
-    for key in ("robot", "urdf"):
-        if key in spec and not isinstance(spec[key], str):
-            raise ScenarioError(f"{key}: {spec[key]!r} is not a robot name or a URDF path")
-    try:
-        robot = (
-            load_robot(urdf=spec["urdf"], select=select)
-            if "urdf" in spec
-            else load_robot(spec.get("robot", "planar2"), select=select)
-        )
-    except ScenarioError:
-        raise
-    except VimcertError as exc:
-        raise ScenarioError(f"scenario robot: {exc.message}") from exc
+    _apply_overrides(data, dt, policy, t_end)
+    robot = _scenario_robot(spec, select)
     n = robot.n
     T = _number("t_end", spec["t_end"], positive=True)
     step = _number("dt", spec.get("dt", 1e-3), positive=True)
@@ -399,12 +433,7 @@ def build_scenario(
     D = _matrix("D", spec["D"], n)
     q0 = _vector("q0", spec.get("q0", [0.0] * n), n)
     v0 = _vector("qdot0", spec.get("qdot0", [0.0] * n), n)
-    ctrl = spec.get("controller") or {}
-    _keys("controller", ctrl, {"mass_scale", "law"})
-    law = str(ctrl.get("law", "eq6"))
-    if law not in ("eq6", "pd_gravity"):
-        raise ScenarioError(f"controller.law must be 'eq6' or 'pd_gravity', got {law!r}")
-    scale = _number("controller.mass_scale", ctrl.get("mass_scale", 1.0), positive=True)
+    law, scale = _controller_law(spec)
     plant = RigidBody(robot.model.copy(), robot.to_pinocchio_q)
     controller = RigidBody(scaled_model(robot.model, scale), robot.to_pinocchio_q)
     ee = plant.frame_id(robot.ee_frame)
@@ -414,12 +443,7 @@ def build_scenario(
     default_eps = 0.5 * np.linalg.eigvalsh(D)[0] / np.linalg.eigvalsh(plant.mass(q0))[-1]
     iss_eps = _number("iss_eps", spec.get("iss_eps", default_eps), positive=True)
     pol = _policy(spec.get("policy"), alpha, K0, iss_eps)
-    src = spec.get("torque_source") or {"kind": "true"}
-    _keys("torque_source", src, {"kind", "gain"}, ["kind"])
-    kind = str(src["kind"]).lower()
-    if kind not in ("true", "observer"):
-        raise ScenarioError(f"torque_source.kind must be 'true' or 'observer', got {src['kind']!r}")
-    gain = _number("torque_source.gain", src.get("gain", 50.0), positive=True)
+    kind, gain = _torque_source(spec)
     loop = ClosedLoop(plant, controller, D, K0, pol, setpoints, external, kind, gain, law)
     return Scenario(
         name=str(spec.get("name", "scenario")),

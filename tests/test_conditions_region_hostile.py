@@ -4,7 +4,7 @@ Found by the red team: a 2-joint URDF (tests.random_urdf seed 5: two continuous 
 the first a base joint, which H never depends on) designed with a narrow box on joint 1
 (``|q_1| <= 0.01``) was certified with ``x0_max = 0.05`` because joint 1 had no facets:
 an initial error inside the certified ball started outside the box, and the independent
-Pinocchio simulation (:mod:`tests.redteam_sim`) left it by 0.04 rad. Every joint now has
+Pinocchio simulation (:mod:`tests.pinocchio_closed_loop`) left it by 0.04 rad. Every joint now has
 its facets. The true variant simulates from the certified ball's edge (inside the box
 throughout); the false variant starts joint 1 just outside its box and is caught.
 """
@@ -20,8 +20,8 @@ import pytest
 import yaml
 from conftest import run_cli
 
+from tests.pinocchio_closed_loop import Run, simulate
 from tests.random_urdf import random_urdf
-from tests.redteam_sim import Run, simulate
 
 pytestmark = pytest.mark.slow
 

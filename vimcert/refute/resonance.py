@@ -11,7 +11,8 @@ implementation here or in :mod:`vimcert.refute.floquet`:
 2. a Floquet sweep ranking the candidates by growth per period (:mod:`vimcert.refute.floquet`,
    :func:`log_growth`);
 3. a time-domain re-check of the best candidate long enough for the predicted growth
-   (:func:`periods_to_reach`), rerun at half the step (:func:`dt_check`);
+   (:func:`periods_to_reach`), rerun at half the step (:func:`dt_check`,
+   :func:`time_domain_shortfalls`);
 4. the verdict's reasons: every hypothesis margin sampled along the run must be >= 0
    (:func:`violated`).
 
@@ -38,6 +39,7 @@ __all__ = [
     "log_growth",
     "periods_to_reach",
     "pushed_amplitude",
+    "time_domain_shortfalls",
     "violated",
 ]
 
@@ -100,6 +102,24 @@ def dt_check(dt: float, coarse: float, dt_half: float, fine: float) -> dict[str,
         "tolerance": DT_TOLERANCE,
         "ok": rel < DT_TOLERANCE,
     }
+
+
+def time_domain_shortfalls(growth: float, target_growth: float, rel: float) -> list[str]:
+    """Why a re-checked run is no evidence of divergence: too little growth, or dt-sensitive.
+
+    Examples
+    --------
+    >>> time_domain_shortfalls(5.0, 10.0, 0.02)
+    ['growth factor 5 below 10', 'halving dt changed the growth factor by 2.00%']
+    >>> time_domain_shortfalls(50.0, 10.0, 0.001)
+    []
+    """
+    reasons = []
+    if not growth >= target_growth:
+        reasons.append(f"growth factor {growth:.4g} below {target_growth:.4g}")
+    if not rel < DT_TOLERANCE:
+        reasons.append(f"halving dt changed the growth factor by {rel:.2%}")
+    return reasons
 
 
 def violated(margins: dict[str, float]) -> list[str]:

@@ -24,13 +24,13 @@ from vimcert.progress import ProgressFn, report_progress
 from vimcert.refute.floquet import mathieu_multipliers
 from vimcert.refute.resonance import (
     DETUNING_RATIOS,
-    DT_TOLERANCE,
     NATURAL_FREQUENCY_SCALES,
     check_damping,
     dt_check,
     log_growth,
     periods_to_reach,
     pushed_amplitude,
+    time_domain_shortfalls,
     violated,
 )
 from vimcert.refute.schedules import ParametricSchedule, rate_coefficient
@@ -182,11 +182,7 @@ def _verdict_reasons(
     """Phase 4: why the candidate is not a counterexample (empty: it is one)."""
     reasons = [f"hypothesis {k} violated (margin {margins[k]:.3g})" for k in violated(margins)]
     reasons += [f"{k} violated analytically" for k in violated(analytic)]
-    if not coarse >= target_growth:
-        reasons.append(f"growth factor {coarse:.4g} below {target_growth:.4g}")
-    if not rel < DT_TOLERANCE:
-        reasons.append(f"halving dt changed the growth factor by {rel:.2%}")
-    return reasons
+    return reasons + time_domain_shortfalls(coarse, target_growth, rel)
 
 
 def _search_record(mode: _TopMode, sweep: _Sweep) -> dict[str, Any]:

@@ -29,13 +29,13 @@ from vimcert.progress import ProgressFn, report_progress
 from vimcert.refute.floquet import mathieu_multipliers
 from vimcert.refute.resonance import (
     DETUNING_RATIOS,
-    DT_TOLERANCE,
     NATURAL_FREQUENCY_SCALES,
     check_damping,
     dt_check,
     log_growth,
     periods_to_reach,
     pushed_amplitude,
+    time_domain_shortfalls,
     violated,
 )
 from vimcert.refute.scalar import simulate_scalar
@@ -257,11 +257,7 @@ def _scalar_reasons(
         reasons.append(f"hypotheses violated: {', '.join(sorted(set(failed)))}")
     if not mu > 1.0:
         reasons.append(f"Floquet multiplier {mu:.6g} <= 1 (no unbounded growth)")
-    if not growth >= target_growth:
-        reasons.append(f"growth factor {growth:.4g} below {target_growth:.4g}")
-    if not rel < DT_TOLERANCE:
-        reasons.append(f"halving dt changed the growth factor by {rel:.2%}")
-    return reasons
+    return reasons + time_domain_shortfalls(growth, target_growth, rel)
 
 
 def _scalar_system(

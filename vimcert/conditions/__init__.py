@@ -33,11 +33,12 @@ from vimcert.conditions.base import (
     velocity_vertices,
 )
 from vimcert.conditions.iss import IssCertificate, IssGain, iss_gain, region_radius
-from vimcert.conditions.iss_weighted import WeightedIss, WeightedRegion, weighted_region
+from vimcert.conditions.iss_weighted import WeightedIss
 from vimcert.conditions.paper_eq12 import PaperEq12, alpha_cap
 from vimcert.conditions.paper_eq34 import PaperEq34
 from vimcert.conditions.paper_eq37 import PaperEq37
 from vimcert.conditions.registry import REGISTRY, condition_class, get_condition, names, register
+from vimcert.conditions.weighted_region import WeightedRegion, weighted_region
 
 __all__ = [
     "CONDITION_NAMES",

@@ -83,28 +83,14 @@ from vimcert.conditions.weighted_region import (
     C_P,
     UNITS,
     WeightedRegion,
-    beta_bound,
     dyadic_scale,
-    facet_radius,
-    p2_bound,
-    required_theta,
     weighted_region,
 )
 from vimcert.errors import GainsError
 
-__all__ = [
-    "C_P",
-    "PREP_BOXES",
-    "UNITS",
-    "WeightedIss",
-    "WeightedRegion",
-    "beta_bound",
-    "dyadic_scale",
-    "facet_radius",
-    "p2_bound",
-    "required_theta",
-    "weighted_region",
-]
+# UNITS lives in weighted_region; it stays importable here while cli/design_cmd.py imports it
+# from this module.
+__all__ = ["PREP_BOXES", "UNITS", "WeightedIss"]
 
 #: Fractions of the sampled lambda_min(S_v H S_v) tried as the certified sigma (it only
 #: enters the Euclidean conversion w and the fallback speed facets, so an easy one).
@@ -175,7 +161,7 @@ class WeightedIss:
         Whether ``sigma`` and ``h_max`` are rigorous.
     t_eff
         Certified effective inertias ``H >= t_i e_i e_i^T`` [kg m^2] (0 where not proven),
-        or None: the region's speed facets (:func:`facet_radius`).
+        or None: the region's speed facets (:func:`.weighted_region.facet_radius`).
     active
         Joints ``H`` depends on (the velocity vertices of the check; every joint has facets).
 

@@ -19,7 +19,7 @@ the gains (``K_lo``, ``K_hi``, ``mu``), the set point from the file's ``q_d``, t
 block's, or the box centre.
 
 ``iss-weighted`` files state their claim in the ``region`` block (written by
-:func:`vimcert.conditions.iss_weighted.weighted_region`): ``d_max``, ``x0_max``, ``gamma``,
+:func:`vimcert.conditions.weighted_region.weighted_region`): ``d_max``, ``x0_max``, ``gamma``,
 ``overshoot``, ``decay_rate = kappa / beta`` and ``w``, the certified floor
 ``|x|_W^2 >= w |x|^2`` of the energy norm ``|x|_W^2 = e^T K_lo e + e'^T H(q) e'``. The
 certificate proves the bound in ``|x|_W`` (``c_P/2 |x|_W^2 <= V``) and the file's Euclidean

@@ -28,7 +28,7 @@ import cvxpy as cp
 import numpy as np
 
 from vimcert.conditions import Gains, StateBatch, WeightedIss, WeightedRegion, weighted_region
-from vimcert.conditions.iss_weighted import C_P, facet_radius, required_theta
+from vimcert.conditions.weighted_region import C_P, facet_radius, required_theta
 from vimcert.design.budget import Budget
 from vimcert.design.sdp import SDPSolution, matrix_variable, size_of
 from vimcert.design.solve import solve

@@ -81,16 +81,13 @@ from vimcert.conditions.paper_eq34 import family_certificate, hdot_at
 from vimcert.conditions.rounding import constant_error_bound, exact
 from vimcert.conditions.weighted_region import (
     C_P,
-    UNITS,
     WeightedRegion,
     dyadic_scale,
     weighted_region,
 )
 from vimcert.errors import GainsError
 
-# UNITS lives in weighted_region; it stays importable here while cli/design_cmd.py imports it
-# from this module.
-__all__ = ["PREP_BOXES", "UNITS", "WeightedIss"]
+__all__ = ["PREP_BOXES", "WeightedIss"]
 
 #: Fractions of the sampled lambda_min(S_v H S_v) tried as the certified sigma (it only
 #: enters the Euclidean conversion w and the fallback speed facets, so an easy one).

@@ -3,7 +3,8 @@
 :data:`FILTER_C` is :mod:`vimcert.runtime.kernel` written in C99, operation for operation:
 the same loops, in the same order, on doubles, with stack arrays of at most
 ``VIMCERT_RT_NMAX`` (12) joints, no allocation, no library call but ``sqrt`` and ``fabs``,
-and loop counts fixed by ``n`` and ``VIMCERT_RT_SWEEPS``, so one call's time is bounded. It
+and loop counts bounded by ``n``, ``VIMCERT_RT_SWEEPS`` and ``VIMCERT_RT_BISECTIONS``, so one
+call's time is bounded. It
 must be compiled without contraction into fused multiply-adds (``-ffp-contract=off``; no
 ``-ffast-math``) to agree with the Python kernel to the last bit.
 
@@ -16,7 +17,7 @@ The entry point::
 
 ``K`` (row-major, in: the previous applied stiffness, out: the new one), ``R`` the request,
 ``W`` the filter's warm-start state (``2 n^2`` doubles the caller keeps, set once by
-``vimcert_rt_init``);
+``vimcert_rt_init``; the envelope's eigenvectors, the second half reserved);
 ``K_lo``, ``Ls``, ``Lp`` the envelope and its factor (:func:`vimcert.runtime.filter.envelope_factor`;
 ``vimcert export --format c`` writes them as constants). Returns the status bits of
 :mod:`vimcert.runtime.kernel` (1 held: request, 2 held: dt, 4 envelope, 8 rate), or -1 for
@@ -50,6 +51,9 @@ FILTER_C = (
 #define VIMCERT_RT_SWEEPS @SWEEPS@
 #define VIMCERT_RT_SAFETY @SAFETY@
 #define VIMCERT_RT_NEGLIGIBLE @NEGLIGIBLE@
+#define VIMCERT_RT_ENVELOPE_TOL @ENVTOL@
+#define VIMCERT_RT_BISECTIONS @BISECTIONS@
+#define VIMCERT_RT_REL @REL@
 #define NN (VIMCERT_RT_NMAX * VIMCERT_RT_NMAX)
 
 static int rt_cholesky(const double *A, int n, double *L) {
@@ -136,12 +140,28 @@ static void rt_congruence(const double *A, const double *Q, int n, double *C) {
     rt_symmetrise(C, n);
 }
 
-/* Jacobi on M (already Q^T A Q), rotations accumulated onto V (which holds Q on entry). */
-static void rt_jacobi(double *M, int n, double *V) {
-    int sweep, r, i, k, m = n + n % 2, pairs = (n + n % 2) / 2, count;
+/* max_i sum_{j != i} |M_ij| (Gershgorin's radius). */
+static double rt_off_row_sum(const double *M, int n) {
+    double top = 0.0;
+    int i, j;
+    for (i = 0; i < n; i++) {
+        double r = 0.0;
+        for (j = 0; j < n; j++)
+            if (j != i) r = r + fabs(M[i * n + j]);
+        top = (r > top) ? r : top;
+    }
+    return top;
+}
+
+/* Jacobi on M (already Q^T A Q), rotations accumulated onto V (which holds Q on entry); at
+   most VIMCERT_RT_SWEEPS sweeps, fewer after a sweep that rotated nothing or (tol > 0) left
+   every off-diagonal row sum <= tol. */
+static void rt_jacobi(double *M, int n, double *V, double tol) {
+    int sweep, r, i, k, m = n + n % 2, pairs = (n + n % 2) / 2, count, rotated;
     int P[VIMCERT_RT_NMAX / 2 + 1], Q[VIMCERT_RT_NMAX / 2 + 1];
     double C[VIMCERT_RT_NMAX / 2 + 1], S[VIMCERT_RT_NMAX / 2 + 1], T[VIMCERT_RT_NMAX / 2 + 1];
-    for (sweep = 0; sweep < VIMCERT_RT_SWEEPS; sweep++)
+    for (sweep = 0; sweep < VIMCERT_RT_SWEEPS; sweep++) {
+        rotated = 0;
         for (r = 0; r < m - 1; r++) {
             /* one round of disjoint pairs: the angles first, then the rotations */
             count = 0;
@@ -171,6 +191,7 @@ static void rt_jacobi(double *M, int n, double *V) {
                 S[count] = t * c;
                 T[count] = t;
                 count++;
+                rotated = 1;
             }
             for (i = 0; i < count; i++) {
                 int p = P[i], q = Q[i];
@@ -201,14 +222,16 @@ static void rt_jacobi(double *M, int n, double *V) {
                     }
             }
         }
+        if (!rotated || (tol > 0.0 && rt_off_row_sum(M, n) <= tol)) break;
+    }
 }
 
 /* E = the projection of S onto the envelope; returns 1 when the envelope was active.
    Venv: the last eigenvectors (warm start), updated. */
 static int rt_project(const double *S, const double *K_lo, const double *Ls, const double *Lp,
                       int n, double *E, double *Venv) {
-    double T[NN], W[NN], Y[NN], Yq[NN], I_minus[NN], L[NN], V[NN], Z[NN];
-    int i, k;
+    double T[NN], W[NN], Y[NN], Yq[NN], I_minus[NN], L[NN], V[NN], Z[NN], scale;
+    int i, j, k;
     for (i = 0; i < n * n; i++) T[i] = S[i] - K_lo[i];
     rt_matmul(Lp, T, n, W);
     rt_matmul_bt(W, Lp, n, Y);
@@ -218,9 +241,15 @@ static int rt_project(const double *S, const double *K_lo, const double *Ls, con
         for (i = 0; i < n * n; i++) E[i] = S[i];
         return 0;
     }
+    scale = 0.0;
+    for (i = 0; i < n; i++) {
+        double r = 0.0;
+        for (j = 0; j < n; j++) r = r + fabs(Y[i * n + j]);
+        scale = (r > scale) ? r : scale;
+    }
     rt_orthonormalise(Venv, n, V);
     rt_congruence(Y, V, n, Yq);
-    rt_jacobi(Yq, n, V);
+    rt_jacobi(Yq, n, V, VIMCERT_RT_ENVELOPE_TOL * (scale > 1.0 ? scale : 1.0));
     for (i = 0; i < n * n; i++) Venv[i] = V[i];
     for (i = 0; i < n * n; i++) W[i] = 0.0;
     for (k = 0; k < n; k++) {
@@ -236,13 +265,36 @@ static int rt_project(const double *S, const double *K_lo, const double *Ls, con
     return 1;
 }
 
-/* The largest s in [0, 1] with s Delta <= a K; -1 when K is not positive definite.
-   Vrate: the last eigenvectors (warm start), updated. */
-static double rt_rate_scale(const double *K, const double *Delta, double a, int n, double *Vrate) {
-    double test[NN], L[NN], X[NN], M[NN], Mq[NN], V[NN], u, s, norm;
-    int i, j, k;
-    for (i = 0; i < n * n; i++) test[i] = a * K[i] - Delta[i];
-    if (rt_cholesky(test, n, L)) return 1.0;
+static double rt_inf_norm(const double *A, int n) {
+    double top = 0.0;
+    int i, j;
+    for (i = 0; i < n; i++) {
+        double r = 0.0;
+        for (j = 0; j < n; j++) r = r + fabs(A[i * n + j]);
+        top = (r > top) ? r : top;
+    }
+    return top;
+}
+
+/* Whether a K - s Delta - m I is positive definite (Cholesky), m = SAFETY (a kn + s dn). */
+static int rt_rate_admits(const double *K, const double *Delta, double a, double s, double kn,
+                          double dn, int n) {
+    double A[NN], L[NN], m = VIMCERT_RT_SAFETY * (a * kn + s * dn);
+    int i;
+    for (i = 0; i < n * n; i++) A[i] = a * K[i] - s * Delta[i];
+    for (i = 0; i < n; i++) A[i * n + i] = A[i * n + i] - m;
+    return rt_cholesky(A, n, L);
+}
+
+/* The largest s in [0, 1] with s Delta <= a K (a Cholesky test proves the one returned),
+   found by a geometric bisection inside an eigenvalue bracket; -1 when K is not positive
+   definite. */
+static double rt_rate_scale(const double *K, const double *Delta, double a, int n) {
+    double L[NN], X[NN], M[NN], kn, dn, upper, lower, lo, hi, mid;
+    int i, j, k, it;
+    kn = rt_inf_norm(K, n);
+    dn = rt_inf_norm(Delta, n);
+    if (rt_rate_admits(K, Delta, a, 1.0, kn, dn, n)) return 1.0;
     if (!rt_cholesky(K, n, L)) return -1.0;
     for (j = 0; j < n; j++)
         for (i = 0; i < n; i++) {
@@ -257,27 +309,36 @@ static double rt_rate_scale(const double *K, const double *Delta, double a, int 
             M[i * n + j] = t / L[j * n + j];
         }
     rt_symmetrise(M, n);
-    norm = 0.0;
+    upper = -INFINITY;
+    lower = -INFINITY;
     for (i = 0; i < n; i++) {
-        double r = 0.0;
-        for (j = 0; j < n; j++) r = r + fabs(M[i * n + j]);
-        norm = (r > norm) ? r : norm;
-    }
-    rt_orthonormalise(Vrate, n, V);
-    rt_congruence(M, V, n, Mq);
-    rt_jacobi(Mq, n, V);
-    for (i = 0; i < n * n; i++) Vrate[i] = V[i];
-    u = -INFINITY;
-    for (i = 0; i < n; i++) {
-        double r = Mq[i * n + i];
+        double d = M[i * n + i], r = d;
         for (j = 0; j < n; j++)
-            if (j != i) r = r + fabs(Mq[i * n + j]);
-        u = (r > u) ? r : u;
+            if (j != i) r = r + fabs(M[i * n + j]);
+        upper = (r > upper) ? r : upper;
+        lower = (d > lower) ? d : lower;
+        for (j = i + 1; j < n; j++) {
+            double q = 0.5 * (d + M[j * n + j]) + fabs(M[i * n + j]);
+            lower = (q > lower) ? q : lower;
+        }
     }
-    u = u + VIMCERT_RT_SAFETY * norm;
-    if (!(u > 0.0)) return 1.0;
-    s = a / u;
-    return (s > 1.0) ? 1.0 : s;
+    upper = upper * (1.0 + VIMCERT_RT_SAFETY);
+    hi = (lower > a) ? a / lower : 1.0;
+    lo = (upper > a) ? a / upper : 1.0;
+    lo = (lo < hi) ? lo : hi;
+    if (!rt_rate_admits(K, Delta, a, lo, kn, dn, n)) {
+        hi = lo;
+        lo = 0.0;
+    }
+    for (it = 0; it < VIMCERT_RT_BISECTIONS; it++) {
+        if (hi <= lo * (1.0 + VIMCERT_RT_REL)) break;
+        mid = (lo > 0.0) ? sqrt(lo * hi) : 0.5 * hi;
+        if (rt_rate_admits(K, Delta, a, mid, kn, dn, n))
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo;
 }
 
 /* W: 2 n^2 doubles of warm-start state kept by the caller; vimcert_rt_init sets it. */
@@ -298,7 +359,7 @@ int vimcert_rt_step(int n, const double *K_lo, const double *Ls, const double *L
         for (j = 0; j < n; j++) S[i * n + j] = 0.5 * (R[i * n + j] + R[j * n + i]);
     status = rt_project(S, K_lo, Ls, Lp, n, E, W) ? 4 : 0;
     for (i = 0; i < n * n; i++) Delta[i] = E[i] - K[i];
-    s = rt_rate_scale(K, Delta, 2.0 * mu * dt, n, W + n * n);
+    s = rt_rate_scale(K, Delta, 2.0 * mu * dt, n);
     if (s < 0.0) return status | 1;
     if (s < 1.0) status |= 8;
     for (i = 0; i < n * n; i++) K[i] = K[i] + s * Delta[i];
@@ -321,6 +382,9 @@ int vimcert_rt_run(int n, const double *K_lo, const double *Ls, const double *Lp
 """.replace("@SWEEPS@", str(kernel.SWEEPS))
     .replace("@SAFETY@", repr(kernel.RATE_SAFETY))
     .replace("@NEGLIGIBLE@", repr(kernel.NEGLIGIBLE))
+    .replace("@ENVTOL@", repr(kernel.ENVELOPE_TOL))
+    .replace("@BISECTIONS@", str(kernel.RATE_BISECTIONS))
+    .replace("@REL@", repr(kernel.RATE_REL))
 )
 
 _LIB: dict[str, Any] = {}

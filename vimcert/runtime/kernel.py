@@ -1,9 +1,11 @@
 """The filter's arithmetic on plain floats, operation for operation what the C filter does.
 
 Matrices are flat row-major lists of ``n * n`` floats. Every loop has a count fixed by ``n``
-(Cholesky, triangular solves, products) or by :data:`SWEEPS` (Jacobi, round-robin order), so
-a step's work is bounded by ``n`` alone. Both eigen-decompositions start from the previous
-step's eigenvectors (re-orthonormalised), so a slowly varying request costs a few rotations.
+(Cholesky, triangular solves, products), by :data:`SWEEPS` (Jacobi, round-robin order, with
+an early exit on convergence) or by :data:`RATE_BISECTIONS` (the rate step's Cholesky tests),
+so a step's work is bounded by ``n`` alone. The one eigen-decomposition (the envelope's)
+starts from the previous step's eigenvectors (re-orthonormalised), so a slowly varying
+request costs a few rotations.
 The C source (:mod:`vimcert.runtime.csource`) performs the same IEEE-754 double operations in
 the same order (compiled without contraction into fused multiply-adds), so the two agree to
 the last bit; ``tests/test_runtime_c.py`` holds them to 1e-12. NumPy's ``eigh`` is the
@@ -20,14 +22,19 @@ A step (:func:`filter_step`) is
    ``0 <= Z <= I`` gives ``K_lo <= K_lo + L Z L^T <= K_hi``, so E is in the envelope
    whatever the Jacobi residual; E is the exact projection of S onto the envelope in the
    norm ``||L^+ (.) L^+T||_F`` (for ``K_hi - K_lo = s I``, the Frobenius norm over ``s``);
-3. the rate: ``Delta = E - K_prev`` and ``K = K_prev + s Delta`` with the largest
-   ``s in [0, 1]`` such that ``s Delta <= a K_prev``, ``a = 2 mu dt``: ``s = 1`` when
-   ``a K_prev - Delta > 0`` (a Cholesky test), else ``s = a / u`` with ``u`` a Gershgorin
-   upper bound of the eigenvalues of ``L_p^-1 Delta L_p^-T`` after Jacobi (``L_p`` the
-   Cholesky factor of ``K_prev``), enlarged by :data:`RATE_SAFETY` times its norm (so
-   with ``mu = 0`` a decrease that leaves some direction unchanged is held, conservatively). K is a convex
-   combination of ``K_prev`` and E, both in the (convex) envelope, so it is too; and
-   ``s Delta <= (a / u) u L_p L_p^T = a K_prev``.
+3. the rate: ``Delta = E - K_prev`` and ``K = K_prev + s Delta`` with ``s in [0, 1]`` such
+   that ``s Delta <= a K_prev``, ``a = 2 mu dt``. Every candidate s is decided by one
+   Cholesky test of ``a K_prev - s Delta - m I``, ``m = RATE_SAFETY (a ||K_prev||_inf +
+   s ||Delta||_inf)`` (:func:`_rate_admits`): ``m`` is far above the rounding of forming the
+   matrix plus Cholesky's backward error, so a success proves ``s Delta <= a K_prev``
+   exactly for the doubles at hand. ``s = 1`` when that test passes; otherwise a geometric
+   bisection between ``a / upper`` and ``a / lower`` (Gershgorin and Rayleigh bounds of
+   ``lambda_max(L_p^-1 Delta L_p^-T)``, ``L_p`` the Cholesky factor of ``K_prev``) keeps
+   the largest s that passed (0 if none: always admissible), at most :data:`RATE_BISECTIONS`
+   tests, stopping when the bracket is within :data:`RATE_REL`. So s is within
+   ``RATE_REL`` (relative) of the largest step the margin allows, and with ``mu = 0`` a
+   decrease that leaves some direction unchanged is held (conservatively). K is a convex
+   combination of ``K_prev`` and E, both in the (convex) envelope, so it is too.
 
 Step 3 limits the step along the segment towards E; it is not the projection onto the
 intersection of the envelope and the rate set (that is a semidefinite program, not a closed
@@ -42,10 +49,13 @@ from collections.abc import Sequence
 
 __all__ = [
     "ENVELOPE_ACTIVE",
+    "ENVELOPE_TOL",
     "HELD_DT",
     "HELD_REQUEST",
     "NEGLIGIBLE",
     "RATE_ACTIVE",
+    "RATE_BISECTIONS",
+    "RATE_REL",
     "RATE_SAFETY",
     "SWEEPS",
     "cholesky",
@@ -57,11 +67,22 @@ __all__ = [
 #: Jacobi sweeps (fixed: bounded time; quadratic convergence makes 10 ample for n <= 12).
 SWEEPS = 10
 #: An off-diagonal entry at most this times the two diagonal entries' sizes is set to 0 (its
-#: effect on the eigenvalues is far below the rate bound's safety margin, RATE_SAFETY).
+#: effect on the eigenvalues is of the order of their rounding).
 NEGLIGIBLE = 1e-14
-#: Enlargement of the rate step's eigenvalue bound, relative to the matrix's norm: covers the
-#: rounding of the rotations and the negligible entries Jacobi sets to 0.
+#: The rate test's margin, relative to ``a ||K||_inf + s ||Delta||_inf``: more than 5e4 times
+#: the rounding of forming ``a K - s Delta`` and of its Cholesky factorisation for n <= 12
+#: (``(n + 1) n`` units of 1.1e-16), so a passed test is a proof, not an estimate.
 RATE_SAFETY = 1e-9
+#: The rate step's bisection: at most this many Cholesky tests after the bracket's two.
+RATE_BISECTIONS = 40
+#: The bisection stops once its bracket is this tight (relative): s is then within this
+#: fraction of the largest admissible step.
+RATE_REL = 1e-7
+#: The envelope's Jacobi stops once every off-diagonal row sum is at most this times
+#: ``max(1, ||Y||_inf)`` (``Y`` in the envelope's own units, where the envelope is
+#: ``0 <= Y <= I``): the projection onto ``[0, I]`` is non-expansive in the Frobenius norm,
+#: so the projection of the rotated diagonal is that close to the exact one.
+ENVELOPE_TOL = 1e-12
 #: Status bits of a step.
 HELD_REQUEST = 1  # a non-finite or out-of-range request: the previous K is held
 HELD_DT = 2  # dt not finite or not > 0: the previous K is held
@@ -162,14 +183,24 @@ def _congruence(A: Sequence[float], Q: Sequence[float], n: int) -> Mat:
 
 
 def jacobi(
-    A: Sequence[float], n: int, vectors: bool, start: Sequence[float] | None = None
+    A: Sequence[float],
+    n: int,
+    vectors: bool,
+    start: Sequence[float] | None = None,
+    tol: float = 0.0,
 ) -> tuple[Mat, Mat | None]:
-    """Jacobi on a symmetric matrix, :data:`SWEEPS` sweeps in round-robin order.
+    """Jacobi on a symmetric matrix, at most :data:`SWEEPS` sweeps in round-robin order.
 
     Returns the rotated matrix (eigenvalues on its diagonal, a small residual off it) and,
     when asked, the accumulated rotations V (``A ~ V diag V^T``). With ``start`` (an
     orthonormal Q, for a warm start), ``A`` is taken to be ``Q^T A0 Q`` already and the
     rotations accumulate onto Q, so ``A0 ~ V diag V^T`` again.
+
+    The sweeps stop early after a sweep that rotated nothing (every off-diagonal entry was
+    negligible and is now 0, so further sweeps would change nothing: the result is the same
+    as with all :data:`SWEEPS`) or, with ``tol > 0``, after a sweep that leaves every
+    off-diagonal row sum ``sum_{j != i} |M_ij|`` at most ``tol``. The bound on the work is
+    still :data:`SWEEPS` sweeps; the early exit makes a converged or warm-started problem cheap.
 
     Examples
     --------
@@ -188,6 +219,7 @@ def jacobi(
     m = n + n % 2  # round-robin over an even number of slots (slot n is idle when n is odd)
     pairs = m // 2
     for _ in range(SWEEPS):
+        rotated = False
         for r in range(m - 1):
             # one round: disjoint pairs, so each angle reads only its own 2 x 2 block, which
             # the round's other rotations leave alone; the angles are computed first (in C
@@ -212,6 +244,7 @@ def jacobi(
                     t = -t
                 c = 1.0 / math.sqrt(t * t + 1.0)
                 rot.append((p, q, c, t * c, t))
+                rotated = True
             for p, q, c, s, t in rot:
                 # J^T M J on the symmetric M: the 2 x 2 block in closed form (t = tan of the
                 # angle), rows and columns p, q together
@@ -235,7 +268,21 @@ def jacobi(
                         vkp, vkq = V[k * n + p], V[k * n + q]
                         V[k * n + p] = c * vkp - s * vkq
                         V[k * n + q] = s * vkp + c * vkq
+        if not rotated or (tol > 0.0 and _off_row_sum(M, n) <= tol):
+            break
     return M, V
+
+
+def _off_row_sum(M: Sequence[float], n: int) -> float:
+    """``max_i sum_{j != i} |M_ij|`` (Gershgorin's radius)."""
+    top = 0.0
+    for i in range(n):
+        r = 0.0
+        for j in range(n):
+            if j != i:
+                r = r + abs(M[i * n + j])
+        top = r if r > top else top
+    return top
 
 
 def _project_envelope(
@@ -251,8 +298,14 @@ def _project_envelope(
     I_minus = [(1.0 if i % (n + 1) == 0 else 0.0) - Y[i] for i in range(n * n)]
     if cholesky(Y, n) is not None and cholesky(I_minus, n) is not None:
         return list(S), False
+    scale = 0.0  # the infinity norm of Y, for the exit test's tolerance
+    for i in range(n):
+        r = 0.0
+        for j in range(n):
+            r = r + abs(Y[i * n + j])
+        scale = r if r > scale else scale
     Q = _orthonormalise(W[: n * n], n)
-    D, V = jacobi(_congruence(Y, Q, n), n, True, Q)
+    D, V = jacobi(_congruence(Y, Q, n), n, True, Q, ENVELOPE_TOL * (scale if scale > 1.0 else 1.0))
     assert V is not None
     W[: n * n] = V
     VD = [0.0] * (n * n)  # V diag(clip(y)), then (V diag) V^T
@@ -269,15 +322,52 @@ def _project_envelope(
     return E, True
 
 
+def _inf_norm(A: Sequence[float], n: int) -> float:
+    """``max_i sum_j |A_ij|`` (bounds the spectral radius of a symmetric A)."""
+    top = 0.0
+    for i in range(n):
+        r = 0.0
+        for j in range(n):
+            r = r + abs(A[i * n + j])
+        top = r if r > top else top
+    return top
+
+
+def _rate_admits(
+    K: Sequence[float], Delta: Sequence[float], a: float, s: float, kn: float, dn: float, n: int
+) -> bool:
+    """Whether ``a K - s Delta - m I`` is positive definite by Cholesky, ``m`` the margin
+    ``RATE_SAFETY (a ||K||_inf + s ||Delta||_inf)`` (``kn``, ``dn`` the two norms).
+
+    The margin exceeds the rounding of forming the matrix and Cholesky's backward error
+    (about ``(n + 1) n`` units of 1.1e-16 times the same norms for ``n <= 12``), so a success
+    proves ``s Delta <= a K`` in exact arithmetic on the given doubles.
+    """
+    m = RATE_SAFETY * (a * kn + s * dn)
+    A = [a * K[i] - s * Delta[i] for i in range(n * n)]
+    for i in range(n):
+        A[i * n + i] = A[i * n + i] - m
+    return cholesky(A, n) is not None
+
+
 def _rate_scale(
     K: Sequence[float], Delta: Sequence[float], a: float, n: int, W: Mat
 ) -> float | None:
     """Step 3: the largest admissible s in [0, 1]; None when K_prev is not positive definite.
 
-    ``W[n * n :]`` holds the eigenvectors of the last rate problem (the warm start), updated.
+    ``s = 1`` when :func:`_rate_admits` accepts it. Otherwise ``s*``, the largest s with
+    ``s Delta <= a K``, is ``a / lambda_max(M)``, ``M = L^-1 Delta L^-T`` (``K = L L^T``);
+    Gershgorin bounds ``lambda_max(M)`` above and the Rayleigh quotients of the unit vectors
+    and of ``(e_i +- e_j) / sqrt 2`` bound it below, which brackets ``s*`` within
+    ``[lo, hi]``; a geometric bisection (at most :data:`RATE_BISECTIONS` midpoints, until
+    ``hi <= lo (1 + RATE_REL)``) keeps as ``lo`` only values :func:`_rate_admits` accepted
+    (or 0, which is always admissible). The returned s is therefore proved admissible by a
+    Cholesky test, never by the eigenvalue bracket, which only steers the search. ``W`` is
+    not used (the rate step keeps no warm start).
     """
-    test = [a * K[i] - Delta[i] for i in range(n * n)]
-    if cholesky(test, n) is not None:
+    kn = _inf_norm(K, n)
+    dn = _inf_norm(Delta, n)
+    if _rate_admits(K, Delta, a, 1.0, kn, dn, n):
         return 1.0
     L = cholesky(K, n)
     if L is None:
@@ -298,28 +388,34 @@ def _rate_scale(
                 t = t - L[j * n + k] * M[i * n + k]
             M[i * n + j] = t / L[j * n + j]
     _symmetrise(M, n)
-    norm = 0.0  # the infinity norm of M, which bounds its spectral radius
+    upper = -math.inf  # Gershgorin: lambda_max(M) <= upper
+    lower = -math.inf  # Rayleigh quotients: lambda_max(M) >= lower
     for i in range(n):
-        r = 0.0
-        for j in range(n):
-            r = r + abs(M[i * n + j])
-        norm = r if r > norm else norm
-    Q = _orthonormalise(W[n * n :], n)
-    R, V = jacobi(_congruence(M, Q, n), n, True, Q)
-    assert V is not None
-    W[n * n :] = V
-    u = -math.inf
-    for i in range(n):
-        r = R[i * n + i]
+        d = M[i * n + i]
+        r = d
         for j in range(n):
             if j != i:
-                r = r + abs(R[i * n + j])
-        u = r if r > u else u
-    u = u + RATE_SAFETY * norm
-    if not u > 0.0:
-        return 1.0
-    s = a / u
-    return 1.0 if s > 1.0 else s
+                r = r + abs(M[i * n + j])
+        upper = r if r > upper else upper
+        lower = d if d > lower else lower
+        for j in range(i + 1, n):
+            q = 0.5 * (d + M[j * n + j]) + abs(M[i * n + j])
+            lower = q if q > lower else lower
+    upper = upper * (1.0 + RATE_SAFETY)
+    hi = a / lower if lower > a else 1.0
+    lo = a / upper if upper > a else 1.0
+    lo = lo if lo < hi else hi
+    if not _rate_admits(K, Delta, a, lo, kn, dn, n):
+        hi, lo = lo, 0.0
+    for _ in range(RATE_BISECTIONS):
+        if hi <= lo * (1.0 + RATE_REL):
+            break
+        mid = math.sqrt(lo * hi) if lo > 0.0 else 0.5 * hi
+        if _rate_admits(K, Delta, a, mid, kn, dn, n):
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 def initial_state(n: int) -> Mat:
@@ -359,8 +455,9 @@ def filter_step(
     n
         Joints.
     W
-        The filter's warm-start state, ``2 n^2`` floats (two orthonormal bases; start with
-        two identities), updated in place.
+        The filter's warm-start state, ``2 n^2`` floats (start with :func:`initial_state`),
+        updated in place: the first ``n^2`` are the envelope's last eigenvectors; the rest
+        is reserved (the rate step keeps no state).
     """
     if not (math.isfinite(dt) and dt > 0.0):
         return list(K), HELD_DT

@@ -54,6 +54,7 @@ FILTER_C = (
 #define VIMCERT_RT_ENVELOPE_TOL @ENVTOL@
 #define VIMCERT_RT_BISECTIONS @BISECTIONS@
 #define VIMCERT_RT_REL @REL@
+#define VIMCERT_RT_STURM @STURM@
 #define NN (VIMCERT_RT_NMAX * VIMCERT_RT_NMAX)
 
 static int rt_cholesky(const double *A, int n, double *L) {
@@ -286,11 +287,88 @@ static int rt_rate_admits(const double *K, const double *Delta, double a, double
     return rt_cholesky(A, n, L);
 }
 
+/* The largest Ritz value of M from n Lanczos steps (full re-orthogonalisation), its
+   tridiagonal's top eigenvalue by VIMCERT_RT_STURM Sturm bisections: steers the rate search. */
+static double rt_ritz_top(const double *M, int n) {
+    double Q[NN], alpha[VIMCERT_RT_NMAX], beta[VIMCERT_RT_NMAX], w[VIMCERT_RT_NMAX];
+    double norm = rt_inf_norm(M, n), sq = 0.0, d, lo, hi, scale;
+    int i, j, c, r, k = n, it;
+    for (i = 0; i < n; i++) {
+        double v = 1.0 + (double)i / (double)n;
+        sq = sq + v * v;
+    }
+    d = sqrt(sq);
+    for (i = 0; i < n; i++) Q[i] = (1.0 + (double)i / (double)n) / d;
+    for (j = 0; j < n; j++) {
+        double t = 0.0, b;
+        for (i = 0; i < n; i++) {
+            double u = 0.0;
+            for (c = 0; c < n; c++) u = u + M[i * n + c] * Q[j * n + c];
+            w[i] = u;
+        }
+        for (i = 0; i < n; i++) t = t + w[i] * Q[j * n + i];
+        alpha[j] = t;
+        for (r = 0; r <= j; r++) {
+            double p = 0.0;
+            for (i = 0; i < n; i++) p = p + w[i] * Q[r * n + i];
+            for (i = 0; i < n; i++) w[i] = w[i] - p * Q[r * n + i];
+        }
+        if (j == n - 1) break;
+        sq = 0.0;
+        for (i = 0; i < n; i++) sq = sq + w[i] * w[i];
+        b = sqrt(sq);
+        if (!(b > 1e-12 * norm)) {
+            k = j + 1;
+            break;
+        }
+        beta[j] = b;
+        for (i = 0; i < n; i++) Q[(j + 1) * n + i] = w[i] / b;
+    }
+    lo = INFINITY;
+    hi = -INFINITY;
+    for (j = 0; j < k; j++) {
+        double r2 = ((j > 0) ? beta[j - 1] : 0.0) + ((j < k - 1) ? beta[j] : 0.0);
+        lo = (alpha[j] - r2 < lo) ? alpha[j] - r2 : lo;
+        hi = (alpha[j] + r2 > hi) ? alpha[j] + r2 : hi;
+    }
+    scale = (hi > -lo) ? hi : -lo;
+    if (!(scale > 0.0)) return 0.0;
+    for (j = 0; j < k; j++) {
+        alpha[j] = alpha[j] / scale;
+        beta[j] = beta[j] / scale;
+    }
+    lo = lo / scale;
+    hi = hi / scale;
+    for (it = 0; it < VIMCERT_RT_STURM; it++) {
+        double x, p0 = 1.0, p1, sign = 1.0;
+        int below = 0;
+        if (hi - lo <= 1e-10 * ((hi > -lo) ? hi : -lo)) break;
+        x = 0.5 * (lo + hi);
+        p1 = alpha[0] - x;
+        for (j = 0; j < k; j++) {
+            double nw;
+            if (j > 0) {
+                double p2 = (alpha[j] - x) * p1 - beta[j - 1] * beta[j - 1] * p0;
+                p0 = p1;
+                p1 = p2;
+            }
+            nw = (p1 != 0.0) ? ((p1 > 0.0) ? 1.0 : -1.0) : -sign;
+            if (nw != sign) below = below + 1;
+            sign = nw;
+        }
+        if (below == k)
+            hi = x;
+        else
+            lo = x;
+    }
+    return lo * scale;
+}
+
 /* The largest s in [0, 1] with s Delta <= a K (a Cholesky test proves the one returned),
    found by a geometric bisection inside an eigenvalue bracket; -1 when K is not positive
    definite. */
 static double rt_rate_scale(const double *K, const double *Delta, double a, int n) {
-    double L[NN], X[NN], M[NN], kn, dn, upper, lower, lo, hi, mid;
+    double L[NN], X[NN], M[NN], kn, dn, upper, lower, lo, hi, mid, ritz, guess[3];
     int i, j, k, it;
     kn = rt_inf_norm(K, n);
     dn = rt_inf_norm(Delta, n);
@@ -324,12 +402,20 @@ static double rt_rate_scale(const double *K, const double *Delta, double a, int 
     }
     upper = upper * (1.0 + VIMCERT_RT_SAFETY);
     hi = (lower > a) ? a / lower : 1.0;
-    lo = (upper > a) ? a / upper : 1.0;
-    lo = (lo < hi) ? lo : hi;
-    if (!rt_rate_admits(K, Delta, a, lo, kn, dn, n)) {
-        hi = lo;
-        lo = 0.0;
-    }
+    ritz = rt_ritz_top(M, n);
+    if (ritz > a && a / ritz < hi) hi = a / ritz;
+    guess[0] = hi / (1.0 + 0.5 * VIMCERT_RT_REL);
+    guess[1] = hi / (1.0 + 1e-5);
+    guess[2] = (upper > a) ? a / upper : 1.0;
+    lo = 0.0;
+    for (it = 0; it < 3; it++)
+        if (guess[it] < hi) {
+            if (rt_rate_admits(K, Delta, a, guess[it], kn, dn, n)) {
+                lo = guess[it];
+                break;
+            }
+            hi = guess[it];
+        }
     for (it = 0; it < VIMCERT_RT_BISECTIONS; it++) {
         if (hi <= lo * (1.0 + VIMCERT_RT_REL)) break;
         mid = (lo > 0.0) ? sqrt(lo * hi) : 0.5 * hi;
@@ -385,6 +471,7 @@ int vimcert_rt_run(int n, const double *K_lo, const double *Ls, const double *Lp
     .replace("@ENVTOL@", repr(kernel.ENVELOPE_TOL))
     .replace("@BISECTIONS@", str(kernel.RATE_BISECTIONS))
     .replace("@REL@", repr(kernel.RATE_REL))
+    .replace("@STURM@", str(kernel.STURM_STEPS))
 )
 
 _LIB: dict[str, Any] = {}

@@ -27,11 +27,13 @@ A step (:func:`filter_step`) is
    Cholesky test of ``a K_prev - s Delta - m I``, ``m = RATE_SAFETY (a ||K_prev||_inf +
    s ||Delta||_inf)`` (:func:`_rate_admits`): ``m`` is far above the rounding of forming the
    matrix plus Cholesky's backward error, so a success proves ``s Delta <= a K_prev``
-   exactly for the doubles at hand. ``s = 1`` when that test passes; otherwise a geometric
-   bisection between ``a / upper`` and ``a / lower`` (Gershgorin and Rayleigh bounds of
-   ``lambda_max(L_p^-1 Delta L_p^-T)``, ``L_p`` the Cholesky factor of ``K_prev``) keeps
-   the largest s that passed (0 if none: always admissible), at most :data:`RATE_BISECTIONS`
-   tests, stopping when the bracket is within :data:`RATE_REL`. So s is within
+   exactly for the doubles at hand. ``s = 1`` when that test passes; otherwise the first
+   candidate is just below ``a / ritz`` (``ritz`` the top Ritz value of n Lanczos steps on
+   ``M = L_p^-1 Delta L_p^-T``, ``L_p`` the Cholesky factor of ``K_prev``; at most
+   ``lambda_max(M)``, so ``a / ritz`` bounds the admissible s above), and if it fails a
+   geometric bisection inside the bracket (Gershgorin and Rayleigh bounds of
+   ``lambda_max(M)``) keeps the largest s that passed (0 if none: always admissible), at
+   most :data:`RATE_BISECTIONS` tests, stopping when the bracket is within :data:`RATE_REL`. So s is within
    ``RATE_REL`` (relative) of the largest step the margin allows, and with ``mu = 0`` a
    decrease that leaves some direction unchanged is held (conservatively). K is a convex
    combination of ``K_prev`` and E, both in the (convex) envelope, so it is too.
@@ -57,6 +59,7 @@ __all__ = [
     "RATE_BISECTIONS",
     "RATE_REL",
     "RATE_SAFETY",
+    "STURM_STEPS",
     "SWEEPS",
     "cholesky",
     "filter_step",
@@ -75,6 +78,8 @@ NEGLIGIBLE = 1e-14
 RATE_SAFETY = 1e-9
 #: The rate step's bisection: at most this many Cholesky tests after the bracket's two.
 RATE_BISECTIONS = 40
+#: Sturm bisections for the largest eigenvalue of the Lanczos tridiagonal matrix.
+STURM_STEPS = 60
 #: The bisection stops once its bracket is this tight (relative): s is then within this
 #: fraction of the largest admissible step.
 RATE_REL = 1e-7
@@ -350,6 +355,93 @@ def _rate_admits(
     return cholesky(A, n) is not None
 
 
+def _ritz_top(M: Sequence[float], n: int) -> float:
+    """The largest Ritz value of M from n Lanczos steps (full re-orthogonalisation; a
+    breakdown stops early): in exact arithmetic at most ``lambda_max(M)``, and equal to it
+    unless the start vector misses its eigenvector. Only steers the rate search.
+
+    The largest eigenvalue of the tridiagonal matrix is found by at most :data:`STURM_STEPS`
+    Sturm bisections inside its Gershgorin interval, stopping at a relative width of 1e-10.
+    """
+    Q = [0.0] * (n * n)  # the Lanczos vectors, as rows
+    alpha = [0.0] * n
+    beta = [0.0] * n
+    norm = _inf_norm(M, n)
+    q = [1.0 + i / n for i in range(n)]  # a fixed start with no symmetry
+    sq = 0.0
+    for i in range(n):
+        sq = sq + q[i] * q[i]
+    d = math.sqrt(sq)
+    for i in range(n):
+        Q[i] = q[i] / d
+    k = n
+    for j in range(n):
+        w = [0.0] * n
+        for i in range(n):
+            t = 0.0
+            for c in range(n):
+                t = t + M[i * n + c] * Q[j * n + c]
+            w[i] = t
+        t = 0.0
+        for i in range(n):
+            t = t + w[i] * Q[j * n + i]
+        alpha[j] = t
+        for r in range(j + 1):  # full re-orthogonalisation (includes the alpha and beta terms)
+            t = 0.0
+            for i in range(n):
+                t = t + w[i] * Q[r * n + i]
+            for i in range(n):
+                w[i] = w[i] - t * Q[r * n + i]
+        if j == n - 1:
+            break
+        sq = 0.0
+        for i in range(n):
+            sq = sq + w[i] * w[i]
+        b = math.sqrt(sq)
+        if not b > 1e-12 * norm:
+            k = j + 1
+            break
+        beta[j] = b
+        for i in range(n):
+            Q[(j + 1) * n + i] = w[i] / b
+    lo = math.inf
+    hi = -math.inf
+    for j in range(k):
+        rad = (beta[j - 1] if j > 0 else 0.0) + (beta[j] if j < k - 1 else 0.0)
+        lo = alpha[j] - rad if alpha[j] - rad < lo else lo
+        hi = alpha[j] + rad if alpha[j] + rad > hi else hi
+    scale = hi if hi > -lo else -lo  # T / scale has entries <= 1: the recurrence cannot overflow
+    if not scale > 0.0:
+        return 0.0
+    for j in range(k):
+        alpha[j] = alpha[j] / scale
+        beta[j] = beta[j] / scale
+    lo = lo / scale
+    hi = hi / scale
+    for _ in range(STURM_STEPS):
+        if hi - lo <= 1e-10 * (hi if hi > -lo else -lo):
+            break
+        x = 0.5 * (lo + hi)
+        # Sturm: the eigenvalues of T below x are the sign changes of p_j = det(T_j - x I)
+        # (a zero takes the sign opposite to its predecessor's); no division
+        below = 0
+        p0 = 1.0
+        p1 = alpha[0] - x
+        sign = 1.0
+        for j in range(k):
+            if j > 0:
+                p0, p1 = p1, (alpha[j] - x) * p1 - beta[j - 1] * beta[j - 1] * p0
+            new = (1.0 if p1 > 0.0 else -1.0) if p1 != 0.0 else -sign
+            if new != sign:
+                below = below + 1
+            sign = new
+        if below == k:
+            hi = x
+        else:
+            lo = x
+    return lo * scale
+
+
 def _rate_scale(
     K: Sequence[float], Delta: Sequence[float], a: float, n: int, W: Mat
 ) -> float | None:
@@ -403,10 +495,18 @@ def _rate_scale(
             lower = q if q > lower else lower
     upper = upper * (1.0 + RATE_SAFETY)
     hi = a / lower if lower > a else 1.0
-    lo = a / upper if upper > a else 1.0
-    lo = lo if lo < hi else hi
-    if not _rate_admits(K, Delta, a, lo, kn, dn, n):
-        hi, lo = lo, 0.0
+    ritz = _ritz_top(M, n)
+    if ritz > a and a / ritz < hi:
+        hi = a / ritz  # an upper bound on s* (a Ritz value is at most lambda_max)
+    floor = a / upper if upper > a else 1.0  # s* >= floor (Gershgorin), to rounding
+    lo = 0.0  # always admissible
+    # first tries: just below the Ritz bound (usually the answer), then the Gershgorin floor
+    for guess in (hi / (1.0 + 0.5 * RATE_REL), hi / (1.0 + 1e-5), floor):
+        if guess < hi:
+            if _rate_admits(K, Delta, a, guess, kn, dn, n):
+                lo = guess
+                break
+            hi = guess
     for _ in range(RATE_BISECTIONS):
         if hi <= lo * (1.0 + RATE_REL):
             break

@@ -7,7 +7,8 @@ matrix, so no scalar shortcut) and two request sequences:
   non-symmetric oscillation that leaves the envelope on part of each period and is
   rate-limited when it moves fast;
 * ``worst``: every request independent, far outside the envelope and non-symmetric, so
-  each step runs both Jacobi eigen-decompositions (the bounded worst case).
+  each step runs the envelope's Jacobi eigen-decomposition from a useless warm start and the
+  rate step's search (the bounded worst case in practice).
 
 The C filter (:mod:`vimcert.runtime.csource`) runs the whole sequence in one call, so the
 figure is the filter's time per step and not ctypes' overhead; its peer is the Python

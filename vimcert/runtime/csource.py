@@ -17,7 +17,7 @@ The entry point::
 
 ``K`` (row-major, in: the previous applied stiffness, out: the new one), ``R`` the request,
 ``W`` the filter's warm-start state (``2 n^2`` doubles the caller keeps, set once by
-``vimcert_rt_init``; the envelope's eigenvectors, the second half reserved);
+``vimcert_rt_init``: the envelope's last eigenvectors, then the last Y);
 ``K_lo``, ``Ls``, ``Lp`` the envelope and its factor (:func:`vimcert.runtime.filter.envelope_factor`;
 ``vimcert export --format c`` writes them as constants). Returns the status bits of
 :mod:`vimcert.runtime.kernel` (1 held: request, 2 held: dt, 4 envelope, 8 rate), or -1 for
@@ -55,6 +55,7 @@ FILTER_C = (
 #define VIMCERT_RT_BISECTIONS @BISECTIONS@
 #define VIMCERT_RT_REL @REL@
 #define VIMCERT_RT_STURM @STURM@
+#define VIMCERT_RT_WARM @WARM@
 #define NN (VIMCERT_RT_NMAX * VIMCERT_RT_NMAX)
 
 static int rt_cholesky(const double *A, int n, double *L) {
@@ -228,39 +229,50 @@ static void rt_jacobi(double *M, int n, double *V, double tol) {
 }
 
 /* E = the projection of S onto the envelope; returns 1 when the envelope was active.
-   Venv: the last eigenvectors (warm start), updated. */
+   Venv: the last eigenvectors (warm start), then the last Y; both updated. */
 static int rt_project(const double *S, const double *K_lo, const double *Ls, const double *Lp,
                       int n, double *E, double *Venv) {
-    double T[NN], W[NN], Y[NN], Yq[NN], I_minus[NN], L[NN], V[NN], Z[NN], scale;
+    double T[NN], W[NN], Y[NN], Yq[NN], I_minus[NN], L[NN], V[NN], scale, change, tol;
     int i, j, k;
     for (i = 0; i < n * n; i++) T[i] = S[i] - K_lo[i];
     rt_matmul(Lp, T, n, W);
     rt_matmul_bt(W, Lp, n, Y);
     rt_symmetrise(Y, n);
+    scale = 0.0;
+    change = 0.0;
+    for (i = 0; i < n; i++) {
+        double r = 0.0, c = 0.0;
+        for (j = 0; j < n; j++) {
+            r = r + fabs(Y[i * n + j]);
+            c = c + fabs(Y[i * n + j] - Venv[n * n + i * n + j]);
+        }
+        scale = (r > scale) ? r : scale;
+        change = (c > change) ? c : change;
+    }
+    for (i = 0; i < n * n; i++) Venv[n * n + i] = Y[i];
     for (i = 0; i < n * n; i++) I_minus[i] = ((i % (n + 1) == 0) ? 1.0 : 0.0) - Y[i];
     if (rt_cholesky(Y, n, L) && rt_cholesky(I_minus, n, L)) {
         for (i = 0; i < n * n; i++) E[i] = S[i];
         return 0;
     }
-    scale = 0.0;
-    for (i = 0; i < n; i++) {
-        double r = 0.0;
-        for (j = 0; j < n; j++) r = r + fabs(Y[i * n + j]);
-        scale = (r > scale) ? r : scale;
-    }
-    rt_orthonormalise(Venv, n, V);
-    rt_congruence(Y, V, n, Yq);
-    rt_jacobi(Yq, n, V, VIMCERT_RT_ENVELOPE_TOL * (scale > 1.0 ? scale : 1.0));
+    tol = VIMCERT_RT_ENVELOPE_TOL * (scale > 1.0 ? scale : 1.0);
+    if (change <= VIMCERT_RT_WARM * scale) {
+        rt_orthonormalise(Venv, n, V);
+        rt_congruence(Y, V, n, Yq);
+    } else
+        for (i = 0; i < n * n; i++) {
+            V[i] = (i % (n + 1) == 0) ? 1.0 : 0.0;
+            Yq[i] = Y[i];
+        }
+    rt_jacobi(Yq, n, V, tol);
     for (i = 0; i < n * n; i++) Venv[i] = V[i];
-    for (i = 0; i < n * n; i++) W[i] = 0.0;
+    rt_matmul(Ls, V, n, T); /* E = K_lo + (Ls V) diag(clip(y)) (Ls V)^T */
     for (k = 0; k < n; k++) {
         double y = Yq[k * n + k];
         y = !(y > 0.0) ? 0.0 : (y > 1.0 ? 1.0 : y);
-        for (i = 0; i < n; i++) W[i * n + k] = V[i * n + k] * y;
+        for (i = 0; i < n; i++) W[i * n + k] = T[i * n + k] * y;
     }
-    rt_matmul_bt(W, V, n, Z);
-    rt_matmul(Ls, Z, n, W);
-    rt_matmul_bt(W, Ls, n, E);
+    rt_matmul_bt(W, T, n, E);
     for (i = 0; i < n * n; i++) E[i] = K_lo[i] + E[i];
     rt_symmetrise(E, n);
     return 1;
@@ -472,6 +484,7 @@ int vimcert_rt_run(int n, const double *K_lo, const double *Ls, const double *Lp
     .replace("@BISECTIONS@", str(kernel.RATE_BISECTIONS))
     .replace("@REL@", repr(kernel.RATE_REL))
     .replace("@STURM@", str(kernel.STURM_STEPS))
+    .replace("@WARM@", repr(kernel.WARM_CHANGE))
 )
 
 _LIB: dict[str, Any] = {}

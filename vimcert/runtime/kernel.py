@@ -61,6 +61,7 @@ __all__ = [
     "RATE_SAFETY",
     "STURM_STEPS",
     "SWEEPS",
+    "WARM_CHANGE",
     "cholesky",
     "filter_step",
     "initial_state",
@@ -83,6 +84,9 @@ STURM_STEPS = 60
 #: The bisection stops once its bracket is this tight (relative): s is then within this
 #: fraction of the largest admissible step.
 RATE_REL = 1e-7
+#: The envelope's Jacobi starts from the last eigenvectors when Y moved by at most this
+#: fraction of its infinity norm since the last step, else from the identity.
+WARM_CHANGE = 0.25
 #: The envelope's Jacobi stops once every off-diagonal row sum is at most this times
 #: ``max(1, ||Y||_inf)`` (``Y`` in the envelope's own units, where the envelope is
 #: ``0 <= Y <= I``): the projection onto ``[0, I]`` is non-expansive in the Frobenius norm,
@@ -295,32 +299,44 @@ def _project_envelope(
 ) -> tuple[Mat, bool]:
     """Step 2 of the module docstring: E and whether the envelope was active.
 
-    ``W[: n * n]`` holds the eigenvectors of the last projection (the warm start), updated.
+    ``W[: n * n]`` holds the eigenvectors of the last projection (the warm start) and
+    ``W[n * n :]`` the last Y; both are updated. The warm start is used only when Y moved by
+    at most :data:`WARM_CHANGE` of its size since the last step (otherwise the old basis
+    only costs a congruence and Jacobi starts from the identity).
     """
     T = [S[i] - K_lo[i] for i in range(n * n)]
     Y = _matmul_bt(_matmul(Lp, T, n), Lp, n)
     _symmetrise(Y, n)
+    scale = 0.0  # the infinity norm of Y, for the exit test's tolerance
+    change = 0.0  # the infinity norm of Y minus the last Y, for the warm-start decision
+    for i in range(n):
+        r = 0.0
+        c = 0.0
+        for j in range(n):
+            r = r + abs(Y[i * n + j])
+            c = c + abs(Y[i * n + j] - W[n * n + i * n + j])
+        scale = r if r > scale else scale
+        change = c if c > change else change
+    W[n * n :] = Y
     I_minus = [(1.0 if i % (n + 1) == 0 else 0.0) - Y[i] for i in range(n * n)]
     if cholesky(Y, n) is not None and cholesky(I_minus, n) is not None:
         return list(S), False
-    scale = 0.0  # the infinity norm of Y, for the exit test's tolerance
-    for i in range(n):
-        r = 0.0
-        for j in range(n):
-            r = r + abs(Y[i * n + j])
-        scale = r if r > scale else scale
-    Q = _orthonormalise(W[: n * n], n)
-    D, V = jacobi(_congruence(Y, Q, n), n, True, Q, ENVELOPE_TOL * (scale if scale > 1.0 else 1.0))
+    tol = ENVELOPE_TOL * (scale if scale > 1.0 else 1.0)
+    if change <= WARM_CHANGE * scale:
+        Q = _orthonormalise(W[: n * n], n)
+        D, V = jacobi(_congruence(Y, Q, n), n, True, Q, tol)
+    else:
+        D, V = jacobi(Y, n, True, None, tol)
     assert V is not None
     W[: n * n] = V
-    VD = [0.0] * (n * n)  # V diag(clip(y)), then (V diag) V^T
+    G = _matmul(Ls, V, n)  # E = K_lo + (Ls V) diag(clip(y)) (Ls V)^T
+    GD = [0.0] * (n * n)
     for k in range(n):
         y = D[k * n + k]
         y = 0.0 if not y > 0.0 else (1.0 if y > 1.0 else y)
         for i in range(n):
-            VD[i * n + k] = V[i * n + k] * y
-    Z = _matmul_bt(VD, V, n)
-    E = _matmul_bt(_matmul(Ls, Z, n), Ls, n)
+            GD[i * n + k] = G[i * n + k] * y
+    E = _matmul_bt(GD, G, n)
     for i in range(n * n):
         E[i] = K_lo[i] + E[i]
     _symmetrise(E, n)
@@ -556,8 +572,8 @@ def filter_step(
         Joints.
     W
         The filter's warm-start state, ``2 n^2`` floats (start with :func:`initial_state`),
-        updated in place: the first ``n^2`` are the envelope's last eigenvectors; the rest
-        is reserved (the rate step keeps no state).
+        updated in place: the envelope's last eigenvectors, then the last Y (the rate step
+        keeps no state).
     """
     if not (math.isfinite(dt) and dt > 0.0):
         return list(K), HELD_DT

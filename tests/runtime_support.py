@@ -75,7 +75,7 @@ def schedule_holds(K: np.ndarray, dt: float, gains: Gains) -> dict[str, bool]:
 
 def run_and_check(flt: object, R: np.ndarray, dt: float, gains: Gains) -> dict[str, bool]:
     """Feed ``R`` through ``flt`` (``step``) and check the applied schedule, K0 first."""
-    K = [np.array(flt.K, dtype=float)]  # type: ignore[attr-defined]
+    K = [np.array(flt.K, dtype=float)]  # type: ignore[attr-defined,type-var]
     for r in R:
         K.append(flt.step(r, dt))  # type: ignore[attr-defined]
     return schedule_holds(np.array(K), dt, gains)

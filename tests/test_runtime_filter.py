@@ -104,7 +104,8 @@ def test_scalar_envelope_projection_is_the_frobenius_projection() -> None:
         prob = cp.Problem(cp.Minimize(cp.norm(X - S, "fro")), [X >> K_lo, K_hi - X >> 0])
         prob.solve(solver=cp.CLARABEL)
         assert np.linalg.norm(K - S) <= prob.value * (1 + 1e-6) + 1e-6
-        assert np.allclose(K, X.value, atol=1e-2)  # the interior-point solution is ~1e-3
+        assert X.value is not None  # the interior-point solution is ~1e-3 from the exact one
+        assert np.allclose(K, X.value, atol=1e-2)
 
 
 @settings(max_examples=80, deadline=None)
@@ -166,3 +167,53 @@ def test_from_gains_reads_the_validated_file(tmp_path) -> None:
     bad.write_text("robot: planar2\nK0: !!python/object/apply:os.system ['true']\nD: [[1]]\n")
     with pytest.raises(GainsError):
         SafeStiffness.from_gains(bad)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    envelopes(),
+    st.integers(0, 2**31 - 1),
+    st.sampled_from([1e-4, 1e-3, 0.05]),
+    st.sampled_from([0.0, 0.3, 1.0, 3.0]),
+)
+def test_rate_step_is_decided_by_its_test_not_by_the_ritz_estimate(
+    g: Gains, seed: int, dt: float, factor: float
+) -> None:
+    # the Lanczos estimate only steers the search: made wrong (low, high or 0), the step is
+    # still admissible (by LAPACK's eigvalsh); made low or 0, the bisection still finds the
+    # largest step (too high would only make it smaller)
+    n = g.n
+    rng = np.random.default_rng(seed)
+    K = g.K0
+    Delta = g.k_lo + rng.random() * (g.k_hi - g.k_lo) - K
+    a = 2.0 * max(g.mu, 0.1) * dt
+    true_ritz = kernel._ritz_top
+    try:
+        kernel._ritz_top = lambda M, n: factor * true_ritz(M, n)  # type: ignore[assignment]
+        s = kernel._rate_scale(list(K.ravel()), list(Delta.ravel()), a, n, kernel.initial_state(n))
+    finally:
+        kernel._ritz_top = true_ritz  # type: ignore[assignment]
+    assert s is not None and 0.0 <= s <= 1.0
+    scale = max(np.abs(K).max(), np.abs(Delta).max())
+    assert np.linalg.eigvalsh(a * K - s * Delta)[0] >= -1e-12 * scale
+    if factor <= 1.0:  # a Ritz value is at most lambda_max: too low or 0 only costs tests
+        oracle = min(1.0, generalized_scale_limit(Delta, a * K, 0.0))
+        floor = 1e-12 * (np.abs(K).max() / max(np.abs(Delta).max(), 1e-300))
+        assert s >= oracle * (1 - 1e-6) - floor
+
+
+@settings(max_examples=30, deadline=None)
+@given(envelopes(), st.integers(0, 2**31 - 1))
+def test_warm_started_projections_stay_the_weighted_projection(g: Gains, seed: int) -> None:
+    # a slowly moving request outside the envelope: the warm-start branch of the projection
+    n = g.n
+    rng = np.random.default_rng(seed)
+    base = g.k_lo + rng.normal(size=(n, n)) * 2.0 * np.abs(g.k_hi).max()
+    drift = rng.normal(size=(n, n)) * 1e-3 * np.abs(g.k_hi).max()
+    flt = SafeStiffness(g.k_lo, g.k_hi, 1e9, g.K0)
+    for k in range(6):
+        R = base + k * drift
+        K = flt.step(R, 1.0)
+        assert "rate" not in flt.last_status
+        target = _oracle_projection(0.5 * (R + R.T), g)
+        assert np.allclose(K, target, atol=1e-9 * np.abs(g.k_hi).max())

@@ -3,8 +3,8 @@
 :data:`FILTER_C` is :mod:`vimcert.runtime.kernel` written in C99, operation for operation:
 the same loops, in the same order, on doubles, with stack arrays of at most
 ``VIMCERT_RT_NMAX`` (12) joints, no allocation, no library call but ``sqrt`` and ``fabs``,
-and loop counts bounded by ``n``, ``VIMCERT_RT_SWEEPS`` and ``VIMCERT_RT_BISECTIONS``, so one
-call's time is bounded. It
+and loop counts bounded by ``n``, ``VIMCERT_RT_SWEEPS``, ``VIMCERT_RT_BISECTIONS`` and
+``VIMCERT_RT_STURM``, so one call's time is bounded. It
 must be compiled without contraction into fused multiply-adds (``-ffp-contract=off``; no
 ``-ffast-math``) to agree with the Python kernel to the last bit.
 

@@ -2,10 +2,11 @@
 
 Matrices are flat row-major lists of ``n * n`` floats. Every loop has a count fixed by ``n``
 (Cholesky, triangular solves, products), by :data:`SWEEPS` (Jacobi, round-robin order, with
-an early exit on convergence) or by :data:`RATE_BISECTIONS` (the rate step's Cholesky tests),
-so a step's work is bounded by ``n`` alone. The one eigen-decomposition (the envelope's)
-starts from the previous step's eigenvectors (re-orthonormalised), so a slowly varying
-request costs a few rotations.
+an early exit on convergence), by :data:`RATE_BISECTIONS` (the rate step's Cholesky tests)
+or by :data:`STURM_STEPS`, so a step's work is bounded by ``n`` alone. The one
+eigen-decomposition (the envelope's) starts from the previous step's eigenvectors
+(re-orthonormalised) when Y moved little (:data:`WARM_CHANGE`), so a slowly varying request
+costs a few rotations.
 The C source (:mod:`vimcert.runtime.csource`) performs the same IEEE-754 double operations in
 the same order (compiled without contraction into fused multiply-adds), so the two agree to
 the last bit; ``tests/test_runtime_c.py`` holds them to 1e-12. NumPy's ``eigh`` is the
@@ -33,8 +34,9 @@ A step (:func:`filter_step`) is
    ``lambda_max(M)``, so ``a / ritz`` bounds the admissible s above), and if it fails a
    geometric bisection inside the bracket (Gershgorin and Rayleigh bounds of
    ``lambda_max(M)``) keeps the largest s that passed (0 if none: always admissible), at
-   most :data:`RATE_BISECTIONS` tests, stopping when the bracket is within :data:`RATE_REL`. So s is within
-   ``RATE_REL`` (relative) of the largest step the margin allows, and with ``mu = 0`` a
+   most :data:`RATE_BISECTIONS` tests, stopping when the bracket is within :data:`RATE_REL`.
+   So s is within ``RATE_REL`` (relative) of the largest step the margin allows (given a
+   Ritz value that does not exceed ``lambda_max``, as in exact arithmetic), and with ``mu = 0`` a
    decrease that leaves some direction unchanged is held (conservatively). K is a convex
    combination of ``K_prev`` and E, both in the (convex) envelope, so it is too.
 

@@ -6,6 +6,7 @@ import pytest
 
 from vimcert.report.cache import ReportCache
 from vimcert.report.context import PROFILES, BuildContext
+from vimcert.report.model import Plot
 from vimcert.runtime import compare
 
 
@@ -22,4 +23,4 @@ def test_section_has_a_table_and_a_plot_per_task(monkeypatch: pytest.MonkeyPatch
         facts = section.facts["tasks"][task]
         assert facts["safe_holds_every_period"] is True
         assert facts["certified"] is None  # the quick profile does not run the proof
-    assert all("<svg" in b.svg for b in section.blocks if type(b).__name__ == "Plot")
+    assert all("<svg" in b.svg for b in section.blocks if isinstance(b, Plot))

@@ -1,9 +1,12 @@
 """The filter's arithmetic on plain floats, operation for operation what the C filter does.
 
 Matrices are flat row-major lists of ``n * n`` floats. Every loop has a count fixed by ``n``
-(Cholesky, triangular solves, products) or by :data:`SWEEPS` (Jacobi, round-robin order), so
-a step's work is bounded by ``n`` alone. Both eigen-decompositions start from the previous
-step's eigenvectors (re-orthonormalised), so a slowly varying request costs a few rotations.
+(Cholesky, triangular solves, products), by :data:`SWEEPS` (Jacobi, round-robin order, with
+an early exit on convergence), by :data:`RATE_BISECTIONS` (the rate step's Cholesky tests)
+or by :data:`STURM_STEPS`, so a step's work is bounded by ``n`` alone. The one
+eigen-decomposition (the envelope's) starts from the previous step's eigenvectors
+(re-orthonormalised) when Y moved little (:data:`WARM_CHANGE`), so a slowly varying request
+costs a few rotations.
 The C source (:mod:`vimcert.runtime.csource`) performs the same IEEE-754 double operations in
 the same order (compiled without contraction into fused multiply-adds), so the two agree to
 the last bit; ``tests/test_runtime_c.py`` holds them to 1e-12. NumPy's ``eigh`` is the
@@ -20,14 +23,22 @@ A step (:func:`filter_step`) is
    ``0 <= Z <= I`` gives ``K_lo <= K_lo + L Z L^T <= K_hi``, so E is in the envelope
    whatever the Jacobi residual; E is the exact projection of S onto the envelope in the
    norm ``||L^+ (.) L^+T||_F`` (for ``K_hi - K_lo = s I``, the Frobenius norm over ``s``);
-3. the rate: ``Delta = E - K_prev`` and ``K = K_prev + s Delta`` with the largest
-   ``s in [0, 1]`` such that ``s Delta <= a K_prev``, ``a = 2 mu dt``: ``s = 1`` when
-   ``a K_prev - Delta > 0`` (a Cholesky test), else ``s = a / u`` with ``u`` a Gershgorin
-   upper bound of the eigenvalues of ``L_p^-1 Delta L_p^-T`` after Jacobi (``L_p`` the
-   Cholesky factor of ``K_prev``), enlarged by :data:`RATE_SAFETY` times its norm (so
-   with ``mu = 0`` a decrease that leaves some direction unchanged is held, conservatively). K is a convex
-   combination of ``K_prev`` and E, both in the (convex) envelope, so it is too; and
-   ``s Delta <= (a / u) u L_p L_p^T = a K_prev``.
+3. the rate: ``Delta = E - K_prev`` and ``K = K_prev + s Delta`` with ``s in [0, 1]`` such
+   that ``s Delta <= a K_prev``, ``a = 2 mu dt``. Every candidate s is decided by one
+   Cholesky test of ``a K_prev - s Delta - m I``, ``m = RATE_SAFETY (a ||K_prev||_inf +
+   s ||Delta||_inf)`` (:func:`_rate_admits`): ``m`` is far above the rounding of forming the
+   matrix plus Cholesky's backward error, so a success proves ``s Delta <= a K_prev``
+   exactly for the doubles at hand. ``s = 1`` when that test passes; otherwise the first
+   candidate is just below ``a / ritz`` (``ritz`` the top Ritz value of n Lanczos steps on
+   ``M = L_p^-1 Delta L_p^-T``, ``L_p`` the Cholesky factor of ``K_prev``; at most
+   ``lambda_max(M)``, so ``a / ritz`` bounds the admissible s above), and if it fails a
+   geometric bisection inside the bracket (Gershgorin and Rayleigh bounds of
+   ``lambda_max(M)``) keeps the largest s that passed (0 if none: always admissible), at
+   most :data:`RATE_BISECTIONS` tests, stopping when the bracket is within :data:`RATE_REL`.
+   So s is within ``RATE_REL`` (relative) of the largest step the margin allows (given a
+   Ritz value that does not exceed ``lambda_max``, as in exact arithmetic), and with ``mu = 0`` a
+   decrease that leaves some direction unchanged is held (conservatively). K is a convex
+   combination of ``K_prev`` and E, both in the (convex) envelope, so it is too.
 
 Step 3 limits the step along the segment towards E; it is not the projection onto the
 intersection of the envelope and the rate set (that is a semidefinite program, not a closed
@@ -42,12 +53,17 @@ from collections.abc import Sequence
 
 __all__ = [
     "ENVELOPE_ACTIVE",
+    "ENVELOPE_TOL",
     "HELD_DT",
     "HELD_REQUEST",
     "NEGLIGIBLE",
     "RATE_ACTIVE",
+    "RATE_BISECTIONS",
+    "RATE_REL",
     "RATE_SAFETY",
+    "STURM_STEPS",
     "SWEEPS",
+    "WARM_CHANGE",
     "cholesky",
     "filter_step",
     "initial_state",
@@ -57,11 +73,27 @@ __all__ = [
 #: Jacobi sweeps (fixed: bounded time; quadratic convergence makes 10 ample for n <= 12).
 SWEEPS = 10
 #: An off-diagonal entry at most this times the two diagonal entries' sizes is set to 0 (its
-#: effect on the eigenvalues is far below the rate bound's safety margin, RATE_SAFETY).
+#: effect on the eigenvalues is of the order of their rounding).
 NEGLIGIBLE = 1e-14
-#: Enlargement of the rate step's eigenvalue bound, relative to the matrix's norm: covers the
-#: rounding of the rotations and the negligible entries Jacobi sets to 0.
+#: The rate test's margin, relative to ``a ||K||_inf + s ||Delta||_inf``: more than 5e4 times
+#: the rounding of forming ``a K - s Delta`` and of its Cholesky factorisation for n <= 12
+#: (``(n + 1) n`` units of 1.1e-16), so a passed test is a proof, not an estimate.
 RATE_SAFETY = 1e-9
+#: The rate step's bisection: at most this many Cholesky tests after the bracket's two.
+RATE_BISECTIONS = 40
+#: Sturm bisections for the largest eigenvalue of the Lanczos tridiagonal matrix.
+STURM_STEPS = 60
+#: The bisection stops once its bracket is this tight (relative): s is then within this
+#: fraction of the largest admissible step.
+RATE_REL = 1e-7
+#: The envelope's Jacobi starts from the last eigenvectors when Y moved by at most this
+#: fraction of its infinity norm since the last step, else from the identity.
+WARM_CHANGE = 0.25
+#: The envelope's Jacobi stops once every off-diagonal row sum is at most this times
+#: ``max(1, ||Y||_inf)`` (``Y`` in the envelope's own units, where the envelope is
+#: ``0 <= Y <= I``): the projection onto ``[0, I]`` is non-expansive in the Frobenius norm,
+#: so the projection of the rotated diagonal is that close to the exact one.
+ENVELOPE_TOL = 1e-12
 #: Status bits of a step.
 HELD_REQUEST = 1  # a non-finite or out-of-range request: the previous K is held
 HELD_DT = 2  # dt not finite or not > 0: the previous K is held
@@ -162,14 +194,24 @@ def _congruence(A: Sequence[float], Q: Sequence[float], n: int) -> Mat:
 
 
 def jacobi(
-    A: Sequence[float], n: int, vectors: bool, start: Sequence[float] | None = None
+    A: Sequence[float],
+    n: int,
+    vectors: bool,
+    start: Sequence[float] | None = None,
+    tol: float = 0.0,
 ) -> tuple[Mat, Mat | None]:
-    """Jacobi on a symmetric matrix, :data:`SWEEPS` sweeps in round-robin order.
+    """Jacobi on a symmetric matrix, at most :data:`SWEEPS` sweeps in round-robin order.
 
     Returns the rotated matrix (eigenvalues on its diagonal, a small residual off it) and,
     when asked, the accumulated rotations V (``A ~ V diag V^T``). With ``start`` (an
     orthonormal Q, for a warm start), ``A`` is taken to be ``Q^T A0 Q`` already and the
     rotations accumulate onto Q, so ``A0 ~ V diag V^T`` again.
+
+    The sweeps stop early after a sweep that rotated nothing (every off-diagonal entry was
+    negligible and is now 0, so further sweeps would change nothing: the result is the same
+    as with all :data:`SWEEPS`) or, with ``tol > 0``, after a sweep that leaves every
+    off-diagonal row sum ``sum_{j != i} |M_ij|`` at most ``tol``. The bound on the work is
+    still :data:`SWEEPS` sweeps; the early exit makes a converged or warm-started problem cheap.
 
     Examples
     --------
@@ -188,6 +230,7 @@ def jacobi(
     m = n + n % 2  # round-robin over an even number of slots (slot n is idle when n is odd)
     pairs = m // 2
     for _ in range(SWEEPS):
+        rotated = False
         for r in range(m - 1):
             # one round: disjoint pairs, so each angle reads only its own 2 x 2 block, which
             # the round's other rotations leave alone; the angles are computed first (in C
@@ -212,6 +255,7 @@ def jacobi(
                     t = -t
                 c = 1.0 / math.sqrt(t * t + 1.0)
                 rot.append((p, q, c, t * c, t))
+                rotated = True
             for p, q, c, s, t in rot:
                 # J^T M J on the symmetric M: the 2 x 2 block in closed form (t = tan of the
                 # angle), rows and columns p, q together
@@ -235,7 +279,21 @@ def jacobi(
                         vkp, vkq = V[k * n + p], V[k * n + q]
                         V[k * n + p] = c * vkp - s * vkq
                         V[k * n + q] = s * vkp + c * vkq
+        if not rotated or (tol > 0.0 and _off_row_sum(M, n) <= tol):
+            break
     return M, V
+
+
+def _off_row_sum(M: Sequence[float], n: int) -> float:
+    """``max_i sum_{j != i} |M_ij|`` (Gershgorin's radius)."""
+    top = 0.0
+    for i in range(n):
+        r = 0.0
+        for j in range(n):
+            if j != i:
+                r = r + abs(M[i * n + j])
+        top = r if r > top else top
+    return top
 
 
 def _project_envelope(
@@ -243,30 +301,163 @@ def _project_envelope(
 ) -> tuple[Mat, bool]:
     """Step 2 of the module docstring: E and whether the envelope was active.
 
-    ``W[: n * n]`` holds the eigenvectors of the last projection (the warm start), updated.
+    ``W[: n * n]`` holds the eigenvectors of the last projection (the warm start) and
+    ``W[n * n :]`` the last Y; both are updated. The warm start is used only when Y moved by
+    at most :data:`WARM_CHANGE` of its size since the last step (otherwise the old basis
+    only costs a congruence and Jacobi starts from the identity).
     """
     T = [S[i] - K_lo[i] for i in range(n * n)]
     Y = _matmul_bt(_matmul(Lp, T, n), Lp, n)
     _symmetrise(Y, n)
+    scale = 0.0  # the infinity norm of Y, for the exit test's tolerance
+    change = 0.0  # the infinity norm of Y minus the last Y, for the warm-start decision
+    for i in range(n):
+        r = 0.0
+        c = 0.0
+        for j in range(n):
+            r = r + abs(Y[i * n + j])
+            c = c + abs(Y[i * n + j] - W[n * n + i * n + j])
+        scale = r if r > scale else scale
+        change = c if c > change else change
+    W[n * n :] = Y
     I_minus = [(1.0 if i % (n + 1) == 0 else 0.0) - Y[i] for i in range(n * n)]
     if cholesky(Y, n) is not None and cholesky(I_minus, n) is not None:
         return list(S), False
-    Q = _orthonormalise(W[: n * n], n)
-    D, V = jacobi(_congruence(Y, Q, n), n, True, Q)
+    tol = ENVELOPE_TOL * (scale if scale > 1.0 else 1.0)
+    if change <= WARM_CHANGE * scale:
+        Q = _orthonormalise(W[: n * n], n)
+        D, V = jacobi(_congruence(Y, Q, n), n, True, Q, tol)
+    else:
+        D, V = jacobi(Y, n, True, None, tol)
     assert V is not None
     W[: n * n] = V
-    VD = [0.0] * (n * n)  # V diag(clip(y)), then (V diag) V^T
+    G = _matmul(Ls, V, n)  # E = K_lo + (Ls V) diag(clip(y)) (Ls V)^T
+    GD = [0.0] * (n * n)
     for k in range(n):
         y = D[k * n + k]
         y = 0.0 if not y > 0.0 else (1.0 if y > 1.0 else y)
         for i in range(n):
-            VD[i * n + k] = V[i * n + k] * y
-    Z = _matmul_bt(VD, V, n)
-    E = _matmul_bt(_matmul(Ls, Z, n), Ls, n)
+            GD[i * n + k] = G[i * n + k] * y
+    E = _matmul_bt(GD, G, n)
     for i in range(n * n):
         E[i] = K_lo[i] + E[i]
     _symmetrise(E, n)
     return E, True
+
+
+def _inf_norm(A: Sequence[float], n: int) -> float:
+    """``max_i sum_j |A_ij|`` (bounds the spectral radius of a symmetric A)."""
+    top = 0.0
+    for i in range(n):
+        r = 0.0
+        for j in range(n):
+            r = r + abs(A[i * n + j])
+        top = r if r > top else top
+    return top
+
+
+def _rate_admits(
+    K: Sequence[float], Delta: Sequence[float], a: float, s: float, kn: float, dn: float, n: int
+) -> bool:
+    """Whether ``a K - s Delta - m I`` is positive definite by Cholesky, ``m`` the margin
+    ``RATE_SAFETY (a ||K||_inf + s ||Delta||_inf)`` (``kn``, ``dn`` the two norms).
+
+    The margin exceeds the rounding of forming the matrix and Cholesky's backward error
+    (about ``(n + 1) n`` units of 1.1e-16 times the same norms for ``n <= 12``), so a success
+    proves ``s Delta <= a K`` in exact arithmetic on the given doubles.
+    """
+    m = RATE_SAFETY * (a * kn + s * dn)
+    A = [a * K[i] - s * Delta[i] for i in range(n * n)]
+    for i in range(n):
+        A[i * n + i] = A[i * n + i] - m
+    return cholesky(A, n) is not None
+
+
+def _ritz_top(M: Sequence[float], n: int) -> float:
+    """The largest Ritz value of M from n Lanczos steps (full re-orthogonalisation; a
+    breakdown stops early): in exact arithmetic at most ``lambda_max(M)``, and equal to it
+    unless the start vector misses its eigenvector. Only steers the rate search.
+
+    The largest eigenvalue of the tridiagonal matrix is found by at most :data:`STURM_STEPS`
+    Sturm bisections inside its Gershgorin interval, stopping at a relative width of 1e-10.
+    """
+    Q = [0.0] * (n * n)  # the Lanczos vectors, as rows
+    alpha = [0.0] * n
+    beta = [0.0] * n
+    norm = _inf_norm(M, n)
+    q = [1.0 + i / n for i in range(n)]  # a fixed start with no symmetry
+    sq = 0.0
+    for i in range(n):
+        sq = sq + q[i] * q[i]
+    d = math.sqrt(sq)
+    for i in range(n):
+        Q[i] = q[i] / d
+    k = n
+    for j in range(n):
+        w = [0.0] * n
+        for i in range(n):
+            t = 0.0
+            for c in range(n):
+                t = t + M[i * n + c] * Q[j * n + c]
+            w[i] = t
+        t = 0.0
+        for i in range(n):
+            t = t + w[i] * Q[j * n + i]
+        alpha[j] = t
+        for r in range(j + 1):  # full re-orthogonalisation (includes the alpha and beta terms)
+            t = 0.0
+            for i in range(n):
+                t = t + w[i] * Q[r * n + i]
+            for i in range(n):
+                w[i] = w[i] - t * Q[r * n + i]
+        if j == n - 1:
+            break
+        sq = 0.0
+        for i in range(n):
+            sq = sq + w[i] * w[i]
+        b = math.sqrt(sq)
+        if not b > 1e-12 * norm:
+            k = j + 1
+            break
+        beta[j] = b
+        for i in range(n):
+            Q[(j + 1) * n + i] = w[i] / b
+    lo = math.inf
+    hi = -math.inf
+    for j in range(k):
+        rad = (beta[j - 1] if j > 0 else 0.0) + (beta[j] if j < k - 1 else 0.0)
+        lo = alpha[j] - rad if alpha[j] - rad < lo else lo
+        hi = alpha[j] + rad if alpha[j] + rad > hi else hi
+    scale = hi if hi > -lo else -lo  # T / scale has entries <= 1: the recurrence cannot overflow
+    if not scale > 0.0:
+        return 0.0
+    for j in range(k):
+        alpha[j] = alpha[j] / scale
+        beta[j] = beta[j] / scale
+    lo = lo / scale
+    hi = hi / scale
+    for _ in range(STURM_STEPS):
+        if hi - lo <= 1e-10 * (hi if hi > -lo else -lo):
+            break
+        x = 0.5 * (lo + hi)
+        # Sturm: the eigenvalues of T below x are the sign changes of p_j = det(T_j - x I)
+        # (a zero takes the sign opposite to its predecessor's); no division
+        below = 0
+        p0 = 1.0
+        p1 = alpha[0] - x
+        sign = 1.0
+        for j in range(k):
+            if j > 0:
+                p0, p1 = p1, (alpha[j] - x) * p1 - beta[j - 1] * beta[j - 1] * p0
+            new = (1.0 if p1 > 0.0 else -1.0) if p1 != 0.0 else -sign
+            if new != sign:
+                below = below + 1
+            sign = new
+        if below == k:
+            hi = x
+        else:
+            lo = x
+    return lo * scale
 
 
 def _rate_scale(
@@ -274,10 +465,19 @@ def _rate_scale(
 ) -> float | None:
     """Step 3: the largest admissible s in [0, 1]; None when K_prev is not positive definite.
 
-    ``W[n * n :]`` holds the eigenvectors of the last rate problem (the warm start), updated.
+    ``s = 1`` when :func:`_rate_admits` accepts it. Otherwise ``s*``, the largest s with
+    ``s Delta <= a K``, is ``a / lambda_max(M)``, ``M = L^-1 Delta L^-T`` (``K = L L^T``);
+    Gershgorin bounds ``lambda_max(M)`` above and the Rayleigh quotients of the unit vectors
+    and of ``(e_i +- e_j) / sqrt 2`` bound it below, which brackets ``s*`` within
+    ``[lo, hi]``; a geometric bisection (at most :data:`RATE_BISECTIONS` midpoints, until
+    ``hi <= lo (1 + RATE_REL)``) keeps as ``lo`` only values :func:`_rate_admits` accepted
+    (or 0, which is always admissible). The returned s is therefore proved admissible by a
+    Cholesky test, never by the eigenvalue bracket, which only steers the search. ``W`` is
+    not used (the rate step keeps no warm start).
     """
-    test = [a * K[i] - Delta[i] for i in range(n * n)]
-    if cholesky(test, n) is not None:
+    kn = _inf_norm(K, n)
+    dn = _inf_norm(Delta, n)
+    if _rate_admits(K, Delta, a, 1.0, kn, dn, n):
         return 1.0
     L = cholesky(K, n)
     if L is None:
@@ -298,28 +498,42 @@ def _rate_scale(
                 t = t - L[j * n + k] * M[i * n + k]
             M[i * n + j] = t / L[j * n + j]
     _symmetrise(M, n)
-    norm = 0.0  # the infinity norm of M, which bounds its spectral radius
+    upper = -math.inf  # Gershgorin: lambda_max(M) <= upper
+    lower = -math.inf  # Rayleigh quotients: lambda_max(M) >= lower
     for i in range(n):
-        r = 0.0
-        for j in range(n):
-            r = r + abs(M[i * n + j])
-        norm = r if r > norm else norm
-    Q = _orthonormalise(W[n * n :], n)
-    R, V = jacobi(_congruence(M, Q, n), n, True, Q)
-    assert V is not None
-    W[n * n :] = V
-    u = -math.inf
-    for i in range(n):
-        r = R[i * n + i]
+        d = M[i * n + i]
+        r = d
         for j in range(n):
             if j != i:
-                r = r + abs(R[i * n + j])
-        u = r if r > u else u
-    u = u + RATE_SAFETY * norm
-    if not u > 0.0:
-        return 1.0
-    s = a / u
-    return 1.0 if s > 1.0 else s
+                r = r + abs(M[i * n + j])
+        upper = r if r > upper else upper
+        lower = d if d > lower else lower
+        for j in range(i + 1, n):
+            q = 0.5 * (d + M[j * n + j]) + abs(M[i * n + j])
+            lower = q if q > lower else lower
+    upper = upper * (1.0 + RATE_SAFETY)
+    hi = a / lower if lower > a else 1.0
+    ritz = _ritz_top(M, n)
+    if ritz > a and a / ritz < hi:
+        hi = a / ritz  # an upper bound on s* (a Ritz value is at most lambda_max)
+    floor = a / upper if upper > a else 1.0  # s* >= floor (Gershgorin), to rounding
+    lo = 0.0  # always admissible
+    # first tries: just below the Ritz bound (usually the answer), then the Gershgorin floor
+    for guess in (hi / (1.0 + 0.5 * RATE_REL), hi / (1.0 + 1e-5), floor):
+        if guess < hi:
+            if _rate_admits(K, Delta, a, guess, kn, dn, n):
+                lo = guess
+                break
+            hi = guess
+    for _ in range(RATE_BISECTIONS):
+        if hi <= lo * (1.0 + RATE_REL):
+            break
+        mid = math.sqrt(lo * hi) if lo > 0.0 else 0.5 * hi
+        if _rate_admits(K, Delta, a, mid, kn, dn, n):
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 def initial_state(n: int) -> Mat:
@@ -359,8 +573,9 @@ def filter_step(
     n
         Joints.
     W
-        The filter's warm-start state, ``2 n^2`` floats (two orthonormal bases; start with
-        two identities), updated in place.
+        The filter's warm-start state, ``2 n^2`` floats (start with :func:`initial_state`),
+        updated in place: the envelope's last eigenvectors, then the last Y (the rate step
+        keeps no state).
     """
     if not (math.isfinite(dt) and dt > 0.0):
         return list(K), HELD_DT

@@ -35,7 +35,7 @@ def verdict_of(doc: dict, theorem: str) -> str:
 _UNISOLATED = """
 import sys
 from pathlib import Path
-import vimcert.cli.derive_cmd as cmd
+import vimcert.proof.loader as loader
 import vimcert.proof.verdicts as verdicts
 from vimcert.proof.child import execute
 from vimcert.proof.loader import Loaded, resolve
@@ -47,7 +47,7 @@ def load(name, started=None):
     path = resolve(name)
     return Loaded(execute(path, name), str(path), {})
 
-cmd.start, cmd.load = start, load
+loader.start, loader.load = start, load  # derive_cmd imports them when it runs
 verdicts.encode_derivation = lambda d: {}
 verdicts.statement = lambda doc, sid: {}
 from vimcert.cli import main

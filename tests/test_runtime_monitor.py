@@ -151,7 +151,13 @@ def test_the_weighted_check_catches_a_monitor_without_it_or_an_optimistic_one(
             q, v, _ = _state(s)
             return not _agrees(m, q, v, None)
 
-        q, v, _ = _state(find(_STATES, wrong, settings=settings(max_examples=500)))
+        q, v, _ = _state(
+            find(
+                _STATES,
+                wrong,
+                settings=settings(max_examples=2000, derandomize=True, database=None),
+            )
+        )
         assert false_variant.check(q, v).inside and not weighted.check(q, v).inside
 
 

@@ -46,18 +46,6 @@ def _brief(step: StepResult) -> str:
     )
 
 
-def _check_target(path: str) -> None:
-    """Refuse a ``--save-derivation`` target no file can be written to (one line, exit 2)."""
-    from vimcert.io import writable_target
-
-    try:
-        target = writable_target(path)
-    except OSError as exc:
-        raise InputError(f"--save-derivation {path}: {exc.strerror or exc}") from exc
-    if not target.parent.is_dir():
-        raise InputError(f"--save-derivation {path}: no directory {target.parent}")
-
-
 @click.command()
 @click.argument("derivation")
 @click.option(
@@ -80,7 +68,9 @@ def derive(derivation: str, step_id: str | None, save_to: str | None, as_json: b
     shown consistent), 2 on a bad derivation file.
     """
     if save_to is not None:
-        _check_target(save_to)  # before the child starts: a bad target costs nothing
+        from vimcert.io import check_writable_target
+
+        check_writable_target(save_to, "--save-derivation")  # before the child starts
     from vimcert.proof.loader import load, start
 
     started = start(derivation)  # the child runs while this process imports the kernel

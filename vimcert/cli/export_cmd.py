@@ -28,18 +28,11 @@ def export(gains: str, fmt: str, output: str, as_json: bool) -> None:
     The file carries the joint and speed box, the stiffness envelope, the rate bound, the
     disturbance bound the design recorded, the units and the SHA-256 of GAINS.
     """
-    from vimcert.io import atomic_write_text, writable_target
+    from vimcert.io import atomic_write_text, check_writable_target
     from vimcert.runtime.assumptions import read_assumptions
     from vimcert.runtime.export import SCHEMA, SCHEMA_VERSION, render
 
-    if not output.strip():
-        raise InputError("--output: empty path")
-    try:
-        target = writable_target(output)
-    except OSError as exc:
-        raise InputError(f"--output {output}: {exc.strerror or exc}") from exc
-    if not target.parent.is_dir():
-        raise InputError(f"--output {output}: the directory {target.parent} does not exist")
+    check_writable_target(output, "--output")  # before reading GAINS: one line, exit 2
     a = read_assumptions(gains)
     text = render(a, fmt)
     try:

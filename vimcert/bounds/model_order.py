@@ -55,19 +55,10 @@ WIDE = 0.6
 ORDERS = ("first", "second", "auto")
 #: What an order resolves to per quantity.
 RESOLVED = ("first", "second")
-#: What ``"auto"`` means per quantity. Session 5, with the compiled quadratise and trig
-#: linearisation, each quantity alone for 30 s of wall time (2 cores, load 3.7-5.4; gap,
-#: boxes): c_H first against second (QUAD_FIRST 0.4): UR5 4.81 % (98305) against 5.33 %
-#: (53249), ur5_robot.urdf 18.33 % (90113) against 19.97 % (69633); with QUAD_FIRST inf
-#: 4.98 % against 9.52 % (UR5), 17.8 % against 37.6 % (ur5_robot.urdf), 19.8 % against
-#: 42.6 % (Kinova). zeta first against second with QUAD_FIRST 0.4: UR5 2.23 % (81921)
-#: against 1.00 % (reached in 26.6 s, 35407 boxes), ur5_robot.urdf 14.64 % (49153) against
-#: 13.76 % (53249), Kinova 12.67 % (61441; 9.82 % in an earlier, quieter run) against
-#: 13.36 % (57345); with QUAD_FIRST inf the second order lost on both URDF arms (22.0 %
-#: and 39.2 %). So zeta is second order (the UR5 reaches its target, the URDF arms are
-#: even within the noise of the load) and c_H first (its second-order box costs about 2x
-#: a first-order one and is not tighter enough per box). Session 4 (NumPy quadratise):
-#: first for both, the second order 5-7x slower per box.
+#: What ``"auto"`` means per quantity: zeta takes the second order (at equal work it
+#: reaches the UR5's target and is even on the URDF arms), c_H the first (its second-order
+#: box costs about twice as much and is not enough tighter). The measurements behind this
+#: choice, and the command that repeats them, are in ``docs/bounds-tuning.md``.
 AUTO_ORDER = {"c_H": "first", "zeta": "second"}
 #: With the second order: boxes with every relevant half-width below :data:`QUAD_ONLY`
 #: get the quadratic bound alone; wider ones the smaller of it and the first-order

@@ -133,3 +133,14 @@ def test_the_count_of_slow_tests_is_current() -> None:
     )
     stated = re.search(r"(\d+) test functions carry `@pytest.mark.slow`", FLAT)
     assert stated is not None and int(stated.group(1)) == count
+
+
+def test_the_modules_over_500_lines_are_the_listed_ones() -> None:
+    long = {
+        str(path.relative_to(ROOT / "vimcert"))
+        for path in (ROOT / "vimcert").rglob("*.py")
+        if len(path.read_text(encoding="utf-8").splitlines()) > 500
+    }
+    section = GUIDE.split("### Modules over 500 lines", 1)[1].split("\n### ", 1)[0]
+    named = set(re.findall(r"`([a-z_/]+\.py)`", section))
+    assert long == {name for name in named if not name.startswith("tests/")}

@@ -47,7 +47,7 @@ DOCTEST_NOT_YET_EXECUTED: dict[str, str] = {}
 DOCTEST_REQUIRES: dict[str, tuple[str, ...]] = {
     # Backend "auto" runs these scenarios on the compiled closed loop, which gcc builds.
     "vimcert/cbuild.py": ("exe:gcc",),
-    "vimcert/bounds/trig_kernel.py": ("exe:gcc",),
+    "vimcert/bounds/trig/kernel.py": ("exe:gcc",),
     "vimcert/simulate/__init__.py": ("exe:gcc",),
     "vimcert/simulate/plots.py": ("exe:gcc",),
     "vimcert/simulate/run.py": ("exe:gcc",),

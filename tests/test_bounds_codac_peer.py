@@ -12,7 +12,7 @@ import pytest
 
 from tests.random_trees import crba, random_revolute_tree
 from vimcert.bench import bounds_codac
-from vimcert.bounds.interval import require_nearest_rounding
+from vimcert.bounds.interval.arith import require_nearest_rounding
 from vimcert.dynamics import build_dynamics
 
 pytestmark = pytest.mark.skipif(not bounds_codac.available(), reason="codac not installed")

@@ -18,12 +18,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.random_trees import crba, random_revolute_tree
-from vimcert.bounds import congruence_vertices
-from vimcert.bounds.congruence import CongruenceBound, CongruenceEnclosure
+from vimcert.bounds.congruence import vertices as congruence_vertices
+from vimcert.bounds.congruence.bound import CongruenceBound, CongruenceEnclosure
 from vimcert.bounds.lambda_min import certified_lambda_min, stack_lambda_min_lower
-from vimcert.bounds.trig_enclosure import TrigStackEnclosure
-from vimcert.bounds.trig_poly import TrigPoly
-from vimcert.bounds.workspace import H_enclosure
+from vimcert.bounds.trig.enclosure import TrigStackEnclosure
+from vimcert.bounds.trig.poly import TrigPoly
+from vimcert.bounds.workspace.driver import H_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import SolverError
 from vimcert.robot import RobotModel, load_robot
@@ -192,7 +192,7 @@ def test_residual_is_carried_through_the_transform() -> None:
 
 
 def test_ur5_min_eig_is_identical_serially_and_on_dask_processes() -> None:
-    from vimcert.bounds.executor import DaskExecutor
+    from vimcert.bounds.bnb.executor import DaskExecutor
     from vimcert.robot import Workspace
 
     robot = load_robot("ur5")

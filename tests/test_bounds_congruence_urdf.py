@@ -21,9 +21,9 @@ from hypothesis import strategies as st
 
 from tests.random_urdf import mass_matrix_and_derivatives, random_urdf
 from tests.redteam_oracles import float_noise
-from vimcert.bounds.congruence import CongruenceBound, Transformed
-from vimcert.bounds.congruence_search import largest_passing
-from vimcert.bounds.trig_enclosure import TrigStackEnclosure
+from vimcert.bounds.congruence.bound import CongruenceBound, Transformed
+from vimcert.bounds.congruence.shift import largest_passing
+from vimcert.bounds.trig.enclosure import TrigStackEnclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import InputError
 from vimcert.robot import load_urdf

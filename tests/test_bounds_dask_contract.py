@@ -24,7 +24,7 @@ import psutil
 import pytest
 from conftest import assert_one_line_error, run_cli, run_inproc
 
-from vimcert.bounds import executor as ex
+from vimcert.bounds.bnb import executor as ex
 from vimcert.errors import InputError, SolverError
 
 ROOT = Path(__file__).resolve().parents[1]

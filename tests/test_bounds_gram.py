@@ -6,9 +6,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vimcert.bounds.cholesky import cholesky_lmin_lower
-from vimcert.bounds.gram import gram_norm_upper
-from vimcert.bounds.linalg import interval_sym_eig_bounds
+from vimcert.bounds.interval.cholesky import cholesky_lmin_lower
+from vimcert.bounds.interval.gram import gram_norm_upper
+from vimcert.bounds.interval.linalg import interval_sym_eig_bounds
 
 
 def _sym(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vimcert.bounds import interval as iv
-from vimcert.bounds.sx_program import SXProgram
+from vimcert.bounds.interval import arith as iv
+from vimcert.bounds.sx.program import SXProgram
 from vimcert.errors import SolverError
 
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)

@@ -10,13 +10,13 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vimcert.bounds.linalg import (
+from vimcert.bounds.interval.linalg import (
     float_sym_eig_bounds,
     interval_sym_eig_enclosure,
     matmul_ball,
     nonneg_spectral_radius_upper,
 )
-from vimcert.bounds.taylor import lmax_parts, lmax_upper
+from vimcert.bounds.taylor.linear import lmax_parts, lmax_upper
 
 
 def _arb_eigs(a: np.ndarray) -> list[flint.arb]:

@@ -19,9 +19,9 @@ import pytest
 from conftest import assert_one_line_error, run_cli
 
 from tests.random_trees import crba, dH_pinocchio, random_revolute_tree
-from vimcert.bounds.executor import DaskExecutor
-from vimcert.bounds.quantity import Quantity, c_h_quantity, h_eig_quantity, zeta_quantity
-from vimcert.bounds.schedule import ROUND_BOXES, round_size, schedule
+from vimcert.bounds.bnb.executor import DaskExecutor
+from vimcert.bounds.workspace.quantity import Quantity, c_h_quantity, h_eig_quantity, zeta_quantity
+from vimcert.bounds.workspace.schedule import ROUND_BOXES, round_size, schedule
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import Workspace
 

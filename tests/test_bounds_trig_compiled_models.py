@@ -17,10 +17,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.random_trees import dH_pinocchio, random_revolute_tree
-from vimcert.bounds import model_order
-from vimcert.bounds.quantities import c_h_bound, zeta_bound, zeta_bound_quadratic, zeta_point
-from vimcert.bounds.trig_enclosure import TrigStackEnclosure
-from vimcert.bounds.workspace import dH_enclosure
+from vimcert.bounds.trig.enclosure import TrigStackEnclosure
+from vimcert.bounds.workspace import model_order
+from vimcert.bounds.workspace.c_h_zeta import (
+    c_h_bound,
+    zeta_bound,
+    zeta_bound_quadratic,
+    zeta_point,
+)
+from vimcert.bounds.workspace.driver import dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import RobotModel
 

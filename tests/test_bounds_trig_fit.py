@@ -22,14 +22,13 @@ from hypothesis import strategies as st
 
 from tests.random_trees import crba, dH_pinocchio, random_revolute_tree
 from tests.random_urdf import mass_matrix_and_derivatives, random_urdf
-from vimcert.bounds import interval as iv
-from vimcert.bounds import trig_kernel
-from vimcert.bounds.congruence import CongruenceEnclosure
-from vimcert.bounds.enclosures import AUTO_TRIG_COST, H_enclosure, dH_enclosure
-from vimcert.bounds.sx_program import SXProgram
-from vimcert.bounds.trig_degree import trig_degrees
-from vimcert.bounds.trig_enclosure import HybridStackEnclosure, stack_polys
-from vimcert.bounds.trig_grid import (
+from vimcert.bounds.congruence.bound import CongruenceEnclosure
+from vimcert.bounds.interval import arith as iv
+from vimcert.bounds.sx.program import SXProgram
+from vimcert.bounds.trig import kernel as trig_kernel
+from vimcert.bounds.trig.degree import trig_degrees
+from vimcert.bounds.trig.enclosure import HybridStackEnclosure, stack_polys
+from vimcert.bounds.trig.grid import (
     OutputSlice,
     grid_nodes,
     grid_points,
@@ -37,8 +36,9 @@ from vimcert.bounds.trig_grid import (
     nodal_values,
     tensor_coefficients,
 )
-from vimcert.bounds.trig_poly import TrigPoly, _float_error, fit_trig_poly
-from vimcert.bounds.trig_trie import Trie
+from vimcert.bounds.trig.poly import TrigPoly, _float_error, fit_trig_poly
+from vimcert.bounds.trig.trie import Trie
+from vimcert.bounds.workspace.engines import AUTO_TRIG_COST, H_enclosure, dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import InputError, VimcertError
 from vimcert.robot import JointSelection, RobotModel, load_robot, load_urdf

@@ -1,10 +1,10 @@
-"""The compiled interval kernel (vimcert/bounds/trig_kernel.py) against oracles and NumPy.
+"""The compiled interval kernel (vimcert/bounds/trig/kernel.py) against oracles and NumPy.
 
 Oracles: Pinocchio (H by RNEA columns, tests/random_trees.py) and the CasADi graph of
 dH/dq at points sampled in each box. The kernel must contain them, agree with the NumPy
 path bit for bit where the operations are the same (monomial ranges, interval cos/sin),
 and be looser than it by at most the documented rounding of the sums
-(:data:`vimcert.bounds.trig_kernel.ORDER_SLACK`). A deliberately shrunken enclosure is
+(:data:`vimcert.bounds.trig.kernel.ORDER_SLACK`). A deliberately shrunken enclosure is
 caught by the same containment check; without a compiler the NumPy path is used.
 """
 
@@ -18,13 +18,13 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from tests.random_trees import crba, random_revolute_tree
-from vimcert.bounds import interval as iv
-from vimcert.bounds import trig_kernel
-from vimcert.bounds.cholesky import interval_cholesky_ok
-from vimcert.bounds.congruence import CongruenceBound
-from vimcert.bounds.trig_enclosure import TrigStackEnclosure
-from vimcert.bounds.trig_taylor import dot_axis1
-from vimcert.bounds.workspace import H_enclosure, bound_c_H, dH_enclosure
+from vimcert.bounds.congruence.bound import CongruenceBound
+from vimcert.bounds.interval import arith as iv
+from vimcert.bounds.interval.cholesky import interval_cholesky_ok
+from vimcert.bounds.trig import kernel as trig_kernel
+from vimcert.bounds.trig.enclosure import TrigStackEnclosure
+from vimcert.bounds.trig.taylor import dot_axis1
+from vimcert.bounds.workspace.driver import H_enclosure, bound_c_H, dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import Workspace, load_robot
 

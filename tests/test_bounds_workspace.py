@@ -12,14 +12,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vimcert.bounds import bound_c_H, bound_zeta, workspace_bounds
-from vimcert.bounds.quantities import (
+from vimcert.bounds.sx.symmetric import SymStackEnclosure
+from vimcert.bounds.workspace.c_h_zeta import (
     c_h_bound_first,
     c_h_bound_second,
     c_h_value,
     zeta_bound_first,
     zeta_bound_second,
 )
-from vimcert.bounds.symmetric import SymStackEnclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import Workspace, load_robot
 

@@ -166,7 +166,7 @@ def test_a_server_that_accepts_and_never_answers_is_refused_not_waited_for(
     """``--scheduler`` at a port that accepts and stays silent: one line, not a hang."""
     import contract_support
 
-    # the handshake times out after 10 s (bounds/executor.py); the case timeout catches a hang
+    # the handshake times out after 10 s (bounds/bnb/executor.py); the case timeout catches a hang
     monkeypatch.setattr(contract_support, "CASE_TIMEOUT_S", 40.0)
     server = socket.socket()
     server.bind(("127.0.0.1", 0))

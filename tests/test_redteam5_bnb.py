@@ -14,7 +14,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vimcert.bounds.bnb import maximise
+from vimcert.bounds.bnb.maximise import maximise
 
 PEAK = 3.0
 

@@ -1,6 +1,6 @@
 """The floating-point assumptions behind "certified", checked on this machine (docs/rigour.md).
 
-The interval arithmetic of :mod:`vimcert.bounds.interval` assumes IEEE 754 binary64 with
+The interval arithmetic of :mod:`vimcert.bounds.interval.arith` assumes IEEE 754 binary64 with
 round-to-nearest, and that the elementary functions numpy calls are accurate to within its
 widening margins. These tests check both here, against an independent oracle: Arb ball
 arithmetic (python-flint) at 4096 bits, on generated points.
@@ -18,8 +18,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vimcert.bounds import interval as iv
-from vimcert.bounds.bnb import maximise
+from vimcert.bounds.bnb.maximise import maximise
+from vimcert.bounds.interval import arith as iv
 from vimcert.errors import SolverError
 
 # Enough bits to separate cos(x) from 1 for the smallest normal x (1 - x^2/2, x ~ 1e-308).
@@ -63,8 +63,8 @@ def test_sin_and_cos_enclosures_contain_the_exact_values(x: float) -> None:
 @given(st.floats(min_value=-1e6, max_value=1e6, allow_nan=False))
 def test_compiled_kernel_sin_and_cos_contain_the_exact_values(x: float) -> None:
     # The compiled kernel calls the C library's sin/cos itself (not numpy's): the same
-    # widening must cover them (vimcert/bounds/trig_kernel.py).
-    from vimcert.bounds import trig_kernel
+    # widening must cover them (vimcert/bounds/trig/kernel.py).
+    from vimcert.bounds.trig import kernel as trig_kernel
 
     a = np.array([x])
     for which, exact in (("sin", flint.arb(x).sin()), ("cos", flint.arb(x).cos())):

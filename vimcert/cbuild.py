@@ -1,7 +1,7 @@
 """Compile C sources into a shared library with gcc, cached on disk, and load it with ctypes.
 
 Used by the compiled closed loop (:mod:`vimcert.simulate.native`) and the compiled interval
-kernel (:mod:`vimcert.bounds.trig_kernel`). A library is named by the SHA-256 of its
+kernel (:mod:`vimcert.bounds.trig.kernel`). A library is named by the SHA-256 of its
 sources, the compiler flags and the CPU identity (``-march=native`` code is only valid on
 that CPU), so a stale entry can never be loaded for other sources; it is loaded only when
 its bytes match the digest stored beside it (:func:`load_verified`).

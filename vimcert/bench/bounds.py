@@ -4,7 +4,7 @@ Per robot (the built-in ``planar2`` and ``ur5``; in full mode also the example-r
 arms UR5, Panda, xArm7 and Z1 when that package is installed and the URDF loads) and per
 quantity (c_H, zeta, min and max eig H), tolerance 1 % (2 % for min eig H):
 
-- vimcert: the branch and bound of :mod:`vimcert.bounds.workspace` with the default
+- vimcert: the branch and bound of :mod:`vimcert.bounds.workspace.driver` with the default
   engine; the figure's value is the certified side, the detail has DoF, lower, upper, gap,
   wall time, boxes and boxes per second;
 - peer: sampling plus local search (uniform random points, L-BFGS-B from the best) for
@@ -29,11 +29,11 @@ two bounds.
 
 Congruence vs interval hull (per box): on 256 random boxes of half-width 0.15 rad in the
 UR5's joint box, the share certified ``lambda_min(H) >= 0.98`` times the sampled minimum by
-the congruence primitive (:mod:`vimcert.bounds.congruence`) against the interval bound on
+the congruence primitive (:mod:`vimcert.bounds.congruence.bound`) against the interval bound on
 the same trig enclosure (Weyl, interval Cholesky, second-order Taylor); times per box in
 the detail.
 
-Compiled interval kernel (:mod:`vimcert.bounds.trig_kernel`) against the NumPy path: c_H,
+Compiled interval kernel (:mod:`vimcert.bounds.trig.kernel`) against the NumPy path: c_H,
 zeta and min eig H of the UR5 over its full joint box with the same box budget (3000,
 full: 20000), each run once per kernel in this process; value = boxes per second with the
 kernel, peer = with NumPy, and the detail compares the certified bounds (the two differ
@@ -55,11 +55,14 @@ import numpy as np
 
 from vimcert.bench import Figure, bounds_codac
 from vimcert.bounds import Sandwich
-from vimcert.bounds.bnb import maximise, relative_gap
-from vimcert.bounds.congruence import CongruenceEnclosure
-from vimcert.bounds.executor import DaskExecutor
+from vimcert.bounds.bnb.executor import DaskExecutor
+from vimcert.bounds.bnb.maximise import maximise, relative_gap
+from vimcert.bounds.congruence.bound import CongruenceEnclosure
 from vimcert.bounds.lambda_min import stack_lambda_min_lower
-from vimcert.bounds.quantities import (
+from vimcert.bounds.search import local_ascent
+from vimcert.bounds.sx.stack import StackEnclosure
+from vimcert.bounds.trig.kernel import available, set_compiled
+from vimcert.bounds.workspace.c_h_zeta import (
     c_h_bound,
     c_h_bound_quadratic,
     c_h_bound_second,
@@ -68,10 +71,7 @@ from vimcert.bounds.quantities import (
     zeta_bound_second,
     zeta_value,
 )
-from vimcert.bounds.search import local_ascent
-from vimcert.bounds.stack import StackEnclosure
-from vimcert.bounds.trig_kernel import available, set_compiled
-from vimcert.bounds.workspace import (
+from vimcert.bounds.workspace.driver import (
     H_enclosure,
     bound_c_H,
     bound_H_eig,

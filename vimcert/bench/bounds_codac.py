@@ -170,7 +170,7 @@ def codac_eig_bound(
     time), Gershgorin on Codac's interval H per box. It runs in a child process: importing
     IBEX switches the FPU's rounding mode and leaves it switched, and vimcert's own bounds
     refuse to run in a process whose rounding mode is not round-to-nearest
-    (:func:`~vimcert.bounds.interval.require_nearest_rounding`).
+    (:func:`~vimcert.bounds.interval.arith.require_nearest_rounding`).
 
     Returns
     -------

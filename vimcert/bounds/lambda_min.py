@@ -1,9 +1,9 @@
 """Certified lower bound of ``min_{q in box} lambda_min(M(q))`` for a CasADi matrix function.
 
 This is the primitive the design stage uses to certify LMIs over the workspace. Branch
-and bound (:mod:`vimcert.bounds.bnb`) maximises ``-lambda_min(M(q))``: the certified side
+and bound (:mod:`vimcert.bounds.bnb.maximise`) maximises ``-lambda_min(M(q))``: the certified side
 is the lower bound of ``lambda_min`` (centred interval enclosures of ``M`` over sub-boxes,
-then Weyl plus rigorous float eigenvalue bounds, see :mod:`vimcert.bounds.linalg`); the
+then Weyl plus rigorous float eigenvalue bounds, see :mod:`vimcert.bounds.interval.linalg`); the
 sampled side is the smallest ``lambda_min`` found at a point.
 
 With ``threshold=t`` it answers "is ``lambda_min(M(q)) >= t`` for every ``q`` in the box?"
@@ -32,16 +32,16 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from vimcert.bounds.bnb import BnBResult, Maximiser
-from vimcert.bounds.cholesky import cholesky_lmin_lower
-from vimcert.bounds.executor import BoxExecutor
-from vimcert.bounds.linalg import interval_sym_eig_bounds, interval_sym_eig_enclosure
-from vimcert.bounds.model_order import by_width
-from vimcert.bounds.quantities import signed_parts
-from vimcert.bounds.stack import StackEnclosure
-from vimcert.bounds.sx_program import as_sx_function
-from vimcert.bounds.symmetric import SymStackEnclosure
-from vimcert.bounds.taylor import lmax_upper
+from vimcert.bounds.bnb.executor import BoxExecutor
+from vimcert.bounds.bnb.maximise import BnBResult, Maximiser
+from vimcert.bounds.interval.cholesky import cholesky_lmin_lower
+from vimcert.bounds.interval.linalg import interval_sym_eig_bounds, interval_sym_eig_enclosure
+from vimcert.bounds.sx.program import as_sx_function
+from vimcert.bounds.sx.stack import StackEnclosure
+from vimcert.bounds.sx.symmetric import SymStackEnclosure
+from vimcert.bounds.taylor.linear import lmax_upper
+from vimcert.bounds.workspace.c_h_zeta import signed_parts
+from vimcert.bounds.workspace.model_order import by_width
 from vimcert.errors import SolverError, WorkspaceError
 from vimcert.progress import ProgressFn
 
@@ -88,7 +88,7 @@ class LambdaMinResult:
     time_s
         Wall time.
     stopped
-        Why the search ended (:attr:`vimcert.bounds.bnb.BnBResult.stopped`).
+        Why the search ended (:attr:`vimcert.bounds.bnb.maximise.BnBResult.stopped`).
     """
 
     lower: float
@@ -148,7 +148,7 @@ def matrix_enclosure(M_fn: ca.Function) -> SymStackEnclosure:
 
 
 def _with_cholesky(mlo: Arr, mhi: Arr, lmin: Arr) -> Arr:
-    """``max(lmin, interval Cholesky bound)`` per matrix (:mod:`vimcert.bounds.cholesky`).
+    """``max(lmin, interval Cholesky bound)`` per matrix (:mod:`vimcert.bounds.interval.cholesky`).
 
     Measured on the UR5's H (smallest eigenvalue 1.3e-4, a wrist rotor): on boxes of
     half-width 0.05 rad Weyl's bound is -0.11, the Cholesky bound 1.3097e-4 (0.3 % below
@@ -170,10 +170,10 @@ def stack_lambda_min_lower(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, 
     """Certified lower bounds of ``lambda_min(A_i(q))`` over each box, for every matrix.
 
     Wide boxes: centred interval matrices with Weyl and verified float eigenvalues; narrow
-    boxes: the second-order bound of ``lambda_max(-A_i)`` (:mod:`vimcert.bounds.taylor`);
-    on both, the interval Cholesky bound (:mod:`vimcert.bounds.cholesky`) when larger. An
+    boxes: the second-order bound of ``lambda_max(-A_i)`` (:mod:`vimcert.bounds.taylor.linear`);
+    on both, the interval Cholesky bound (:mod:`vimcert.bounds.interval.cholesky`) when larger. An
     enclosure with its own ``lambda_min_lower(lo, hi, fallback)`` (the congruence bound of
-    :class:`~vimcert.bounds.congruence.CongruenceEnclosure`) is asked instead, with these
+    :class:`~vimcert.bounds.congruence.bound.CongruenceEnclosure`) is asked instead, with these
     interval bounds as its fallback.
 
     Parameters
@@ -206,7 +206,7 @@ def stack_lambda_min_lower(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, 
         return by_width(blo, bhi, first, second, enc.relevant, getattr(enc, "wide", None))
 
     own = getattr(enc, "lambda_min_lower", None)
-    if own is not None:  # e.g. the congruence bound (vimcert.bounds.congruence)
+    if own is not None:  # e.g. the congruence bound (vimcert.bounds.congruence.bound)
         lower, score = own(lo, hi, interval)
         return np.asarray(lower), np.asarray(score)
     return interval(lo, hi)
@@ -252,12 +252,12 @@ def certified_lambda_min(
     label
         Name shown in progress messages.
     max_boxes
-        Work budget in boxes (:func:`~vimcert.bounds.bnb.maximise`).
+        Work budget in boxes (:func:`~vimcert.bounds.bnb.maximise.maximise`).
     executor
-        Where boxes are evaluated (serial by default; :mod:`vimcert.bounds.executor`).
+        Where boxes are evaluated (serial by default; :mod:`vimcert.bounds.bnb.executor`).
     enclosure
         A prebuilt enclosure of the single matrix (then ``M_fn`` may be None), e.g. a
-        :class:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure`.
+        :class:`~vimcert.bounds.trig.enclosure.TrigStackEnclosure`.
 
     Returns
     -------
@@ -306,7 +306,7 @@ def lambda_min_search(
     """The resumable search behind :func:`certified_lambda_min` (it maximises ``-lambda_min``).
 
     Parameters are those of :func:`certified_lambda_min`; :func:`lambda_min_result` reads
-    a :meth:`~vimcert.bounds.bnb.Maximiser.result` of it.
+    a :meth:`~vimcert.bounds.bnb.maximise.Maximiser.result` of it.
     """
     if enclosure is None:
         if M_fn is None:

@@ -169,7 +169,7 @@ def bounds(
     if workers is not None and scheduler is not None:
         raise InputError("give --workers or --scheduler, not both")
     if scheduler is not None:  # before the robot and its dynamics are built: fail fast
-        from vimcert.bounds.executor import check_scheduler
+        from vimcert.bounds.bnb.executor import check_scheduler
 
         check_scheduler(scheduler)
     # Deferred so that `vimcert --help` and bad flags stay fast.
@@ -192,7 +192,7 @@ def bounds(
     with contextlib.ExitStack() as stack:
         executor = None
         if workers is not None or scheduler is not None:
-            from vimcert.bounds.executor import DaskExecutor
+            from vimcert.bounds.bnb.executor import DaskExecutor
 
             # before the model is built: the workers start while this process builds it
             executor = stack.enter_context(DaskExecutor(workers=workers, address=scheduler))

@@ -11,7 +11,7 @@ first-order Taylor form of the *basis* ``B(q) = (H, dH/dq_1, ..., dH/dq_n)`` per
 (:func:`basis_enclosure`: affine arithmetic on the CRBA graph, or the certified
 trigonometric polynomial of ``H`` where ``H`` is one) gives every member's Taylor form by
 the linear map: ``M_j(c + d) = (C + A_j b_0) + sum_k d_k A_j b_k + A_j E``. The second-order
-``lambda_max`` bound of :mod:`vimcert.bounds.taylor` applied to ``-M_j`` then bounds
+``lambda_max`` bound of :mod:`vimcert.bounds.taylor.linear` applied to ``-M_j`` then bounds
 ``lambda_min`` over the box; it keeps the linear term exact, so near a minimum the bound
 is second order in the box width (the interval hull of the matrix is only first order).
 
@@ -42,15 +42,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vimcert.bounds.interval import gamma, rdown, rup
-from vimcert.bounds.linalg import (
+from vimcert.bounds.interval.arith import gamma, rdown, rup
+from vimcert.bounds.interval.linalg import (
     float_sym_eig_bounds,
     inflate,
     ostrowski_low,
     radius_norm,
     sym_from_upper,
 )
-from vimcert.bounds.taylor import row_sum_norm
+from vimcert.bounds.taylor.linear import row_sum_norm
 from vimcert.errors import SolverError
 
 __all__ = ["AffineFamily", "AffineForm", "affine_form", "basis_enclosure"]
@@ -333,7 +333,7 @@ class AffineFamily:
     def _rotated_lower(g: Arr, half: Arr, rem: Arr, v: Arr, bm: Arr, brad: Arr, f: Arr) -> Arr:
         """Second-order block bound of ``lambda_min(C + sum_k d_k G_k + E)``, ``|E| <= rem``.
 
-        In the float eigenbasis ``V`` of ``C`` (ball products, :func:`vimcert.bounds.taylor.rotate`,
+        In the float eigenbasis ``V`` of ``C`` (ball products, :func:`vimcert.bounds.taylor.linear.rotate`,
         the remainder rotated entrywise: ``|V^T E V| <= |V|^T rem |V|``), split
         ``X = V^T M V`` at the largest gap of ``C``'s spectrum into the cluster block ``A``
         (the ``p`` smallest eigenvalues), the coupling ``B`` and the rest ``C'``. With
@@ -417,11 +417,11 @@ def basis_enclosure(dyn: Any, engine: str = "graph") -> Any:
     certified trigonometric polynomial and its exact derivatives; falls back to the graph
     when H is not one).
     """
-    from vimcert.bounds.symmetric import SymStackEnclosure
+    from vimcert.bounds.sx.symmetric import SymStackEnclosure
 
     if engine == "trig":
-        from vimcert.bounds.enclosures import trig_fit
-        from vimcert.bounds.trig_enclosure import TrigStackEnclosure, stack_polys
+        from vimcert.bounds.trig.enclosure import TrigStackEnclosure, stack_polys
+        from vimcert.bounds.workspace.engines import trig_fit
 
         poly = trig_fit(dyn, "auto")
         if poly is not None:

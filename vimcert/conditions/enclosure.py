@@ -7,9 +7,9 @@ required margin ``t``: it holds over the region iff ``lambda_min(M_j(q)) >= t`` 
 
 :func:`certify_family` runs *one* branch and bound for the whole family: the function
 bounded is ``min_j lambda_min(M_j(q))``, each sub-box is enclosed for all members at once
-(:class:`vimcert.bounds.symmetric.SymStackEnclosure`, whose shared subexpressions such as
+(:class:`vimcert.bounds.sx.symmetric.SymStackEnclosure`, whose shared subexpressions such as
 ``dH/dq_i`` are enclosed once), and each member's interval matrix gets the rigorous
-eigenvalue bound of :func:`vimcert.bounds.linalg.interval_sym_eig_bounds`. This is the
+eigenvalue bound of :func:`vimcert.bounds.interval.linalg.interval_sym_eig_bounds`. This is the
 stack form of :func:`vimcert.bounds.certified_lambda_min`, built from the same primitives;
 only sub-boxes where some member is near the threshold are refined, instead of one search
 per velocity vertex.
@@ -192,7 +192,7 @@ def _maximise_neg_lambda_min(
     members' float matrices at states ``(N, m, k, k)``; a backend failure inside either is
     reported as a :class:`SolverError` of ``backend``.
     """
-    from vimcert.bounds.bnb import maximise
+    from vimcert.bounds.bnb.maximise import maximise
 
     def value(x: np.ndarray) -> np.ndarray:
         mats = points(x)
@@ -234,8 +234,11 @@ def _stack_bound(
 ) -> Any:
     """The graph path: interval replay of the members, interval eigenvalue bounds."""
     try:
-        from vimcert.bounds.linalg import interval_sym_eig_bounds, interval_sym_eig_enclosure
-        from vimcert.bounds.symmetric import SymStackEnclosure
+        from vimcert.bounds.interval.linalg import (
+            interval_sym_eig_bounds,
+            interval_sym_eig_enclosure,
+        )
+        from vimcert.bounds.sx.symmetric import SymStackEnclosure
     except ImportError as exc:  # the bounds stage is a hard dependency of certification
         raise SolverError(
             "bounds", f"enclosure primitives unavailable ({exc})", "certifying"

@@ -18,7 +18,7 @@ CasADi dependencies, exact), so ``H = A + B cos q2`` holds identically in real a
 H is not literally affine in ``cos q2`` (another trigonometric form, a ``q1`` dependence)
 raises :class:`vimcert.errors.InputError`, and callers use the generic enclosure instead.
 ``A`` and ``B`` are constant expressions, enclosed with outward rounding
-(:class:`vimcert.bounds.symmetric.SymStackEnclosure`); their interval radii ``rA, rB`` bound
+(:class:`vimcert.bounds.sx.symmetric.SymStackEnclosure`); their interval radii ``rA, rB`` bound
 the perturbation ``|dH| <= rA + rB``, ``|dHdot| <= rB v2`` entrywise.
 
 The verdict at each vertex is decided in exact rational arithmetic
@@ -106,7 +106,7 @@ def planar2_structure(dyn: Any) -> Planar2Structure:
     if ca.depends_on(ca.vec(replaced), dyn.q) or ca.depends_on(ca.vec(slope), c):
         raise InputError("H is not affine in cos q2 (structurally); no vertex certificate")
     offset = ca.substitute(replaced, c, ca.SX(0))
-    from vimcert.bounds.symmetric import SymStackEnclosure
+    from vimcert.bounds.sx.symmetric import SymStackEnclosure
 
     enc = SymStackEnclosure([offset, slope], dyn.q)
     lo, hi = enc.enclose_points(np.zeros((1, 2)))

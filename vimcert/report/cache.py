@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any, TypeVar, cast
 
 import vimcert
-from vimcert.bounds.trig_kernel import kernel_name
+from vimcert.bounds.trig.kernel import kernel_name
 from vimcert.io import atomic_write_bytes
 
 __all__ = ["ReportCache", "default_cache_dir", "source_digest"]

@@ -1,0 +1,14 @@
+"""Branch and bound for the maximum of a function over a box, and where its boxes run.
+
+The box is covered by sub-boxes at all times; each carries a certified upper bound (an
+enclosure over the whole sub-box), and the sampled lower side is a value attained at a
+reported point (:mod:`vimcert.bounds.search`). :mod:`~vimcert.bounds.bnb.maximise` splits the
+box with the largest bound along its highest-scoring variable and retires boxes that cannot
+hold the maximum, so the certified side is the maximum of the bounds of the boxes still
+covering it; :mod:`~vimcert.bounds.bnb.state` holds those boxes between generations.
+:mod:`~vimcert.bounds.bnb.executor` evaluates each generation in this process or on a Dask
+cluster (with :mod:`~vimcert.bounds.bnb.worker_setup` as the workers' preload), with the same
+results either way.
+"""
+
+__all__ = ["executor", "maximise", "state", "worker_setup"]

@@ -1,0 +1,470 @@
+"""Where branch and bound evaluates its boxes: in this process, or on a Dask cluster.
+
+:func:`~vimcert.bounds.bnb.maximise.maximise` evaluates each generation of child boxes in chunks of
+a fixed size (independent of the executor) and concatenates the chunk results in chunk
+order. A chunk's result depends only on the chunk, so every executor returns the same
+arrays and the branch and bound takes the same decisions: results are bit-identical
+between :class:`SerialExecutor` and :class:`DaskExecutor` for the same box budget.
+
+:class:`DaskExecutor` either starts a ``dask.distributed.LocalCluster`` with ``workers``
+single-threaded worker processes or joins the scheduler at ``address``; the chunk task
+(the bound and value functions, with their enclosures) is scattered to the workers the
+first time it is run and kept there (the workspace scheduler alternates four tasks), so
+the model travels once; each call then ships only the boxes. The chunks of one call are
+grouped into tasks of about :data:`TASK_US` reference microseconds (the per-box cost of
+:mod:`vimcert.bounds.workspace.cost_model`), at least one per worker, so the scheduler's overhead
+per task stays small against the work; each chunk is still evaluated on its own, so the
+grouping does not change a bit. :meth:`DaskExecutor.submit` runs one-off work (the
+sampled side's local searches) on the cluster while the caller goes on.
+
+Dask is optional (``pip install 'vimcert[dask]'``): :func:`require_dask` names the extra
+in one line when it is missing. Joining a scheduler is bounded by
+:data:`CONNECT_TIMEOUT_S` for the TCP connection and again for Dask's handshake (an
+``identity`` call the scheduler must answer), so a server that accepts and never answers
+fails in one line instead of hanging. A local cluster has no dashboard (its HTTP server
+on a free port, so a busy 8787 prints nothing), its workers write nothing to the
+terminal and ignore SIGINT once started (Ctrl-C is this process's: it closes the cluster
+and reports one line), and Dask's logging is kept to errors.
+
+Examples
+--------
+>>> import numpy as np
+>>> task = lambda lo, hi: (lo.sum(axis=1), hi - lo, hi.sum(axis=1))
+>>> out = SerialExecutor().run(task, [(np.zeros((2, 1)), np.ones((2, 1)))])
+>>> out[0][2].tolist()
+[1.0, 1.0]
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import math
+import os
+import re
+import socket
+import sys
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vimcert.errors import InputError, SolverError
+
+__all__ = [
+    "CONNECT_TIMEOUT_S",
+    "TASK_US",
+    "WARM_MODULES",
+    "BoxExecutor",
+    "ChunkTask",
+    "DaskExecutor",
+    "Done",
+    "SerialExecutor",
+    "check_scheduler",
+    "dask_config",
+    "group_chunks",
+    "handshake",
+    "require_dask",
+]
+
+#: How long each step of joining a scheduler may take, in seconds: the TCP connection,
+#: then Dask's handshake (the scheduler answers an ``identity`` call). A bad address, or a
+#: server that accepts and never answers, fails in this time with one line.
+CONNECT_TIMEOUT_S = 10.0
+
+#: Reference microseconds of work per Dask task (:mod:`vimcert.bounds.workspace.cost_model`): about
+#: 0.1 s, against the scheduler's few milliseconds of overhead per task.
+TASK_US = 100_000.0
+
+_ADDRESS = re.compile(r"(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})")
+
+Arr = NDArray[np.float64]
+#: ``task(lo, hi) -> (upper bounds, split scores, values at the box centres)``.
+ChunkTask = Callable[[Arr, Arr], tuple[Arr, Arr, Arr]]
+#: Chunk tasks a :class:`DaskExecutor` keeps scattered on its workers.
+_KEEP_TASKS = 8
+
+
+class BoxExecutor(Protocol):
+    """Evaluates a chunk task on a list of chunks, returning the results in order."""
+
+    #: Number of workers (1 for serial).
+    workers: int
+
+    def run(
+        self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]], cost_us: float = 0.0
+    ) -> list[tuple[Arr, Arr, Arr]]:
+        """``[task(lo, hi) for lo, hi in chunks]``, possibly in parallel.
+
+        ``cost_us`` is the task's static cost per box (reference microseconds), which
+        sizes the batches sent to workers; it never changes a result.
+        """
+        ...
+
+    def submit(self, fn: Callable[..., Any], task: Any, *args: Any) -> Any:
+        """``fn(task, *args)``, possibly started elsewhere; ``.result()`` waits for it."""
+        ...
+
+
+class Done:
+    """An already computed result with the ``.result()`` of a future."""
+
+    def __init__(self, value: Any) -> None:
+        self.value = value
+
+    def result(self) -> Any:
+        """The value."""
+        return self.value
+
+
+class SerialExecutor:
+    """Evaluate chunks one after the other in this process."""
+
+    workers = 1
+
+    def run(
+        self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]], cost_us: float = 0.0
+    ) -> list[tuple[Arr, Arr, Arr]]:
+        """``[task(lo, hi) for lo, hi in chunks]``."""
+        return [task(lo, hi) for lo, hi in chunks]
+
+    def submit(self, fn: Callable[..., Any], task: Any, *args: Any) -> Done:
+        """``fn(task, *args)``, now."""
+        return Done(fn(task, *args))
+
+
+#: Modules each worker imports as soon as it joins (before the first task arrives).
+WARM_MODULES = ("vimcert.bounds.workspace.driver",)
+
+
+def _import(modules: Sequence[str]) -> int:
+    import importlib
+
+    for name in modules:
+        importlib.import_module(name)
+    return len(modules)
+
+
+def _call_many(task: ChunkTask, chunks: list[tuple[Arr, Arr]]) -> list[tuple[Arr, Arr, Arr]]:
+    return [task(lo, hi) for lo, hi in chunks]
+
+
+def group_chunks(sizes: Sequence[int], cost_us: float, workers: int) -> list[range]:
+    """Consecutive runs of chunks, one per task: about :data:`TASK_US` of work each, at
+    least ``workers`` tasks when there are that many chunks, and near-equal runs.
+
+    Examples
+    --------
+    >>> group_chunks([512] * 8, 65.0, 2)  # 33 ms per chunk: 3 chunks a task, 3 tasks
+    [range(0, 3), range(3, 6), range(6, 8)]
+    >>> group_chunks([512] * 8, 750.0, 2)  # 384 ms per chunk: one each
+    [range(0, 1), range(1, 2), range(2, 3), range(3, 4), range(4, 5), range(5, 6), range(6, 7), range(7, 8)]
+    >>> group_chunks([512, 100], 65.0, 2)
+    [range(0, 1), range(1, 2)]
+    """
+    n = len(sizes)
+    if n == 0:
+        return []
+    work = float(sum(sizes)) * max(float(cost_us), 0.0)
+    tasks = max(min(n, max(int(workers), 1)), min(n, math.ceil(work / TASK_US)))
+    per = math.ceil(n / tasks)
+    return [range(s, min(s + per, n)) for s in range(0, n, per)]
+
+
+def require_dask() -> Any:
+    """Import ``dask.distributed``, or say in one line which extra installs it.
+
+    Raises
+    ------
+    InputError
+        When Dask is not installed (``--workers`` and ``--scheduler`` need it).
+    """
+    try:
+        import dask.distributed as distributed
+    except ImportError as exc:
+        raise InputError(
+            "--workers and --scheduler need Dask, which is not installed: "
+            "pip install 'vimcert[dask]'"
+        ) from exc
+    return distributed
+
+
+def handshake(address: str, timeout_s: float | None = None) -> dict[str, Any]:
+    """Ask the scheduler at ``address`` who it is, within ``timeout_s`` seconds.
+
+    ``timeout_s`` defaults to :data:`CONNECT_TIMEOUT_S`.
+
+    Raises
+    ------
+    SolverError
+        When it does not answer in time, or answers as something else.
+    """
+    from distributed.core import rpc
+
+    if timeout_s is None:
+        timeout_s = _timeout()
+
+    async def ask() -> Any:
+        remote = rpc(address)
+        try:
+            return await asyncio.wait_for(remote.identity(), timeout_s)
+        finally:
+            await remote.close_rpc()
+
+    try:
+        info = asyncio.run(asyncio.wait_for(ask(), timeout_s))
+    except TimeoutError as exc:
+        raise SolverError(
+            "dask",
+            f"the scheduler address {address} accepted the connection but did not answer Dask's "
+            f"handshake within {timeout_s:g} s",
+            "connecting",
+        ) from exc
+    except (OSError, ValueError, TypeError, MemoryError, KeyError) as exc:
+        raise SolverError(
+            "dask",
+            f"the server at {address} did not answer as a Dask scheduler "
+            f"({type(exc).__name__}: {exc})",
+            "connecting",
+        ) from exc
+    if not isinstance(info, dict) or info.get("type") != "Scheduler":
+        raise SolverError("dask", f"the server at {address} is not a Dask scheduler", "connecting")
+    return info
+
+
+#: Environment the workers of a local cluster start with: without Dask's default
+#: ``MALLOC_TRIM_THRESHOLD_=65536`` (setting it turns off glibc's adaptive mmap threshold,
+#: so every temporary array over 128 KiB is mapped and unmapped: measured, one 512-box
+#: chunk of min eig H on the UR5 took 0.70-1.0 s of CPU with it and 0.22-0.26 s without,
+#: in a worker as in a plain process).
+_WORKER_ENV = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+
+
+def dask_config() -> Any:
+    """``dask.config`` (imported when needed: Dask is optional)."""
+    import dask
+
+    return dask.config
+
+
+@contextlib.contextmanager
+def _workers_stderr_silenced() -> Iterator[None]:
+    """Start child processes with their stderr on the null device; this process keeps its own.
+
+    A terminal's Ctrl-C goes to its whole process group, the workers included, and a
+    worker taking it while Python starts prints a traceback no handler can stop (the
+    signal mask is reset by the spawn). The workers report their failures through Dask
+    (a failed task is a :class:`~vimcert.errors.SolverError` here), so their own stderr
+    carries nothing the user needs; after start they ignore SIGINT
+    (:mod:`vimcert.bounds.bnb.worker_setup`) and this process ends them. A Ctrl-C while they
+    start interrupts the cluster's construction here: what it left is closed at once
+    (:func:`_abandon_clusters`).
+    """
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no fd 2: nothing to protect
+        yield
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)
+
+
+def _abandon_clusters() -> None:
+    """Close what a LocalCluster interrupted half-way left (Dask would try at exit and print
+    a traceback for each worker that never started)."""
+    with contextlib.suppress(Exception):
+        from distributed.deploy.spec import SpecCluster
+
+        for cluster in list(SpecCluster._instances):
+            with contextlib.suppress(BaseException):
+                cluster.close(timeout=5)
+        SpecCluster._instances.clear()
+
+
+def _quiet_dask_logging() -> None:
+    """Dask's own logging at errors only, here and in the workers it starts."""
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+    for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+    # a worker killed while it starts leaves a never-retrieved task exception in the loop
+    logging.getLogger("asyncio").setLevel(logging.CRITICAL)
+
+
+def _timeout() -> float:
+    return float(CONNECT_TIMEOUT_S)  # read at call time (tests shorten it)
+
+
+def check_scheduler(address: str) -> None:
+    """Refuse a scheduler address that is malformed or where nothing listens, quickly.
+
+    Accepted: ``tcp://HOST:PORT``, ``tls://HOST:PORT`` or ``HOST:PORT`` (Dask's default
+    is TCP), the port in 1..65535, an IPv6 host in brackets. The TCP connection is tried
+    once with :data:`CONNECT_TIMEOUT_S`, so a refused port or an unroutable host is one
+    line at once, not a hang.
+
+    Raises
+    ------
+    SolverError
+        Naming the address and what is wrong.
+
+    Examples
+    --------
+    >>> try:
+    ...     check_scheduler("http://localhost:8786")
+    ... except SolverError as exc:
+    ...     print(exc)
+    solver dask failed while connecting: 'http://localhost:8786' is not a scheduler address (give tcp://HOST:PORT)
+    """
+    match = _ADDRESS.fullmatch(address.strip())
+    if match is None or not 1 <= int(match.group(3)) <= 65535:
+        raise SolverError(
+            "dask", f"{address!r} is not a scheduler address (give tcp://HOST:PORT)", "connecting"
+        )
+    host, port = match.group(2).strip("[]"), int(match.group(3))
+    try:
+        with socket.create_connection((host, port), timeout=_timeout()):
+            pass
+    except OSError as exc:
+        reason = "timed out" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise SolverError(
+            "dask", f"cannot reach a scheduler at {address}: {reason}", "connecting"
+        ) from exc
+
+
+class _Remote:
+    """A Dask future whose failure is one line."""
+
+    def __init__(self, future: Any) -> None:
+        self._future = future
+
+    def result(self) -> Any:
+        try:
+            return self._future.result()
+        except Exception as exc:
+            raise SolverError("dask", f"{type(exc).__name__}: {exc}", "searching") from exc
+
+
+class DaskExecutor:
+    """Evaluate chunks on a Dask distributed cluster (a new LocalCluster or an existing one).
+
+    Parameters
+    ----------
+    workers
+        Start a ``LocalCluster`` with this many single-threaded workers.
+    address
+        Or join the scheduler at this address (``tcp://host:8786``).
+    processes
+        LocalCluster workers as processes (True) or threads in this process (False).
+
+    Use as a context manager; the cluster it started is closed on exit.
+    """
+
+    def __init__(
+        self, workers: int | None = None, address: str | None = None, *, processes: bool = True
+    ) -> None:
+        if (workers is None) == (address is None):
+            raise SolverError("dask", "give exactly one of workers or address", "starting Dask")
+        distributed = require_dask()
+        _quiet_dask_logging()
+        self._cluster: Any = None
+        self._client: Any = None
+        # id -> (task, its future on the workers); the task is held so its id stays unique
+        self._shared: dict[int, tuple[Any, Any]] = {}
+        if address is not None:
+            check_scheduler(address)
+            handshake(address)
+        try:
+            if address is not None:
+                self._client = distributed.Client(address, timeout=f"{_timeout():g}s")
+            else:
+                assert workers is not None
+                with _workers_stderr_silenced(), dask_config().set(_WORKER_ENV):
+                    self._cluster = distributed.LocalCluster(
+                        n_workers=int(workers),
+                        threads_per_worker=1,
+                        processes=processes,
+                        dashboard_address=":0",  # no fixed port: a busy 8787 prints nothing
+                        worker_dashboard_address=None,
+                        preload=["vimcert.bounds.bnb.worker_setup"],
+                    )
+                self._client = distributed.Client(self._cluster)
+        except (OSError, TimeoutError) as exc:
+            self.close()
+            raise SolverError("dask", f"{type(exc).__name__}: {exc}", "connecting") from exc
+        except BaseException as exc:
+            self.close()
+            if address is None and self._cluster is None:
+                _abandon_clusters()
+            if address is None:
+                if isinstance(exc, ValueError):
+                    raise SolverError("dask", f"ValueError: {exc}", "starting a cluster") from exc
+                raise
+            if not isinstance(exc, Exception):
+                raise
+            raise SolverError(
+                "dask",
+                f"the server at {address} did not answer as a Dask scheduler "
+                f"({type(exc).__name__}: {exc})",
+                "connecting",
+            ) from exc
+        info = self._client.scheduler_info().get("workers", {})
+        self.workers = max(len(info), 1)
+        # each worker imports the bounds now, while this process builds the model
+        self._warm = [
+            self._client.submit(_import, WARM_MODULES, workers=[addr], pure=False) for addr in info
+        ]
+
+    def _share(self, task: Any) -> Any:
+        """The task's future on the workers, scattered the first time (the model travels once)."""
+        if id(task) not in self._shared:
+            if len(self._shared) >= _KEEP_TASKS:
+                self._shared.clear()
+            self._shared[id(task)] = (task, self._client.scatter(task, broadcast=True, hash=False))
+        return self._shared[id(task)][1]
+
+    def run(
+        self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]], cost_us: float = 0.0
+    ) -> list[tuple[Arr, Arr, Arr]]:
+        """Submit the chunks in groups (:func:`group_chunks`), gather the results in order."""
+        if len(chunks) <= 1:
+            return [task(lo, hi) for lo, hi in chunks]
+        shared = self._share(task)
+        groups = group_chunks([lo.shape[0] for lo, _ in chunks], cost_us, self.workers)
+        futures = [
+            self._client.submit(_call_many, shared, [chunks[i] for i in g], pure=False)
+            for g in groups
+        ]
+        try:
+            parts: list[list[tuple[Arr, Arr, Arr]]] = self._client.gather(futures)
+        except Exception as exc:  # a worker died or the task failed remotely
+            raise SolverError("dask", f"{type(exc).__name__}: {exc}", "evaluating boxes") from exc
+        return [r for part in parts for r in part]
+
+    def submit(self, fn: Callable[..., Any], task: Any, *args: Any) -> Any:
+        """Start ``fn(task, *args)`` on a worker (``task`` scattered once); a future."""
+        return _Remote(self._client.submit(fn, self._share(task), *args, pure=False))
+
+    def close(self) -> None:
+        """Close the client and any cluster this executor started."""
+        with contextlib.suppress(Exception):
+            if self._client is not None:
+                self._client.close()
+        with contextlib.suppress(Exception):
+            if self._cluster is not None:
+                self._cluster.close()
+        self._client = self._cluster = None
+
+    def __enter__(self) -> DaskExecutor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -19,11 +19,12 @@ from hypothesis import strategies as st
 
 from tests.random_trees import crba, random_revolute_tree
 from vimcert.bounds.congruence import vertices as congruence_vertices
-from vimcert.bounds.congruence.bound import CongruenceBound, CongruenceEnclosure
+from vimcert.bounds.congruence.bound import CongruenceBound
+from vimcert.bounds.congruence.enclosure import CongruenceEnclosure
 from vimcert.bounds.lambda_min import certified_lambda_min, stack_lambda_min_lower
 from vimcert.bounds.trig.enclosure import TrigStackEnclosure
 from vimcert.bounds.trig.poly import TrigPoly
-from vimcert.bounds.workspace.driver import H_enclosure
+from vimcert.bounds.workspace.engines import H_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import SolverError
 from vimcert.robot import RobotModel, load_robot

@@ -21,8 +21,8 @@ from hypothesis import strategies as st
 
 from tests.random_urdf import mass_matrix_and_derivatives, random_urdf
 from tests.redteam_oracles import float_noise
-from vimcert.bounds.congruence.bound import CongruenceBound, Transformed
-from vimcert.bounds.congruence.shift import largest_passing
+from vimcert.bounds.congruence.bound import CongruenceBound
+from vimcert.bounds.congruence.shift import Transformed, largest_passing
 from vimcert.bounds.trig.enclosure import TrigStackEnclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import InputError

@@ -9,10 +9,10 @@ import numpy as np
 from conftest import run_cli
 
 from tests.random_trees import random_revolute_tree
-from vimcert.bounds import workspace_bounds
 from vimcert.bounds.bnb.executor import DaskExecutor
 from vimcert.bounds.bnb.maximise import maximise
 from vimcert.bounds.workspace.c_h_zeta import c_h_bound, c_h_value
+from vimcert.bounds.workspace.driver import workspace_bounds
 from vimcert.bounds.workspace.engines import dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import Workspace, load_robot

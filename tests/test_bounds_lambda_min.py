@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vimcert.bounds import certified_lambda_min
+from vimcert.bounds.lambda_min import certified_lambda_min
 from vimcert.errors import WorkspaceError
 
 A, B, C = 0.75, 0.25, 0.25  # planar2 with 1 kg tip masses on 0.5 m links

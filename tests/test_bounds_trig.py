@@ -19,7 +19,7 @@ from tests.random_trees import crba, random_revolute_tree
 from vimcert.bounds.sx.program import SXProgram
 from vimcert.bounds.trig.degree import trig_degrees
 from vimcert.bounds.trig.enclosure import HybridStackEnclosure, TrigStackEnclosure
-from vimcert.bounds.workspace.driver import H_enclosure, dH_enclosure
+from vimcert.bounds.workspace.engines import H_enclosure, dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import WorkspaceError
 from vimcert.robot import load_robot

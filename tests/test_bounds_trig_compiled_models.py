@@ -25,7 +25,7 @@ from vimcert.bounds.workspace.c_h_zeta import (
     zeta_bound_quadratic,
     zeta_point,
 )
-from vimcert.bounds.workspace.driver import dH_enclosure
+from vimcert.bounds.workspace.engines import dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import RobotModel
 

@@ -22,12 +22,12 @@ from hypothesis import strategies as st
 
 from tests.random_trees import crba, dH_pinocchio, random_revolute_tree
 from tests.random_urdf import mass_matrix_and_derivatives, random_urdf
-from vimcert.bounds.congruence.bound import CongruenceEnclosure
+from vimcert.bounds.congruence.enclosure import CongruenceEnclosure
 from vimcert.bounds.interval import arith as iv
 from vimcert.bounds.sx.program import SXProgram
 from vimcert.bounds.trig import kernel as trig_kernel
 from vimcert.bounds.trig.degree import trig_degrees
-from vimcert.bounds.trig.enclosure import HybridStackEnclosure, stack_polys
+from vimcert.bounds.trig.enclosure import HybridStackEnclosure
 from vimcert.bounds.trig.grid import (
     OutputSlice,
     grid_nodes,
@@ -37,6 +37,7 @@ from vimcert.bounds.trig.grid import (
     tensor_coefficients,
 )
 from vimcert.bounds.trig.poly import TrigPoly, _float_error, fit_trig_poly
+from vimcert.bounds.trig.stacking import stack_polys
 from vimcert.bounds.trig.trie import Trie
 from vimcert.bounds.workspace.engines import AUTO_TRIG_COST, H_enclosure, dH_enclosure
 from vimcert.dynamics import build_dynamics

@@ -24,7 +24,8 @@ from vimcert.bounds.interval.cholesky import interval_cholesky_ok
 from vimcert.bounds.trig import kernel as trig_kernel
 from vimcert.bounds.trig.enclosure import TrigStackEnclosure
 from vimcert.bounds.trig.taylor import dot_axis1
-from vimcert.bounds.workspace.driver import H_enclosure, bound_c_H, dH_enclosure
+from vimcert.bounds.workspace.engines import H_enclosure, dH_enclosure
+from vimcert.bounds.workspace.quantity import bound_c_H
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import Workspace, load_robot
 

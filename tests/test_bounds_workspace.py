@@ -11,7 +11,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vimcert.bounds import bound_c_H, bound_zeta, workspace_bounds
 from vimcert.bounds.sx.symmetric import SymStackEnclosure
 from vimcert.bounds.workspace.c_h_zeta import (
     c_h_bound_first,
@@ -20,6 +19,8 @@ from vimcert.bounds.workspace.c_h_zeta import (
     zeta_bound_first,
     zeta_bound_second,
 )
+from vimcert.bounds.workspace.driver import workspace_bounds
+from vimcert.bounds.workspace.quantity import bound_c_H, bound_zeta
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import Workspace, load_robot
 

@@ -16,7 +16,6 @@ from hypothesis import strategies as st
 from tests.random_trees import dH_pinocchio, random_revolute_tree
 from vimcert.bounds.taylor.quadratic import box_quadratic_sup, lmax_upper_quadratic
 from vimcert.bounds.trig.enclosure import TrigStackEnclosure
-from vimcert.bounds.workspace import c_h_zeta as quantities
 from vimcert.bounds.workspace.c_h_zeta import (
     c_h_bound,
     c_h_bound_quadratic,
@@ -24,7 +23,8 @@ from vimcert.bounds.workspace.c_h_zeta import (
     zeta_bound_quadratic,
     zeta_point,
 )
-from vimcert.bounds.workspace.driver import dH_enclosure
+from vimcert.bounds.workspace.engines import dH_enclosure
+from vimcert.bounds.workspace.model_order import quadratises
 from vimcert.dynamics import build_dynamics
 from vimcert.robot import RobotModel
 
@@ -119,7 +119,7 @@ def test_zeta_and_c_H_bounds_above_pinocchio(seed: int, n: int, half: float, hol
     quad = zeta_bound_quadratic(enc, lo, hi, hold)[0][0]
     hybrid = dH_enclosure(build_dynamics(robot))
     # the dispatch with the models asked for (band of both bounds, held variables)
-    assert quantities.quadratises(hybrid)
+    assert quadratises(hybrid)
     # the dispatch with the models asked for (band of both bounds, held variables)
     full = zeta_bound(hybrid, lo, hi, "second")[0][0]
     c_full = c_h_bound(hybrid, lo, hi, "second")[0][0]

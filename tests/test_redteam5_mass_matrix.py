@@ -22,7 +22,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.random_trees import crba
-from vimcert.bounds import workspace_bounds
+from vimcert.bounds.workspace.driver import workspace_bounds
 from vimcert.design.verify import verify_gains
 from vimcert.dynamics import build_dynamics
 from vimcert.dynamics.positivity import mass_matrix_positivity

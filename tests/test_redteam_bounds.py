@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from tests.random_urdf import random_urdf
 from tests.redteam_oracles import Oracle, float_noise
-from vimcert.bounds import workspace_bounds
+from vimcert.bounds.workspace.driver import workspace_bounds
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import InputError
 from vimcert.robot import Workspace, load_urdf

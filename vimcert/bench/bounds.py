@@ -54,10 +54,9 @@ from pathlib import Path
 import numpy as np
 
 from vimcert.bench import Figure, bounds_codac
-from vimcert.bounds import Sandwich
 from vimcert.bounds.bnb.executor import DaskExecutor
 from vimcert.bounds.bnb.maximise import maximise, relative_gap
-from vimcert.bounds.congruence.bound import CongruenceEnclosure
+from vimcert.bounds.congruence.enclosure import CongruenceEnclosure
 from vimcert.bounds.lambda_min import stack_lambda_min_lower
 from vimcert.bounds.search import local_ascent
 from vimcert.bounds.sx.stack import StackEnclosure
@@ -71,13 +70,9 @@ from vimcert.bounds.workspace.c_h_zeta import (
     zeta_bound_second,
     zeta_value,
 )
-from vimcert.bounds.workspace.driver import (
-    H_enclosure,
-    bound_c_H,
-    bound_H_eig,
-    bound_zeta,
-    dH_enclosure,
-)
+from vimcert.bounds.workspace.engines import H_enclosure, dH_enclosure
+from vimcert.bounds.workspace.quantity import bound_c_H, bound_H_eig, bound_zeta
+from vimcert.bounds.workspace.sandwich import Sandwich
 from vimcert.dynamics import Dynamics, build_dynamics
 from vimcert.robot import Workspace, load_robot
 

@@ -23,7 +23,7 @@ from vimcert.errors import InputError
 from vimcert.inputs.numeric import BOXES, JOINT_POSITION, JOINT_SPEED, TOLERANCE, WORKERS
 
 if TYPE_CHECKING:
-    from vimcert.bounds import Sandwich
+    from vimcert.bounds.workspace.sandwich import Sandwich
 
 __all__ = ["DEFAULT_BOXES", "bounds", "bounds_units", "guard_line"]
 
@@ -173,7 +173,7 @@ def bounds(
 
         check_scheduler(scheduler)
     # Deferred so that `vimcert --help` and bad flags stay fast.
-    from vimcert.bounds import workspace_bounds
+    from vimcert.bounds.workspace.driver import workspace_bounds
     from vimcert.dynamics import build_dynamics
     from vimcert.robot import JointSelection, Workspace, load_robot
 

@@ -420,7 +420,8 @@ def basis_enclosure(dyn: Any, engine: str = "graph") -> Any:
     from vimcert.bounds.sx.symmetric import SymStackEnclosure
 
     if engine == "trig":
-        from vimcert.bounds.trig.enclosure import TrigStackEnclosure, stack_polys
+        from vimcert.bounds.trig.enclosure import TrigStackEnclosure
+        from vimcert.bounds.trig.stacking import stack_polys
         from vimcert.bounds.workspace.engines import trig_fit
 
         poly = trig_fit(dyn, "auto")

@@ -10,7 +10,7 @@ bounded is ``min_j lambda_min(M_j(q))``, each sub-box is enclosed for all member
 (:class:`vimcert.bounds.sx.symmetric.SymStackEnclosure`, whose shared subexpressions such as
 ``dH/dq_i`` are enclosed once), and each member's interval matrix gets the rigorous
 eigenvalue bound of :func:`vimcert.bounds.interval.linalg.interval_sym_eig_bounds`. This is the
-stack form of :func:`vimcert.bounds.certified_lambda_min`, built from the same primitives;
+stack form of :func:`vimcert.bounds.lambda_min.certified_lambda_min`, built from the same primitives;
 only sub-boxes where some member is near the threshold are refined, instead of one search
 per velocity vertex.
 

@@ -1,7 +1,7 @@
 """Paper Eq. (37): ``lambda_min((1-alpha)/2 K + D) >= 1/2 c_H vbar``.
 
 ``c_H`` is a certified upper bound of ``sup_q sum_i ||dH/dq_i||_2`` over the joint box
-(:func:`vimcert.bounds.workspace_bounds`), and ``vbar = max ||qdot||_2 = ||v_max||_2`` over
+(:func:`vimcert.bounds.workspace.driver.workspace_bounds`), and ``vbar = max ||qdot||_2 = ||v_max||_2`` over
 the velocity box. The left side is increasing in K, so the envelope's worst case is
 ``K_lo``. At one state the pointwise form is
 ``lambda_min(G) - 1/2 sum_i ||dH/dq_i(q)|| ||qdot||``, whose infimum over the region is at
@@ -51,7 +51,7 @@ def certified_c_H(dyn: Any, ws: Any, *, tol: float, budget_s: float) -> tuple[fl
     wall-clock guard, raised to :data:`C_H_MIN_GUARD_S` (when it fires anyway the bound is still
     sound, but machine dependent).
     """
-    from vimcert.bounds import bound_c_H
+    from vimcert.bounds.workspace.quantity import bound_c_H
 
     guard = max(budget_s, C_H_MIN_GUARD_S)
     c_h = bound_c_H(dyn, ws, tol=tol, budget_s=guard, max_boxes=C_H_MAX_BOXES)

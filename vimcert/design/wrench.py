@@ -9,7 +9,7 @@ the Euclidean norm, ``|f| <= F`` and ``|m| <= TAU``, the triangle inequality giv
     ``      <= sqrt(max_q lambda_max(J_v J_v^T)) F + sqrt(max_q lambda_max(J_w J_w^T)) TAU``
 
 for every ``q`` in the joint box. The two maxima are certified upper bounds over the box
-(:func:`vimcert.bounds.certified_lambda_min` of ``-J J^T``, 3 x 3), the square roots and
+(:func:`vimcert.bounds.lambda_min.certified_lambda_min` of ``-J J^T``, 3 x 3), the square roots and
 the sum rounded upwards, so the joint-torque bound is rigorous. ``J_w``'s columns are unit
 joint axes (or 0), so ``||J_w^T||_2 <= ||J_w||_F = sqrt(k)`` for the k rotating joints on
 the frame's path, exactly; the smaller of the two bounds is used. The result is what a
@@ -29,7 +29,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from vimcert.bounds import certified_lambda_min
+from vimcert.bounds.lambda_min import certified_lambda_min
 from vimcert.errors import CheckFailed, InputError
 from vimcert.inputs.numeric import parse_real
 from vimcert.io import to_jsonable

@@ -66,17 +66,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds.congruence.blocks import transform_blocks
-from vimcert.bounds.congruence.enclosure import CongruenceEnclosure
 from vimcert.bounds.congruence.layout import taylor_layout
 from vimcert.bounds.congruence.precondition import (
     MODES,
-    SHIFT,
     congruence_map,
     gram_enclosure,
     preconditioner,
 )
 from vimcert.bounds.congruence.shift import Transformed, largest_passing
-from vimcert.bounds.congruence.vertices import VERTEX_VARS, Cross, vertex_sets
+from vimcert.bounds.congruence.vertices import Cross, vertex_sets
 from vimcert.bounds.interval import arith as iv
 from vimcert.bounds.interval.arith import gamma
 from vimcert.bounds.interval.linalg import sym_from_upper
@@ -86,14 +84,7 @@ from vimcert.bounds.trig.poly import TrigPoly, fit_trig_poly
 from vimcert.bounds.trig.taylor import derivative_blocks, dot_axis1, monomial_ranges
 from vimcert.errors import SolverError
 
-__all__ = [
-    "MODES",
-    "SHIFT",
-    "VERTEX_VARS",
-    "CongruenceBound",
-    "CongruenceEnclosure",
-    "Transformed",
-]
+__all__ = ["CongruenceBound"]
 
 Arr = NDArray[np.float64]
 

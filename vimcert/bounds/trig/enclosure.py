@@ -45,7 +45,7 @@ from vimcert.bounds.trig.poly import TrigPoly, fit_trig_poly
 from vimcert.bounds.trig.quadratise import QuadPolys, quadratise, upper_sum
 from vimcert.bounds.trig.stacking import stack_polys
 
-__all__ = ["HybridStackEnclosure", "TrigStackEnclosure", "stack_polys"]
+__all__ = ["HybridStackEnclosure", "TrigStackEnclosure"]
 
 Arr = NDArray[np.float64]
 _PERIOD_UP = float(iv.rup(np.array(2.0 * np.pi * (1.0 + 2.0**-50))))

@@ -58,8 +58,6 @@ from vimcert.bounds.taylor.quadratic import (
     rotate_quadratic,
 )
 from vimcert.bounds.workspace.model_order import (
-    AUTO_ORDER,
-    ORDERS,
     QUAD_BOTH,
     QUAD_FIRST,
     QUAD_HOLD,
@@ -67,18 +65,12 @@ from vimcert.bounds.workspace.model_order import (
     RESOLVED,
     by_width,
     quadratises,
-    resolve_order,
 )
 from vimcert.errors import SolverError, WorkspaceError
 
 __all__ = [
-    "AUTO_ORDER",
-    "ORDERS",
-    "RESOLVED",
     "c_h_bound",
     "c_h_value",
-    "quadratises",
-    "resolve_order",
     "signed_parts",
     "zeta_bound",
     "zeta_point",
@@ -126,7 +118,7 @@ def signed_parts(lin: SymLinearisation) -> tuple[LmaxParts, LmaxParts, Arr]:
 def c_h_bound(enc: StackEnclosure, lo: Arr, hi: Arr, order: str = "first") -> tuple[Arr, Arr]:
     """Certified upper bounds of ``sum_i ||A_i(q)||_2`` over boxes, and split scores.
 
-    ``order``: a resolved order (:data:`RESOLVED`; see :func:`resolve_order`).
+    ``order``: a resolved order (:data:`RESOLVED`; see :func:`~vimcert.bounds.workspace.model_order.resolve_order`).
     """
     return _by_order(enc, lo, hi, order, c_h_bound_first, c_h_bound_second, c_h_bound_quadratic)
 

@@ -13,8 +13,7 @@ The four searches (:mod:`vimcert.bounds.workspace.quantity`) share one budget th
 work-driven scheduler of :mod:`vimcert.bounds.workspace.schedule`: rounds of boxes, shared in
 proportion to each quantity's gap over its tolerance. The enclosures are chosen in
 :mod:`vimcert.bounds.workspace.engines`; the result is :class:`WorkspaceBounds`
-(:mod:`vimcert.bounds.workspace.result`). The names of those modules that callers used
-from here are re-exported.
+(:mod:`vimcert.bounds.workspace.result`).
 
 Examples
 --------
@@ -31,33 +30,20 @@ from __future__ import annotations
 import time
 
 from vimcert.bounds.bnb.executor import BoxExecutor
-from vimcert.bounds.workspace.engines import ENGINES, H_enclosure, dH_enclosure
+from vimcert.bounds.workspace.engines import H_enclosure, dH_enclosure
 from vimcert.bounds.workspace.quantity import (
-    bound_c_H,
-    bound_H_eig,
-    bound_H_eigs,
-    bound_zeta,
     c_h_quantity,
     h_eig_quantity,
     joint_box,
     zeta_quantity,
 )
-from vimcert.bounds.workspace.result import METHODS, WorkspaceBounds
+from vimcert.bounds.workspace.result import WorkspaceBounds
 from vimcert.bounds.workspace.schedule import schedule
 from vimcert.dynamics import Dynamics
 from vimcert.progress import ProgressFn, report_progress
 from vimcert.robot import Workspace
 
 __all__ = [
-    "ENGINES",
-    "METHODS",
-    "H_enclosure",
-    "WorkspaceBounds",
-    "bound_H_eig",
-    "bound_H_eigs",
-    "bound_c_H",
-    "bound_zeta",
-    "dH_enclosure",
     "workspace_bounds",
 ]
 

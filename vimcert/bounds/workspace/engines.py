@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vimcert.bounds.congruence.bound import CongruenceBound, CongruenceEnclosure
+from vimcert.bounds.congruence.bound import CongruenceBound
+from vimcert.bounds.congruence.enclosure import CongruenceEnclosure
 from vimcert.bounds.sx.stack import StackEnclosure
 from vimcert.bounds.sx.symmetric import SymStackEnclosure
 from vimcert.bounds.trig.enclosure import HybridStackEnclosure, TrigStackEnclosure

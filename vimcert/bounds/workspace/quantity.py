@@ -35,13 +35,13 @@ from vimcert.bounds.sx.stack import StackEnclosure
 from vimcert.bounds.workspace.c_h_zeta import (
     c_h_bound,
     c_h_value,
-    resolve_order,
     zeta_bound,
     zeta_point,
     zeta_value,
 )
 from vimcert.bounds.workspace.cost_model import quantity_cost
 from vimcert.bounds.workspace.engines import H_enclosure, dH_enclosure, reduced_box
+from vimcert.bounds.workspace.model_order import resolve_order
 from vimcert.bounds.workspace.result import METHODS
 from vimcert.bounds.workspace.sandwich import Sandwich
 from vimcert.dynamics import Dynamics

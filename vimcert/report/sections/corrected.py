@@ -6,7 +6,7 @@ kernel's audit of that derivation (not repeated when it is the report's own). Th
 reading is computed for that robot and gains: Q >= cI needs D - eps H - 1/2 Hdot > 0, so
 eps < (lambda_min(D) - 1/2 zeta vbar) / lambda_max(H), and eps K - 1/2 Kdot > 0, so the
 stiffness may grow no faster than Kdot <= 2 mu K with mu < eps. zeta and lambda_max(H)
-are upper bounds from :func:`vimcert.bounds.workspace_bounds` (the table says whether the
+are upper bounds from :func:`vimcert.bounds.workspace.driver.workspace_bounds` (the table says whether the
 enclosure certified them within the profile's budget).
 """
 
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from vimcert.bounds import workspace_bounds
+from vimcert.bounds.workspace.driver import workspace_bounds
 from vimcert.design import load_gains
 from vimcert.dynamics import build_dynamics
 from vimcert.proof.loader import resolve

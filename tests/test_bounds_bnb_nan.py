@@ -1,9 +1,9 @@
-"""Red team, session 5: the branch and bound when an enclosure comes back NaN.
+"""Branch and bound when an enclosure comes back NaN: the certified side never drops.
 
-A NaN bound was never split (``argsort`` puts it last), never retired into
-``retired_max`` and dropped by ``max(retired_max, nan)``: the upper bound became that of
-the other boxes, "converged", and a threshold question "holds". Now a NaN bound reads as
-``+inf`` (the box keeps its parent's bound). The oracle is the function's exact maximum;
+A NaN bound must not be left unsplit (``argsort`` puts it last), nor vanish from
+``retired_max`` through ``max(retired_max, nan)``: that would make the upper bound the
+other boxes', "converged", and a threshold question "holds". A NaN bound reads as ``+inf``
+(the box keeps its parent's bound). The oracle is the function's exact maximum;
 the false variant (an enclosure shrunk below the function on the same boxes) is caught by
 the same comparison.
 """

@@ -1,14 +1,14 @@
-"""Red team, session 5: the mass matrix the bounds and the H(q) > 0 proof are about.
+"""The mass matrix the bounds and the H(q) > 0 proof are about.
 
-Two holes, each with its true and false variant:
+Two cases, each with its true and false variant:
 
 - an inertia with a slightly negative principal moment passes the URDF check (its
-  triangle inequalities have a relative slack of 1e-6), and the positivity proof, which
-  only looked at each joint's own body along its own motion, called ``H(q) > 0`` proved
-  while H is indefinite near one angle;
-- the dynamics snapped every inertia constant below 1e-14 to zero (an absolute threshold),
-  so a small robot (1e-9 kg links, 1 mm) lost its rotational inertia and its certified
-  max eig H was below the URDF's (Pinocchio's) at q = 0.
+  triangle inequalities have a relative slack of 1e-6), so the positivity proof must look
+  beyond each joint's own body along its own motion, or it calls ``H(q) > 0`` proved while
+  H is indefinite near one angle;
+- inertia constants are not snapped to zero below an absolute threshold: a small robot
+  (1e-9 kg links, 1 mm) keeps its rotational inertia, and its certified max eig H is at
+  least the URDF's (Pinocchio's) at q = 0.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Red team: certified workspace bounds against a sampled Pinocchio oracle on random URDFs.
+"""Certified workspace bounds against a sampled Pinocchio oracle on random URDFs.
 
 The robots come from :func:`tests.random_urdf.random_urdf` (revolute, continuous and
 prismatic joints, unnormalised axes, fixed joints, trees, tiny to large inertias, one-sided

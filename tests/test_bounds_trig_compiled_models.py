@@ -154,13 +154,13 @@ def test_shrunken_compiled_remainder_is_caught() -> None:
 
 
 def test_second_order_bands_dispatch_by_width() -> None:
-    """Above QUAD_FIRST the second order is the first-order bound, below QUAD_ONLY the model's."""
+    """Above ``quad_first`` the second order is the first-order bound, below ``quad_only`` the model's."""
     robot = random_revolute_tree(5, 3)
     hybrid = dH_enclosure(build_dynamics(robot))
     c = np.array([[0.3, -0.7, 1.1]])
     for half, expect in (
-        (2.5 * model_order.QUAD_FIRST, "first"),
-        (0.5 * model_order.QUAD_ONLY, "model"),
+        (2.5 * model_order.ORDER_TUNING.quad_first, "first"),
+        (0.5 * model_order.ORDER_TUNING.quad_only, "model"),
     ):
         lo, hi = c - half, c + half
         got = zeta_bound(hybrid, lo, hi, "second")[0]

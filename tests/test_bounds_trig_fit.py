@@ -39,7 +39,7 @@ from vimcert.bounds.trig.grid import (
 from vimcert.bounds.trig.poly import TrigPoly, _float_error, fit_trig_poly
 from vimcert.bounds.trig.stacking import stack_polys
 from vimcert.bounds.trig.trie import Trie
-from vimcert.bounds.workspace.engines import AUTO_TRIG_COST, H_enclosure, dH_enclosure
+from vimcert.bounds.workspace.engines import AUTO_ENGINE, H_enclosure, dH_enclosure
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import InputError, VimcertError
 from vimcert.robot import JointSelection, RobotModel, load_robot, load_urdf
@@ -317,7 +317,7 @@ def test_auto_engine_gives_seven_dof_arms_the_trig_polynomial() -> None:
     fingers = ("panda_finger_joint1=0", "panda_finger_joint2=0")
     dyn = build_dynamics(load_robot("erd:panda", select=JointSelection.parse(fingers, None)))
     d_enc, h_enc = dH_enclosure(dyn), H_enclosure(dyn, 1.0)
-    assert isinstance(d_enc, HybridStackEnclosure) and d_enc.trig.cost <= AUTO_TRIG_COST
+    assert isinstance(d_enc, HybridStackEnclosure) and d_enc.trig.cost <= AUTO_ENGINE.trig_cost
     # 2295 monomials: min eig H without the congruence bound (measured: see enclosures.py)
     assert isinstance(h_enc, HybridStackEnclosure)
     assert isinstance(H_enclosure(build_dynamics(load_robot("ur5")), 1.0), CongruenceEnclosure)

@@ -88,11 +88,10 @@ __all__ = ["CongruenceBound"]
 
 Arr = NDArray[np.float64]
 
-#: Default Taylor order 4 while its derivative blocks times monomials stay below this, else
-#: 3. Measured with the vertex sets' multi-affine part on erd:z1 (387 monomials, 5 variables:
-#: 48762; erd:kinova 38304, ur5_robot 17766): 100 boxes of half-width 0.1 certified positive
-#: 0.96 (order 3) / 0.99 (order 4), 2.3 / 2.2 ms per box; min eig H after 40000 boxes of
-#: branch and bound, volume not yet positive 0.92 / 0.68 (92 / 150 s, load 4.7).
+#: Taylor order 4 while its derivative blocks times H's monomials stay at most this, else 3
+#: (order 4's blocks grow as ``C(n + 4, 4)``): on the largest of the 6-DoF arms (the Z1,
+#: 48762) order 4 certified more boxes at the same cost per box. The figures, and how to
+#: re-measure them, are in ``docs/bounds-tuning.md``.
 ORDER_WORK = 60_000
 
 #: Floats held at once by the per-box coefficient transform (a memory cap, not a result).

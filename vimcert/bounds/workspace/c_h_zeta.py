@@ -58,10 +58,7 @@ from vimcert.bounds.taylor.quadratic import (
     rotate_quadratic,
 )
 from vimcert.bounds.workspace.model_order import (
-    QUAD_BOTH,
-    QUAD_FIRST,
-    QUAD_HOLD,
-    QUAD_ONLY,
+    ORDER_TUNING,
     RESOLVED,
     by_width,
     quadratises,
@@ -287,24 +284,30 @@ def _with_quadratic(
     first: Callable[[StackEnclosure, Arr, Arr], tuple[Arr, Arr]],
     quadratic: Callable[..., tuple[Arr, Arr]],
 ) -> tuple[Arr, Arr]:
-    """``quadratic`` below :data:`QUAD_ONLY`, ``first`` above :data:`QUAD_FIRST`, else the
-    smaller of the two."""
+    """``quadratic`` below ``quad_only``, ``first`` above ``quad_first``, else the smaller of the two.
+
+    The widths are those of :data:`~vimcert.bounds.workspace.model_order.ORDER_TUNING`.
+    """
 
     def both(a: Arr, b: Arr) -> tuple[Arr, Arr]:
         f_val, f_score = first(enc, a, b)
-        q_val, q_score = quadratic(enc, a, b, QUAD_HOLD)
+        q_val, q_score = quadratic(enc, a, b, ORDER_TUNING.quad_hold)
         # split by the scores of the bound that is used; the variables the model holds as
         # intervals keep the first-order scores
-        held = (b - a) > 2.0 * QUAD_HOLD
+        held = (b - a) > 2.0 * ORDER_TUNING.quad_hold
         q_score = np.where(held, f_score, q_score)
         return np.minimum(f_val, q_val), np.where((q_val < f_val)[:, None], q_score, f_score)
 
     def wide(a: Arr, b: Arr) -> tuple[Arr, Arr]:
-        # above QUAD_FIRST the model holds nearly every variable: first order alone
-        return by_width(a, b, lambda x, y: first(enc, x, y), both, enc.relevant, QUAD_FIRST)
+        # above quad_first the model holds nearly every variable: first order alone
+        return by_width(
+            a, b, lambda x, y: first(enc, x, y), both, enc.relevant, ORDER_TUNING.quad_first
+        )
 
-    wide_fn = wide if QUAD_BOTH else (lambda a, b: first(enc, a, b))
-    return by_width(lo, hi, wide_fn, lambda a, b: quadratic(enc, a, b), enc.relevant, QUAD_ONLY)
+    wide_fn = wide if ORDER_TUNING.quad_both else (lambda a, b: first(enc, a, b))
+    return by_width(
+        lo, hi, wide_fn, lambda a, b: quadratic(enc, a, b), enc.relevant, ORDER_TUNING.quad_only
+    )
 
 
 def zeta_bound_first(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:

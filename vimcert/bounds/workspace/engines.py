@@ -18,6 +18,7 @@ Examples
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -32,11 +33,9 @@ from vimcert.dynamics import Dynamics
 from vimcert.errors import WorkspaceError
 
 __all__ = [
-    "AUTO_CONGRUENCE_MONOMIALS",
-    "AUTO_TRIG_COST",
-    "AUTO_TRIG_GRID",
-    "CONGRUENCE_SIGNS",
+    "AUTO_ENGINE",
     "ENGINES",
+    "EngineTuning",
     "H_enclosure",
     "check_engine",
     "dH_enclosure",
@@ -47,45 +46,54 @@ __all__ = [
 #: Enclosure engines: ``"trig"`` (trigonometric polynomial of H with a certified residual,
 #: affine arithmetic on the CRBA graph for narrow-box Taylor forms; refused when H is not
 #: provably a trig polynomial), ``"graph"`` (interval and affine replay of the CRBA graph
-#: only) and ``"auto"`` (trig when H qualifies and its polynomial is small enough, else
-#: graph).
+#: only) and ``"auto"`` (trig when H qualifies and its polynomial is small enough,
+#: :data:`AUTO_ENGINE`, else graph).
 ENGINES = ("auto", "trig", "graph")
 
-#: ``"auto"`` uses the trig engine up to this cost per box (:attr:`TrigStackEnclosure.cost`:
-#: the shared monomial products plus the nonzero coefficients of the values and Jacobians).
-#: Measured with the compiled kernel (dH stacks, 2048 boxes of half-width 0.25, load 4-5):
-#: trig against graph 35 against 299 us/box on the UR5 (cost 2.3e3), 318 against 600 on
-#: the Panda (8.6e4), 333 against 466 on the xArm7 (2.5e5), 2171 against 1131 on a random
-#: 7-joint tree with dense coefficients (cost 1.2e6) and 19681 against 2667 on an 8-joint
-#: one (8.2e6; beyond :data:`AUTO_TRIG_GRID` anyway); with the centre summing the values
-#: only (load 2): 17 against 155, 132 against 313, 256 against 408, 778 against 742 us/box
-#: on the UR5, Panda, xArm7 and that 7-joint tree. The trig enclosures are tighter
-#: (median widths 1.0 against 2.5 on that 7-joint tree, 1.3 against 5.1 on the 8-joint one),
-#: and on the 7-joint tree (joint box +-2.5) c_H's certified upper bound after 16383 boxes
-#: was 821 in 56 s against 46605 in 71 s (graph), max eig H 155 in 22 s against 5452 in 17 s.
-#: ``vimcert bounds --max-boxes 100000`` (load 5-7, same run) on the Panda: c_H gap 60.2 %
-#: against 82.7 %, zeta 58.1 % against 80.7 %, max eig H 44.9 % against 62.7 %, in 81 s
-#: against 110 s; on the xArm7 57.8 / 56.3 / 41.5 % against 78.0 / 77.2 / 59.0 % (127 s
-#: against 171 s). (Before the polynomial was stored sparsely the cost counted every
-#: monomial times every output: 1.5e7 on the Panda, and auto stopped at 4e6.)
-AUTO_TRIG_COST = 2_000_000
 
-#: ``"auto"`` does not even fit the polynomial when the grids of its groups of outputs
-#: (:func:`~vimcert.bounds.trig.poly.fit_trig_poly`) have more points than this in all.
-#: Measured (quiet, load 4): the Panda's and the xArm7's 28 entries of H need 47188 points
-#: and fit in 0.39 and 0.51 s (on one 5^6 grid for all entries, before: 5.4 and 8.8 s); the
-#: 6-DoF arms need 4815 (UR5) to 9219 (Kinova) points and fit in under 0.2 s.
-AUTO_TRIG_GRID = 100_000
+@dataclass(frozen=True)
+class EngineTuning:
+    """When ``engine="auto"`` takes H's trigonometric polynomial and the congruence bound.
 
-#: ``"auto"`` bounds ``lambda_min`` with the congruence bound only while H's polynomial has
-#: at most this many monomials. Measured on the Panda (2295 monomials, load 5): 2047 boxes
-#: of min eig H took 57.9 s with it and 0.5 s without, and certified a lower bound of -68.5
-#: with it against -6.8 without (the graph engine: -13.7 in 0.7 s); the 6-DoF arms have 71
-#: (UR5) to 387 (Z1) monomials.
-AUTO_CONGRUENCE_MONOMIALS = 1000
+    Each limit was chosen by comparing, at equal work, the microseconds per box and the
+    certified gaps of the trig and the graph engine (and of min eig H with and without the
+    congruence bound) on the UR5, the Panda, the xArm7, the Kinova, the Z1 and random 7- and
+    8-joint trees with dense coefficients; the figures, and the commands that re-measure them
+    (``vimcert bounds --robot erd:panda --engine trig --max-boxes 100000 --json``, and
+    ``--engine graph``), are in ``docs/bounds-tuning.md``. The choice changes how tight a
+    certified side is at a given budget, never whether it holds.
 
-#: Signs of H whose ``lambda_min`` uses the congruence bound by default (+1: min eig H).
-CONGRUENCE_SIGNS = (1.0,)
+    Attributes
+    ----------
+    trig_cost
+        The trig engine is used up to this cost per box
+        (:attr:`~vimcert.bounds.trig.enclosure.TrigStackEnclosure.cost`: the shared
+        monomial products plus the nonzero coefficients of the values and Jacobians);
+        beyond it the graph engine is faster per box by more than the trig one is tighter.
+    trig_grid
+        The polynomial is not even fitted when the grids of its groups of outputs
+        (:func:`~vimcert.bounds.trig.poly.fit_trig_poly`) have more points than this in all.
+    congruence_monomials
+        ``lambda_min`` uses the congruence bound only while H's polynomial has at most this
+        many monomials (the 6-DoF arms have 71 to 387; the Panda's 2295 cost a hundred
+        times more per box and certified less).
+    congruence_signs
+        Signs of H whose ``lambda_min`` uses the congruence bound (+1: min eig H).
+    """
+
+    trig_cost: int
+    trig_grid: int
+    congruence_monomials: int
+    congruence_signs: tuple[float, ...]
+
+
+#: The tuning in use (see :class:`EngineTuning` for what was measured).
+AUTO_ENGINE = EngineTuning(
+    trig_cost=2_000_000,
+    trig_grid=100_000,
+    congruence_monomials=1000,
+    congruence_signs=(1.0,),
+)
 
 Arr = NDArray[np.float64]
 
@@ -108,7 +116,7 @@ def trig_fit(dyn: Dynamics, engine: str) -> Any:
     check_engine(engine)
     if engine == "graph":
         return None
-    grid = AUTO_TRIG_GRID if engine == "auto" else _TRIG_GRID_MAX
+    grid = AUTO_ENGINE.trig_grid if engine == "auto" else _TRIG_GRID_MAX
     key = (id(dyn), grid)
     cached = _FITS.get(key)
     if cached is not None and cached[0] is dyn:
@@ -133,7 +141,7 @@ def dH_enclosure(dyn: Dynamics, engine: str = "auto") -> StackEnclosure:
         return graph
     trig = TrigStackEnclosure.of_derivatives(dyn.H_expr, dyn.q, poly=poly)
     assert trig is not None
-    if engine == "auto" and trig.cost > AUTO_TRIG_COST:
+    if engine == "auto" and trig.cost > AUTO_ENGINE.trig_cost:
         return graph
     return HybridStackEnclosure(trig, graph)
 
@@ -144,9 +152,9 @@ def H_enclosure(
     """The enclosure of ``sign * H`` (``sign`` = +-1) that ``engine`` selects.
 
     With the trig engine, ``lambda_min`` bounds come from the congruence primitive
-    (:class:`~vimcert.bounds.congruence.bound.CongruenceEnclosure`) when ``congruence`` is true;
-    None chooses by :data:`CONGRUENCE_SIGNS` and :data:`AUTO_CONGRUENCE_MONOMIALS` (measured:
-    see there).
+    (:class:`~vimcert.bounds.congruence.enclosure.CongruenceEnclosure`) when ``congruence``
+    is true; None chooses by :data:`AUTO_ENGINE` (its ``congruence_signs`` and
+    ``congruence_monomials``).
     """
     graph = SymStackEnclosure([sign * dyn.H_expr], dyn.q)
     poly = trig_fit(dyn, engine)
@@ -154,11 +162,13 @@ def H_enclosure(
         return graph
     trig = TrigStackEnclosure.of_matrix(dyn.H_expr, dyn.q, sign=sign, poly=poly)
     assert trig is not None
-    if engine == "auto" and trig.cost > AUTO_TRIG_COST:
+    if engine == "auto" and trig.cost > AUTO_ENGINE.trig_cost:
         return graph
     hybrid = HybridStackEnclosure(trig, graph)
     if congruence is None:
-        congruence = sign in CONGRUENCE_SIGNS and poly.size <= AUTO_CONGRUENCE_MONOMIALS
+        congruence = (
+            sign in AUTO_ENGINE.congruence_signs and poly.size <= AUTO_ENGINE.congruence_monomials
+        )
     if not congruence:
         return hybrid
     return CongruenceEnclosure(hybrid, CongruenceBound(trig.poly, 1, dyn.n))

@@ -10,7 +10,7 @@ What makes it rigorous
   ``u = 2^-53``) whatever the summation order or FMA use, plus ``k`` times the underflow
   unit. Radii are computed from nonnegative terms, each rounded; a result of ``m``
   roundings of nonnegative numbers is at least ``(1 - u)^m`` times the exact value, so
-  multiplying by :func:`_inflate` ``(1 + 2 m u)`` and rounding up once more bounds it.
+  multiplying by :func:`inflate` ``(1 + 2 m u)`` and rounding up once more bounds it.
 - **Eigenvalues of a float symmetric matrix** (:func:`float_sym_eig_bounds`): with ``V``
   from ``numpy.linalg.eigh``, ``B = V^T A V`` is enclosed by two ball products; Gershgorin
   discs of the enclosure bound the eigenvalues of ``B``, and ``min_i B_ii`` / ``max_i B_ii``
@@ -72,17 +72,12 @@ _ETA = 1e-300  # far above k times the underflow unit for any k used here
 
 def inflate(x: Arr, roundings: int) -> Arr:
     """Upper bound of the exact value of a nonnegative result after ``roundings`` roundings."""
-    return _inflate(x, roundings)
+    return rup(x * inflate_factor(roundings) + _ETA)
 
 
 def inflate_factor(roundings: int) -> float:
     """The factor of :func:`inflate` (before its ``+ 1e-300`` and rounding up)."""
     return 1.0 + 2.0 * (roundings + 2) * _U
-
-
-def _inflate(x: Arr, roundings: int) -> Arr:
-    """Upper bound of the exact value of a nonnegative result after ``roundings`` roundings."""
-    return rup(x * inflate_factor(roundings) + _ETA)
 
 
 def matmul_ball(am: Arr, ar: Arr | None, bm: Arr, br: Arr | None) -> tuple[Arr, Arr]:
@@ -113,7 +108,7 @@ def matmul_ball(am: Arr, ar: Arr | None, bm: Arr, br: Arr | None) -> tuple[Arr, 
     if ar is not None:
         rad = rad + ar @ (abs_b + (br if br is not None else 0.0))
         roundings += k + 2
-    return cm, _inflate(rad, roundings)
+    return cm, inflate(rad, roundings)
 
 
 def nonneg_spectral_radius_upper(r: Arr, iterations: int = 4) -> Arr:
@@ -141,7 +136,7 @@ def nonneg_spectral_radius_upper(r: Arr, iterations: int = 4) -> Arr:
         # Keep x strictly positive so that the quotient bound applies.
         x = np.maximum(x, 1e-6)
     y = np.einsum("...ij,...j->...i", r, x)
-    y_up = _inflate(y, k + 1)
+    y_up = inflate(y, k + 1)
     return rup(np.max(y_up / x, axis=-1))
 
 
@@ -166,7 +161,7 @@ def orthogonality_defect(v: Arr) -> Arr:
     sums = np.maximum(
         np.max(np.sum(f_mat, axis=-1), axis=-1), np.max(np.sum(f_mat, axis=-2), axis=-1)
     )
-    f = _inflate(sums, k + 1)
+    f = inflate(sums, k + 1)
     if np.any(f >= 0.5):
         raise SolverError("numpy", "eigenvectors far from orthogonal", "bounding eigenvalues")
     return f
@@ -211,7 +206,7 @@ def float_sym_eig_bounds(a: Arr) -> tuple[tuple[Arr, Arr], tuple[Arr, Arr]]:
     diag = np.diagonal(bm, axis1=-2, axis2=-1)
     diag_r = np.diagonal(br, axis1=-2, axis2=-1)
     off = np.where(np.eye(k, dtype=bool), 0.0, np.abs(bm) + br)
-    off_sum = _inflate(np.sum(off, axis=-1), k + 1)
+    off_sum = inflate(np.sum(off, axis=-1), k + 1)
     radius = rup(off_sum + diag_r)
     lb = np.min(rdown(diag - radius), axis=-1)
     ub = np.max(rup(diag + radius), axis=-1)
@@ -262,7 +257,7 @@ def interval_sym_eig_enclosure(lo: Arr, hi: Arr) -> tuple[tuple[Arr, Arr], tuple
     """
     mid, rad = _centre_radius(lo, hi)
     (a, b), (c, d) = float_sym_eig_bounds(mid)
-    rho = _radius_norm(rad)
+    rho = radius_norm(rad)
     return (rdown(a - rho), rup(b + rho)), (rdown(c - rho), rup(d + rho))
 
 
@@ -285,10 +280,6 @@ def interval_sym_eig_bounds(lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
 
 def radius_norm(rad: Arr) -> Arr:
     """Upper bound of ``||R||_2`` for entrywise nonnegative radii (inf when not finite)."""
-    return _radius_norm(rad)
-
-
-def _radius_norm(rad: Arr) -> Arr:
     finite = np.all(np.isfinite(rad), axis=(-2, -1))
     rho = nonneg_spectral_radius_upper(np.where(np.isfinite(rad), rad, 0.0))
     return np.where(finite, rho, np.inf)
@@ -298,7 +289,7 @@ def interval_sym_norm_upper(lo: Arr, hi: Arr) -> Arr:
     """Upper bound of ``||M||_2`` over the symmetric matrices between ``lo`` and ``hi``."""
     mid, rad = _centre_radius(lo, hi)
     (lmin_lo, _), (_, lmax_hi) = float_sym_eig_bounds(mid)
-    return rup(np.maximum(lmax_hi, -lmin_lo) + _radius_norm(rad))
+    return rup(np.maximum(lmax_hi, -lmin_lo) + radius_norm(rad))
 
 
 def interval_block_row_norm_upper(lo: Arr, hi: Arr) -> Arr:
@@ -324,6 +315,6 @@ def interval_block_row_norm_upper(lo: Arr, hi: Arr) -> Arr:
     sm, sr = matmul_ball(w, None, np.swapaxes(w, -1, -2), None)
     smax = interval_sym_eig_bounds(rdown(sm - sr), rup(sm + sr))[1]
     centre = rup(np.sqrt(np.maximum(smax, 0.0)))
-    rr = _inflate(wr @ np.swapaxes(wr, -1, -2), m * k + 1)
+    rr = inflate(wr @ np.swapaxes(wr, -1, -2), m * k + 1)
     spread = rup(np.sqrt(nonneg_spectral_radius_upper(rr)))
     return np.where(finite, rup(centre + spread), np.inf)

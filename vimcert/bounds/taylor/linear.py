@@ -62,6 +62,7 @@ __all__ = [
     "parts_from",
     "rotate",
     "row_sum_norm",
+    "top_entry_bound",
 ]
 
 Arr = NDArray[np.float64]
@@ -96,11 +97,6 @@ class LmaxParts:
 
 
 def row_sum_norm(mag: Arr) -> Arr:
-    """Upper bound of the spectral norm of symmetric matrices with entry magnitudes ``mag``."""
-    return _rows_upper(mag)
-
-
-def _rows_upper(mag: Arr) -> Arr:
     """Upper bound of the spectral norm of symmetric matrices with entry magnitudes ``mag``."""
     k = mag.shape[-1]
     return inflate(np.max(np.sum(mag, axis=-1), axis=-1), k + 1)
@@ -178,6 +174,78 @@ def lmax_parts(c: Arr, g: Arr, r: Arr, phi: Arr, v: Arr | None = None) -> LmaxPa
     return parts_from(rotate(c, g, v), r, phi)
 
 
+def top_entry_bound(
+    bm: Arr,
+    br: Arr,
+    a0: Arr,
+    a_low: Arr,
+    beta: Arr | None,
+    c_spread: Arr | None,
+    f: Arr,
+    phi: Arr,
+    finite: NDArray[np.bool_],
+) -> tuple[Arr, Arr, Arr, Arr]:
+    """The rigorous eigenvalue step of every model: ``lambda_max <= a(d) + h(g_min, beta_max)``.
+
+    With ``M = V^T A V`` split into its top entry ``a``, the column ``b`` below it and the
+    rest block (module docstring), this takes bounds over the box of each piece and returns
+    the constant part of the bound, ``a_0 + h + ||V||^2 phi``, to which the caller adds the
+    top entry's variation (linear in :mod:`vimcert.bounds.taylor.linear`, quadratic in
+    :mod:`vimcert.bounds.taylor.quadratic`) before the Ostrowski step.
+
+    Parameters
+    ----------
+    bm, br
+        ``(N, k, k)`` ball enclosure of ``V^T C V`` (top eigenvector last).
+    a0
+        ``(N,)`` upper bound of the top entry at the centre.
+    a_low
+        ``(N,)`` lower bound of the top entry over the box.
+    beta
+        ``(N,)`` upper bound of ``||b(d)||`` over the box (None when ``k == 1``).
+    c_spread
+        ``(N,)`` upper bound of how far ``lambda_max`` of the rest block moves over the
+        box from its centre (None when ``k == 1``).
+    f
+        ``(N,)`` orthogonality defect of ``V``.
+    phi
+        ``(N,)`` bounds of ``||R||_2``.
+    finite
+        ``(N,)`` which problems had finite inputs (the others get infinite bounds).
+
+    Returns
+    -------
+    tuple
+        ``(base, floor, psi, c0)``: the constant part of the bound (inf where not
+        finite), a lower bound of ``inf_box lambda_max(A)`` (already mapped back to ``A``),
+        the remainder's share ``psi >= ||V||^2 phi`` and the Gershgorin bound ``c0`` of
+        ``lambda_max`` of the rest block at the centre (-inf when ``k == 1``).
+    """
+    k = bm.shape[-1]
+    t = k - 1
+    if beta is not None and c_spread is not None and k > 1:
+        rest_mag = np.where(np.eye(t, dtype=bool), 0.0, np.abs(bm[:, :t, :t]) + br[:, :t, :t])
+        diag = np.diagonal(bm[:, :t, :t], axis1=-2, axis2=-1)
+        diag_r = np.diagonal(br[:, :t, :t], axis1=-2, axis2=-1)
+        gersh = rup(inflate(np.sum(rest_mag, axis=-1), t + 1) + diag_r)
+        c0 = np.max(rup(diag + gersh), axis=-1)
+        c_max = rup(c0 + c_spread)
+        gap = rdown(a_low - c_max)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            root = np.sqrt(0.25 * gap * gap + beta * beta)
+            h_pos = beta * beta / (0.5 * gap + root)
+        h = np.where(gap > 0, h_pos, np.abs(gap) + beta)
+        h = np.where(beta > 0, h, np.where(gap > 0, 0.0, np.abs(gap)))
+        h = rup(h * (1.0 + _REL) + np.finfo(np.float64).tiny)
+    else:
+        h = np.zeros(bm.shape[0])
+        c0 = np.full(bm.shape[0], -np.inf)
+    psi = rup(rup(1.0 + f) * phi)
+    base = np.where(finite, rup(rup(a0 + h) + psi), np.inf)
+    floor = np.where(finite, ostrowski_low(rdown(a_low - psi), f), -np.inf)
+    return base, floor, psi, c0
+
+
 def parts_from(rot: Rotated, r: Arr, phi: Arr) -> LmaxParts:
     """:func:`lmax_parts` from an already rotated problem (see :meth:`Rotated.negated`)."""
     bm, br, gm, gr, f, finite = rot.bm, rot.br, rot.gm, rot.gr, rot.f, rot.finite
@@ -188,6 +256,8 @@ def parts_from(rot: Rotated, r: Arr, phi: Arr) -> LmaxParts:
     lin = gm[:, :, t, t]
     lin_rad = gr[:, :, t, t]
     dev = inflate(np.sum(r * (np.abs(lin) + lin_rad), axis=1), 2 * r.shape[1] + 2)
+    a_low = rdown(a0_lo - dev)
+    beta = c_spread = None
     if k > 1:
         b0 = np.abs(bm[:, :t, t]) + br[:, :t, t]
         bj = np.abs(gm[:, :, :t, t]) + gr[:, :, :t, t]
@@ -195,32 +265,17 @@ def parts_from(rot: Rotated, r: Arr, phi: Arr) -> LmaxParts:
             np.sqrt(np.sum(b0 * b0, axis=-1)) + np.sum(r * np.sqrt(np.sum(bj * bj, axis=-1)), 1),
             3 * k + 2 * r.shape[1] + 4,
         )
-        rest_mag = np.where(np.eye(t, dtype=bool), 0.0, np.abs(bm[:, :t, :t]) + br[:, :t, :t])
-        diag = np.diagonal(bm[:, :t, :t], axis1=-2, axis2=-1)
-        diag_r = np.diagonal(br[:, :t, :t], axis1=-2, axis2=-1)
-        gersh = rup(inflate(np.sum(rest_mag, axis=-1), t + 1) + diag_r)
-        c0 = np.max(rup(diag + gersh), axis=-1)
-        cj = _rows_upper(np.abs(gm[:, :, :t, :t]) + gr[:, :, :t, :t])
-        c_max = rup(c0 + inflate(np.sum(r * cj, axis=1), 2 * r.shape[1] + 2))
-        gap = rdown(rdown(a0_lo - dev) - c_max)
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            root = np.sqrt(0.25 * gap * gap + beta * beta)
-            h_pos = beta * beta / (0.5 * gap + root)
-        h = np.where(gap > 0, h_pos, np.abs(gap) + beta)
-        h = np.where(beta > 0, h, np.where(gap > 0, 0.0, np.abs(gap)))
-        h = rup(h * (1.0 + _REL) + np.finfo(np.float64).tiny)
+        cj = row_sum_norm(np.abs(gm[:, :, :t, :t]) + gr[:, :, :t, :t])
+        c_spread = inflate(np.sum(r * cj, axis=1), 2 * r.shape[1] + 2)
+    base, floor, psi, c0 = top_entry_bound(bm, br, a0, a_low, beta, c_spread, f, phi, finite)
+    if k > 1:
         top_disc = rup(a0 + inflate(np.sum(b0, axis=-1), k + 1))
         centre_max = np.maximum(top_disc, c0)
     else:
-        h = np.zeros(bm.shape[0])
         centre_max = a0
-    psi = rup(rup(1.0 + f) * phi)
-    base = rup(rup(a0 + h) + psi)
-    base = np.where(finite, base, np.inf)
-    spread = _rows_upper(np.abs(gm) + gr)  # (N, n) norms of V^T G_j V
+    spread = row_sum_norm(np.abs(gm) + gr)  # (N, n) norms of V^T G_j V
     weyl_v = rup(rup(centre_max + inflate(np.sum(r * spread, axis=1), 2 * r.shape[1] + 2)) + psi)
     weyl = np.where(finite, ostrowski_high(weyl_v, f), np.inf)
-    floor = np.where(finite, ostrowski_low(rdown(rdown(a0_lo - dev) - psi), f), -np.inf)
     return LmaxParts(base=base, lin=lin, lin_rad=lin_rad, f=f, weyl=weyl, floor=floor)
 
 

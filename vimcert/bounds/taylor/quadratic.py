@@ -14,7 +14,8 @@ What makes it rigorous
 With ``V`` from ``eigh(C)`` (top eigenvector last), every matrix is rotated by ball products
 (:func:`~vimcert.bounds.taylor.linear.rotate`). As in :mod:`vimcert.bounds.taylor.linear`, for unit ``x``
 ``x^T M x <= a x_t^2 + 2 |x_t| ||b|| ||x_r|| + c ||x_r||^2`` gives ``lambda_max(M(d)) <=
-a(d) + h(g_min, beta_max)``, where now ``a(d) = a_0 + sum_j a_j d_j + sum_jl w_jl d_j d_l``
+a(d) + h(g_min, beta_max)`` (the one step both models share,
+:func:`~vimcert.bounds.taylor.linear.top_entry_bound`), where now ``a(d) = a_0 + sum_j a_j d_j + sum_jl w_jl d_j d_l``
 is quadratic, and ``beta_max``, ``c_max`` and the deviation of ``a`` include the
 quadratic terms (``sum r_j r_l`` times their norms). The supremum of ``a(d) - a_0`` over
 the box is bounded separably: by the weighted Gershgorin inequality
@@ -46,10 +47,9 @@ from vimcert.bounds.interval.linalg import (
     float_sym_eig_bounds,
     inflate,
     ostrowski_high,
-    ostrowski_low,
     radius_norm,
 )
-from vimcert.bounds.taylor.linear import Rotated, rotate, row_sum_norm
+from vimcert.bounds.taylor.linear import Rotated, rotate, row_sum_norm, top_entry_bound
 
 __all__ = [
     "QuadParts",
@@ -62,7 +62,6 @@ __all__ = [
 ]
 
 Arr = NDArray[np.float64]
-_REL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -265,6 +264,7 @@ def parts_from_rotated(rot: Rotated, r: Arr, phi: Arr) -> QuadParts:
         + np.sum(rr * (np.abs(quad) + quad_rad), axis=(1, 2)),
         n_terms,
     )
+    beta = c_spread = None
     if k > 1:
         b0 = np.abs(bm[:, :t, t]) + br[:, :t, t]
         bj = np.abs(gm[:, :, :t, t]) + gr[:, :, :t, t]
@@ -275,25 +275,11 @@ def parts_from_rotated(rot: Rotated, r: Arr, phi: Arr) -> QuadParts:
             + np.sum(rr * np.sqrt(np.sum(bjl * bjl, axis=-1)), axis=(1, 2)),
             3 * k + n_terms,
         )
-        rest_mag = np.where(np.eye(t, dtype=bool), 0.0, np.abs(bm[:, :t, :t]) + br[:, :t, :t])
-        diag = np.diagonal(bm[:, :t, :t], axis1=-2, axis2=-1)
-        diag_r = np.diagonal(br[:, :t, :t], axis1=-2, axis2=-1)
-        c0 = np.max(rup(diag + rup(inflate(np.sum(rest_mag, axis=-1), t + 1) + diag_r)), axis=-1)
         cj = row_sum_norm(np.abs(gm[:, :, :t, :t]) + gr[:, :, :t, :t])
         cjl = row_sum_norm(np.abs(wm[:, :, :, :t, :t]) + wr[:, :, :, :t, :t])
-        c_max = rup(c0 + inflate(np.sum(r * cj, axis=1) + np.sum(rr * cjl, axis=(1, 2)), n_terms))
-        gap = rdown(rdown(a0_lo - dev) - c_max)
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            root = np.sqrt(0.25 * gap * gap + beta * beta)
-            h_pos = beta * beta / (0.5 * gap + root)
-        h = np.where(gap > 0, h_pos, np.abs(gap) + beta)
-        h = np.where(beta > 0, h, np.where(gap > 0, 0.0, np.abs(gap)))
-        h = rup(h * (1.0 + _REL) + np.finfo(np.float64).tiny)
-    else:
-        h = np.zeros(n_box)
-    psi = rup(rup(1.0 + f) * phi)
-    base = np.where(finite, rup(rup(a0 + h) + psi), np.inf)
-    floor = np.where(finite, ostrowski_low(rdown(rdown(a0_lo - dev) - psi), f), -np.inf)
+        c_spread = inflate(np.sum(r * cj, axis=1) + np.sum(rr * cjl, axis=(1, 2)), n_terms)
+    a_low = rdown(a0_lo - dev)
+    base, floor, _, _ = top_entry_bound(bm, br, a0, a_low, beta, c_spread, f, phi, finite)
     return QuadParts(base, lin, lin_rad, quad, quad_rad, f, floor)
 
 

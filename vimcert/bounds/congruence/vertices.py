@@ -108,6 +108,12 @@ def vertex_sets(
     cross
         Multi-affine Taylor terms (:class:`Cross`), not in ``rest``: at the corners where
         all their variables have vertices, else as intervals in the rest.
+
+    Notes
+    -----
+    One function although over 80 lines with this documentation: the body (about 55
+    lines) is one chain of index arrays (which variables get vertices, in which slot),
+    each step reading the previous ones; the cross terms' own work is :func:`_cross_split`.
     """
     (g0l, g0h), (llo, lhi), (nlo, nhi), (dl, dh) = g0, lin, rest, d
     n_box, nv, m = dl.shape[0], len(variables), g0l.shape[1]

@@ -93,6 +93,11 @@ def workspace_bounds(
     -------
     WorkspaceBounds
 
+    Notes
+    -----
+    Over 80 lines only with this documentation; the body (about 30 lines) builds the four
+    searches, schedules them and collects the result.
+
     Examples
     --------
     >>> from vimcert.dynamics import build_dynamics

@@ -332,11 +332,9 @@ class HybridStackEnclosure:
     #: Capability: offers second-order models (:meth:`quadratise`, the trig polynomial's).
     quadratises = True
     #: Who linearises when the trig enclosure is compiled: ``"trig"``
-    #: (:meth:`TrigStackEnclosure.linearise`, its enclosures in the kernel) or ``"graph"``.
-    #: Measured on the UR5's first-order c_H alone (80000 boxes, same run, load 4.5-5.3):
-    #: graph 6.50 % gap in 31.6 s, trig 5.66 % in 25.8 s; zeta (40000 boxes) 4.22 % in
-    #: 19.9 s against 4.18 % in 18.0 s. Without a compiler the graph's (NumPy trig forms
-    #: were not measured against it).
+    #: (:meth:`TrigStackEnclosure.linearise`, its enclosures in the kernel; tighter and faster
+    #: on the UR5's c_H and zeta at equal boxes, ``docs/bounds-tuning.md``) or ``"graph"``.
+    #: Without a compiler the graph's.
     linearise_compiled = "trig"
 
     def __init__(self, trig: TrigStackEnclosure, graph: SymStackEnclosure) -> None:

@@ -71,8 +71,8 @@ IntArr = NDArray[np.int64]
 
 #: Compiler flags: optimised for this CPU (the cache key holds its identity), no contraction
 #: into fused multiply-adds, no fast-math, so every ``+ - * /`` is one correctly rounded IEEE
-#: operation in round-to-nearest. Measured on the UR5's dH stack (2000 boxes, same run, load
-#: 7): -O2 164, -O3 131, -O3 -march=native 56 us/box (NumPy 982), all three the same bits.
+#: operation in round-to-nearest. ``-O3 -march=native`` is the fastest of the flags tried,
+#: all giving the same bits (``docs/bounds-tuning.md``).
 FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fno-fast-math")
 
 _D = ctypes.POINTER(ctypes.c_double)

@@ -12,9 +12,9 @@ same guarantees: the compiled one (:meth:`~vimcert.bounds.trig.kernel.PolyKernel
 over the boxes ``[c, c]`` and the held ranges) and NumPy (float values plus the a-priori
 error :func:`~vimcert.bounds.trig.poly._float_error`, interval evaluation for held rows);
 the third-order remainder is :class:`~vimcert.bounds.trig.third.ThirdRemainder` in both
-(its sums are BLAS products already). Measured on the UR5's dH stack (15000 boxes of
-second-order zeta, load 1.5): quadratise took 11.3 of 22.3 s in NumPy, 6.8 s of it in the
-interval evaluation of the held rows and 1.5 s in the float values.
+(its sums are BLAS products already). In NumPy, quadratise is about half of a
+second-order zeta run on the UR5, most of it the interval evaluation of the held rows
+(``docs/bounds-tuning.md``).
 
 Examples
 --------

@@ -34,15 +34,12 @@ from typing import Any
 
 __all__ = ["KINDS", "enclosure_ops", "quantity_cost"]
 
-#: ``kind -> (fixed, per operation)`` in reference microseconds per box. Fitted to CPU time
-#: per box (3000 boxes after the first of each quantity, compiled kernel, load 5) on the
-#: built-in UR5, erd:ur5 and erd:kinova: the eigenvalue bound on the interval enclosure
-#: 51 / 51 / 52 us (operations 875 / 1556 / 3748), c_H's first-order models 71 / 66 / 80
-#: (2276 / 4619 / 10597), zeta's second-order ones 147 / 131 / 152 (the same), the
-#: congruence bound 754 / 896 / 1274 (coefficient operations 1.0e5 / 3.7e5 / 8.0e5). The
-#: counted models alone (no fixed part) were off by up to 30 times in their ratios: every
-#: bound has a per-box cost of its own (eigenvalues of the centre, the ladder of interval
-#: Choleskys) that does not grow with the polynomial.
+#: ``kind -> (fixed, per operation)`` in reference microseconds per box, fitted to the CPU
+#: time per box of each kind of bound on the built-in UR5, erd:ur5 and erd:kinova (compiled
+#: kernel). The fixed part is there because every bound has a per-box cost of its own
+#: (eigenvalues of the centre, the ladder of interval Choleskys) that does not grow with the
+#: polynomial. The figures, and the command that re-measures them, are in
+#: ``docs/bounds-tuning.md``.
 KINDS: dict[str, tuple[float, float]] = {
     "interval": (48.0, 1e-3),
     "first": (62.0, 1.5e-3),

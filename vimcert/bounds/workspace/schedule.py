@@ -7,16 +7,13 @@ it has bounded times its static cost per box, :mod:`vimcert.bounds.workspace.cos
 the first in the order given. In the long run the *work* is shared in proportion to gap
 over tolerance: the quantity furthest from its tolerance gets the most, and a quantity
 with expensive boxes (min eig H's congruence bound) does not take the time of the cheap
-ones. Measured: with the largest gap over tolerance alone (no "per box"), a 60 s budget
-on the UR5 at load 5 went entirely to min eig H (its gap stays near 100 % until its lower
-bound turns positive; c_H was left at its one-box 56 %), and 600 s on the Panda gave min
-eig H 516097 boxes, still vacuous, and the others one box each (c_H gap 96 %).
+ones: with the largest gap over tolerance alone (no "per box"), the whole budget goes to
+min eig H, whose gap stays near 100 % until its lower bound turns positive
+(``docs/bounds-tuning.md`` has the figures).
 
 A round is :data:`ROUND_BOXES` boxes, or with a box budget a :data:`ROUNDS_PER_QUANTITY`-th
 of each quantity's even share of it (at least :data:`MIN_ROUND_BOXES`): so every quantity
-gets branch and bound at any budget. (With fixed rounds of 8192 boxes, ``--max-boxes
-1500`` on the UR5 gave min eig H 1497 boxes and the others one each, and at 20000 max
-eig H still had one.)
+gets branch and bound at any budget (with fixed rounds a small budget went to one quantity).
 
 The choice reads the bound state and the static costs only, never a clock, so with a box
 budget the same inputs give the same numbers on any machine and with any executor; with

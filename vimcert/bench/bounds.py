@@ -39,9 +39,10 @@ full: 20000), each run once per kernel in this process; value = boxes per second
 kernel, peer = with NumPy, and the detail compares the certified bounds (the two differ
 only by the order of float sums, so the relative difference must stay below 1e-9).
 
-Dask speed-up: c_H of the UR5 with a fixed box budget, serially and on a LocalCluster of
-1 and 2 worker processes (identical results, checked); value = serial time over 2-worker
-time.
+Dask speed-up: ``vimcert bounds --robot ur5`` with a box budget (quick 6000, full 60000),
+serially and with ``--workers 1`` and ``--workers 2``, each its own process
+(:mod:`vimcert.bench.bounds_dask`); value = serial wall time over the Dask run's, the JSON
+documents checked identical.
 """
 
 from __future__ import annotations
@@ -53,14 +54,12 @@ from pathlib import Path
 
 import numpy as np
 
-from vimcert.bench import Figure, bounds_codac
+from vimcert.bench import Figure, bounds_codac, bounds_dask
 from vimcert.bounds import Sandwich
-from vimcert.bounds.bnb import maximise, relative_gap
+from vimcert.bounds.bnb import relative_gap
 from vimcert.bounds.congruence import CongruenceEnclosure
-from vimcert.bounds.executor import DaskExecutor
 from vimcert.bounds.lambda_min import stack_lambda_min_lower
 from vimcert.bounds.quantities import (
-    c_h_bound,
     c_h_bound_quadratic,
     c_h_bound_second,
     c_h_value,
@@ -265,45 +264,6 @@ def _kernel_figures(boxes: int) -> list[Figure]:
     return out
 
 
-def _dask_figure(boxes: int) -> Figure:
-    dyn = build_dynamics(load_robot("ur5"))
-    ws = Workspace.from_robot(load_robot("ur5"), vmax=1.0)
-    enc = dH_enclosure(dyn)
-    lo, hi = enc.reduce_box(np.asarray(ws.q_min), np.asarray(ws.q_max))  # type: ignore[attr-defined]
-
-    def bound(a: Arr, b: Arr) -> tuple[Arr, Arr]:
-        return c_h_bound(enc, a, b)
-
-    def value(x: Arr) -> Arr:
-        return c_h_value(enc, x)
-
-    def timed(executor: DaskExecutor | None) -> tuple[float, float]:
-        t0 = time.perf_counter()
-        r = maximise(bound, value, lo, hi, max_boxes=boxes, budget_s=1e6, executor=executor)
-        return time.perf_counter() - t0, r.upper
-
-    t_serial, up = timed(None)
-    times = {}
-    same = True
-    for w in (1, 2):
-        with DaskExecutor(workers=w) as ex:
-            times[w], up_w = timed(ex)
-        same = same and up_w == up
-    return Figure(
-        name=f"Dask speed-up, c_H of the UR5, {boxes} boxes",
-        value=t_serial / times[2],
-        unit="x",
-        peer="serial, same box budget",
-        peer_value=1.0,
-        target="2 workers faster than serial, identical result",
-        meets_target=bool(same and times[2] < t_serial),
-        detail=(
-            f"serial {t_serial:.1f} s, 1 worker {times[1]:.1f} s, 2 workers {times[2]:.1f} s; "
-            f"results identical: {same} (upper {up:.6g})"
-        ),
-    )
-
-
 def _model_figures(n_boxes: int) -> list[Figure]:
     """Narrow-box bounds of c_H and zeta on the UR5: the second-order trig model against
     the graph's first-order Taylor form (the bound it replaced), on the same boxes."""
@@ -388,5 +348,5 @@ def figures(quick: bool) -> list[Figure]:
     out += _kernel_figures(3000 if quick else 20000)
     out += _model_figures(512 if quick else 4096)
     out.append(_congruence_figure())
-    out.append(_dask_figure(2000 if quick else 20000))
+    out += bounds_dask.dask_figures(6000 if quick else 60000)
     return out

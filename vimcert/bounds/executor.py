@@ -45,6 +45,7 @@ import os
 import re
 import socket
 import sys
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol
 
@@ -379,6 +380,7 @@ class DaskExecutor:
         self._client: Any = None
         # id -> (task, its future on the workers); the task is held so its id stays unique
         self._shared: dict[int, tuple[Any, Any]] = {}
+        self._lock = threading.Lock()
         if address is not None:
             check_scheduler(address)
             handshake(address)
@@ -418,6 +420,9 @@ class DaskExecutor:
             ) from exc
         info = self._client.scheduler_info().get("workers", {})
         self.workers = max(len(info), 1)
+        #: With two workers or more, the workspace scheduler keeps the next round of
+        #: every quantity in flight (:mod:`vimcert.bounds.lookahead`).
+        self.lookahead = self.workers >= 2
         # each worker imports the bounds now, while this process builds the model
         self._warm = [
             self._client.submit(_import, WARM_MODULES, workers=[addr], pure=False) for addr in info
@@ -425,22 +430,37 @@ class DaskExecutor:
 
     def _share(self, task: Any) -> Any:
         """The task's future on the workers, scattered the first time (the model travels once)."""
-        if id(task) not in self._shared:
-            if len(self._shared) >= _KEEP_TASKS:
-                self._shared.clear()
-            self._shared[id(task)] = (task, self._client.scatter(task, broadcast=True, hash=False))
-        return self._shared[id(task)][1]
+        with self._lock:  # rounds computed ahead call this from several threads
+            if id(task) not in self._shared:
+                if len(self._shared) >= _KEEP_TASKS:
+                    self._shared.clear()
+                future = self._client.scatter(task, broadcast=True, hash=False)
+                self._shared[id(task)] = (task, future)
+            return self._shared[id(task)][1]
 
     def run(
-        self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]], cost_us: float = 0.0
+        self,
+        task: ChunkTask,
+        chunks: Sequence[tuple[Arr, Arr]],
+        cost_us: float = 0.0,
+        *,
+        priority: int = 0,
+        remote: bool = False,
     ) -> list[tuple[Arr, Arr, Arr]]:
-        """Submit the chunks in groups (:func:`group_chunks`), gather the results in order."""
-        if len(chunks) <= 1:
+        """Submit the chunks in groups (:func:`group_chunks`), gather the results in order.
+
+        A single chunk is evaluated here unless ``remote`` (then this process only
+        coordinates: :mod:`vimcert.bounds.lookahead`); ``priority`` is Dask's (higher
+        first). Neither changes a result.
+        """
+        if len(chunks) == 0 or (len(chunks) == 1 and not remote):
             return [task(lo, hi) for lo, hi in chunks]
         shared = self._share(task)
         groups = group_chunks([lo.shape[0] for lo, _ in chunks], cost_us, self.workers)
         futures = [
-            self._client.submit(_call_many, shared, [chunks[i] for i in g], pure=False)
+            self._client.submit(
+                _call_many, shared, [chunks[i] for i in g], pure=False, priority=priority
+            )
             for g in groups
         ]
         try:

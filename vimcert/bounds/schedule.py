@@ -42,6 +42,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from vimcert.bounds.lookahead import Lookahead, parallel
 from vimcert.bounds.quantity import Quantity
 from vimcert.progress import ProgressFn, report_progress
 
@@ -142,25 +143,40 @@ def schedule(
             done = max(done, used / max(max_boxes, 1))
         report_progress(progress, min(done, 0.99), 1.0, description)
 
-    while True:
-        pending = [q for q in quantities if not q.search.finished]
-        if not pending:
-            stopped = "converged"
-            break
-        if max_boxes is not None and max_boxes - used < 2:  # a split bounds two boxes
-            stopped = "boxes"
-            break
-        if time.perf_counter() >= deadline:
-            stopped = "time"
-            break
-        chosen = max(pending, key=lambda q: q.priority)  # the first of equals: fixed order
-        before = chosen.search.boxes
-        limit = before + round_boxes
-        if max_boxes is not None:
-            limit = min(limit, before + max_boxes - used)
-        rounds.append(chosen.name)
-        chosen.search.step(limit, deadline, report)
-        used += chosen.search.boxes - before
+    def limit_of(q: Quantity) -> int:
+        limit = q.search.boxes + round_boxes
+        return limit if max_boxes is None else min(limit, q.search.boxes + max_boxes - used)
+
+    ahead = Lookahead(deadline) if parallel(quantities) else None
+    try:
+        while True:
+            pending = [q for q in quantities if not q.search.finished]
+            if not pending:
+                stopped = "converged"
+                break
+            if max_boxes is not None and max_boxes - used < 2:  # a split bounds two boxes
+                stopped = "boxes"
+                break
+            if time.perf_counter() >= deadline:
+                stopped = "time"
+                break
+            chosen = max(pending, key=lambda q: q.priority)  # the first of equals: fixed order
+            before, limit = chosen.search.boxes, limit_of(chosen)
+            rounds.append(chosen.name)
+            if ahead is None:
+                chosen.search.step(limit, deadline, report)
+            else:
+                # the others' next rounds run while this one does; each is taken only
+                # when (and if) this same loop chooses it, with the same limit
+                for q in pending:
+                    if q is not chosen:
+                        ahead.launch(q.search, limit_of(q))
+                ahead.take(chosen.search, limit)
+                report(f"{chosen.search.label}: gap {chosen.search.gap:.2%}")
+            used += chosen.search.boxes - before
+    finally:
+        if ahead is not None:
+            ahead.close()
     for q in quantities:
         if not q.search.finished:
             q.search.stopped = stopped  # why this one did not finish: the shared budget

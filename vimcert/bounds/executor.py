@@ -235,12 +235,21 @@ def handshake(address: str, timeout_s: float | None = None) -> dict[str, Any]:
     return info
 
 
-#: Environment the workers of a local cluster start with: without Dask's default
+#: Dask configuration of a local cluster. Its workers start without Dask's default
 #: ``MALLOC_TRIM_THRESHOLD_=65536`` (setting it turns off glibc's adaptive mmap threshold,
 #: so every temporary array over 128 KiB is mapped and unmapped: measured, one 512-box
 #: chunk of min eig H on the UR5 took 0.70-1.0 s of CPU with it and 0.22-0.26 s without,
 #: in a worker as in a plain process).
-_WORKER_ENV = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+_CLUSTER_CONFIG: dict[str, Any] = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    # Dask's statistical profiler samples every worker's task thread every 10 ms: CPU
+    # that grows with the wall time and serves only the dashboard, which is off
+    "distributed.worker.profile.enabled": False,
+    # one task per worker thread, the rest queued at the scheduler, which hands them out in
+    # priority order as workers free up: the round the workspace scheduler waits for goes
+    # first, and no task waits behind a long one on a worker while another worker idles
+    "distributed.scheduler.worker-saturation": 1.0,
+}
 
 
 def dask_config() -> Any:
@@ -389,7 +398,7 @@ class DaskExecutor:
                 self._client = distributed.Client(address, timeout=f"{_timeout():g}s")
             else:
                 assert workers is not None
-                with _workers_stderr_silenced(), dask_config().set(_WORKER_ENV):
+                with _workers_stderr_silenced(), dask_config().set(_CLUSTER_CONFIG):
                     self._cluster = distributed.LocalCluster(
                         n_workers=int(workers),
                         threads_per_worker=1,

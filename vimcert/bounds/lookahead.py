@@ -100,6 +100,8 @@ class _Tagged:
         if self.ahead.cancelled.is_set():
             raise Cancelled
         run: Any = self.inner.run
+        if not getattr(self.inner, "lookahead", False):  # an executor without the keywords
+            return run(task, chunks, cost_us)
         return run(task, chunks, cost_us, priority=self.ahead.priority, remote=True)
 
     def submit(self, fn: Any, task: Any, *args: Any) -> Any:
@@ -137,6 +139,10 @@ class Lookahead:
         self.deadline = deadline
         self._pool = ThreadPoolExecutor(max_workers=8, thread_name_prefix="vimcert-round")
         self._ahead: dict[int, _Ahead] = {}
+        #: Rounds taken from a look-ahead, and rounds run when chosen (none computed
+        #: ahead, or one whose limit was not the one chosen).
+        self.taken_ahead = 0
+        self.run_when_chosen = 0
 
     def launch(self, search: Maximiser, limit: int, priority: int = AHEAD_PRIORITY) -> None:
         """Start the round of ``search`` up to ``limit`` boxes unless one is in flight."""
@@ -152,6 +158,9 @@ class Lookahead:
             ahead = None
         if ahead is None:
             ahead = _Ahead(search, limit, self.deadline, self._pool, NEEDED_PRIORITY)
+            self.run_when_chosen += 1
+        else:
+            self.taken_ahead += 1
         ahead.priority = NEEDED_PRIORITY  # its next generations go first
         stopped = ahead.future.result()
         commit(search, ahead.twin)

@@ -168,8 +168,11 @@ def schedule(
             else:
                 # the others' next rounds run while this one does; each is taken only
                 # when (and if) this same loop chooses it, with the same limit
+                # (unless the budget left after this round is less than a round: then a
+                # later round is cut short, so one computed now would never be taken)
+                left = None if max_boxes is None else max_boxes - used - (limit - before)
                 for q in pending:
-                    if q is not chosen:
+                    if q is not chosen and (left is None or left >= round_boxes):
                         ahead.launch(q.search, limit_of(q))
                 ahead.take(chosen.search, limit)
                 report(f"{chosen.search.label}: gap {chosen.search.gap:.2%}")

@@ -249,6 +249,11 @@ _CLUSTER_CONFIG: dict[str, Any] = {
     # priority order as workers free up: the round the workspace scheduler waits for goes
     # first, and no task waits behind a long one on a worker while another worker idles
     "distributed.scheduler.worker-saturation": 1.0,
+    # the periodic checks of an idle cluster took 12 % of a core (client and workers,
+    # measured); slower ticks and monitors cost a fraction of that
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
 }
 
 

@@ -56,6 +56,7 @@ from vimcert.errors import InputError, SolverError
 
 __all__ = [
     "CONNECT_TIMEOUT_S",
+    "LOCAL_US",
     "TASK_US",
     "WARM_MODULES",
     "BoxExecutor",
@@ -78,6 +79,12 @@ CONNECT_TIMEOUT_S = 10.0
 #: Reference microseconds of work per Dask task (:mod:`vimcert.bounds.cost_model`): about
 #: 0.1 s, against the scheduler's few milliseconds of overhead per task.
 TASK_US = 100_000.0
+
+#: A single chunk of fewer reference microseconds than this is evaluated in this process
+#: even for a round computed ahead: a Dask task costs a few milliseconds of CPU between
+#: the client, the scheduler and the worker, and the first generations of every round
+#: are single chunks of a few boxes.
+LOCAL_US = 10_000.0
 
 _ADDRESS = re.compile(r"(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})")
 
@@ -395,6 +402,7 @@ class DaskExecutor:
         # id -> (task, its future on the workers); the task is held so its id stays unique
         self._shared: dict[int, tuple[Any, Any]] = {}
         self._lock = threading.Lock()
+        self._local = threading.Lock()
         if address is not None:
             check_scheduler(address)
             handshake(address)
@@ -464,11 +472,15 @@ class DaskExecutor:
         """Submit the chunks in groups (:func:`group_chunks`), gather the results in order.
 
         A single chunk is evaluated here unless ``remote`` (then this process only
-        coordinates: :mod:`vimcert.bounds.lookahead`); ``priority`` is Dask's (higher
-        first). Neither changes a result.
+        coordinates, :mod:`vimcert.bounds.lookahead`) and its static cost is
+        :data:`LOCAL_US` or more; ``priority`` is Dask's (higher first). Neither changes a
+        result.
         """
-        if len(chunks) == 0 or (len(chunks) == 1 and not remote):
-            return [task(lo, hi) for lo, hi in chunks]
+        if len(chunks) == 0 or (
+            len(chunks) == 1 and (not remote or chunks[0][0].shape[0] * cost_us < LOCAL_US)
+        ):
+            with self._local:  # one chunk at a time here (the compiled kernels are shared)
+                return [task(lo, hi) for lo, hi in chunks]
         shared = self._share(task)
         groups = group_chunks([lo.shape[0] for lo, _ in chunks], cost_us, self.workers)
         futures = [

@@ -44,6 +44,7 @@ class _Parallel(SerialExecutor):
         *,
         priority: int = 0,
         remote: bool = False,
+        cancel: Any = None,
     ) -> Any:
         self.priorities.append(priority)
         return super().run(task, chunks, cost_us)

@@ -60,6 +60,7 @@ __all__ = [
     "TASK_US",
     "WARM_MODULES",
     "BoxExecutor",
+    "Cancelled",
     "ChunkTask",
     "DaskExecutor",
     "Done",
@@ -85,6 +86,11 @@ TASK_US = 100_000.0
 #: the client, the scheduler and the worker, and the first generations of every round
 #: are single chunks of a few boxes.
 LOCAL_US = 10_000.0
+
+
+class Cancelled(Exception):
+    """Work no longer wanted (a round computed ahead that the schedule will not take)."""
+
 
 _ADDRESS = re.compile(r"(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})")
 
@@ -403,6 +409,8 @@ class DaskExecutor:
         self._shared: dict[int, tuple[Any, Any]] = {}
         self._lock = threading.Lock()
         self._local = threading.Lock()
+        # id of a cancel flag -> the futures of the runs waiting with it
+        self._running: dict[int, list[Any]] = {}
         if address is not None:
             check_scheduler(address)
             handshake(address)
@@ -468,13 +476,15 @@ class DaskExecutor:
         *,
         priority: int = 0,
         remote: bool = False,
+        cancel: threading.Event | None = None,
     ) -> list[tuple[Arr, Arr, Arr]]:
         """Submit the chunks in groups (:func:`group_chunks`), gather the results in order.
 
         A single chunk is evaluated here unless ``remote`` (then this process only
         coordinates, :mod:`vimcert.bounds.lookahead`) and its static cost is
         :data:`LOCAL_US` or more; ``priority`` is Dask's (higher first). Neither changes a
-        result.
+        result. When ``cancel`` is set (and :meth:`cancel` called with it) while the tasks
+        run, they are cancelled and :class:`Cancelled` is raised.
         """
         if len(chunks) == 0 or (
             len(chunks) == 1 and (not remote or chunks[0][0].shape[0] * cost_us < LOCAL_US)
@@ -489,11 +499,30 @@ class DaskExecutor:
             )
             for g in groups
         ]
+        if cancel is not None:
+            with self._lock:
+                self._running.setdefault(id(cancel), []).extend(futures)
+            if cancel.is_set():  # set before they were registered: cancel them here
+                self.cancel(cancel)
         try:
             parts: list[list[tuple[Arr, Arr, Arr]]] = self._client.gather(futures)
-        except Exception as exc:  # a worker died or the task failed remotely
+        except Exception as exc:  # a worker died, the task failed remotely, or cancelled
+            if cancel is not None and cancel.is_set():
+                raise Cancelled from exc
             raise SolverError("dask", f"{type(exc).__name__}: {exc}", "evaluating boxes") from exc
+        finally:
+            if cancel is not None:
+                with self._lock:
+                    self._running.pop(id(cancel), None)
         return [r for part in parts for r in part]
+
+    def cancel(self, flag: threading.Event) -> None:
+        """Cancel the tasks of the :meth:`run` calls waiting with ``cancel=flag`` (set)."""
+        with self._lock:
+            futures = self._running.pop(id(flag), [])
+        if futures:
+            with contextlib.suppress(Exception):
+                self._client.cancel(futures)
 
     def submit(self, fn: Callable[..., Any], task: Any, *args: Any) -> Any:
         """Start ``fn(task, *args)`` on a worker (``task`` scattered once); a future."""

@@ -43,7 +43,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
 from vimcert.bounds.bnb import Maximiser
-from vimcert.bounds.executor import BoxExecutor, ChunkTask
+from vimcert.bounds.executor import BoxExecutor, Cancelled, ChunkTask
 
 __all__ = ["AHEAD_PRIORITY", "NEEDED_PRIORITY", "Lookahead", "commit", "fork", "parallel"]
 
@@ -51,10 +51,6 @@ __all__ = ["AHEAD_PRIORITY", "NEEDED_PRIORITY", "Lookahead", "commit", "fork", "
 #: computed ahead (higher runs first on the cluster).
 NEEDED_PRIORITY = 1
 AHEAD_PRIORITY = 0
-
-
-class Cancelled(Exception):
-    """A round computed ahead that is no longer wanted (raised between its generations)."""
 
 
 def parallel(quantities: Sequence[Any]) -> bool:
@@ -89,8 +85,8 @@ def commit(search: Maximiser, twin: Maximiser) -> None:
 
 class _Tagged:
     """The executor of one round computed ahead: its chunks carry the round's priority,
-    a single chunk goes to the cluster too (this process only coordinates), and a
-    cancelled round stops before its next generation."""
+    a single chunk goes to the cluster too unless it is cheap (this process coordinates),
+    and a cancelled round stops at once, its chunks on the cluster cancelled."""
 
     def __init__(self, inner: BoxExecutor, ahead: _Ahead) -> None:
         self.inner, self.ahead = inner, ahead
@@ -102,7 +98,14 @@ class _Tagged:
         run: Any = self.inner.run
         if not getattr(self.inner, "lookahead", False):  # an executor without the keywords
             return run(task, chunks, cost_us)
-        return run(task, chunks, cost_us, priority=self.ahead.priority, remote=True)
+        return run(
+            task,
+            chunks,
+            cost_us,
+            priority=self.ahead.priority,
+            remote=True,
+            cancel=self.ahead.cancelled,
+        )
 
     def submit(self, fn: Any, task: Any, *args: Any) -> Any:
         return self.inner.submit(fn, task, *args)
@@ -122,8 +125,16 @@ class _Ahead:
         self.limit, self.priority = limit, priority
         self.cancelled = threading.Event()
         self.twin = fork(search)
+        self.inner = search.executor
         self.twin.executor = _Tagged(search.executor, self)  # type: ignore[assignment]
         self.future: Future[str] = pool.submit(self.twin.step, limit, deadline)
+
+    def cancel(self) -> None:
+        """Stop this round: before its next generation, and its chunks on the cluster now."""
+        self.cancelled.set()
+        cancel = getattr(self.inner, "cancel", None)
+        if cancel is not None:
+            cancel(self.cancelled)
 
 
 class Lookahead:
@@ -154,7 +165,7 @@ class Lookahead:
         computed ahead when it had this limit, else run now. Returns why it stopped."""
         ahead = self._ahead.pop(id(search), None)
         if ahead is not None and ahead.limit != limit:
-            ahead.cancelled.set()
+            ahead.cancel()
             ahead = None
         if ahead is None:
             ahead = _Ahead(search, limit, self.deadline, self._pool, NEEDED_PRIORITY)
@@ -169,7 +180,7 @@ class Lookahead:
     def close(self) -> None:
         """Cancel the rounds still in flight and wait for their threads."""
         for ahead in self._ahead.values():
-            ahead.cancelled.set()
+            ahead.cancel()
         self._ahead.clear()
         self._pool.shutdown(wait=True, cancel_futures=True)
 

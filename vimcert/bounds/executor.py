@@ -15,7 +15,11 @@ grouped into tasks of about :data:`TASK_US` reference microseconds (the per-box 
 :mod:`vimcert.bounds.cost_model`), at least one per worker, so the scheduler's overhead
 per task stays small against the work; each chunk is still evaluated on its own, so the
 grouping does not change a bit. :meth:`DaskExecutor.submit` runs one-off work (the
-sampled side's local searches) on the cluster while the caller goes on.
+sampled side's local searches) on the cluster while the caller goes on. With two workers
+or more it asks for look-ahead (:mod:`vimcert.bounds.lookahead`): several rounds call
+:meth:`DaskExecutor.run` from threads at once, with a Dask priority (the round the
+scheduler waits for first) and a flag that cancels their tasks; the tasks wait at the
+scheduler, one per worker thread, and are handed out in priority order.
 
 Dask is optional (``pip install 'vimcert[dask]'``): :func:`require_dask` names the extra
 in one line when it is missing. Joining a scheduler is bounded by

@@ -23,6 +23,12 @@ budget the same inputs give the same numbers on any machine and with any executo
 only a wall-clock budget the same policy runs until the time is up. A quantity that
 converges stops taking rounds, so its share goes to the ones that need it.
 
+On a cluster (an executor with ``lookahead``, :class:`~vimcert.bounds.executor.DaskExecutor`
+with two workers or more) the next round of every unfinished quantity is computed ahead
+while the chosen one runs (:mod:`vimcert.bounds.lookahead`); the choices are the same,
+made from the committed states, and each round is taken only when chosen and with the
+limit chosen, so the rounds and every number are those of the serial schedule.
+
 Examples
 --------
 >>> from vimcert.bounds.quantity import c_h_quantity, zeta_quantity

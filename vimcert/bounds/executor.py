@@ -43,19 +43,23 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import logging
 import math
-import os
 import re
 import socket
-import sys
 import threading
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from vimcert.bounds.dask_cluster import (
+    CLUSTER_CONFIG,
+    abandon_clusters,
+    dask_config,
+    quiet_dask_logging,
+    workers_stderr_silenced,
+)
 from vimcert.errors import InputError, SolverError
 
 __all__ = [
@@ -252,85 +256,6 @@ def handshake(address: str, timeout_s: float | None = None) -> dict[str, Any]:
     return info
 
 
-#: Dask configuration of a local cluster. Its workers start without Dask's default
-#: ``MALLOC_TRIM_THRESHOLD_=65536`` (setting it turns off glibc's adaptive mmap threshold,
-#: so every temporary array over 128 KiB is mapped and unmapped: measured, one 512-box
-#: chunk of min eig H on the UR5 took 0.70-1.0 s of CPU with it and 0.22-0.26 s without,
-#: in a worker as in a plain process).
-_CLUSTER_CONFIG: dict[str, Any] = {
-    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
-    # Dask's statistical profiler samples every worker's task thread every 10 ms: CPU
-    # that grows with the wall time and serves only the dashboard, which is off
-    "distributed.worker.profile.enabled": False,
-    # one task per worker thread, the rest queued at the scheduler, which hands them out in
-    # priority order as workers free up: the round the workspace scheduler waits for goes
-    # first, and no task waits behind a long one on a worker while another worker idles
-    "distributed.scheduler.worker-saturation": 1.0,
-    # the periodic checks of an idle cluster took 12 % of a core (client and workers,
-    # measured); slower ticks and monitors cost a fraction of that
-    "distributed.admin.tick.interval": "1s",
-    "distributed.admin.system-monitor.interval": "2s",
-    "distributed.worker.memory.monitor-interval": "1s",
-}
-
-
-def dask_config() -> Any:
-    """``dask.config`` (imported when needed: Dask is optional)."""
-    import dask
-
-    return dask.config
-
-
-@contextlib.contextmanager
-def _workers_stderr_silenced() -> Iterator[None]:
-    """Start child processes with their stderr on the null device; this process keeps its own.
-
-    A terminal's Ctrl-C goes to its whole process group, the workers included, and a
-    worker taking it while Python starts prints a traceback no handler can stop (the
-    signal mask is reset by the spawn). The workers report their failures through Dask
-    (a failed task is a :class:`~vimcert.errors.SolverError` here), so their own stderr
-    carries nothing the user needs; after start they ignore SIGINT
-    (:mod:`vimcert.bounds.worker_setup`) and this process ends them. A Ctrl-C while they
-    start interrupts the cluster's construction here: what it left is closed at once
-    (:func:`_abandon_clusters`).
-    """
-    try:
-        sys.stderr.flush()
-        saved = os.dup(2)
-    except (OSError, ValueError):  # no fd 2: nothing to protect
-        yield
-        return
-    null = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, 2)
-        yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(null)
-
-
-def _abandon_clusters() -> None:
-    """Close what a LocalCluster interrupted half-way left (Dask would try at exit and print
-    a traceback for each worker that never started)."""
-    with contextlib.suppress(Exception):
-        from distributed.deploy.spec import SpecCluster
-
-        for cluster in list(SpecCluster._instances):
-            with contextlib.suppress(BaseException):
-                cluster.close(timeout=5)
-        SpecCluster._instances.clear()
-
-
-def _quiet_dask_logging() -> None:
-    """Dask's own logging at errors only, here and in the workers it starts."""
-    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
-    for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler"):
-        logging.getLogger(name).setLevel(logging.ERROR)
-    # a worker killed while it starts leaves a never-retrieved task exception in the loop
-    logging.getLogger("asyncio").setLevel(logging.CRITICAL)
-
-
 def _timeout() -> float:
     return float(CONNECT_TIMEOUT_S)  # read at call time (tests shorten it)
 
@@ -406,7 +331,7 @@ class DaskExecutor:
         if (workers is None) == (address is None):
             raise SolverError("dask", "give exactly one of workers or address", "starting Dask")
         distributed = require_dask()
-        _quiet_dask_logging()
+        quiet_dask_logging()
         self._cluster: Any = None
         self._client: Any = None
         # id -> (task, its future on the workers); the task is held so its id stays unique
@@ -423,7 +348,7 @@ class DaskExecutor:
                 self._client = distributed.Client(address, timeout=f"{_timeout():g}s")
             else:
                 assert workers is not None
-                with _workers_stderr_silenced(), dask_config().set(_CLUSTER_CONFIG):
+                with workers_stderr_silenced(), dask_config().set(CLUSTER_CONFIG):
                     self._cluster = distributed.LocalCluster(
                         n_workers=int(workers),
                         threads_per_worker=1,
@@ -439,7 +364,7 @@ class DaskExecutor:
         except BaseException as exc:
             self.close()
             if address is None and self._cluster is None:
-                _abandon_clusters()
+                abandon_clusters()
             if address is None:
                 if isinstance(exc, ValueError):
                     raise SolverError("dask", f"ValueError: {exc}", "starting a cluster") from exc

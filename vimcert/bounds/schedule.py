@@ -181,7 +181,8 @@ def schedule(
                     if q is not chosen and (left is None or left >= round_boxes):
                         ahead.launch(q.search, limit_of(q))
                 ahead.take(chosen.search, limit)
-                report(f"{chosen.search.label}: gap {chosen.search.gap:.2%}")
+                search = chosen.search
+                report(f"{search.label}: gap {search.gap:.2%}, {search.st.a_ub.size} boxes")
             used += chosen.search.boxes - before
     finally:
         if ahead is not None:

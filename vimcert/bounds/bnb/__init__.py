@@ -8,7 +8,9 @@ hold the maximum, so the certified side is the maximum of the bounds of the boxe
 covering it; :mod:`~vimcert.bounds.bnb.state` holds those boxes between generations.
 :mod:`~vimcert.bounds.bnb.executor` evaluates each generation in this process or on a Dask
 cluster (with :mod:`~vimcert.bounds.bnb.worker_setup` as the workers' preload), with the same
-results either way.
+results either way; :mod:`~vimcert.bounds.bnb.lookahead` keeps the next round of every
+quantity in flight on a cluster (taken only when the serial schedule would run it, so the
+numbers do not change) and :mod:`~vimcert.bounds.bnb.dask_cluster` holds the cluster's settings.
 """
 
-__all__ = ["executor", "maximise", "state", "worker_setup"]
+__all__ = ["dask_cluster", "executor", "lookahead", "maximise", "state", "worker_setup"]

@@ -15,7 +15,11 @@ grouped into tasks of about :data:`TASK_US` reference microseconds (the per-box 
 :mod:`vimcert.bounds.workspace.cost_model`), at least one per worker, so the scheduler's overhead
 per task stays small against the work; each chunk is still evaluated on its own, so the
 grouping does not change a bit. :meth:`DaskExecutor.submit` runs one-off work (the
-sampled side's local searches) on the cluster while the caller goes on.
+sampled side's local searches) on the cluster while the caller goes on. With two workers
+or more it asks for look-ahead (:mod:`vimcert.bounds.bnb.lookahead`): several rounds call
+:meth:`DaskExecutor.run` from threads at once, with a Dask priority (the round the
+scheduler waits for first) and a flag that cancels their tasks; the tasks wait at the
+scheduler, one per worker thread, and are handed out in priority order.
 
 Dask is optional (``pip install 'vimcert[dask]'``): :func:`require_dask` names the extra
 in one line when it is missing. Joining a scheduler is bounded by
@@ -39,31 +43,37 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import logging
 import math
-import os
 import re
 import socket
-import sys
-from collections.abc import Callable, Iterator, Sequence
+import threading
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from vimcert.bounds.bnb.dask_cluster import (
+    CLUSTER_CONFIG,
+    abandon_clusters,
+    dask_config,
+    quiet_dask_logging,
+    workers_stderr_silenced,
+)
 from vimcert.errors import InputError, SolverError
 
 __all__ = [
     "CONNECT_TIMEOUT_S",
+    "LOCAL_US",
     "TASK_US",
     "WARM_MODULES",
     "BoxExecutor",
+    "Cancelled",
     "ChunkTask",
     "DaskExecutor",
     "Done",
     "SerialExecutor",
     "check_scheduler",
-    "dask_config",
     "group_chunks",
     "handshake",
     "require_dask",
@@ -77,6 +87,17 @@ CONNECT_TIMEOUT_S = 10.0
 #: Reference microseconds of work per Dask task (:mod:`vimcert.bounds.workspace.cost_model`): about
 #: 0.1 s, against the scheduler's few milliseconds of overhead per task.
 TASK_US = 100_000.0
+
+#: A single chunk of fewer reference microseconds than this is evaluated in this process
+#: even for a round computed ahead: a Dask task costs a few milliseconds of CPU between
+#: the client, the scheduler and the worker, and the first generations of every round
+#: are single chunks of a few boxes.
+LOCAL_US = 10_000.0
+
+
+class Cancelled(Exception):
+    """Work no longer wanted (a round computed ahead that the schedule will not take)."""
+
 
 _ADDRESS = re.compile(r"(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})")
 
@@ -234,71 +255,6 @@ def handshake(address: str, timeout_s: float | None = None) -> dict[str, Any]:
     return info
 
 
-#: Environment the workers of a local cluster start with: without Dask's default
-#: ``MALLOC_TRIM_THRESHOLD_=65536`` (setting it turns off glibc's adaptive mmap threshold,
-#: so every temporary array over 128 KiB is mapped and unmapped: measured, one 512-box
-#: chunk of min eig H on the UR5 took 0.70-1.0 s of CPU with it and 0.22-0.26 s without,
-#: in a worker as in a plain process).
-_WORKER_ENV = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
-
-
-def dask_config() -> Any:
-    """``dask.config`` (imported when needed: Dask is optional)."""
-    import dask
-
-    return dask.config
-
-
-@contextlib.contextmanager
-def _workers_stderr_silenced() -> Iterator[None]:
-    """Start child processes with their stderr on the null device; this process keeps its own.
-
-    A terminal's Ctrl-C goes to its whole process group, the workers included, and a
-    worker taking it while Python starts prints a traceback no handler can stop (the
-    signal mask is reset by the spawn). The workers report their failures through Dask
-    (a failed task is a :class:`~vimcert.errors.SolverError` here), so their own stderr
-    carries nothing the user needs; after start they ignore SIGINT
-    (:mod:`vimcert.bounds.bnb.worker_setup`) and this process ends them. A Ctrl-C while they
-    start interrupts the cluster's construction here: what it left is closed at once
-    (:func:`_abandon_clusters`).
-    """
-    try:
-        sys.stderr.flush()
-        saved = os.dup(2)
-    except (OSError, ValueError):  # no fd 2: nothing to protect
-        yield
-        return
-    null = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, 2)
-        yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(null)
-
-
-def _abandon_clusters() -> None:
-    """Close what a LocalCluster interrupted half-way left (Dask would try at exit and print
-    a traceback for each worker that never started)."""
-    with contextlib.suppress(Exception):
-        from distributed.deploy.spec import SpecCluster
-
-        for cluster in list(SpecCluster._instances):
-            with contextlib.suppress(BaseException):
-                cluster.close(timeout=5)
-        SpecCluster._instances.clear()
-
-
-def _quiet_dask_logging() -> None:
-    """Dask's own logging at errors only, here and in the workers it starts."""
-    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
-    for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler"):
-        logging.getLogger(name).setLevel(logging.ERROR)
-    # a worker killed while it starts leaves a never-retrieved task exception in the loop
-    logging.getLogger("asyncio").setLevel(logging.CRITICAL)
-
-
 def _timeout() -> float:
     return float(CONNECT_TIMEOUT_S)  # read at call time (tests shorten it)
 
@@ -374,11 +330,15 @@ class DaskExecutor:
         if (workers is None) == (address is None):
             raise SolverError("dask", "give exactly one of workers or address", "starting Dask")
         distributed = require_dask()
-        _quiet_dask_logging()
+        quiet_dask_logging()
         self._cluster: Any = None
         self._client: Any = None
         # id -> (task, its future on the workers); the task is held so its id stays unique
         self._shared: dict[int, tuple[Any, Any]] = {}
+        self._lock = threading.Lock()
+        self._local = threading.Lock()
+        # id of a cancel flag -> the futures of the runs waiting with it
+        self._running: dict[int, list[Any]] = {}
         if address is not None:
             check_scheduler(address)
             handshake(address)
@@ -387,7 +347,7 @@ class DaskExecutor:
                 self._client = distributed.Client(address, timeout=f"{_timeout():g}s")
             else:
                 assert workers is not None
-                with _workers_stderr_silenced(), dask_config().set(_WORKER_ENV):
+                with workers_stderr_silenced(), dask_config().set(CLUSTER_CONFIG):
                     self._cluster = distributed.LocalCluster(
                         n_workers=int(workers),
                         threads_per_worker=1,
@@ -403,7 +363,7 @@ class DaskExecutor:
         except BaseException as exc:
             self.close()
             if address is None and self._cluster is None:
-                _abandon_clusters()
+                abandon_clusters()
             if address is None:
                 if isinstance(exc, ValueError):
                     raise SolverError("dask", f"ValueError: {exc}", "starting a cluster") from exc
@@ -418,6 +378,9 @@ class DaskExecutor:
             ) from exc
         info = self._client.scheduler_info().get("workers", {})
         self.workers = max(len(info), 1)
+        #: With two workers or more, the workspace scheduler keeps the next round of
+        #: every quantity in flight (:mod:`vimcert.bounds.bnb.lookahead`).
+        self.lookahead = self.workers >= 2
         # each worker imports the bounds now, while this process builds the model
         self._warm = [
             self._client.submit(_import, WARM_MODULES, workers=[addr], pure=False) for addr in info
@@ -425,29 +388,69 @@ class DaskExecutor:
 
     def _share(self, task: Any) -> Any:
         """The task's future on the workers, scattered the first time (the model travels once)."""
-        if id(task) not in self._shared:
-            if len(self._shared) >= _KEEP_TASKS:
-                self._shared.clear()
-            self._shared[id(task)] = (task, self._client.scatter(task, broadcast=True, hash=False))
-        return self._shared[id(task)][1]
+        with self._lock:  # rounds computed ahead call this from several threads
+            if id(task) not in self._shared:
+                if len(self._shared) >= _KEEP_TASKS:
+                    self._shared.clear()
+                future = self._client.scatter(task, broadcast=True, hash=False)
+                self._shared[id(task)] = (task, future)
+            return self._shared[id(task)][1]
 
     def run(
-        self, task: ChunkTask, chunks: Sequence[tuple[Arr, Arr]], cost_us: float = 0.0
+        self,
+        task: ChunkTask,
+        chunks: Sequence[tuple[Arr, Arr]],
+        cost_us: float = 0.0,
+        *,
+        priority: int = 0,
+        remote: bool = False,
+        cancel: threading.Event | None = None,
     ) -> list[tuple[Arr, Arr, Arr]]:
-        """Submit the chunks in groups (:func:`group_chunks`), gather the results in order."""
-        if len(chunks) <= 1:
-            return [task(lo, hi) for lo, hi in chunks]
+        """Submit the chunks in groups (:func:`group_chunks`), gather the results in order.
+
+        A single chunk is evaluated here unless ``remote`` (then this process only
+        coordinates, :mod:`vimcert.bounds.bnb.lookahead`) and its static cost is
+        :data:`LOCAL_US` or more; ``priority`` is Dask's (higher first). Neither changes a
+        result. When ``cancel`` is set (and :meth:`cancel` called with it) while the tasks
+        run, they are cancelled and :class:`Cancelled` is raised.
+        """
+        if len(chunks) == 0 or (
+            len(chunks) == 1 and (not remote or chunks[0][0].shape[0] * cost_us < LOCAL_US)
+        ):
+            with self._local:  # one chunk at a time here (the compiled kernels are shared)
+                return [task(lo, hi) for lo, hi in chunks]
         shared = self._share(task)
         groups = group_chunks([lo.shape[0] for lo, _ in chunks], cost_us, self.workers)
         futures = [
-            self._client.submit(_call_many, shared, [chunks[i] for i in g], pure=False)
+            self._client.submit(
+                _call_many, shared, [chunks[i] for i in g], pure=False, priority=priority
+            )
             for g in groups
         ]
+        if cancel is not None:
+            with self._lock:
+                self._running.setdefault(id(cancel), []).extend(futures)
+            if cancel.is_set():  # set before they were registered: cancel them here
+                self.cancel(cancel)
         try:
             parts: list[list[tuple[Arr, Arr, Arr]]] = self._client.gather(futures)
-        except Exception as exc:  # a worker died or the task failed remotely
+        except Exception as exc:  # a worker died, the task failed remotely, or cancelled
+            if cancel is not None and cancel.is_set():
+                raise Cancelled from exc
             raise SolverError("dask", f"{type(exc).__name__}: {exc}", "evaluating boxes") from exc
+        finally:
+            if cancel is not None:
+                with self._lock:
+                    self._running.pop(id(cancel), None)
         return [r for part in parts for r in part]
+
+    def cancel(self, flag: threading.Event) -> None:
+        """Cancel the tasks of the :meth:`run` calls waiting with ``cancel=flag`` (set)."""
+        with self._lock:
+            futures = self._running.pop(id(flag), [])
+        if futures:
+            with contextlib.suppress(Exception):
+                self._client.cancel(futures)
 
     def submit(self, fn: Callable[..., Any], task: Any, *args: Any) -> Any:
         """Start ``fn(task, *args)`` on a worker (``task`` scattered once); a future."""

@@ -20,6 +20,12 @@ budget the same inputs give the same numbers on any machine and with any executo
 only a wall-clock budget the same policy runs until the time is up. A quantity that
 converges stops taking rounds, so its share goes to the ones that need it.
 
+On a cluster (an executor with ``lookahead``, :class:`~vimcert.bounds.bnb.executor.DaskExecutor`
+with two workers or more) the next round of every unfinished quantity is computed ahead
+while the chosen one runs (:mod:`vimcert.bounds.bnb.lookahead`); the choices are the same,
+made from the committed states, and each round is taken only when chosen and with the
+limit chosen, so the rounds and every number are those of the serial schedule.
+
 Examples
 --------
 >>> from vimcert.bounds.workspace.quantity import c_h_quantity, zeta_quantity
@@ -39,6 +45,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from vimcert.bounds.bnb.lookahead import Lookahead, parallel
 from vimcert.bounds.workspace.quantity import Quantity
 from vimcert.progress import ProgressFn, report_progress
 
@@ -139,25 +146,44 @@ def schedule(
             done = max(done, used / max(max_boxes, 1))
         report_progress(progress, min(done, 0.99), 1.0, description)
 
-    while True:
-        pending = [q for q in quantities if not q.search.finished]
-        if not pending:
-            stopped = "converged"
-            break
-        if max_boxes is not None and max_boxes - used < 2:  # a split bounds two boxes
-            stopped = "boxes"
-            break
-        if time.perf_counter() >= deadline:
-            stopped = "time"
-            break
-        chosen = max(pending, key=lambda q: q.priority)  # the first of equals: fixed order
-        before = chosen.search.boxes
-        limit = before + round_boxes
-        if max_boxes is not None:
-            limit = min(limit, before + max_boxes - used)
-        rounds.append(chosen.name)
-        chosen.search.step(limit, deadline, report)
-        used += chosen.search.boxes - before
+    def limit_of(q: Quantity) -> int:
+        limit = q.search.boxes + round_boxes
+        return limit if max_boxes is None else min(limit, q.search.boxes + max_boxes - used)
+
+    ahead = Lookahead(deadline) if parallel(quantities) else None
+    try:
+        while True:
+            pending = [q for q in quantities if not q.search.finished]
+            if not pending:
+                stopped = "converged"
+                break
+            if max_boxes is not None and max_boxes - used < 2:  # a split bounds two boxes
+                stopped = "boxes"
+                break
+            if time.perf_counter() >= deadline:
+                stopped = "time"
+                break
+            chosen = max(pending, key=lambda q: q.priority)  # the first of equals: fixed order
+            before, limit = chosen.search.boxes, limit_of(chosen)
+            rounds.append(chosen.name)
+            if ahead is None:
+                chosen.search.step(limit, deadline, report)
+            else:
+                # the others' next rounds run while this one does; each is taken only
+                # when (and if) this same loop chooses it, with the same limit
+                # (unless the budget left after this round is less than a round: then a
+                # later round is cut short, so one computed now would never be taken)
+                left = None if max_boxes is None else max_boxes - used - (limit - before)
+                for q in pending:
+                    if q is not chosen and (left is None or left >= round_boxes):
+                        ahead.launch(q.search, limit_of(q))
+                ahead.take(chosen.search, limit)
+                search = chosen.search
+                report(f"{search.label}: gap {search.gap:.2%}, {search.st.a_ub.size} boxes")
+            used += chosen.search.boxes - before
+    finally:
+        if ahead is not None:
+            ahead.close()
     for q in quantities:
         if not q.search.finished:
             q.search.stopped = stopped  # why this one did not finish: the shared budget

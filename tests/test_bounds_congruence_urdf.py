@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.random_urdf import mass_matrix_and_derivatives, random_urdf
-from tests.redteam_oracles import float_noise
+from tests.workspace_oracles import float_noise
 from vimcert.bounds.congruence import CongruenceBound, Transformed
 from vimcert.bounds.congruence_search import largest_passing
 from vimcert.bounds.trig_enclosure import TrigStackEnclosure

@@ -3,7 +3,7 @@
 The robots come from :func:`tests.random_urdf.random_urdf` (revolute, continuous and
 prismatic joints, unnormalised axes, fixed joints, trees, tiny to large inertias, one-sided
 limits) and go through vimcert's own URDF loader. The oracle is Pinocchio's RNEA and its
-analytic derivatives (:mod:`tests.redteam_oracles`), sampled and polished by L-BFGS-B: a
+analytic derivatives (:mod:`tests.workspace_oracles`), sampled and polished by L-BFGS-B: a
 certified side beaten by a sampled value beyond the float noise of that evaluation is a
 soundness bug. The false variant shows the comparison bites: a certified side shrunk by
 a few per cent is beaten on the same robots.
@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.random_urdf import random_urdf
-from tests.redteam_oracles import Oracle, float_noise
+from tests.workspace_oracles import Oracle, float_noise
 from vimcert.bounds import workspace_bounds
 from vimcert.dynamics import build_dynamics
 from vimcert.errors import InputError

@@ -1,9 +1,9 @@
-"""Red team: design parameters no other test names, each must end in a verdict, not exit 3.
+"""CLI parameters at the edge no other test names: each must end in a verdict, not exit 3.
 
-Found: ``vimcert design --samples 1`` (planar2, iss-weighted, no requirement, so the
-trade-off table is built) crashed with ``AttributeError: 'NoneType' object has no attribute
-'D'`` (exit 3): a trade-off row whose SDP returned no gains without raising. That row is
-now "not feasible". Four samples beside it give the same kind of answer.
+For example ``vimcert design --samples 1`` (planar2, iss-weighted, no requirement, so the
+trade-off table is built) has a trade-off row whose SDP returns no gains without raising:
+that row must read "not feasible", not crash. Four samples beside it give the same kind of
+answer.
 """
 
 from __future__ import annotations

@@ -1,16 +1,13 @@
-"""Red team, session 5: what a derivation module does beyond raising an Exception.
+"""`vimcert derive` against a derivation module that does more than raise an Exception.
 
 ``vimcert derive --json`` must print exactly one JSON document and exit 2 for a module
-that fails, 0 or 1 by the verdicts otherwise. Found on the base commit: a module raising
-``GeneratorExit`` escaped every handler (a traceback, exit 1, nothing on stdout), a bare
-``BaseException`` was "internal error" (exit 3), and a line printed by an ``atexit``
-handler after the command ended came out on stdout after the document, and a thread the
-module left running could swap a kernel function for the audit and restore it before the
-integrity check that follows (``x^T x = 2 x^T x`` verified, exit 0, in about one run of
-four). The module now runs in a child process whose only output is its document: what it
-leaves running there (a thread, a signal handler, a trace or profile function, a
-garbage-collector callback, a finaliser) never runs where the verdict is decided, so the
-verdict is the honest one.
+that fails, 0 or 1 by the verdicts otherwise, whatever the module does: raise
+``GeneratorExit`` or a bare ``BaseException``, print from an ``atexit`` handler after the
+command ends, or leave a thread running that swaps a kernel function for the audit and
+restores it before the integrity check (``x^T x = 2 x^T x`` would read as verified). The
+module runs in a child process whose only output is its document: what it leaves running
+there (a thread, a signal handler, a trace or profile function, a garbage-collector
+callback, a finaliser) never runs where the verdict is decided.
 """
 
 from __future__ import annotations

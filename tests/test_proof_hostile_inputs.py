@@ -1,6 +1,6 @@
-"""Regression tests for the red-team round of session 4, true and false variants side by side.
+"""The proof kernel against hostile derivations, true and false variants side by side.
 
-Each false case was verified (or hung) before its fix: a float rounded to a nearby rational
+Each false case would otherwise be verified (or hang): a float rounded to a nearby rational
 by the exact check, a denominator or an inverse that may vanish, an expansion that never
 ends, an assumption that is not a square matrix, a reserved name.
 """

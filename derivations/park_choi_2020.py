@@ -709,22 +709,15 @@ P.declare_report(
     engineer={
         "robot": "planar2",
         "fig3": True,
-        "paper_design": [
-            "--robot",
-            "planar2",
-            "--condition",
-            "paper-eq37",
-            "--vmax",
-            "2,2",
-            "--k-min",
-            "180,120",
-            "--alpha",
-            "0.75",
-            "--objective",
-            "trace",
-            "--budget",
-            "900",
-        ],
+        # the settings of `vimcert design` (by the names of report.sections.design_request)
+        "paper_design": {
+            "condition": "paper-eq37",
+            "vmax": [2.0, 2.0],
+            "k_min": [180.0, 120.0],
+            "alpha": 0.75,
+            "objective": "trace",
+            "budget_s": 900.0,
+        },
     },
     claims={
         "fig3": "park-choi-fig3",

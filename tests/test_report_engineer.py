@@ -3,13 +3,96 @@
 from __future__ import annotations
 
 import re
+import shlex
+from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
-from report_support import quick_build
+from conftest import run_inproc
+from report_support import declared_spec, quick_build
 
-from vimcert.report.sections import engineer
-from vimcert.report.sections.engineer import COMMON, DESIGNS
+from vimcert.errors import CheckFailed, InputError, ReportInputError
+from vimcert.report.cache import ReportCache
+from vimcert.report.context import PROFILES, BuildContext
+from vimcert.report.sections import engineer, engineer_falsify
+from vimcert.report.sections.design_request import DesignRequest
+
+
+def _ctx() -> BuildContext:
+    return BuildContext(
+        "park-choi-2020",
+        "park-choi-2020",
+        PROFILES["full"],
+        ReportCache(None),
+        spec=declared_spec(),
+    )
+
+
+class _Stop(Exception):
+    """Ends a design run once the CLI has built what it would design."""
+
+
+@pytest.mark.parametrize("name", ["constant", "variable", "paper-eq37"])
+def test_the_printed_command_builds_the_spec_the_section_designs(
+    name: str,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    tmp_path: Path,
+) -> None:
+    # The section calls the design API; the command it prints must make the CLI build the
+    # same DesignSpec and workspace (read by the CLI's own option parser, not by a copy).
+    import vimcert.design
+
+    request = engineer.requests(_ctx())[name]
+    seen: dict[str, Any] = {}
+
+    def capture(spec: object, *, context: object, progress: object = None) -> object:
+        seen.update(spec=spec, v_max=np.asarray(context.ws.v_max))  # type: ignore[attr-defined]
+        raise _Stop
+
+    monkeypatch.setattr(vimcert.design, "design_gains", capture)
+    monkeypatch.chdir(tmp_path)
+    run_inproc(capsys, *shlex.split(request.command(name))[1:], "--json")
+    assert seen["spec"] == request.spec()
+    vmax = request.vmax()
+    assert vmax is not None
+    assert np.array_equal(seen["v_max"], np.broadcast_to(np.asarray(vmax), np.shape(seen["v_max"])))
+
+
+def test_a_changed_setting_gives_another_spec() -> None:
+    # the false variant of the test above: the comparison sees a setting that differs
+    request = engineer.requests(_ctx())["constant"]
+    other = DesignRequest.of(request.robot, dict(request.settings), {"disturbance": 4.0})
+    assert other.spec() != request.spec()
+    assert "--d-max 4 " in other.command("x")
+
+
+def test_a_setting_the_command_cannot_take_is_bad_input() -> None:
+    with pytest.raises(ReportInputError, match="dmax"):
+        DesignRequest.of("planar2", {"dmax": 5.0, "budget_s": 900.0})
+    with pytest.raises(ReportInputError, match="budget_s"):
+        DesignRequest.of("planar2", {"k_min": 5.0})
+
+
+def test_a_design_that_does_not_certify_is_a_failed_check_not_bad_input(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    import vimcert.design
+
+    class Uncertified:
+        certified = False
+        status = "budget"
+
+        def gains_document(self, **_: object) -> dict[str, object]:
+            return {"certified": False}
+
+    monkeypatch.setattr(vimcert.design, "design_gains", lambda *a, **k: Uncertified())
+    request = engineer.requests(_ctx())["constant"]
+    with pytest.raises(CheckFailed, match="did not certify") as failure:
+        engineer._design(request, tmp_path / "constant.yaml", "constant")
+    # the section shows as not available (exit 1), never as the user's error (exit 2)
+    assert not isinstance(failure.value, InputError)
 
 
 def test_the_constant_stiffness_design_is_certified_with_its_region_and_checked() -> None:
@@ -29,8 +112,9 @@ def test_the_constant_stiffness_design_is_certified_with_its_region_and_checked(
     # every number with its unit, and the exact command that regenerates the row
     for unit in ("N m/rad", "N m s/rad", "1/s", "(rad, rad/s) per N m"):
         assert unit in html
-    args = " ".join(("--robot", "planar2", *DESIGNS[0][2], *COMMON))
-    assert f"vimcert design {args} -o constant.yaml" in html
+    command = engineer.requests(_ctx())["constant"].command("constant")
+    assert command.startswith("vimcert design --robot planar2 --k-min 30 --vmax 16 --d-max 5 ")
+    assert command in html
     assert "vimcert verify constant.yaml --simulate" in html
 
 
@@ -49,8 +133,8 @@ def test_the_family_plot_has_labelled_axes_with_units(monkeypatch: pytest.Monkey
         seen.extend((a.get_xlabel(), a.get_ylabel()) for a in fig.axes)
         return "<svg/>"
 
-    monkeypatch.setattr(engineer, "figure_svg", capture)
+    monkeypatch.setattr(engineer_falsify, "figure_svg", capture)
     row = {"family": "K_lo constant", "scenarios": 3, "ratio_W": 0.5, "ratio_euclidean": 0.02}
-    engineer._family_svg("t", [row])
+    engineer_falsify.family_svg("t", [row])
     assert seen and all(x and y for x, y in seen)
     assert "[-]" in seen[0][0]

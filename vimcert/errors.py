@@ -2,8 +2,13 @@
 
 Every error vimcert raises on purpose is a :class:`VimcertError`. Its message is a
 single line that says what was wrong and, where possible, what to do about it. The
-CLI turns any ``VimcertError`` into that line on stderr and exit code 2 (bad input),
-except :class:`CheckFailed`, which is a computed negative answer and exits 1.
+CLI turns any ``VimcertError`` into that line on stderr and the class's ``exit_code``, set
+by cause: 2 for :class:`InputError` (the user gave something vimcert cannot use), 1 for
+:class:`CheckFailed` (a computed negative answer), 3 for :class:`ReportError` (the report
+failed for a reason of its own, like a bug; its input errors are
+:class:`ReportInputError`, exit 2). :class:`SolverError` exits 2: it says which backend or
+tool of the environment gave no answer (no C compiler, an address that is no Dask
+scheduler, a solver stopping), and a change of input or environment is what changes it.
 
 Backend failures (CasADi, cvxpy, Clarabel, SCS, Pinocchio, typst) are always caught
 at the boundary and re-raised as one of these, so no backend exception leaks to a
@@ -41,6 +46,7 @@ __all__ = [
     "ModelTooLarge",
     "NonPhysicalModel",
     "ReportError",
+    "ReportInputError",
     "RobotNotFound",
     "ScenarioError",
     "SolverError",
@@ -61,7 +67,8 @@ class VimcertError(Exception):
     Attributes
     ----------
     exit_code
-        The CLI exit code for this error: 2 (bad input) unless a subclass says otherwise.
+        The CLI exit code for this error: 2 unless a subclass says otherwise (each class
+        below states its code and why).
     """
 
     exit_code: int = 2
@@ -178,8 +185,25 @@ class ScenarioError(InputError):
     """A simulation scenario is malformed (unknown key, negative dt, unreachable target...)."""
 
 
-class ReportError(InputError):
-    """The report cannot be written (unwritable directory, unknown derivation...)."""
+class ReportError(VimcertError):
+    """The report could not be built for a reason of its own (exit code 3).
+
+    For example typst failing to typeset the document, or a shipped example file missing
+    from the installation: nothing the user gave is wrong, so it is not exit 2. A user's bad
+    input is :class:`ReportInputError`.
+    """
+
+    exit_code = 3
+
+
+class ReportInputError(ReportError, InputError):
+    """The report was asked for something it cannot use (exit code 2).
+
+    An unknown derivation or profile, an ``--out`` directory that cannot be written, or a
+    derivation's report declaration that is malformed (the declaration is user input).
+    """
+
+    exit_code = 2
 
 
 class SolverError(VimcertError):
@@ -193,7 +217,16 @@ class SolverError(VimcertError):
         The backend's status string or exception text.
     context
         What vimcert was doing when it failed.
+
+    Notes
+    -----
+    Exit code 2, as for input: the backend or the environment gave no answer (a solver
+    stopping on the problem, no C compiler on ``PATH``, an address that is not a Dask
+    scheduler); another tolerance, budget or environment is what changes it. vimcert's own
+    failures are not wrapped in it and exit 3.
     """
+
+    exit_code = 2
 
     def __init__(self, solver: str, status: str, context: str = "") -> None:
         self.solver = solver
@@ -203,7 +236,11 @@ class SolverError(VimcertError):
 
 
 class CheckFailed(VimcertError):
-    """A computed negative answer: a certificate fails, a step is refuted (exit code 1)."""
+    """A computed negative answer: a certificate fails, a step is refuted (exit code 1).
+
+    Also a check the report runs on its shipped inputs (a design that does not certify):
+    the report shows that section as not available and exits 1 naming it.
+    """
 
     exit_code = 1
 

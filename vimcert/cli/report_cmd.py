@@ -82,7 +82,8 @@ def report(out_dir: Path, derivation: str, no_cache: bool, quick: bool, as_json:
     """Write the audit report as HTML and PDF.
 
     Exits 0 when the whole report was written (its verdicts are findings, reported inside
-    it), 1 when a section could not be built (the reason is printed), 2 on bad input.
+    it), 1 when a section could not be built (the reason is printed), 2 on bad input, 3 when
+    the report itself fails (typst cannot typeset it, or a bug).
     """
     from vimcert.io import check_writable_dir, removed_on_failure
     from vimcert.report import ReportOptions, check_output_dir

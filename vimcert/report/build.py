@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from vimcert.errors import ReportError
+from vimcert.errors import ReportInputError
 from vimcert.io import atomic_write_files, dumps_json
 from vimcert.progress import ProgressFn, report_progress
 from vimcert.report.cache import ReportCache, default_cache_dir
@@ -163,7 +163,7 @@ def build_report(
 
     Raises
     ------
-    ReportError
+    ReportInputError
         Unknown derivation or profile (a :class:`~vimcert.errors.InputError`: exit 2).
 
     Examples
@@ -173,7 +173,9 @@ def build_report(
     b'%PDF'
     """
     if options.profile not in PROFILES:
-        raise ReportError(f"unknown profile {options.profile!r}; profiles: {', '.join(PROFILES)}")
+        raise ReportInputError(
+            f"unknown profile {options.profile!r}; profiles: {', '.join(PROFILES)}"
+        )
     name, path = resolve_derivation(options.derivation)
     cache = ReportCache((options.cache_dir or default_cache_dir()) if options.use_cache else None)
     spec = load_spec(path, cache)
@@ -244,19 +246,19 @@ def check_output_dir(out_dir: Path) -> Path:
 
     Raises
     ------
-    ReportError
+    ReportInputError
         When the directory cannot be created or written (one line; exit 2).
     """
     target = Path(out_dir)
     if target.exists() and not target.is_dir():
-        raise ReportError(f"--out {target}: exists and is not a directory")
+        raise ReportInputError(f"--out {target}: exists and is not a directory")
     try:
         target.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(dir=target, prefix=".vimcert-probe-")
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise ReportError(f"--out {target}: not writable ({exc.strerror or exc})") from exc
+        raise ReportInputError(f"--out {target}: not writable ({exc.strerror or exc})") from exc
     return target
 
 
@@ -273,7 +275,7 @@ def write_report(built: BuiltReport, out_dir: Path) -> dict[str, Path]:
 
     Raises
     ------
-    ReportError
+    ReportInputError
         When the directory is not writable.
     """
     target = check_output_dir(out_dir)
@@ -286,7 +288,7 @@ def write_report(built: BuiltReport, out_dir: Path) -> dict[str, Path]:
     try:  # all three or none; a symlink is followed, a replaced file keeps its mode
         atomic_write_files({paths[kind]: data for kind, data in payloads.items()})
     except OSError as exc:
-        raise ReportError(
+        raise ReportInputError(
             f"--out {target}: cannot write the report ({exc.strerror or exc})"
         ) from exc
     return paths

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from vimcert.errors import ReportError
+from vimcert.errors import ReportInputError
 
 __all__ = ["Paper", "PaperEquation", "equations_from_spec", "paper_from_spec"]
 
@@ -81,7 +81,7 @@ def paper_from_spec(entry: Mapping[str, Any]) -> Paper:
 
     Raises
     ------
-    ReportError
+    ReportInputError
         When a field is missing or of the wrong type (exit 2).
     """
     try:
@@ -93,7 +93,9 @@ def paper_from_spec(entry: Mapping[str, Any]) -> Paper:
             doi=str(entry.get("doi", "")),
         )
     except (KeyError, TypeError, ValueError) as exc:
-        raise ReportError(f"report entry 'paper': needs authors, title and year ({exc})") from exc
+        raise ReportInputError(
+            f"report entry 'paper': needs authors, title and year ({exc})"
+        ) from exc
 
 
 def equations_from_spec(entry: Mapping[str, Any]) -> tuple[PaperEquation, ...]:
@@ -101,7 +103,7 @@ def equations_from_spec(entry: Mapping[str, Any]) -> tuple[PaperEquation, ...]:
 
     Raises
     ------
-    ReportError
+    ReportInputError
         When an equation has no number or a row is not ``[left, relation, right]``.
     """
     out: list[PaperEquation] = []
@@ -123,7 +125,7 @@ def equations_from_spec(entry: Mapping[str, Any]) -> tuple[PaperEquation, ...]:
                 )
             )
         except (KeyError, TypeError, ValueError) as exc:
-            raise ReportError(
+            raise ReportInputError(
                 f"report entry 'paper': equation {i + 1} needs a number and rows of "
                 f"[left, relation, right] ({exc})"
             ) from exc

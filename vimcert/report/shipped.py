@@ -13,7 +13,7 @@ import importlib.resources
 import sys
 from pathlib import Path
 
-from vimcert.errors import ReportError
+from vimcert.errors import ReportError, ReportInputError
 
 __all__ = ["example_path", "examples_dir"]
 
@@ -32,11 +32,14 @@ def examples_dir(name: str) -> Path:
 
     Raises
     ------
+    ReportInputError
+        ``name`` is a path, not a file name (a malformed declaration, exit 2).
     ReportError
-        When no candidate folder has it (a broken install, or a name that is not shipped).
+        No candidate folder has it: a broken install, or a declared name that is not shipped;
+        a section that needs the file shows as not available (exit 1), never exit 2.
     """
     if Path(name).name != name:
-        raise ReportError(f"example file {name!r}: give a shipped file name, not a path")
+        raise ReportInputError(f"example file {name!r}: give a shipped file name, not a path")
     for folder in _candidates():
         if (folder / name).is_file():
             return folder

@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from vimcert.errors import DerivationError, ReportError
+from vimcert.errors import DerivationError, ReportInputError
 from vimcert.proof.loader import resolve, shipped_names
 
 __all__ = ["resolve_derivation", "shipped_derivations"]
@@ -23,7 +23,7 @@ def shipped_derivations() -> list[str]:
 
 
 def resolve_derivation(derivation: str) -> tuple[str, Path]:
-    """The report's base name and the derivation file, or :class:`ReportError` (exit 2).
+    """The report's base name and the derivation file, or :class:`~vimcert.errors.ReportInputError` (exit 2).
 
     Parameters
     ----------
@@ -44,14 +44,14 @@ def resolve_derivation(derivation: str) -> tuple[str, Path]:
     if looks_like_path:
         path = Path(derivation)
         if not path.is_file():
-            raise ReportError(f"derivation {derivation}: no such file")
+            raise ReportInputError(f"derivation {derivation}: no such file")
         name = re.sub(r"[^A-Za-z0-9.-]+", "-", path.stem.replace("_", "-")).strip("-")
         return name or "derivation", path.resolve()
     try:
         return derivation, resolve(derivation).resolve()
     except DerivationError as exc:
         known = shipped_derivations()
-        raise ReportError(
+        raise ReportInputError(
             f"unknown derivation {derivation!r}; shipped derivations: {', '.join(known) or 'none'} "
             "(or pass a path to a .py derivation)"
         ) from exc

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from vimcert.errors import ReportError
+from vimcert.errors import ReportInputError
 
 __all__ = ["KEYS", "ReportSpec", "load_spec", "spec_from_derivation"]
 
@@ -34,8 +34,8 @@ KEYS: dict[str, str] = {
     "robot, gains (a shipped example file)}",
     "design": "gain design and verification: {gains: {robot: example file}}",
     "scenarios": "simulations: [{name, figure}] (figure: the paper's figure redrawn, or absent)",
-    "engineer": "designs to a requirement: {designs: [{key, label, args}], common: [...], "
-    "paper_design: [...], fig3: bool}",
+    "engineer": "designs to a requirement: {robot, paper_design: {setting: value} (the "
+    "settings of report.sections.design_request.FLAGS), fig3: bool}",
     "claims": "claims against evidence: {fig3, fig5 (scenario names), design_robot, ids: "
     "{bound_step, rule_theorem, guideline_theorem, guideline_conditions, guideline_step}, "
     "rule_errors: {step: words}}",
@@ -93,20 +93,20 @@ class ReportSpec:
 def _check(name: str, entries: Mapping[str, Any]) -> None:
     unknown = sorted(set(entries) - set(KEYS))
     if unknown:
-        raise ReportError(
+        raise ReportInputError(
             f"derivation {name}: unknown report entr{'y' if len(unknown) == 1 else 'ies'} "
             f"{', '.join(unknown)} (known: {', '.join(KEYS)})"
         )
     mappings = ("paper", "refute", "corrected", "design", "engineer", "claims")
     for key in mappings:
         if key in entries and not isinstance(entries[key], Mapping):
-            raise ReportError(f"derivation {name}: report entry {key!r} must be a mapping")
+            raise ReportInputError(f"derivation {name}: report entry {key!r} must be a mapping")
     for key in ("findings", "scenarios", "witness_checks"):
         if key in entries and not isinstance(entries[key], list | tuple):
-            raise ReportError(f"derivation {name}: report entry {key!r} must be a list")
+            raise ReportInputError(f"derivation {name}: report entry {key!r} must be a list")
     refute = entries.get("refute")
     if isinstance(refute, Mapping) and "/" not in str(refute.get("target", "")):
-        raise ReportError(
+        raise ReportInputError(
             f"derivation {name}: report entry 'refute' needs target '<derivation>/<theorem>'"
         )
 
@@ -116,7 +116,7 @@ def spec_from_derivation(derivation: Any) -> ReportSpec:
 
     Raises
     ------
-    ReportError
+    ReportInputError
         On a key the report does not read or a value of the wrong shape (exit 2).
     """
     entries = dict(getattr(derivation, "report_spec", {}) or {})

@@ -16,7 +16,7 @@ from typing import Any
 
 import sympy as sp
 
-from vimcert.errors import ReportError
+from vimcert.errors import ReportInputError
 
 __all__ = ["evaluate", "least_eigenvalue", "witness_facts"]
 
@@ -33,13 +33,13 @@ def evaluate(text: str, values: Mapping[str, Any]) -> sp.Matrix:
 
     Raises
     ------
-    ReportError
+    ReportInputError
         On anything outside the language, or a name the counterexample does not give.
     """
     try:
         tree = ast.parse(text, mode="eval")
     except SyntaxError as exc:
-        raise ReportError(f"report entry 'witness_checks': cannot read {text!r}") from exc
+        raise ReportInputError(f"report entry 'witness_checks': cannot read {text!r}") from exc
     env = {k: _value(v) for k, v in values.items()}
 
     def scalar(m: sp.Matrix) -> sp.Expr | sp.Matrix:
@@ -52,7 +52,9 @@ def evaluate(text: str, values: Mapping[str, Any]) -> sp.Matrix:
             return sp.Rational(str(node.value))
         if isinstance(node, ast.Name):
             if node.id not in env:
-                raise ReportError(f"report entry 'witness_checks': {node.id!r} not in the values")
+                raise ReportInputError(
+                    f"report entry 'witness_checks': {node.id!r} not in the values"
+                )
             return scalar(env[node.id])
         if isinstance(node, ast.Attribute) and node.attr == "T":
             inner = go(node.value)
@@ -78,9 +80,11 @@ def evaluate(text: str, values: Mapping[str, Any]) -> sp.Matrix:
         if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
             left, right = go(node.left), go(node.right)
             if isinstance(right, sp.MatrixBase) or right == 0:
-                raise ReportError(f"report entry 'witness_checks': bad division in {text!r}")
+                raise ReportInputError(f"report entry 'witness_checks': bad division in {text!r}")
             return left / right
-        raise ReportError(f"report entry 'witness_checks': {text!r} is not a matrix expression")
+        raise ReportInputError(
+            f"report entry 'witness_checks': {text!r} is not a matrix expression"
+        )
 
     out = go(tree)
     return out if isinstance(out, sp.MatrixBase) else sp.Matrix([[out]])

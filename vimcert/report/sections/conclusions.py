@@ -43,7 +43,12 @@ _IDS: dict[str, str] = {
 }
 
 
-def _rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
+def _claim_rows(ctx: BuildContext) -> list[tuple[Inline, ...]]:
+    """Each claim of the paper against the evidence: claim, evidence, verdict, where.
+
+    Long on purpose: it is the table's rows in reading order (one entry per paragraph, table
+    and plot, computing nothing), which reads best as one piece.
+    """
     steps = ctx.facts.get("steps", {})
     t2 = ctx.facts.get("theorem2", {})
     sim = ctx.facts.get("simulation", {})
@@ -220,7 +225,7 @@ def build_conclusions(ctx: BuildContext) -> Section:
     ctx
         The build context, after the sections it reads were built.
     """
-    rows = _rows(ctx)
+    rows = _claim_rows(ctx)
     sim = ctx.facts.get("simulation", {})
     fig5_name = str(ctx.spec.section("claims").get("fig5"))
     fig5 = (sim.get("scenarios", {}) or {}).get(fig5_name) if sim.get("available") else None

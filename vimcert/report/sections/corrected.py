@@ -124,7 +124,8 @@ def corrected_jobs(ctx: BuildContext) -> list[Job]:
     return jobs
 
 
-def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+def _section_content(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+    """The section's blocks in reading order, and its facts."""
     derivation, _, _ = _target(ctx)
     own = derivation in (ctx.derivation, ctx.spec.name)
     result = run_audit(ctx, None if own else derivation)
@@ -206,5 +207,9 @@ def build_corrected(ctx: BuildContext) -> Section:
     """
     derivation, _, _ = _target(ctx)
     return guarded(
-        "corrected", "The corrected certificate", f"vimcert derive {derivation}", ctx, _body
+        "corrected",
+        "The corrected certificate",
+        f"vimcert derive {derivation}",
+        ctx,
+        _section_content,
     )

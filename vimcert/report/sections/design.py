@@ -259,7 +259,12 @@ def _objective_text(condition: str, kind: str) -> str:
     )
 
 
-def _blocks(data: dict[str, Any]) -> tuple[tuple[Block, ...], dict[str, Any]]:
+def _section_content(data: dict[str, Any]) -> tuple[tuple[Block, ...], dict[str, Any]]:
+    """The section's blocks in reading order, and its facts.
+
+    Long on purpose: it is the section's text in reading order (one entry per paragraph,
+    table and plot, computing nothing), which reads best as one piece.
+    """
     blocks: list[Block] = [
         paragraph(
             "Each condition is checked over the whole joint box by rigorous enclosures ",
@@ -411,7 +416,7 @@ def build_design(ctx: BuildContext) -> Section:
 
     def body(c: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
         # The example gain files are among each job's sources: an edited file is re-verified.
-        return _blocks(_compute(c))
+        return _section_content(_compute(c))
 
     command = "each table caption and design row shows the command that regenerates it"
     return guarded("design", "Gain design", command, ctx, body)

@@ -78,6 +78,11 @@ def runtime_filter_jobs(ctx: BuildContext) -> list[Job]:
 
 
 def _comparison_blocks(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+    """The section's blocks in reading order, and its facts.
+
+    Long on purpose: it is the section's text in reading order (one entry per paragraph,
+    table and plot, computing nothing), which reads best as one piece.
+    """
     quick = ctx.profile.name != "full"
     data = _comparison_job(ctx).get(ctx.cache)
     blocks: list[Block] = [

@@ -132,7 +132,12 @@ def simulation_jobs(ctx: BuildContext) -> list[Job]:
     ]
 
 
-def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+def _section_content(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+    """The section's blocks in reading order, and its facts.
+
+    Long on purpose: it is the section's text in reading order (one entry per paragraph,
+    table and plot, computing nothing), which reads best as one piece.
+    """
     declared = scenarios(ctx)
     runs = {
         name: job.get(ctx.cache)
@@ -232,5 +237,5 @@ def build_simulation(ctx: BuildContext) -> Section:
         "Simulation",
         "the command listed under the run table, one per scenario",
         ctx,
-        _body,
+        _section_content,
     )

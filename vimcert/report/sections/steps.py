@@ -411,20 +411,20 @@ def exact_value(text: str) -> Fraction:
 
     Raises
     ------
-    ReportError
+    ReportInputError
         On anything else (names, calls, powers): a declared claim is data, never code.
     """
-    from vimcert.errors import ReportError
+    from vimcert.errors import ReportInputError
 
     try:
         tree = ast.parse(text, mode="eval")
     except SyntaxError as exc:
-        raise ReportError(f"report entry 'paper': not arithmetic: {text!r}") from exc
+        raise ReportInputError(f"report entry 'paper': not arithmetic: {text!r}") from exc
     for node in ast.walk(tree):
         if not isinstance(node, _ARITH_NODES) or (
             isinstance(node, ast.Constant) and not isinstance(node.value, int | float)
         ):
-            raise ReportError(f"report entry 'paper': not arithmetic: {text!r}")
+            raise ReportInputError(f"report entry 'paper': not arithmetic: {text!r}")
 
     def value(node: ast.AST) -> Fraction:
         if isinstance(node, ast.Expression):
@@ -442,7 +442,7 @@ def exact_value(text: str) -> Fraction:
         if isinstance(node.op, ast.Mult):
             return left * right
         if right == 0:
-            raise ReportError(f"report entry 'paper': division by zero in {text!r}")
+            raise ReportInputError(f"report entry 'paper': division by zero in {text!r}")
         return left / right
 
     return value(tree)

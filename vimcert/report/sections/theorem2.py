@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from vimcert.errors import ReportError
+from vimcert.errors import ReportInputError
 from vimcert.refute import ParametricSchedule, refute_theorem, verify_scalar_counterexample
 from vimcert.report.context import BuildContext
 from vimcert.report.jobs import Job
@@ -67,7 +67,7 @@ def setting(ctx: BuildContext) -> Setting:
             float(hand.get("w", 1.0)),
         )
     except (TypeError, ValueError) as exc:
-        raise ReportError(f"report entry 'refute': {exc}") from exc
+        raise ReportInputError(f"report entry 'refute': {exc}") from exc
 
 
 def error_curve(
@@ -176,7 +176,12 @@ def _plot(
     )
 
 
-def _blocks(data: dict[str, Any], st: Setting) -> tuple[tuple[Block, ...], dict[str, Any]]:
+def _section_content(data: dict[str, Any], st: Setting) -> tuple[tuple[Block, ...], dict[str, Any]]:
+    """The section's blocks in reading order, and its facts.
+
+    Long on purpose: it is the section's text in reading order (one entry per paragraph,
+    table and plot, computing nothing), which reads best as one piece.
+    """
     runs = data["runs"]
     main = runs["search"]
     blocks: list[Block] = [
@@ -312,6 +317,6 @@ def build_theorem2(ctx: BuildContext) -> Section:
     st = setting(ctx)
 
     def body(c: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
-        return _blocks(theorem2_jobs(c)[0].get(c.cache), st)
+        return _section_content(theorem2_jobs(c)[0].get(c.cache), st)
 
     return guarded("theorem2", st.title, st.command, ctx, body)

@@ -21,7 +21,7 @@ from report_support import CACHE_DIR, declared_spec, pdf_text
 from vimcert.errors import ReportError
 from vimcert.report import ReportOptions, build_report
 from vimcert.report.sections import NEEDS, SECTION_BUILDERS, applicable
-from vimcert.report.sections.steps import arithmetic_verdict, exact_value
+from vimcert.report.sections.claim_arithmetic import arithmetic_verdict, exact_value
 from vimcert.report.spec import KEYS
 
 #: Words of the shipped paper audit that must not appear in another derivation's report.

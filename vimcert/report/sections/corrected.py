@@ -37,7 +37,8 @@ from vimcert.report.model import (
 )
 from vimcert.report.sections._guard import guarded
 from vimcert.report.sections.formatting import fmt
-from vimcert.report.sections.steps import audit_job, premise_list, run_audit, step_blocks
+from vimcert.report.sections.step_display import premise_list, step_blocks
+from vimcert.report.sections.steps import audit_job, run_audit
 from vimcert.report.shipped import example_path
 from vimcert.report.spec import load_spec
 from vimcert.robot import Workspace, load_robot

@@ -12,7 +12,7 @@ from vimcert.proof.scope import Scope
 
 def _explicit_zero(expr: sp.Basic, mats: dict[sp.MatrixSymbol, bool], dim: int) -> bool:
     """SymPy's explicit matrices (symmetric ones with symmetric entries), expanded."""
-    from vimcert.proof.declarations import n
+    from vimcert.proof.kernel.symbols import n
 
     subs = {}
     for m, symmetric in mats.items():

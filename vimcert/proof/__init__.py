@@ -23,8 +23,9 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from vimcert.proof.api import audit
-    from vimcert.proof.declarations import Derivation, Theorem, n
+    from vimcert.proof.declarations import Derivation, Theorem
     from vimcert.proof.facts import Definite, Square, SumOfSquares, certificate, pd, psd, square
+    from vimcert.proof.kernel.symbols import n
     from vimcert.proof.kernel.verdict import Verdict
     from vimcert.proof.loader import load_derivation, shipped_names
     from vimcert.proof.results import (
@@ -61,7 +62,7 @@ _HOME = {
     "audit": "api",
     "Derivation": "declarations",
     "Theorem": "declarations",
-    "n": "declarations",
+    "n": "kernel.symbols",
     "Definite": "facts",
     "Square": "facts",
     "SumOfSquares": "facts",

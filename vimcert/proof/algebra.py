@@ -20,34 +20,22 @@ from sympy.matrices.expressions.matexpr import MatrixExpr
 
 from vimcert.errors import DerivationError
 from vimcert.proof.kernel.evaluate import (
-    Mat,
     agree_at_points,
-    dim_of,
-    evaluate,
-    fraction_inverse,
-    scalar_value,
     split_term,
 )
 from vimcert.proof.kernel.signs import sign_over
 from vimcert.proof.kernel.symbols import FRESH
 
 if TYPE_CHECKING:
-    from vimcert.proof.declarations import Theorem
+    from vimcert.proof.kernel.declared import TheoremView
 
 __all__ = [
-    "FRESH",
-    "Mat",
     "Solved",
-    "dim_of",
     "eliminate_inverses",
-    "evaluate",
-    "fraction_inverse",
     "has_inverse",
     "inverse_weight",
     "inverted",
-    "scalar_value",
     "solve_dynamics",
-    "split_term",
     "symmetric_cancel",
     "time_derivative",
 ]
@@ -57,7 +45,7 @@ def _zero(expr: MatrixExpr) -> MatrixExpr:
     return sp.ZeroMatrix(*expr.shape)
 
 
-def time_derivative(expr: MatrixExpr, theorem: Theorem) -> MatrixExpr:
+def time_derivative(expr: MatrixExpr, theorem: TheoremView) -> MatrixExpr:
     """d/dt of ``expr`` by the product rule; scalars are constants, objects use ``theorem``."""
 
     def go(e: MatrixExpr) -> MatrixExpr:
@@ -105,7 +93,7 @@ class Solved:
     text: str
 
 
-def _nonzero(c: sp.Expr, theorem: Theorem) -> bool:
+def _nonzero(c: sp.Expr, theorem: TheoremView) -> bool:
     """Whether the scalar ``c`` is nonzero for every value of the theorem's scalar ranges."""
     der = theorem.derivation
     ranges = {s: theorem.range(s) for s in der.scalars}
@@ -113,7 +101,7 @@ def _nonzero(c: sp.Expr, theorem: Theorem) -> bool:
     return "pos" in (sign_over(c, ranges, norms), sign_over(-c, ranges, norms))
 
 
-def solve_dynamics(theorem: Theorem) -> list[Solved]:
+def solve_dynamics(theorem: TheoremView) -> list[Solved]:
     """Solve each dynamics equation for a variable appearing linearly in exactly one term,
     with a coefficient that is nonzero over the theorem's scalar ranges.
 
@@ -209,7 +197,7 @@ def symmetric_cancel(expr: MatrixExpr, symmetric: set[sp.MatrixSymbol]) -> Matri
 
 def eliminate_inverses(
     expr: MatrixExpr,
-    theorem: Theorem,
+    theorem: TheoremView,
     is_pd: Callable[[MatrixExpr], bool],
     fixed: set[sp.Basic],
     changes: list[tuple[str, MatrixExpr, str]] | None = None,

@@ -32,76 +32,22 @@ from vimcert.errors import DerivationError
 from vimcert.proof.algebra import time_derivative
 from vimcert.proof.display import latex, tex_name
 from vimcert.proof.facts import Definite, SumOfSquares
+from vimcert.proof.kernel.declared import MatrixInfo, ScalarRange
 from vimcert.proof.kernel.symbols import n
 from vimcert.proof.wellformed import check_expression, check_name, exact_bound
 
 __all__ = [
     "RELATIONS",
     "Derivation",
-    "MatrixInfo",
-    "ScalarRange",
     "Step",
     "Theorem",
     "iter_steps",
-    "n",
 ]
 
 #: The relations a step may state to its reference step.
 RELATIONS: tuple[str, ...] = ("=", "<=", "<")
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
-
-
-@dataclass(frozen=True)
-class ScalarRange:
-    """Bounds of a scalar: ``lo < s`` (or ``<=`` when ``lo_closed``) and ``s < hi``."""
-
-    lo: Fraction | None = None
-    hi: Fraction | None = None
-    lo_closed: bool = False
-    hi_closed: bool = False
-
-    def is_empty(self) -> bool:
-        """Whether no real number satisfies the bounds."""
-        if self.lo is None or self.hi is None:
-            return False
-        if self.lo < self.hi:
-            return False
-        return not (self.lo == self.hi and self.lo_closed and self.hi_closed)
-
-    def meet(self, other: ScalarRange) -> ScalarRange:
-        """The intersection of two ranges."""
-        lo, lo_c = self.lo, self.lo_closed
-        if other.lo is not None and (
-            lo is None or other.lo > lo or (other.lo == lo and not other.lo_closed)
-        ):
-            lo, lo_c = other.lo, other.lo_closed
-        hi, hi_c = self.hi, self.hi_closed
-        if other.hi is not None and (
-            hi is None or other.hi < hi or (other.hi == hi and not other.hi_closed)
-        ):
-            hi, hi_c = other.hi, other.hi_closed
-        return ScalarRange(lo, hi, lo_c, hi_c)
-
-    def text(self, name: str) -> str:
-        """Human form, e.g. ``0 < alpha < 1``."""
-        left = f"{self.lo} {'<=' if self.lo_closed else '<'} " if self.lo is not None else ""
-        right = f" {'<=' if self.hi_closed else '<'} {self.hi}" if self.hi is not None else ""
-        return f"{left}{name}{right}" if (left or right) else f"{name} real"
-
-
-@dataclass
-class MatrixInfo:
-    """What a derivation declares about one matrix or vector symbol."""
-
-    symbol: sp.MatrixSymbol
-    kind: str  # "vector" | "matrix"
-    symmetric: bool = False
-    definite: str | None = None  # "pd" | "psd" | None
-    derivative: sp.MatrixSymbol | None = None
-    constant: bool = False
-    nonzero: bool = False
-    tex: str = ""
 
 
 @dataclass

@@ -37,14 +37,9 @@ import sympy as sp
 from sympy.matrices.expressions.matexpr import MatrixExpr
 
 from vimcert.errors import DerivationError
-from vimcert.proof.declarations import (
-    Derivation,
-    MatrixInfo,
-    ScalarRange,
-    Step,
-    Theorem,
-)
+from vimcert.proof.declarations import Derivation, Step, Theorem
 from vimcert.proof.facts import Definite, Square, SumOfSquares
+from vimcert.proof.kernel.declared import MatrixInfo, ScalarRange
 from vimcert.proof.kernel.symbols import n
 from vimcert.proof.revalidate import revalidate
 from vimcert.proof.wellformed import MAX_BITS, check_name

@@ -30,7 +30,8 @@ from sympy.core import numbers
 from vimcert.errors import DerivationError
 
 if TYPE_CHECKING:
-    from vimcert.proof.declarations import Derivation, ScalarRange, Step, Theorem
+    from vimcert.proof.declarations import Derivation, Step, Theorem
+    from vimcert.proof.kernel.declared import ScalarRange
 
 __all__ = [
     "FORMAT",

@@ -29,16 +29,10 @@ from fractions import Fraction
 import sympy as sp
 
 from vimcert.errors import DerivationError
-from vimcert.proof.declarations import (
-    RELATIONS,
-    Derivation,
-    MatrixInfo,
-    ScalarRange,
-    Step,
-    Theorem,
-    n,
-)
+from vimcert.proof.declarations import RELATIONS, Derivation, Step, Theorem
 from vimcert.proof.facts import Definite, Square, SumOfSquares
+from vimcert.proof.kernel.declared import MatrixInfo, ScalarRange
+from vimcert.proof.kernel.symbols import n
 
 __all__ = ["revalidate"]
 

@@ -33,21 +33,12 @@ import sympy as sp
 from sympy.matrices.expressions.matexpr import MatrixExpr
 
 from vimcert.errors import DerivationError
-from vimcert.proof.algebra import (
-    FRESH,
-    Solved,
-    dim_of,
-    eliminate_inverses,
-    evaluate,
-    fraction_inverse,
-    has_inverse,
-    scalar_value,
-    solve_dynamics,
-)
+from vimcert.proof.algebra import Solved, eliminate_inverses, has_inverse, solve_dynamics
 from vimcert.proof.declarations import Theorem
 from vimcert.proof.kernel.dimension import TooLarge, Unbounded, index_bound
+from vimcert.proof.kernel.evaluate import dim_of, evaluate, fraction_inverse, scalar_value
 from vimcert.proof.kernel.exact import zero_at
-from vimcert.proof.kernel.symbols import n
+from vimcert.proof.kernel.symbols import FRESH, n
 
 __all__ = ["IdentityOutcome", "Part", "Scope"]
 

@@ -19,16 +19,13 @@ from typing import Any
 import sympy as sp
 from sympy.matrices.expressions.matexpr import MatrixExpr
 
-from vimcert.proof.declarations import ScalarRange
+from vimcert.proof.kernel.declared import ScalarRange
 from vimcert.proof.kernel.evaluate import (
     Mat,
-    declaration_holds,
     evaluate,
     fraction_inverse,
-    in_range,
     is_pd,
     is_psd,
-    is_symmetric,
     satisfies,
     scalar_value,
 )
@@ -36,17 +33,7 @@ from vimcert.proof.kernel.symbols import n
 from vimcert.proof.results import Counterexample
 from vimcert.proof.scope import Scope
 
-__all__ = [
-    "Sampler",
-    "SearchOutcome",
-    "declaration_holds",
-    "find_counterexample",
-    "in_range",
-    "is_pd",
-    "is_psd",
-    "is_symmetric",
-    "shown_value",
-]
+__all__ = ["Sampler", "SearchOutcome", "find_counterexample", "shown_value"]
 
 _GRID = [Fraction(k, 2) for k in range(-4, 5)]
 

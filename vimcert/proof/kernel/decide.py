@@ -17,7 +17,7 @@ against every declaration, assumption and dynamics equation before a verdict is 
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -32,7 +32,7 @@ from vimcert.proof.kernel.evaluate import declaration_holds, fraction_value, sat
 from vimcert.proof.kernel.verdict import Counterexample, Decision, Verdict, Witness, make
 
 if TYPE_CHECKING:
-    from vimcert.proof.declarations import Theorem
+    from vimcert.proof.kernel.declared import TheoremView
     from vimcert.proof.scope import Scope
 
 __all__ = [
@@ -81,7 +81,7 @@ def _margin(lhs: MatrixExpr, rhs: MatrixExpr, inst: dict[Any, Any], dim: int) ->
 
 
 def _refutes(
-    theorem: Theorem,
+    theorem: TheoremView,
     lhs: MatrixExpr,
     rhs: MatrixExpr,
     violates: Callable[[Fraction], bool],
@@ -245,7 +245,7 @@ def _cross_check(search: Search, lhs: MatrixExpr, rhs: MatrixExpr, seed: str) ->
     return f"; exact random instances at n = {', '.join(done)} agree" if done else ""
 
 
-def covers(theorem: Theorem, other: Theorem) -> bool:
+def covers(theorem: TheoremView, other: TheoremView) -> bool:
     """Whether ``theorem`` has every hypothesis of ``other`` (so ``other``'s steps hold in it).
 
     Hypotheses: assumptions, dynamics equations, objects held constant and scalar ranges.
@@ -264,10 +264,10 @@ def covers(theorem: Theorem, other: Theorem) -> bool:
 
 def chain_status(
     step_id: str,
-    context: Theorem,
+    context: TheoremView,
     verdicts: dict[str, Verdict],
     premises: Callable[[str], list[str]],
-    owner: dict[str, Theorem],
+    owner: Mapping[str, TheoremView],
     memo: dict[tuple[str, str], bool],
 ) -> Verdict:
     """``intact`` or ``broken`` for ``step_id`` read in theorem ``context`` (see module)."""

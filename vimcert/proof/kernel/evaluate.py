@@ -22,7 +22,7 @@ from vimcert.errors import DerivationError
 from vimcert.proof.kernel.symbols import n
 
 if TYPE_CHECKING:
-    from vimcert.proof.declarations import MatrixInfo, ScalarRange, Theorem
+    from vimcert.proof.kernel.declared import MatrixInfo, ScalarRange, TheoremView
 
 __all__ = [
     "Mat",
@@ -285,7 +285,7 @@ def agree_at_points(
 
 
 def satisfies(
-    theorem: Theorem,
+    theorem: TheoremView,
     values: dict[sp.Basic, Any],
     dim: int,
     skip: sp.MatrixSymbol | None = None,

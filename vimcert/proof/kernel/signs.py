@@ -10,7 +10,7 @@ no closed parameter can switch off.
 Examples
 --------
 >>> import sympy as sp
->>> from vimcert.proof.declarations import ScalarRange
+>>> from vimcert.proof.kernel.declared import ScalarRange
 >>> h = sp.Symbol("h")
 >>> sign_over(h, {h: ScalarRange(lo=0, lo_closed=True)}, set())
 'nonneg'
@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING
 import sympy as sp
 
 if TYPE_CHECKING:
-    from vimcert.proof.declarations import ScalarRange
+    from vimcert.proof.kernel.declared import ScalarRange
 
 __all__ = ["SignArgument", "sign_over"]
 

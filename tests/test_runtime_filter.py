@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from runtime_support import envelopes, requests, run_and_check
 
 from vimcert.conditions import Gains
-from vimcert.runtime import SafeStiffness, kernel
+from vimcert.runtime import SafeStiffness, dense, kernel
 from vimcert.runtime.filter import envelope_factor
 from vimcert.simulate.policies import generalized_scale_limit
 
@@ -58,7 +58,7 @@ def test_the_check_catches_a_filter_without_its_envelope(monkeypatch: pytest.Mon
 def test_jacobi_agrees_with_lapack(n: int, seed: int, scale: float) -> None:
     A = np.random.default_rng(seed).normal(size=(n, n)) * scale
     A = A + A.T
-    D, V = kernel.jacobi([float(v) for v in A.ravel()], n, True)
+    D, V = dense.jacobi([float(v) for v in A.ravel()], n, True)
     assert V is not None
     lam = np.diag(np.array(D).reshape(n, n))
     Vm = np.array(V).reshape(n, n)

@@ -1,8 +1,8 @@
 """The filter's arithmetic on plain floats, operation for operation what the C filter does.
 
-Matrices are flat row-major lists of ``n * n`` floats. Every loop has a count fixed by ``n``
-(Cholesky, triangular solves, products), by :data:`SWEEPS` (Jacobi, round-robin order, with
-an early exit on convergence), by :data:`RATE_BISECTIONS` (the rate step's Cholesky tests)
+Matrices are flat row-major lists of ``n * n`` floats (their algebra: :mod:`.dense`). Every
+loop has a count fixed by ``n`` (Cholesky, triangular solves, products), by
+:data:`.dense.SWEEPS` (Jacobi, round-robin order, with an early exit on convergence), by :data:`RATE_BISECTIONS` (the rate step's Cholesky tests)
 or by :data:`STURM_STEPS`, so a step's work is bounded by ``n`` alone. The one
 eigen-decomposition (the envelope's) starts from the previous step's eigenvectors
 (re-orthonormalised) when Y moved little (:data:`WARM_CHANGE`), so a slowly varying request
@@ -51,30 +51,32 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from vimcert.runtime.dense import (
+    Mat,
+    cholesky,
+    congruence,
+    jacobi,
+    matmul,
+    matmul_bt,
+    orthonormalise,
+    symmetrise,
+)
+
 __all__ = [
     "ENVELOPE_ACTIVE",
     "ENVELOPE_TOL",
     "HELD_DT",
     "HELD_REQUEST",
-    "NEGLIGIBLE",
     "RATE_ACTIVE",
     "RATE_BISECTIONS",
     "RATE_REL",
     "RATE_SAFETY",
     "STURM_STEPS",
-    "SWEEPS",
     "WARM_CHANGE",
-    "cholesky",
     "filter_step",
     "initial_state",
-    "jacobi",
 ]
 
-#: Jacobi sweeps (fixed: bounded time; quadratic convergence makes 10 ample for n <= 12).
-SWEEPS = 10
-#: An off-diagonal entry at most this times the two diagonal entries' sizes is set to 0 (its
-#: effect on the eigenvalues is of the order of their rounding).
-NEGLIGIBLE = 1e-14
 #: The rate test's margin, relative to ``a ||K||_inf + s ||Delta||_inf``: more than 5e4 times
 #: the rounding of forming ``a K - s Delta`` and of its Cholesky factorisation for n <= 12
 #: (``(n + 1) n`` units of 1.1e-16), so a passed test is a proof, not an estimate.
@@ -100,201 +102,6 @@ HELD_DT = 2  # dt not finite or not > 0: the previous K is held
 ENVELOPE_ACTIVE = 4  # the request was outside the envelope and was projected
 RATE_ACTIVE = 8  # the rate bound limited the step (s < 1)
 
-Mat = list[float]
-
-
-def cholesky(A: Sequence[float], n: int) -> Mat | None:
-    """Lower Cholesky factor of a symmetric matrix, or None unless every pivot is > 0."""
-    L = [0.0] * (n * n)
-    for j in range(n):
-        s = A[j * n + j]
-        for k in range(j):
-            s = s - L[j * n + k] * L[j * n + k]
-        if not s > 0.0:
-            return None
-        d = math.sqrt(s)
-        L[j * n + j] = d
-        for i in range(j + 1, n):
-            t = A[i * n + j]
-            for k in range(j):
-                t = t - L[i * n + k] * L[j * n + k]
-            L[i * n + j] = t / d
-    return L
-
-
-def _matmul(A: Sequence[float], B: Sequence[float], n: int) -> Mat:
-    C = [0.0] * (n * n)
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s = s + A[i * n + k] * B[k * n + j]
-            C[i * n + j] = s
-    return C
-
-
-def _matmul_bt(A: Sequence[float], B: Sequence[float], n: int) -> Mat:
-    """``A B^T``."""
-    C = [0.0] * (n * n)
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s = s + A[i * n + k] * B[j * n + k]
-            C[i * n + j] = s
-    return C
-
-
-def _symmetrise(A: Mat, n: int) -> None:
-    for i in range(n):
-        for j in range(i + 1, n):
-            v = 0.5 * (A[i * n + j] + A[j * n + i])
-            A[i * n + j] = v
-            A[j * n + i] = v
-
-
-def _orthonormalise(Q: Sequence[float], n: int) -> Mat:
-    """Modified Gram-Schmidt on the columns of Q (the identity if they are degenerate).
-
-    A warm-start basis carried over many steps drifts from orthogonality by rounding; this
-    resets it every step, so the congruence below is a similarity to rounding.
-    """
-    out = [0.0] * (n * n)
-    for j in range(n):
-        v = [Q[i * n + j] for i in range(n)]
-        for k in range(j):
-            r = 0.0
-            for i in range(n):
-                r = r + out[i * n + k] * v[i]
-            for i in range(n):
-                v[i] = v[i] - r * out[i * n + k]
-        sq = 0.0
-        for i in range(n):
-            sq = sq + v[i] * v[i]
-        if not sq > 1e-16:
-            return [1.0 if i % (n + 1) == 0 else 0.0 for i in range(n * n)]
-        d = math.sqrt(sq)
-        for i in range(n):
-            out[i * n + j] = v[i] / d
-    return out
-
-
-def _congruence(A: Sequence[float], Q: Sequence[float], n: int) -> Mat:
-    """``Q^T A Q``, symmetrised."""
-    T = _matmul(A, Q, n)
-    C = [0.0] * (n * n)
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s = s + Q[k * n + i] * T[k * n + j]
-            C[i * n + j] = s
-    _symmetrise(C, n)
-    return C
-
-
-def jacobi(
-    A: Sequence[float],
-    n: int,
-    vectors: bool,
-    start: Sequence[float] | None = None,
-    tol: float = 0.0,
-) -> tuple[Mat, Mat | None]:
-    """Jacobi on a symmetric matrix, at most :data:`SWEEPS` sweeps in round-robin order.
-
-    Returns the rotated matrix (eigenvalues on its diagonal, a small residual off it) and,
-    when asked, the accumulated rotations V (``A ~ V diag V^T``). With ``start`` (an
-    orthonormal Q, for a warm start), ``A`` is taken to be ``Q^T A0 Q`` already and the
-    rotations accumulate onto Q, so ``A0 ~ V diag V^T`` again.
-
-    The sweeps stop early after a sweep that rotated nothing (every off-diagonal entry was
-    negligible and is now 0, so further sweeps would change nothing: the result is the same
-    as with all :data:`SWEEPS`) or, with ``tol > 0``, after a sweep that leaves every
-    off-diagonal row sum ``sum_{j != i} |M_ij|`` at most ``tol``. The bound on the work is
-    still :data:`SWEEPS` sweeps; the early exit makes a converged or warm-started problem cheap.
-
-    Examples
-    --------
-    >>> D, V = jacobi([2.0, 1.0, 1.0, 2.0], 2, True)
-    >>> sorted(round(D[i * 3], 12) for i in range(2))
-    [1.0, 3.0]
-    """
-    M = list(A)
-    V: Mat | None = None
-    if start is not None:
-        V = list(start)
-    elif vectors:
-        V = [0.0] * (n * n)
-        for i in range(n):
-            V[i * n + i] = 1.0
-    m = n + n % 2  # round-robin over an even number of slots (slot n is idle when n is odd)
-    pairs = m // 2
-    for _ in range(SWEEPS):
-        rotated = False
-        for r in range(m - 1):
-            # one round: disjoint pairs, so each angle reads only its own 2 x 2 block, which
-            # the round's other rotations leave alone; the angles are computed first (in C
-            # their divisions and square roots then overlap), then applied in pair order
-            rot: list[tuple[int, int, float, float, float]] = []
-            for i in range(pairs):
-                a = 0 if i == 0 else 1 + (i - 1 + r) % (m - 1)
-                j = m - 1 - i
-                b = 1 + (j - 1 + r) % (m - 1)
-                if a >= n or b >= n:
-                    continue
-                p, q = (a, b) if a < b else (b, a)
-                apq = M[p * n + q]
-                if abs(apq) <= NEGLIGIBLE * (abs(M[p * n + p]) + abs(M[q * n + q])):
-                    M[p * n + q] = 0.0  # below the rounding of the diagonal: converged
-                    M[q * n + p] = 0.0
-                    continue
-                theta = (M[q * n + q] - M[p * n + p]) / (2.0 * apq)
-                at = abs(theta)
-                t = 0.5 / at if at > 1e150 else 1.0 / (at + math.sqrt(at * at + 1.0))
-                if theta < 0.0:
-                    t = -t
-                c = 1.0 / math.sqrt(t * t + 1.0)
-                rot.append((p, q, c, t * c, t))
-                rotated = True
-            for p, q, c, s, t in rot:
-                # J^T M J on the symmetric M: the 2 x 2 block in closed form (t = tan of the
-                # angle), rows and columns p, q together
-                apq = M[p * n + q]
-                M[p * n + p] = M[p * n + p] - t * apq
-                M[q * n + q] = M[q * n + q] + t * apq
-                M[p * n + q] = 0.0
-                M[q * n + p] = 0.0
-                for k in range(n):
-                    if k in (p, q):
-                        continue
-                    mkp, mkq = M[k * n + p], M[k * n + q]
-                    u = c * mkp - s * mkq
-                    w = s * mkp + c * mkq
-                    M[k * n + p] = u
-                    M[p * n + k] = u
-                    M[k * n + q] = w
-                    M[q * n + k] = w
-                if V is not None:
-                    for k in range(n):
-                        vkp, vkq = V[k * n + p], V[k * n + q]
-                        V[k * n + p] = c * vkp - s * vkq
-                        V[k * n + q] = s * vkp + c * vkq
-        if not rotated or (tol > 0.0 and _off_row_sum(M, n) <= tol):
-            break
-    return M, V
-
-
-def _off_row_sum(M: Sequence[float], n: int) -> float:
-    """``max_i sum_{j != i} |M_ij|`` (Gershgorin's radius)."""
-    top = 0.0
-    for i in range(n):
-        r = 0.0
-        for j in range(n):
-            if j != i:
-                r = r + abs(M[i * n + j])
-        top = r if r > top else top
-    return top
-
 
 def _project_envelope(
     S: Mat, K_lo: Sequence[float], Ls: Sequence[float], Lp: Sequence[float], n: int, W: Mat
@@ -307,8 +114,8 @@ def _project_envelope(
     only costs a congruence and Jacobi starts from the identity).
     """
     T = [S[i] - K_lo[i] for i in range(n * n)]
-    Y = _matmul_bt(_matmul(Lp, T, n), Lp, n)
-    _symmetrise(Y, n)
+    Y = matmul_bt(matmul(Lp, T, n), Lp, n)
+    symmetrise(Y, n)
     scale = 0.0  # the infinity norm of Y, for the exit test's tolerance
     change = 0.0  # the infinity norm of Y minus the last Y, for the warm-start decision
     for i in range(n):
@@ -325,23 +132,23 @@ def _project_envelope(
         return list(S), False
     tol = ENVELOPE_TOL * (scale if scale > 1.0 else 1.0)
     if change <= WARM_CHANGE * scale:
-        Q = _orthonormalise(W[: n * n], n)
-        D, V = jacobi(_congruence(Y, Q, n), n, True, Q, tol)
+        Q = orthonormalise(W[: n * n], n)
+        D, V = jacobi(congruence(Y, Q, n), n, True, Q, tol)
     else:
         D, V = jacobi(Y, n, True, None, tol)
     assert V is not None
     W[: n * n] = V
-    G = _matmul(Ls, V, n)  # E = K_lo + (Ls V) diag(clip(y)) (Ls V)^T
+    G = matmul(Ls, V, n)  # E = K_lo + (Ls V) diag(clip(y)) (Ls V)^T
     GD = [0.0] * (n * n)
     for k in range(n):
         y = D[k * n + k]
         y = 0.0 if not y > 0.0 else (1.0 if y > 1.0 else y)
         for i in range(n):
             GD[i * n + k] = G[i * n + k] * y
-    E = _matmul_bt(GD, G, n)
+    E = matmul_bt(GD, G, n)
     for i in range(n * n):
         E[i] = K_lo[i] + E[i]
-    _symmetrise(E, n)
+    symmetrise(E, n)
     return E, True
 
 
@@ -497,7 +304,7 @@ def _rate_scale(
             for k in range(j):
                 t = t - L[j * n + k] * M[i * n + k]
             M[i * n + j] = t / L[j * n + j]
-    _symmetrise(M, n)
+    symmetrise(M, n)
     upper = -math.inf  # Gershgorin: lambda_max(M) <= upper
     lower = -math.inf  # Rayleigh quotients: lambda_max(M) >= lower
     for i in range(n):
@@ -595,5 +402,5 @@ def filter_step(
     if s < 1.0:
         status |= RATE_ACTIVE
     out = [K[i] + s * Delta[i] for i in range(n * n)]
-    _symmetrise(out, n)
+    symmetrise(out, n)
     return out, status

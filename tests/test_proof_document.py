@@ -22,7 +22,8 @@ from tests.test_kernel_fuzz import _build
 from vimcert.errors import DerivationError
 from vimcert.proof.child import execute
 from vimcert.proof.declarations import Derivation
-from vimcert.proof.decode import MAX_DEPTH, decode_document, parse_document
+from vimcert.proof.decode import decode_document, parse_document
+from vimcert.proof.decode_values import MAX_DEPTH
 from vimcert.proof.document import encode_derivation
 from vimcert.proof.loader import load, resolve
 

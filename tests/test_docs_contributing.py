@@ -144,3 +144,40 @@ def test_the_modules_over_500_lines_are_the_listed_ones() -> None:
     section = GUIDE.split("### Modules over 500 lines", 1)[1].split("\n### ", 1)[0]
     named = set(re.findall(r"`([a-z_/]+\.py)`", section))
     assert long == {name for name in named if not name.startswith("tests/")}
+
+
+#: The areas whose long functions CONTRIBUTING.md says give their reason in the docstring.
+REASONED_AREAS = ("report", "proof", "runtime", "cli", "crosscheck", "refute")
+#: How a docstring says why a function stays whole.
+REASONS = ("Long on purpose", "Kept whole", "what stays here")
+
+
+def long_functions_without_a_reason(source: str, limit: int = 80) -> list[str]:
+    """Names of the functions of ``source`` over ``limit`` lines whose docstring gives no reason."""
+    return [
+        node.name
+        for node in ast.walk(ast.parse(source))
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+        and (node.end_lineno or node.lineno) - node.lineno + 1 > limit
+        and not any(r in (ast.get_docstring(node) or "") for r in REASONS)
+    ]
+
+
+def test_long_functions_of_the_listed_areas_say_why_they_stay_whole() -> None:
+    assert "every function over 80 lines says in its docstring why it stays whole" in FLAT
+    missing = [
+        f"{path.relative_to(ROOT)}:{name}"
+        for area in REASONED_AREAS
+        for path in sorted((ROOT / "vimcert" / area).rglob("*.py"))
+        for name in long_functions_without_a_reason(path.read_text(encoding="utf-8"))
+    ]
+    assert not missing, missing
+
+
+def test_a_long_function_without_a_reason_is_found() -> None:
+    # the false variant: 81 lines and a docstring that says nothing about its length
+    body = "".join(f"    x{i} = {i}\n" for i in range(79))
+    source = f'def f():\n    """Does f."""\n{body}'
+    assert long_functions_without_a_reason(source) == ["f"]
+    reasoned = source.replace('"""Does f."""', '"""Does f. Long on purpose: a table."""')
+    assert long_functions_without_a_reason(reasoned) == []

@@ -162,6 +162,8 @@ def bounds(
 ) -> None:
     """Certified sandwiches of c_H, zeta and the eigenvalues of H over the joint box.
 
+    Long on purpose: a command whose signature is its options (one parameter per flag).
+
     Each quantity gets a sampled side (attained at a reported configuration) and a
     certified side (branch and bound on rigorous interval enclosures). Exits 0 when every
     bound is certified within --tol, 1 when the budget ran out first.

@@ -104,7 +104,10 @@ _DESIGN_NUMBERS: tuple[tuple[tuple[str, ...], Range, float | None, str], ...] = 
 
 
 def _design_options(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Every option of ``vimcert design`` but the robot, the chain and ``--json``."""
+    """Every option of ``vimcert design`` but the robot, the chain and ``--json``.
+
+    Long on purpose: the option declarations, one per flag, in the order --help shows them.
+    """
     number_of = {
         flags[0]: ranged_option(*flags, rng=rng, default=d, help=text)
         for flags, rng, d, text in _DESIGN_NUMBERS
@@ -230,6 +233,8 @@ def design(
     simulate: bool = False,
 ) -> None:
     """Synthesise minimal gains that a condition certifies over the workspace.
+
+    Long on purpose: a command whose signature is its options (one parameter per flag).
 
     Exits 0 when the design is certified, 1 when it is not (or is infeasible).
     """

@@ -18,7 +18,17 @@ __all__ = ["design_human", "tradeoff_human"]
 
 
 def design_human(res: DesignResult, output: str | None) -> Any:
+    """The human-readable view of a design: a function that prints its table on a console.
+
+    Long on purpose: the human-readable table, row by row, in the order it is printed.
+    """
+
     def human(console: Console) -> None:
+        """The table, printed on ``console``.
+
+        Long on purpose: the human-readable table, row by row, in the order it is
+        printed.
+        """
         g = res.gains
         table = Table(title=f"vimcert design: {res.spec.condition} on {res.robot}")
         table.add_column("item")

@@ -94,7 +94,10 @@ def simulate(
     out_dir: Path | None,
     as_json: bool,
 ) -> None:
-    """Simulate a scenario and check the stability conditions along the run."""
+    """Simulate a scenario and check the stability conditions along the run.
+
+    Long on purpose: a command whose signature is its options (one parameter per flag).
+    """
     from vimcert.io import atomic_write_text, dumps_json, staged_directory
     from vimcert.simulate import run_scenario
 

@@ -26,7 +26,17 @@ __all__ = ["verify"]
 
 
 def _verify_human(res: VerifyResult) -> Any:
+    """The human-readable view of a verification: a function that prints its table on a console.
+
+    Long on purpose: the human-readable table, row by row, in the order it is printed.
+    """
+
     def human(console: Console) -> None:
+        """The table, printed on ``console``.
+
+        Long on purpose: the human-readable table, row by row, in the order it is
+        printed.
+        """
         table = Table(title=f"vimcert verify: {res.source or ''} on {res.robot}")
         for col in (
             "condition",

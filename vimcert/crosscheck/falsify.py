@@ -259,6 +259,9 @@ def falsify_gains(
 ) -> FalsificationResult:
     """Search a gains file's certificate for a trajectory that contradicts it.
 
+    Long on purpose: the search's phases in order (load, bound, scenario families,
+    divergence, verdict), each a few lines.
+
     Parameters
     ----------
     source

@@ -105,6 +105,9 @@ def solve_dynamics(theorem: TheoremView) -> list[Solved]:
     """Solve each dynamics equation for a variable appearing linearly in exactly one term,
     with a coefficient that is nonzero over the theorem's scalar ranges.
 
+    Long on purpose: one decision (which variable each dynamics equation solves, or why
+    none) that a reviewer of the trusted base reads in one piece.
+
     A variable with a scalar coefficient (``d`` in ``H x2' = -(D x2 + K x1 - d)``) is
     preferred, since no inverse is needed; otherwise ``M v`` with ``M`` declared positive
     definite gives ``v = M^{-1}(...)``. The equation's *subjects* are the derivative symbols

@@ -313,6 +313,10 @@ def find_counterexample(
 ) -> SearchOutcome:
     """Search instances where ``violates(rhs - lhs)`` holds, at n = 1, 2, 3.
 
+    Long on purpose: the search loop (samples per dimension, giving up after three rejected
+    batches, descent from the best), whose order fixes which random numbers are drawn
+    (docs/falsification.md).
+
     Parameters
     ----------
     scope

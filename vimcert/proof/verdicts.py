@@ -102,6 +102,10 @@ def audit_derivation(
 ) -> AuditResult:
     """Decide every step of ``derivation`` (or ``only`` one step and its premises).
 
+    Long on purpose: the audit's one pass over theorems and steps (scope, consistency, each
+    step's decision, chains, theorem verdicts), as docs/verdicts.md describes it, read in
+    one piece by a reviewer of the trusted base.
+
     Examples
     --------
     >>> from vimcert.proof import Derivation

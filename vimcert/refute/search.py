@@ -318,6 +318,9 @@ def refute_theorem(
 ) -> RefutationResult:
     """Search a theorem's hypotheses for a system that diverges with d = 0.
 
+    Long on purpose: the search's phases in order (sweep, best candidate, time-domain re-
+    check at dt and dt/2, verdict), each a few lines.
+
     Parameters
     ----------
     theorem

@@ -146,6 +146,9 @@ def build_report(
 ) -> BuiltReport:
     """Compute every section and render the HTML and PDF in memory.
 
+    Long on purpose: the build's phases in the order they run (jobs, sections, summary,
+    reproducibility, HTML, PDF), with one progress count threaded through them.
+
     Parameters
     ----------
     options

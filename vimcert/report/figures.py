@@ -62,6 +62,9 @@ def _legend(ax: Any, ncol: int) -> None:
 def paper_figure_svg(log: Any, figure: int, alpha: float) -> str:
     """The paper's Figure ``figure`` (3 or 5) from ``log``, as deterministic SVG.
 
+    Long on purpose: one block per panel of the paper's figure, in the paper's order, so
+    that each can be checked against the printed figure.
+
     Parameters
     ----------
     log

@@ -133,6 +133,9 @@ def jacobi(
 ) -> tuple[Mat, Mat | None]:
     """Jacobi on a symmetric matrix, at most :data:`SWEEPS` sweeps in round-robin order.
 
+    Long on purpose: it is the C filter's Jacobi (runtime/filter_template.c) line by line;
+    one Python function per C function keeps the two comparable operation by operation.
+
     Returns the rotated matrix (eigenvalues on its diagonal, a small residual off it) and,
     when asked, the accumulated rotations V (``A ~ V diag V^T``). With ``start`` (an
     orthonormal Q, for a warm start), ``A`` is taken to be ``Q^T A0 Q`` already and the

@@ -185,6 +185,10 @@ def _ritz_top(M: Sequence[float], n: int) -> float:
     breakdown stops early): in exact arithmetic at most ``lambda_max(M)``, and equal to it
     unless the start vector misses its eigenvector. Only steers the rate search.
 
+    Long on purpose: it is the C filter's Lanczos and Sturm bisection
+    (runtime/filter_template.c) line by line; one Python function per C function keeps the
+    two comparable operation by operation.
+
     The largest eigenvalue of the tridiagonal matrix is found by at most :data:`STURM_STEPS`
     Sturm bisections inside its Gershgorin interval, stopping at a relative width of 1e-10.
     """

@@ -93,6 +93,9 @@ def run_sampled(
 ) -> SampledRun:
     """Run a scenario's task with rule (26) requests through a filter.
 
+    Long on purpose: the control loop in one piece: what is sampled, filtered, held and
+    integrated each control period, in that order.
+
     Parameters
     ----------
     spec

@@ -155,6 +155,11 @@ def _decide(
     hint: SumOfSquares | None,
     seed: str,
 ) -> Decision:
+    """The decision of ``lhs relation rhs`` in ``scope`` (the body of :func:`decide_step`).
+
+    Long on purpose: a step's decision procedure (identity, certificate, counterexample,
+    inconclusive), kept in one piece so that every way to "verified" is read together.
+    """
     th = scope.theorem
     if relation == "=":
 

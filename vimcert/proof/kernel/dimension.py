@@ -82,6 +82,9 @@ def _boundary(size: sp.Expr) -> int:
 def index_bound(parts: Sequence[tuple[sp.Expr, sp.Basic]], norms: set[sp.Symbol]) -> int:
     """An upper bound ``N`` on the summation indices of any monomial of ``sum(c * e)``.
 
+    Long on purpose: one case per node type of the form, each with its index count, read
+    together against the argument in the module docstring.
+
     Parameters
     ----------
     parts

@@ -42,6 +42,9 @@ def zero_at(
 ) -> bool:
     """Whether ``sum(c * e)`` is the zero polynomial at ``n = dim`` (norms put back).
 
+    Long on purpose: the explicit-entry expansion in one pass (substitute, expand, collect),
+    which the soundness argument of the module reads as one procedure.
+
     Parameters
     ----------
     parts

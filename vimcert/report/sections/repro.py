@@ -12,7 +12,11 @@ from vimcert.report.model import Code, Paragraph, Section, Table, paragraph
 
 __all__ = ["LIBRARIES", "build_repro", "plain_value", "versions"]
 
-#: Libraries whose versions can change a computed number, in the order shown.
+#: Libraries whose versions can change a computed number, in the order shown: the ones vimcert
+#: imports or hands a problem to (``tests/test_report_versions.py`` keeps the list so).
+#: python-flint is not one: only the tests import it, and where it is installed SymPy's
+#: exact arithmetic runs on it with the same results (``vimcert derive`` gives the same
+#: verdicts and evidence with SymPy's pure-Python ground types).
 LIBRARIES = (
     "sympy",
     "numpy",
@@ -22,7 +26,6 @@ LIBRARIES = (
     "cvxpy",
     "clarabel",
     "scs",
-    "python-flint",
     "matplotlib",
     "typst",
 )

@@ -54,6 +54,9 @@ def premise_block(step: Any) -> Block:
 def step_blocks(step: Any, known: set[str] | None = None) -> list[Block]:
     """The blocks that show one :class:`~vimcert.proof.StepResult`.
 
+    Long on purpose: one branch per kind of evidence a step carries (identity, certificate,
+    counterexample, witness), in the order the report prints them.
+
     Parameters
     ----------
     step

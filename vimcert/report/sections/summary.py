@@ -199,6 +199,8 @@ def findings(ctx: BuildContext) -> list[dict[str, Any]]:
 def build_summary(ctx: BuildContext) -> Section:
     """Section 1 from the facts of sections 2-7.
 
+    Long on purpose: the summary's text in reading order, computing nothing.
+
     Parameters
     ----------
     ctx

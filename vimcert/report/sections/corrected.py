@@ -37,7 +37,8 @@ from vimcert.report.model import (
 )
 from vimcert.report.sections._guard import guarded
 from vimcert.report.sections.formatting import fmt
-from vimcert.report.sections.steps import audit_job, premise_list, run_audit, step_blocks
+from vimcert.report.sections.step_display import premise_list, step_blocks
+from vimcert.report.sections.steps import audit_job, run_audit
 from vimcert.report.shipped import example_path
 from vimcert.report.spec import load_spec
 from vimcert.robot import Workspace, load_robot
@@ -124,7 +125,8 @@ def corrected_jobs(ctx: BuildContext) -> list[Job]:
     return jobs
 
 
-def _body(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+def _section_content(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, Any]]:
+    """The section's blocks in reading order, and its facts."""
     derivation, _, _ = _target(ctx)
     own = derivation in (ctx.derivation, ctx.spec.name)
     result = run_audit(ctx, None if own else derivation)
@@ -206,5 +208,9 @@ def build_corrected(ctx: BuildContext) -> Section:
     """
     derivation, _, _ = _target(ctx)
     return guarded(
-        "corrected", "The corrected certificate", f"vimcert derive {derivation}", ctx, _body
+        "corrected",
+        "The corrected certificate",
+        f"vimcert derive {derivation}",
+        ctx,
+        _section_content,
     )

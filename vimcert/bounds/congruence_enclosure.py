@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from vimcert.bounds.trig_symmetry import no_fold
 from vimcert.errors import SolverError
 
 if TYPE_CHECKING:
@@ -61,6 +62,11 @@ class CongruenceEnclosure:
         """The base enclosure's periodic reduction (identity when it has none)."""
         reduce = getattr(self.base, "reduce_box", None)
         return reduce(lo, hi) if reduce is not None else (lo, hi)
+
+    def fold_box(self, lo: Arr, hi: Arr) -> Any:
+        """The base enclosure's symmetry fold (the identity fold when it has none)."""
+        fold = getattr(self.base, "fold_box", None)
+        return fold(lo, hi) if fold is not None else no_fold(lo, hi)
 
     def points(self, x: Arr) -> Arr:
         """Float matrices at points."""

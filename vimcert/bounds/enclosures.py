@@ -27,6 +27,7 @@ from vimcert.bounds.congruence import CongruenceBound, CongruenceEnclosure
 from vimcert.bounds.stack import StackEnclosure
 from vimcert.bounds.symmetric import SymStackEnclosure
 from vimcert.bounds.trig_enclosure import HybridStackEnclosure, TrigStackEnclosure
+from vimcert.bounds.trig_symmetry import Fold, no_fold
 from vimcert.dynamics import Dynamics
 from vimcert.errors import WorkspaceError
 
@@ -39,6 +40,7 @@ __all__ = [
     "H_enclosure",
     "check_engine",
     "dH_enclosure",
+    "folded_box",
     "reduced_box",
     "trig_fit",
 ]
@@ -167,3 +169,15 @@ def reduced_box(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     """Cut periodic coordinates to one period when the enclosure proves them periodic."""
     reduce = getattr(enc, "reduce_box", None)
     return reduce(lo, hi) if reduce is not None else (lo, hi)
+
+
+def folded_box(enc: StackEnclosure, lo: Arr, hi: Arr) -> Fold:
+    """The box folded by the enclosure's proven symmetries (identity when it has none).
+
+    Only for quantities invariant under ``H -> S H S`` (see
+    :meth:`~vimcert.bounds.trig_enclosure.TrigStackEnclosure.fold_box`); a bound over the
+    folded box holds over ``[lo, hi]`` once ``Fold.slack`` is added.
+    """
+    fold = getattr(enc, "fold_box", None)
+    out: Fold = fold(lo, hi) if fold is not None else no_fold(lo, hi)
+    return out

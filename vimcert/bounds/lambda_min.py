@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from vimcert.bounds.bnb import BnBResult, Maximiser
 from vimcert.bounds.cholesky import cholesky_lmin_lower
 from vimcert.bounds.executor import BoxExecutor
+from vimcert.bounds.interval import rup
 from vimcert.bounds.linalg import interval_sym_eig_bounds, interval_sym_eig_enclosure
 from vimcert.bounds.model_order import by_width
 from vimcert.bounds.quantities import signed_parts
@@ -318,10 +319,18 @@ def lambda_min_search(
     reduce = getattr(enc, "reduce_box", None)
     if reduce is not None:
         lo, hi = reduce(lo, hi)
+    # eigenvalues are invariant under H -> S H S: the box folds by H's symmetries
+    fold = getattr(enc, "fold_box", None)
+    slack = 0.0
+    if fold is not None:
+        folded = fold(lo, hi)
+        lo, hi, slack = folded.lo, folded.hi, folded.slack
 
     def bound(blo: Arr, bhi: Arr) -> tuple[Arr, Arr]:
         lower, score = stack_lambda_min_lower(enc, blo, bhi)
-        return -lower[:, 0], score
+        if slack == 0.0:
+            return -lower[:, 0], score
+        return rup(slack - lower[:, 0]), score
 
     def value(x: Arr) -> Arr:
         mats = enc.points(x)[:, 0]

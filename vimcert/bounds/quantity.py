@@ -30,8 +30,9 @@ from numpy.typing import NDArray
 
 from vimcert.bounds.bnb import BnBResult, Maximiser
 from vimcert.bounds.cost_model import quantity_cost
-from vimcert.bounds.enclosures import H_enclosure, dH_enclosure, reduced_box
+from vimcert.bounds.enclosures import H_enclosure, dH_enclosure, folded_box, reduced_box
 from vimcert.bounds.executor import BoxExecutor
+from vimcert.bounds.interval import rup
 from vimcert.bounds.lambda_min import lambda_min_result, lambda_min_search
 from vimcert.bounds.quantities import (
     c_h_bound,
@@ -144,9 +145,15 @@ class _Bound:
     fn: Callable[..., Any]
     enc: StackEnclosure
     extra: tuple[Any, ...] = ()
+    #: Added (rounded up) to the bound, the first output: a folded box's slack.
+    slack: float = 0.0
 
     def __call__(self, *args: Arr) -> Any:
-        return self.fn(self.enc, *args, *self.extra)
+        out = self.fn(self.enc, *args, *self.extra)
+        if self.slack == 0.0:
+            return out
+        ub, score = out
+        return rup(np.asarray(ub, dtype=np.float64) + self.slack), score
 
 
 def _dH_quantity(
@@ -160,21 +167,24 @@ def _dH_quantity(
     executor: BoxExecutor | None,
     engine: str,
     order: str,
-) -> tuple[Maximiser, StackEnclosure, str]:
+) -> tuple[Maximiser, StackEnclosure, str, list[str]]:
+    """The search of a ``dH/dq`` quantity over the workspace box, periodically reduced and
+    folded by the proven symmetries (their lines are returned for the sandwich's detail)."""
     lo, hi = joint_box(dyn, ws)
     enc = enclosure or dH_enclosure(dyn, engine)
     used = resolve_order(order, name, enc)
     lo, hi = reduced_box(enc, lo, hi)
+    fold = folded_box(enc, lo, hi)
     search = Maximiser(
-        _Bound(bound, enc, (used,)),
+        _Bound(bound, enc, (used,), fold.slack),
         _Bound(value, enc),
-        lo,
-        hi,
+        fold.lo,
+        fold.hi,
         tol=tol,
         label=name,
         executor=executor,
     )
-    return search, enc, used
+    return search, enc, used, fold.describe()
 
 
 def c_h_quantity(
@@ -209,8 +219,8 @@ def c_h_quantity(
         sandwich's ``detail["order"]``.
     """
     args = (dyn, ws, tol, enclosure, executor, engine, order)
-    search, enc, used = _dH_quantity("c_H", c_h_bound, c_h_value, *args)
-    detail = {"order": used, "kernel": _kernel(enc)}
+    search, enc, used, folds = _dH_quantity("c_H", c_h_bound, c_h_value, *args)
+    detail = {"order": used, "kernel": _kernel(enc), "folds": folds}
     return Quantity(
         "c_H",
         search,
@@ -236,11 +246,16 @@ def zeta_quantity(
     is reported in ``detail["qd_direction"]``.
     """
     args = (dyn, ws, tol, enclosure, executor, engine, order)
-    search, enc, used = _dH_quantity("zeta", zeta_bound, zeta_value, *args)
+    search, enc, used, folds = _dH_quantity("zeta", zeta_bound, zeta_value, *args)
 
     def read(res: BnBResult) -> Sandwich:
         _, u = zeta_point(enc.points(res.argmax[None, :]))
-        detail = {"order": used, "qd_direction": u[0].tolist(), "kernel": _kernel(enc)}
+        detail = {
+            "order": used,
+            "qd_direction": u[0].tolist(),
+            "kernel": _kernel(enc),
+            "folds": folds,
+        }
         return _max_sandwich(res, "zeta", detail)
 
     return Quantity("zeta", search, tol, read, quantity_cost("zeta", enc, used))

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds import interval as iv
-from vimcert.bounds import trig_kernel
+from vimcert.bounds import trig_kernel, trig_symmetry
 from vimcert.bounds.linalg import sym_from_upper
 from vimcert.bounds.quadratic import SymQuadratisation
 from vimcert.bounds.symmetric import SymLinearisation, SymStackEnclosure
@@ -44,6 +44,13 @@ from vimcert.bounds.trig_kernel import PolyKernel
 from vimcert.bounds.trig_poly import TrigPoly, fit_trig_poly
 from vimcert.bounds.trig_quadratise import QuadPolys, quadratise, upper_sum
 from vimcert.bounds.trig_stack import stack_polys
+from vimcert.bounds.trig_symmetry import (
+    Fold,
+    find_symmetries,
+    fold_box,
+    fold_slack,
+    no_fold,
+)
 
 __all__ = ["HybridStackEnclosure", "TrigStackEnclosure", "stack_polys"]
 
@@ -64,6 +71,9 @@ class TrigStackEnclosure:
     compiled
         Enclose boxes with the compiled kernel (:mod:`vimcert.bounds.trig_kernel`): None
         when it is available (gcc), False never (NumPy), True always (error without gcc).
+    source
+        The polynomial of the upper triangle of ``H`` these matrices are ``+-H`` or the
+        ``dH/dq_i`` of: its exact symmetries fold boxes (:meth:`fold_box`). None: no folds.
 
     Attributes
     ----------
@@ -79,8 +89,17 @@ class TrigStackEnclosure:
     #: Capability: offers second-order models (:meth:`quadratise`).
     quadratises = True
 
-    def __init__(self, poly: TrigPoly, m: int, k: int, *, compiled: bool | None = None) -> None:
+    def __init__(
+        self,
+        poly: TrigPoly,
+        m: int,
+        k: int,
+        *,
+        compiled: bool | None = None,
+        source: TrigPoly | None = None,
+    ) -> None:
         self.m, self.k, self.n = m, k, poly.n
+        self.source = source
         self._t = k * (k + 1) // 2
         self.poly = poly
         used = np.any(poly.index > 0, axis=0) if poly.size else np.zeros(0, dtype=bool)
@@ -140,7 +159,7 @@ class TrigStackEnclosure:
         p = poly if poly is not None else cls.fit_upper(H, q)
         if p is None:
             return None
-        return cls(p.scaled(sign), 1, int(H.size1()), compiled=compiled)
+        return cls(p.scaled(sign), 1, int(H.size1()), compiled=compiled, source=p)
 
     @classmethod
     def of_derivatives(
@@ -152,7 +171,7 @@ class TrigStackEnclosure:
             return None
         n = int(q.numel())
         stack = stack_polys([p.derivative(j) for j in range(n)])
-        return cls(stack, n, int(H.size1()), compiled=compiled)
+        return cls(stack, n, int(H.size1()), compiled=compiled, source=p)
 
     @property
     def cost(self) -> int:
@@ -169,6 +188,18 @@ class TrigStackEnclosure:
             if hi[..., j].max() - lo[..., j].min() > _PERIOD_UP:
                 hi[..., j] = np.minimum(hi[..., j], iv.rup(lo[..., j] + _PERIOD_UP))
         return lo, hi
+
+    def fold_box(self, lo: Arr, hi: Arr) -> Fold:
+        """Fold a box by the exact symmetries of :attr:`source` (:mod:`vimcert.bounds.trig_symmetry`).
+
+        Sound for quantities invariant under ``H -> S H S`` and ``q -> g q`` (the extreme
+        eigenvalues of ``+-H``, c_H, zeta): their bound over the folded box plus
+        :attr:`~vimcert.bounds.trig_symmetry.Fold.slack` holds over the whole box.
+        """
+        if not trig_symmetry.FOLD_SYMMETRIES or self.source is None:
+            return no_fold(lo, hi)
+        syms = find_symmetries(self.source, self.k)
+        return fold_box(lo, hi, syms, fold_slack(self.poly, self.m, self.k))
 
     def _shape(self, flat: Arr) -> Arr:
         return sym_from_upper(flat.reshape(-1, self.m, self._t), self.k)
@@ -352,6 +383,10 @@ class HybridStackEnclosure:
     def reduce_box(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
         """:meth:`TrigStackEnclosure.reduce_box`."""
         return self.trig.reduce_box(lo, hi)
+
+    def fold_box(self, lo: Arr, hi: Arr) -> Fold:
+        """:meth:`TrigStackEnclosure.fold_box`."""
+        return self.trig.fold_box(lo, hi)
 
     def points(self, x: Arr) -> Arr:
         """Float matrices at points."""

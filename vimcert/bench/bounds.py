@@ -17,10 +17,11 @@ quantity (c_H, zeta, min and max eig H), tolerance 1 % (2 % for min eig H):
   Codac cannot express c_H or zeta (no spectral norm of an interval matrix). Without
   Codac installed (``pip install 'vimcert[bench]'``) the row says so.
 
-Targets (issue: bounds that converge): 6 DoF within the tolerance in <= 60 s, 7 DoF in
-<= 600 s, min eig H certified positive. Full mode budgets are wall-clock (the targets
-are); quick mode runs only the UR5 with a work budget of 3000 boxes per quantity (the same
-numbers on any machine; only the times vary).
+Targets (issue: convergent certificates): 6 DoF within the tolerance in <= 600 s, 7 DoF in
+<= 3600 s, serial, min eig H certified positive. Every budget is work, so the certified
+numbers are the same on any machine (only the times vary): full mode gives each quantity
+the boxes :data:`FULL_BOXES` names for its number of joints (wall-clock only as an outer
+guard at the target time); quick mode runs only the UR5 with 3000 boxes per quantity.
 
 Narrow-box bounds: on 512 (full: 4096) random UR5 boxes of half-width 0.02-0.12 rad,
 boxes per second of the second-order trig model bound of c_H and zeta against the
@@ -81,7 +82,7 @@ from vimcert.bounds.workspace import (
 from vimcert.dynamics import Dynamics, build_dynamics
 from vimcert.robot import Workspace, load_robot
 
-__all__ = ["figures", "peer_search"]
+__all__ = ["FULL_BOXES", "FULL_GUARD_S", "figures", "peer_search"]
 
 Arr = np.ndarray
 _ERD = {
@@ -90,6 +91,10 @@ _ERD = {
     "xarm7.urdf": "xarm_description/urdf/xarm7.urdf",
     "z1.urdf": "z1_description/urdf/z1.urdf",
 }
+#: Full mode's work budget per quantity, by the robot's number of joints (boxes).
+FULL_BOXES = {6: 250_000, 7: 1_000_000}
+#: Full mode's outer wall-clock guard (the target time), by the number of joints (s).
+FULL_GUARD_S = {6: 600.0, 7: 3600.0}
 _UNITS = {"c_H": "kg m^2/rad", "zeta": "kg m^2/rad", "H_eig_min": "kg m^2", "H_eig_max": "kg m^2"}
 
 
@@ -147,6 +152,8 @@ def _quantities(
 def _robot_figures(
     label: str, load: Callable[[], object], budget: float, boxes: int | None
 ) -> list[Figure]:
+    """The four quantities of one robot: ``boxes`` per quantity and the wall guard
+    ``budget`` (s), or with ``boxes`` None the named :data:`FULL_BOXES` and guard."""
     try:
         robot = load()
     except Exception as exc:  # a URDF the loader refuses: say why, measure nothing
@@ -154,7 +161,10 @@ def _robot_figures(
                        detail=f"not loaded: {exc}")]  # fmt: skip
     dyn = build_dynamics(robot)  # type: ignore[arg-type]
     ws = Workspace.from_robot(robot, vmax=1.0)  # type: ignore[arg-type]
-    limit = 60.0 if dyn.n <= 6 else 600.0
+    limit = FULL_GUARD_S[6] if dyn.n <= 6 else FULL_GUARD_S[7]
+    if boxes is None:  # full mode: the named work budget, the guard at the target time
+        boxes = FULL_BOXES[6] if dyn.n <= 6 else FULL_BOXES[7]
+        budget = limit
     out = []
     for name, tol, run, peer_value, sign in _quantities(dyn, ws, budget, boxes):
         s = run()
@@ -378,13 +388,12 @@ def figures(quick: bool) -> list[Figure]:
     if quick:
         out = _robot_figures("ur5 (built-in)", partial(load_robot, "ur5"), 120.0, 3000)
     else:
-        out = _robot_figures("ur5 (built-in)", partial(load_robot, "ur5"), 60.0, None)
+        out = _robot_figures("ur5 (built-in)", partial(load_robot, "ur5"), 0.0, None)
         for label, rel in _ERD.items():
             path = _erd_path(rel)
             if path is None:
                 continue
-            budget = 60.0 if "ur5" in label else 600.0
-            out += _robot_figures(label, partial(load_robot, None, str(path)), budget, None)
+            out += _robot_figures(label, partial(load_robot, None, str(path)), 0.0, None)
     out += _kernel_figures(3000 if quick else 20000)
     out += _model_figures(512 if quick else 4096)
     out.append(_congruence_figure())

@@ -254,7 +254,7 @@ def test_folded_bounds_contain_pinocchio_over_the_whole_box(ur5: tuple) -> None:
     lmin = bound_H_eig(dyn, ws, which="min", max_boxes=500, budget_s=600)
     lmax = bound_H_eig(dyn, ws, which="max", max_boxes=500, budget_s=600)
     ch = bound_c_H(dyn, ws, max_boxes=500, budget_s=600)
-    assert ch.detail["folds"]
+    assert ch.detail["folds"] and lmin.detail["folds"] == lmax.detail["folds"] != []
     rng = np.random.default_rng(3)
     x = rng.uniform(ws.q_min, ws.q_max, (150, dyn.n))
     outside = [q for q in x if not _inside(q, fold.lo, fold.hi)]

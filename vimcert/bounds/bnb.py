@@ -49,7 +49,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vimcert.bounds.bnb_state import BoxTask, SearchState, evaluate, no_nan, retire, split
+from vimcert.bounds.bnb_state import (
+    BoxTask,
+    SearchState,
+    evaluate,
+    generation_size,
+    no_nan,
+    retire,
+    split,
+)
 from vimcert.bounds.executor import BoxExecutor, SerialExecutor
 from vimcert.bounds.interval import require_nearest_rounding
 from vimcert.bounds.search import local_ascent, sample_and_polish
@@ -298,7 +306,7 @@ class Maximiser:
                 break
             if report is not None:
                 report(f"{self.label}: gap {self.gap:.2%}, {st.a_ub.size} boxes")
-            k = min(self.batch, st.a_ub.size)
+            k = generation_size(st.a_ub.size, self.batch)
             if limit is not None:
                 k = min(k, (limit - st.boxes) // 2)
                 if k <= 0:

@@ -26,10 +26,13 @@ from vimcert.bounds.interval import require_nearest_rounding
 
 __all__ = [
     "CHUNK",
+    "MIN_SPLIT",
+    "SPLIT_FRACTION",
     "BoxTask",
     "SearchState",
     "done_mask",
     "evaluate",
+    "generation_size",
     "no_nan",
     "retire",
     "split",
@@ -38,6 +41,18 @@ __all__ = [
 #: Boxes per chunk: the unit of work shipped to an executor (fixed, so that every
 #: executor evaluates exactly the same arrays).
 CHUNK = 512
+
+#: A generation bisects at most this fraction of the active boxes (those with the largest
+#: bounds), and at least :data:`MIN_SPLIT`. Best first is one box a generation; bisecting
+#: the whole top ``batch`` at once also splits boxes that the children of the first ones
+#: would have outranked. Measured on ur5_robot.urdf, one quantity alone at equal boxes
+#: (see docs/bounds-tuning.md): c_H after 28000 boxes 19.6 % with every generation 2048
+#: boxes wide, 13.2 % with 256; min eig H after 16000 boxes -2.59 against -1.14.
+SPLIT_FRACTION = 0.25
+#: The smallest generation (while that many boxes are active): 512 bisections are two
+#: chunks of children (:data:`CHUNK`), so two Dask workers always share a generation. c_H
+#: of ur5_robot.urdf after 28000 boxes was the same 13.2 % with 64, 256 and 512.
+MIN_SPLIT = 512
 
 Arr = NDArray[np.float64]
 BoundFn = Callable[[Arr, Arr], tuple[Arr, Arr]]
@@ -116,6 +131,19 @@ def retire(st: SearchState, tol: float, atol: float, threshold: float | None) ->
         st.r_lo, st.r_hi = st.a_lo[r].copy(), st.a_hi[r].copy()
     keep = ~done
     st.a_lo, st.a_hi, st.a_ub, st.a_sc = st.a_lo[keep], st.a_hi[keep], st.a_ub[keep], st.a_sc[keep]
+
+
+def generation_size(n_active: int, batch: int) -> int:
+    """Boxes to bisect in the next generation: :data:`SPLIT_FRACTION` of the ``n_active``
+    boxes, at least :data:`MIN_SPLIT` and at most ``batch`` (and never more than active).
+
+    Examples
+    --------
+    >>> generation_size(10, 2048), generation_size(1000, 2048), generation_size(10**6, 2048)
+    (10, 512, 2048)
+    """
+    want = max(MIN_SPLIT, int(np.ceil(n_active * SPLIT_FRACTION)))
+    return int(min(batch, n_active, want))
 
 
 def split(st: SearchState, k: int) -> tuple[Arr, Arr, Arr, NDArray[np.bool_]]:

@@ -284,6 +284,8 @@ def h_eig_quantity(
     sign = 1.0 if which == "min" else -1.0
     name = f"H_eig_{which}"
     enclosure = enclosure or H_enclosure(dyn, sign, engine)
+    # the search folds its box itself; the folds are recorded beside the sandwich
+    folds = folded_box(enclosure, *reduced_box(enclosure, lo, hi)).describe()
     search = lambda_min_search(
         None,
         lo,
@@ -308,7 +310,7 @@ def h_eig_quantity(
             time_s=r.time_s,
             converged=r.converged,
             sense="min" if sign > 0 else "max",
-            detail={"stopped": r.stopped, "kernel": _kernel(enclosure)},
+            detail={"stopped": r.stopped, "kernel": _kernel(enclosure), "folds": folds},
         )
 
     return Quantity(name, search, tol, read, quantity_cost(name, enclosure))

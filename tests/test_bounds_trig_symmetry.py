@@ -32,6 +32,7 @@ from vimcert.bounds.trig_symmetry import (
     fold_slack,
 )
 from vimcert.dynamics import build_dynamics
+from vimcert.errors import VimcertError
 from vimcert.robot import Workspace, load_robot
 
 TWO_PI = 2.0 * np.pi
@@ -155,17 +156,30 @@ def _inside(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
     return bool(np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9))
 
 
-@pytest.fixture(scope="module")
-def ur5() -> tuple[object, object, TrigPoly, list[Symmetry]]:
-    robot = load_robot("ur5")
+def _arm(name: str) -> tuple[object, object, TrigPoly, list[Symmetry]]:
+    try:
+        robot = load_robot(name)
+    except VimcertError as exc:
+        pytest.skip(f"{name} not loadable ({exc})")
     dyn = build_dynamics(robot)
     poly = trig_fit(dyn, "auto")
     assert poly is not None
     return robot, dyn, poly, find_symmetries(poly, dyn.n)
 
 
-def test_ur5_symmetries_hold_on_pinocchio_and_a_flipped_sign_is_caught(ur5: tuple) -> None:
-    robot, dyn, _, syms = ur5
+@pytest.fixture(scope="module")
+def ur5() -> tuple[object, object, TrigPoly, list[Symmetry]]:
+    return _arm("ur5")
+
+
+@pytest.fixture(scope="module", params=["ur5", "erd:ur5"])
+def arm(request: pytest.FixtureRequest) -> tuple[object, object, TrigPoly, list[Symmetry]]:
+    """The built-in UR5 and ur5_robot.urdf (joint boxes of +-2 pi, three folds)."""
+    return _arm(str(request.param))
+
+
+def test_ur5_symmetries_hold_on_pinocchio_and_a_flipped_sign_is_caught(arm: tuple) -> None:
+    robot, dyn, _, syms = arm
     assert syms  # the UR5 has them: q1 + pi and -q5 among others
     rng = np.random.default_rng(1)
     x = rng.uniform(-np.pi, np.pi, (20, dyn.n))
@@ -189,9 +203,9 @@ def test_ur5_symmetries_hold_on_pinocchio_and_a_flipped_sign_is_caught(ur5: tupl
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), wide=st.booleans())
 def test_fold_walk_lands_in_the_folded_box_with_the_same_H(
-    ur5: tuple, seed: int, wide: bool
+    arm: tuple, seed: int, wide: bool
 ) -> None:
-    robot, dyn, poly, syms = ur5
+    robot, dyn, poly, syms = arm
     rng = np.random.default_rng(seed)
     if wide:  # a full period (and more) on every joint, as ur5_robot.urdf has
         lo0 = -rng.uniform(np.pi, 2 * np.pi, dyn.n)

@@ -28,7 +28,8 @@ _BNB = (
     "branch and bound with outward rounding: mean-value interval enclosures (of H's "
     "certified trigonometric polynomial where H is one) on wide boxes, Taylor forms "
     "(the polynomial's mean-value forms with the compiled kernel, else affine arithmetic) "
-    "+ second-order eigenvalue bounds on narrow ones,"
+    "+ second-order eigenvalue bounds on narrow ones, over the box folded by the exact "
+    "symmetries of H's polynomial (detail folds; the bound widened by the fit residual),"
 )
 _SECOND = (
     " (with detail order 'second': second-order models of H's trigonometric polynomial, "
@@ -46,8 +47,8 @@ METHODS = {
         "lower: branch and bound with outward rounding; per box, where H is a certified "
         "trigonometric polynomial, the congruence bound (coefficients of X H X^T with X from "
         "the box centre's eigenvectors, Taylor form of order 4 with the vertices of its "
-        "multi-affine part, interval Cholesky of X (H - tI) X^T, Sylvester's law of inertia), "
-        "else "
+        "multi-affine part, interval Cholesky of X (H - tI) X^T, Sylvester's law of inertia; "
+        "over the box folded by the exact symmetries of H's polynomial, detail folds), else "
         f"{_BNB} of H, Weyl + Ostrowski-verified eigenvalues or interval Cholesky of H - tI; "
         f"upper: {_SAMPLED}"
     ),

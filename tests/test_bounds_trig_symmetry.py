@@ -98,7 +98,7 @@ def _same_map(sym: Symmetry, reflect: np.ndarray, shift: np.ndarray) -> bool:
 @settings(max_examples=25, deadline=None)
 @given(
     seed=st.integers(0, 2**31 - 1),
-    d=st.integers(1, 3),
+    d=st.integers(1, 4),
     k=st.integers(2, 3),
     bits=st.integers(1, 63),
     signs=st.integers(0, 7),

@@ -241,7 +241,7 @@ def _search(poly: TrigPoly, k: int) -> list[Symmetry]:
         diffs.append(vb[rows] ^ vb[rows[0]])
     cand = np.array(list(itertools.product((0, 1), repeat=2 * d)), dtype=np.int64)[1:]
     if diffs:
-        dm = np.unique(np.vstack(diffs), axis=0)
+        dm = _row_basis(np.unique(np.vstack(diffs), axis=0))  # at most 2d rows
         ok = np.all((dm @ cand.T) % 2 == 0, axis=0)
         cand = cand[ok]
     found = []
@@ -257,6 +257,23 @@ def _search(poly: TrigPoly, k: int) -> list[Symmetry]:
         found.append(Symmetry(reflect, shift, s))
     found.sort(key=lambda s: (len(s.support), s.support, s.describe()))
     return found
+
+
+def _row_basis(rows: NDArray[np.int64]) -> NDArray[np.int64]:
+    """A basis over GF(2) of the span of 0/1 ``rows`` (the same null space, at most as many
+    rows as columns, so the candidate test stays small)."""
+    width = rows.shape[1]
+    basis: dict[int, int] = {}  # leading bit -> row as an integer
+    for r in rows:
+        v = int("".join(str(int(b)) for b in r), 2)
+        while v:
+            top = v.bit_length() - 1
+            if top not in basis:
+                basis[top] = v
+                break
+            v ^= basis[top]
+    out = [[(v >> (width - 1 - j)) & 1 for j in range(width)] for v in basis.values()]
+    return np.array(out, dtype=np.int64).reshape(len(out), width)
 
 
 def _half_pi_multiple(m2: int) -> tuple[float, float]:

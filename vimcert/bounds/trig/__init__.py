@@ -11,6 +11,8 @@ models with third-order remainders (:mod:`~vimcert.bounds.trig.quadratise`,
 (:mod:`~vimcert.bounds.trig.kernel`, C source in :mod:`~vimcert.bounds.trig.kernel_src`).
 :mod:`~vimcert.bounds.trig.enclosure` offers the result as a stack enclosure of ``H`` and
 ``dH/dq_i``; :mod:`~vimcert.bounds.trig.stacking` joins several polynomials into one.
+:mod:`~vimcert.bounds.trig.symmetry` decides on the polynomial's monomials which joint
+reflections and half-period shifts map H to S H S, and folds the search box by them.
 """
 
 __all__ = [
@@ -22,6 +24,7 @@ __all__ = [
     "poly",
     "quadratise",
     "stacking",
+    "symmetry",
     "taylor",
     "third",
     "trie",

@@ -29,6 +29,7 @@ from vimcert.bounds.congruence.enclosure import CongruenceEnclosure
 from vimcert.bounds.sx.stack import StackEnclosure
 from vimcert.bounds.sx.symmetric import SymStackEnclosure
 from vimcert.bounds.trig.enclosure import HybridStackEnclosure, TrigStackEnclosure
+from vimcert.bounds.trig.symmetry import Fold, no_fold
 from vimcert.dynamics import Dynamics
 from vimcert.errors import WorkspaceError
 
@@ -39,6 +40,7 @@ __all__ = [
     "H_enclosure",
     "check_engine",
     "dH_enclosure",
+    "folded_box",
     "reduced_box",
     "trig_fit",
 ]
@@ -178,3 +180,15 @@ def reduced_box(enc: StackEnclosure, lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     """Cut periodic coordinates to one period when the enclosure proves them periodic."""
     reduce = getattr(enc, "reduce_box", None)
     return reduce(lo, hi) if reduce is not None else (lo, hi)
+
+
+def folded_box(enc: StackEnclosure, lo: Arr, hi: Arr) -> Fold:
+    """The box folded by the enclosure's proven symmetries (identity when it has none).
+
+    Only for quantities invariant under ``H -> S H S`` (see
+    :meth:`~vimcert.bounds.trig.enclosure.TrigStackEnclosure.fold_box`); a bound over the
+    folded box holds over ``[lo, hi]`` once ``Fold.slack`` is added.
+    """
+    fold = getattr(enc, "fold_box", None)
+    out: Fold = fold(lo, hi) if fold is not None else no_fold(lo, hi)
+    return out

@@ -10,24 +10,39 @@ exits nonzero, dies, prints garbage or times out is one :class:`DerivationError`
 what the document *says* is decoded and checked by the caller
 (:mod:`vimcert.proof.decode`). Importing this module does not import SymPy, so a caller
 can start the child before its own heavy imports.
+
+A child's output is kept in memory for the life of this process (never on disk): loading
+the same module again replays the bytes the child printed (its document and its stderr)
+instead of starting another interpreter. The key is the SHA-256 of the module's bytes, its
+resolved path (the child's working directory), the label, the interpreter and the vimcert
+version; only a child that exited 0 with a document is kept, and only when the file still
+hashes the same after the child ran. Reuse is sound because what is kept is the untrusted
+output itself, and the caller decodes and judges it again on every load: a module that
+would print something else on a second run (it reads the clock, a random source or a file
+beside it) gets a verdict on one of its own documents, exactly as if that run had come
+first. Nothing the child did can reach this process either way; :func:`forget` empties the
+memo.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import selectors
 import signal
 import subprocess
 import sys
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from vimcert import __version__
 from vimcert.errors import DerivationError
 
-__all__ = ["LIMITS", "Child", "collect", "spawn"]
+__all__ = ["LIMITS", "Child", "collect", "forget", "spawn"]
 
 #: CPU seconds, address space (bytes), largest file the child may write (bytes), and the
 #: wall-clock timeout (seconds): outer guards, far above what a derivation needs.
@@ -36,6 +51,9 @@ LIMITS = {"cpu": 120, "memory": 4 << 30, "file": 1 << 20, "wall": 180.0}
 _MAX_OUT = 16 * 1024 * 1024
 _MAX_ERR = 64 * 1024
 _ROOT = str(Path(__file__).resolve().parents[2])
+#: How many children's outputs (document and stderr bytes) are kept, least recent dropped.
+MEMO_SIZE = 32
+_MEMO: OrderedDict[tuple[str, ...], tuple[bytes, bytes]] = OrderedDict()
 _BOOT = (
     "import sys; sys.path.insert(0, sys.argv[1]); "
     "from vimcert.proof.child import main; main(sys.argv[2], sys.argv[3])"
@@ -58,16 +76,40 @@ def _limits() -> None:  # runs in the child between fork and exec
 
 @dataclass
 class Child:
-    """A running derivation child and what it is loading."""
+    """A running derivation child (or one replayed from the memo) and what it is loading.
+
+    ``proc`` is None when ``replay`` holds the stdout and stderr bytes of an earlier child
+    of the same module; ``key`` is the memo key the file had when the child started.
+    """
 
     label: str
     path: Path
-    proc: subprocess.Popen[bytes]
+    proc: subprocess.Popen[bytes] | None
     started: float = field(default_factory=time.monotonic)
+    key: tuple[str, ...] | None = None
+    replay: tuple[bytes, bytes] | None = None
+
+
+def _memo_key(path: Path, label: str) -> tuple[str, ...] | None:
+    """What a child's output depends on that this process can see (module docstring)."""
+    try:
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None  # the child reports the unreadable file itself
+    return (digest, str(path.resolve()), label, sys.executable, __version__)
+
+
+def forget() -> None:
+    """Drop every kept child output, so the next load of each module starts a child."""
+    _MEMO.clear()
 
 
 def spawn(path: Path, label: str) -> Child:
-    """Start the child that loads the derivation module at ``path``."""
+    """Start the child that loads the derivation module at ``path`` (or replay its output)."""
+    key = _memo_key(path, label)
+    if key is not None and key in _MEMO:
+        _MEMO.move_to_end(key)
+        return Child(label, path, None, key=key, replay=_MEMO[key])
     env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "LC_ALL": "C.UTF-8"}
     proc = subprocess.Popen(
         [sys.executable, "-I", "-B", "-c", _BOOT, _ROOT, str(path.resolve()), label],
@@ -80,7 +122,7 @@ def spawn(path: Path, label: str) -> Child:
         env=env,
         cwd=str(path.resolve().parent),
     )
-    return Child(label, path, proc)
+    return Child(label, path, proc, key=key)
 
 
 def _kill(proc: subprocess.Popen[bytes]) -> None:
@@ -98,10 +140,10 @@ def collect(child: Child) -> Any:
         When the child times out, exits nonzero or by a signal, prints more than the limit
         or something that is not one JSON value, or reports an error loading the module.
     """
-    from vimcert.proof.decode import parse_document
-
+    if child.replay is not None:
+        return _document(child.label, *child.replay)
     proc, label = child.proc, child.label
-    assert proc.stdout is not None and proc.stderr is not None
+    assert proc is not None and proc.stdout is not None and proc.stderr is not None
     out, err = bytearray(), bytearray()
     sel = selectors.DefaultSelector()
     sel.register(proc.stdout, selectors.EVENT_READ, out)
@@ -141,17 +183,42 @@ def collect(child: Child) -> Any:
         _kill(proc)  # the whole session: nothing the module started outlives the load
         proc.stdout.close()
         proc.stderr.close()
-    if err:
-        sys.stderr.write(err.decode("utf-8", "replace"))
-        sys.stderr.flush()
+    if problem or code != 0:
+        _relay(bytes(err))
     if problem:
         raise DerivationError(label, problem)
     if code is None or code != 0:
         how = f"was killed by signal {-code}" if code and code < 0 else f"exited with code {code}"
         raise DerivationError(label, f"its loading process {how}; a derivation may only declare")
+    value = _document(label, bytes(out), bytes(err))
+    if child.key is not None and _memo_key(child.path, label) == child.key:
+        _MEMO[child.key] = (bytes(out), bytes(err))  # only a document, and an unchanged file
+        while len(_MEMO) > MEMO_SIZE:
+            _MEMO.popitem(last=False)
+    return value
+
+
+def _relay(err: bytes) -> None:
+    """Copy what the child wrote on stderr to this process's stderr."""
+    if err:
+        sys.stderr.write(err.decode("utf-8", "replace"))
+        sys.stderr.flush()
+
+
+def _document(label: str, out: bytes, err: bytes) -> Any:
+    """The JSON value in ``out``, a successful child's stdout (its ``err`` relayed first).
+
+    Raises
+    ------
+    DerivationError
+        When ``out`` is empty, is not one JSON value, or is the child's error record.
+    """
+    from vimcert.proof.decode import parse_document
+
+    _relay(err)
     if not out.strip():
         raise DerivationError(label, "its loading process sent no document")
-    value = parse_document(bytes(out), label)
+    value = parse_document(out, label)
     if type(value) is dict and set(value) == {"error"} and type(value["error"]) is str:
         raise DerivationError(label, " ".join(value["error"].split())[:500])
     return value

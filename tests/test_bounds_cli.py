@@ -1,4 +1,5 @@
-"""`vimcert bounds` through the real CLI: JSON contract, exit codes, one-line bad input."""
+"""`vimcert bounds` through the CLI's ``main`` in this process (the contract suite runs it as a
+process): JSON contract, exit codes, one-line bad input."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import assert_one_line_error, run_cli, run_inproc
+from conftest import assert_one_line_error, run_inproc
 
 from vimcert.cli.bounds_cmd import DEFAULT_BOXES
 
@@ -14,8 +15,8 @@ TIPS = 0.25 * (1 + np.sqrt(2))
 DATA = Path(__file__).parent / "data"
 
 
-def test_planar2_json_document():
-    res = run_cli("bounds", "--robot", "planar2", "--json")
+def test_planar2_json_document(capsys: pytest.CaptureFixture[str]) -> None:
+    res = run_inproc(capsys, "bounds", "--robot", "planar2", "--json")
     assert res.code == 0, res.stderr
     doc = res.json()
     assert doc["robot"] == "planar2-tips" and doc["dof"] == 2
@@ -33,20 +34,23 @@ def test_planar2_json_document():
     assert doc["time_s"] > 0
 
 
-def test_table_output_and_workspace_override():
-    res = run_cli("bounds", "--robot", "planar2-rods", "--q-min=-1", "--q-max=1")
+def test_table_output_and_workspace_override(capsys: pytest.CaptureFixture[str]) -> None:
+    res = run_inproc(capsys, "bounds", "--robot", "planar2-rods", "--q-min=-1", "--q-max=1")
     assert res.code == 0, res.stderr
     assert "c_H" in res.stdout and "zeta" in res.stdout and "certified" in res.stdout
-    doc = run_cli("bounds", "--robot", "planar2-rods", "--q-min=-1", "--q-max=1", "--json").json()
+    doc = run_inproc(
+        capsys, "bounds", "--robot", "planar2-rods", "--q-min=-1", "--q-max=1", "--json"
+    ).json()
     # On |q2| <= 1 the supremum is at q2 = 1: half the tip value scaled by sin(1).
     expected = TIPS / 2 * np.sin(1.0)
     assert doc["c_H"]["lower"] <= expected + 1e-12 <= doc["c_H"]["upper"] + 2e-12
 
 
-def test_user_urdf_is_certified():
+def test_user_urdf_is_certified(capsys: pytest.CaptureFixture[str]) -> None:
     # A +-1 rad box converges in about 5 s of CPU; the full +-3 rad box needs ~30 s, which
     # is too close to a wall-clock budget on a loaded CI machine.
-    res = run_cli(
+    res = run_inproc(
+        capsys,
         "bounds",
         "--urdf",
         str(DATA / "serial_rpy.urdf"),
@@ -61,8 +65,8 @@ def test_user_urdf_is_certified():
     assert doc["dof"] == 3 and doc["certified"] is True
 
 
-def test_budget_too_small_exits_1():
-    res = run_cli("bounds", "--robot", "ur5", "--budget", "2", "--json")
+def test_budget_too_small_exits_1(capsys: pytest.CaptureFixture[str]) -> None:
+    res = run_inproc(capsys, "bounds", "--robot", "ur5", "--budget", "2", "--json")
     assert res.code == 1, res.stderr
     doc = res.json()
     assert doc["certified"] is False
@@ -99,7 +103,9 @@ _LINK = (
         (["--robot", "planar2", "--budget=-1"], "--budget"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(tmp_path, args, contains):
+def test_bad_input_exits_2_with_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, args: list[str], contains: str
+) -> None:
     args = list(args)
     if "MALFORMED" in args:
         args[args.index("MALFORMED")] = _write(tmp_path, "<robot name='x'><link name=")
@@ -109,7 +115,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, args, contains):
             f'<robot name="r"><link name="base"/>{_LINK}<joint name="j1" type="floating">'
             '<parent link="base"/><child link="l1"/></joint></robot>',
         )
-    assert_one_line_error(run_cli("bounds", *args, "--json"), 2, contains)
+    assert_one_line_error(run_inproc(capsys, "bounds", *args, "--json"), 2, contains)
 
 
 def test_guard_hit_is_one_line_naming_the_flag(capsys: pytest.CaptureFixture[str]) -> None:

@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import run_inproc
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -192,17 +192,19 @@ def test_batch_integrator_matches_scipy_on_pinocchio_inertia() -> None:
     assert np.max(np.abs(run.states[0] - sol.y.T)) < 1e-5
 
 
-def test_verify_simulate_cli_json_and_violation_exit(tmp_path, iss_doc: dict) -> None:
+def test_verify_simulate_cli_json_and_violation_exit(
+    capsys: pytest.CaptureFixture[str], tmp_path, iss_doc: dict
+) -> None:
     path = tmp_path / "iss.yaml"
     save_gains(path, iss_doc)
-    out = run_cli("verify", str(path), "--simulate", "--no-bisect", "--json")
+    out = run_inproc(capsys, "verify", str(path), "--simulate", "--no-bisect", "--json")
     assert out.code == 0, out.stderr
     doc = json.loads(out.stdout)
     assert doc["simulation"]["ok"] and doc["simulation"]["verdict"] == "inside the certified bound"
     # a file whose stated bound is far too tight: the simulation contradicts it
     bad = {**iss_doc, "iss": {**iss_doc["iss"], "gamma": 1e-3, "p2": iss_doc["iss"]["p1"]}}
     save_gains(path, bad)
-    out = run_cli("verify", str(path), "--simulate", "--no-bisect", "--json")
+    out = run_inproc(capsys, "verify", str(path), "--simulate", "--no-bisect", "--json")
     assert out.code == 1, out.stderr
     assert json.loads(out.stdout)["simulation"]["violations"] > 0
 
@@ -243,9 +245,13 @@ def test_schedules_stay_inside_the_envelope_and_rate() -> None:
 
 
 @pytest.mark.parametrize("gamma", ["abc", -1.0])
-def test_a_nonsense_bound_is_one_line_exit_2(tmp_path, iss_doc: dict, gamma) -> None:
+def test_a_nonsense_bound_is_one_line_exit_2(
+    capsys: pytest.CaptureFixture[str], tmp_path, iss_doc: dict, gamma
+) -> None:
     from conftest import assert_one_line_error
 
     path = tmp_path / "bad.yaml"
     save_gains(path, {**iss_doc, "iss": {**iss_doc["iss"], "gamma": gamma}})
-    assert_one_line_error(run_cli("verify", str(path), "--simulate", "--no-bisect"), 2, "iss block")
+    assert_one_line_error(
+        run_inproc(capsys, "verify", str(path), "--simulate", "--no-bisect"), 2, "iss block"
+    )

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import run_cli
+from conftest import run_cli, run_inproc
 
 from vimcert.crosscheck import falsify_gains
 from vimcert.design.gainsfile import load_gains
@@ -75,8 +75,10 @@ def test_every_scenario_inside_the_weighted_bound(result) -> None:
     assert np.all(run.w_norm[finite] ** 2 >= bound.weight_floor * run.x_norm[finite] ** 2)
 
 
-def test_cli_verify_simulate_reports_inside(gains_path: Path) -> None:
-    r = run_cli("verify", str(gains_path), "--simulate", "--json")
+def test_cli_verify_simulate_reports_inside(
+    capsys: pytest.CaptureFixture[str], gains_path: Path
+) -> None:
+    r = run_inproc(capsys, "verify", str(gains_path), "--simulate", "--json")
     assert r.code == 0, r.stderr
     sim = json.loads(r.stdout)["simulation"]
     assert sim["ok"] and sim["violations"] == 0
@@ -101,25 +103,30 @@ def test_weighted_form_is_the_sharper_test(gains_path: Path, tmp_path: Path, res
     assert any(r["ratio_W"] > 1.0 for r in bad.violations)
 
 
-def test_ten_times_the_requirement_is_infeasible(tmp_path: Path) -> None:
+def test_ten_times_the_requirement_is_infeasible(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     out = tmp_path / "g10.yaml"
-    r = run_cli(*_DESIGN, "--d-max", "50", "--x0-max", "2", *_OBJECTIVE, "-o", str(out))
+    r = run_inproc(capsys, *_DESIGN, "--d-max", "50", "--x0-max", "2", *_OBJECTIVE, "-o", str(out))
     assert r.code == 1, (r.code, r.stderr)
     line = r.stderr.strip()
     assert "infeasible" in line and "binds" in line and "\n" not in line
     assert not out.exists()
-    rj = run_cli(*_DESIGN, "--d-max", "50", "--x0-max", "2", *_OBJECTIVE, "--json")
+    rj = run_inproc(capsys, *_DESIGN, "--d-max", "50", "--x0-max", "2", *_OBJECTIVE, "--json")
     assert rj.code == 1
     doc = json.loads(rj.stdout)
     assert doc["status"] == "infeasible" and doc["certified"] is False
     assert "binds" in doc["binding"]
 
 
-def test_variable_stiffness_envelope_inside_the_bound(tmp_path: Path) -> None:
+def test_variable_stiffness_envelope_inside_the_bound(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     # K in [30, 45] N m/rad with Kdot <= 2 mu K, mu = 0.5 1/s: the parametric and switching
     # families now run, all inside the envelope and rate the file states
     path = tmp_path / "gv.yaml"
-    r = run_cli(
+    r = run_inproc(
+        capsys,
         *_DESIGN, "--k-max", "45", "--kdot-max", "0.5", "--d-max", "2", "--x0-max", "0.2",
         *_OBJECTIVE, "-o", str(path),
     )  # fmt: skip

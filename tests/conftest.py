@@ -58,6 +58,27 @@ def run_inproc(capsys: pytest.CaptureFixture[str], *args: str) -> CliResult:
     return CliResult(int(code) if code is not None else 0, out.out, out.err)
 
 
+def run_main(*args: str) -> CliResult:
+    """Run the CLI's ``main`` in this process, capturing its streams without a fixture.
+
+    For set-up shared by several tests (a cached or module-scoped helper), where ``capsys``
+    is not available; tests use :func:`run_inproc`.
+    """
+    import contextlib
+    import io
+
+    from vimcert.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            main(list(args))
+            code: Any = 0
+        except SystemExit as stop:
+            code = stop.code
+    return CliResult(int(code) if code is not None else 0, out.getvalue(), err.getvalue())
+
+
 def assert_one_line_error(result: CliResult, code: int = 2, contains: str = "") -> None:
     """Assert a CLI failure is exactly one line on stderr, no traceback, with ``code``."""
     from vimcert.cli._common import STAGE_PREFIX

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import run_cli, run_inproc
+from conftest import run_inproc, run_main
 
 from vimcert.crosscheck import falsify_gains
 from vimcert.design.gainsfile import load_gains
@@ -29,7 +29,7 @@ _OBJECTIVE = ("--objective", "damping-only")
 @pytest.fixture(scope="module")
 def gains_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("weighted") / "g.yaml"
-    r = run_cli(*_DESIGN, "--d-max", "5", "--x0-max", "0.2", *_OBJECTIVE, "-o", str(path))
+    r = run_main(*_DESIGN, "--d-max", "5", "--x0-max", "0.2", *_OBJECTIVE, "-o", str(path))
     assert r.code == 0, r.stderr
     return path
 

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import run_cli, run_inproc
+from conftest import run_inproc, run_main
 
 from vimcert.proof.replay import replay, replay_identity, replay_sign
 from vimcert.proof.srepr import ReprError, parse
@@ -32,7 +32,7 @@ def _audit(name: str) -> tuple[dict[str, Any], dict[str, Any]]:
 
     with tempfile.TemporaryDirectory() as tmp:
         saved = Path(tmp) / "d.json"
-        r = run_cli("derive", name, "--json", "--save-derivation", str(saved))
+        r = run_main("derive", name, "--json", "--save-derivation", str(saved))
         assert r.code in (0, 1), r.stderr
         return r.json(), json.loads(saved.read_text())
 

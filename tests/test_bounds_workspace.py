@@ -122,9 +122,21 @@ def _chains(draw):
     return masses, lengths, rods, np.array(centre), np.array(half)
 
 
-@settings(max_examples=6, deadline=None)
+@settings(max_examples=3, deadline=None)
 @given(_chains(), st.integers(0, 2**31 - 1))
 def test_certified_upper_bounds_every_sampled_value(chain, seed):
+    _check_upper_bounds_every_sampled_value(chain, seed)
+
+
+@pytest.mark.slow  # the volume: ten times the default suite's chains
+@settings(max_examples=30, deadline=None)
+@given(_chains(), st.integers(0, 2**31 - 1))
+def test_certified_upper_bounds_every_sampled_value_many_chains(chain, seed):
+    _check_upper_bounds_every_sampled_value(chain, seed)
+
+
+def _check_upper_bounds_every_sampled_value(chain, seed):
+    """The certified c_H and zeta of a random planar chain bound 400 sampled values."""
     masses, lengths, rods, centre, half = chain
     dyn = _planar_chain(masses, lengths, rods)
     ws = SimpleNamespace(q_min=centre - half, q_max=centre + half)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from fractions import Fraction
+from typing import Any
 
 import pytest
 import sympy as sp
@@ -167,13 +168,30 @@ def test_corrected_chain_verified_end_to_end() -> None:
     assert r.theorems[0].verdict == "proven"
 
 
-def test_corrected_bound_with_wrong_gain_not_verified() -> None:
+def _wrong_gain() -> tuple[Any, Any, sp.Expr]:
+    """corrected-iss's theorem, its ISS-bound step, and that bound with too small a gain."""
     der, _ = load_derivation("corrected-iss")
     T = der.theorems[0]
     step = next(s for s in T.steps if s.id == "iss-bound")
     c, d = der["c"], der["d"]
     x = sp.BlockMatrix([[der["e"]], [der["edot"]]])
     too_small = -(c / 2) * x.T * x + 1 / (2 * c) * d.T * d  # drops eps^2 from the gain
+    return T, step, too_small
+
+
+def test_corrected_bound_with_wrong_gain_fails_its_certificate() -> None:
+    """The step's own certificate does not prove the bound with the wrong gain (the true
+    variant, the shipped bound, is verified by :func:`test_corrected_chain_verified_end_to_end`)."""
+    from vimcert.proof.kernel.certificate import check_certificate
+
+    T, step, too_small = _wrong_gain()
+    ok, why, _ = check_certificate(T.reference(step).expr, too_small, step.hint, False, Scope(T))
+    assert not ok and "rejected" in why, why
+
+
+@pytest.mark.slow  # the counterexample search runs to its budget before it gives up
+def test_corrected_bound_with_wrong_gain_not_verified() -> None:
+    T, step, too_small = _wrong_gain()
     v, evidence, _ = decide(
         Scope(T), T.reference(step).expr, "<=", too_small, hint=step.hint, seed="t"
     )

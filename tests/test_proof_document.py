@@ -163,11 +163,11 @@ def test_a_saved_document_is_checked_like_its_module(
     doc = json.loads(saved.read_text())
     step = doc["theorems"][0]["steps"][3]
     assert step["id"] == "V-lower"
-    step["expr"] = ["MatMul", ["Rational", "2"], step["expr"]]
+    step["expr"] = ["MatMul", ["Rational", "-1"], step["expr"]]  # an exact counterexample
     step["hint"] = None
     r = run_inproc(capsys, "derive", _save(tmp_path, doc), "--json")
     assert r.code == 1
-    assert next(s for s in r.json()["steps"] if s["id"] == "V-lower")["verdict"] != "verified"
+    assert next(s for s in r.json()["steps"] if s["id"] == "V-lower")["verdict"] == "refuted"
 
 
 @pytest.mark.parametrize(

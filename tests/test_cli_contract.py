@@ -70,11 +70,12 @@ def _batch(tmp_path: Path, examples: int, seed: int) -> dict[str, Any]:
 
 
 def test_generated_cases_hold_the_contract_in_process(tmp_path: Path) -> None:
-    summary = _batch(tmp_path, examples=300, seed=20261215)
-    assert summary["cases"] == 300
+    # the volume (4000 more cases) is test_many_more_generated_cases_hold_the_contract
+    summary = _batch(tmp_path, examples=150, seed=20261215)
+    assert summary["cases"] == 150
     # every family was exercised, and both accepted and refused inputs occurred
     assert min(summary["flag"], summary["verify"], summary["simulate"]) >= 25
-    assert summary.get("exit_2", 0) >= 100
+    assert summary.get("exit_2", 0) >= 50
     assert summary.get("exit_0", 0) + summary.get("exit_1", 0) >= 10
 
 

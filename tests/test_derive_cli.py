@@ -139,12 +139,13 @@ def test_pytest_helper_names_broken_step_and_counterexample(tmp_path: Path) -> N
 
     assert_derivation_holds(_write(tmp_path, USER_PROOF))
     false = USER_PROOF.replace('<=", x.T * K * x + y.T * K * y', '<=", x.T * K * x')
+    false_path = _write(tmp_path, false, "false.py")
     with pytest.raises(AssertionError) as info:
-        assert_derivation_holds(_write(tmp_path, false, "false.py"))
+        assert_derivation_holds(false_path)
     msg = str(info.value)
     assert "step young" in msg and "refuted" in msg and "counterexample n=" in msg
     with pytest.raises(AssertionError, match="expected verified"):
-        assert_step(_write(tmp_path, false, "false2.py"), "young")
+        assert_step(false_path, "young")  # the same file: its child's document is replayed
 
 
 def test_shipped_names_found() -> None:

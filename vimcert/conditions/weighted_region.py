@@ -27,6 +27,7 @@ __all__ = [
     "dyadic_scale",
     "facet_radius",
     "joint_gains",
+    "kinetic_speed_gains",
     "p2_bound",
     "required_theta",
     "sublevel_gains",
@@ -308,6 +309,66 @@ def sublevel_gains(
     return pos, vel
 
 
+def kinetic_speed_gains(
+    gains: Gains, h_max: float, hinv: np.ndarray, c_gain: float, g_w: float
+) -> list[float] | None:
+    """Per-joint speed gains from the kinetic energy, with the spring force bounded.
+
+    The energy sets above bound the speed through the position energy as well, so their
+    speed bounds are about ``sqrt(K/H)`` times the position bound; a damped arm moves at
+    about ``|d| / D``. This bound uses only the speed's own energy ``T = 1/2 e'^T H e'``:
+    with ``qdot_d = 0`` and the Coriolis term's passivity (``e'^T (Hdot/2 - C) e' = 0``),
+    exactly ``Tdot = e'^T f - e'^T D_s e'`` with ``f = d - K(t) e``, ``D_s = (D + D^T)/2``.
+    So ``Tdot < 0`` unless ``|D_s^{1/2} e'| <= phi``, ``phi >= |D_s^{-1/2} f|``, and there
+    ``T <= phi^2 h_max / (2 lambda_min(D_s))``: the sublevel set of T at that level attracts
+    every trajectory that keeps ``e`` in the ultimate set, and holds one from rest at every
+    time. Inside it ``|e'_i| <= sqrt(2 T (H^-1)_ii)``, ``(H(q)^-1)_ii <= hinv_i``.
+
+    ``phi / ||d||_inf`` is ``1 / sqrt(lambda_min D_s)`` (the disturbance) plus the spring
+    force ``|D_s^{-1/2} K e|`` over the positions of the ultimate set: ``e^T A e <= c_gain^2
+    |d|^2`` (:func:`sublevel_gains`) and ``e^T K_lo e <= g_w^2 |d|^2`` (the energy ball),
+    each giving ``|D_s^{-1/2} K_lo e| <= r ||D_s^{-1/2} K_lo M^{-1/2}||`` exactly, and
+    ``K(t) - K_lo <= K_hi - K_lo`` the rest. None when ``D_s`` is not positive definite.
+
+    Examples
+    --------
+    >>> g = Gains(K0=np.eye(1), D=4.0 * np.eye(1), eps=0.0, margin=0.1, theta=1.0)
+    >>> v = kinetic_speed_gains(g, 1.0, np.array([1.0]), 1.0, 1.0)
+    >>> round(v[0], 6)   # phi = 1/2 + 1/2, T <= 1/8: |e'| <= 1/2
+    0.5
+    """
+    d_s = 0.5 * (gains.D + gains.D.T)
+    eig_d = np.linalg.eigvalsh(d_s)
+    lam_d = float(eig_d[0]) - 1e-12 * float(np.max(np.abs(eig_d)))
+    if not lam_d > 0:
+        return None
+    d_half = _inv_sqrt(d_s)
+    k_lo = gains.k_lo
+    radii = [(k_lo, g_w)]
+    if gains.eps is not None:
+        n = k_lo.shape[0]
+        eps = float(gains.eps)
+        a = k_lo + eps * 0.5 * (gains.D + gains.D.T) - eps**2 * h_max * _UP * np.eye(n)
+        if np.linalg.eigvalsh(a)[0] > 1e-9 * max(float(np.linalg.eigvalsh(a)[-1]), 1.0):
+            radii.append((a, c_gain))
+    spread = max(float(np.linalg.eigvalsh(gains.k_hi - k_lo)[-1]), 0.0)
+    spring = math.inf
+    for m, r in radii:
+        m_half = _inv_sqrt(m)
+        lo = float(np.linalg.norm(d_half @ k_lo @ m_half, 2)) * r
+        rest = spread * r * float(np.linalg.norm(m_half, 2)) / math.sqrt(lam_d)
+        spring = min(spring, (lo + rest) * _UP)
+    phi = (1.0 / math.sqrt(lam_d) + spring) * _UP
+    t_max = phi**2 * h_max / lam_d * _UP  # twice the kinetic energy per |d|^2
+    return [float(math.sqrt(t_max * h) * _UP) for h in np.asarray(hinv, dtype=float)]
+
+
+def _inv_sqrt(m: np.ndarray) -> np.ndarray:
+    """``M^{-1/2}`` of a symmetric positive definite matrix (eigendecomposition)."""
+    lam, vec = np.linalg.eigh(0.5 * (m + m.T))
+    return (vec / np.sqrt(lam)) @ vec.T
+
+
 def weighted_region(
     gains: Gains,
     prep: PreparedWeights,
@@ -383,6 +444,9 @@ def _joint_fields(
     if tight is not None:
         pos = [min(a, b) for a, b in zip(pos, tight[0], strict=True)]
         vel = [min(a, b) for a, b in zip(vel, tight[1], strict=True)]
+    kinetic = kinetic_speed_gains(gains, prep.h_max, hinv, g_w * math.sqrt(C_P), g_w)
+    if kinetic is not None:
+        vel = [min(a, b) for a, b in zip(vel, kinetic, strict=True)]
     return {"gamma_position": pos, "gamma_speed": vel}
 
 

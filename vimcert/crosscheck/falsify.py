@@ -38,7 +38,13 @@ from vimcert.crosscheck.claim import (
     stiffness_assumption,
 )
 from vimcert.crosscheck.divergence import DivergenceSearch, search_divergence
-from vimcert.crosscheck.families import RATE_SAFETY, build_batch, closed_loop_modes
+from vimcert.crosscheck.families import (
+    RATE_SAFETY,
+    REVERSAL,
+    build_batch,
+    closed_loop_modes,
+    reversal_frequency,
+)
 from vimcert.design.context import Context, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
 from vimcert.errors import GainsError
@@ -382,6 +388,9 @@ def _scenario_sweep(
     # resolve the fastest mode and the fastest damping rate D/H (RK4: h D/H <= 1/2)
     damping_rate = float(np.max(np.linalg.eigvals(np.linalg.solve(H_d, D)).real))
     dt = min(2.0 * math.pi / w_top / budget.steps_per_period, 0.5 / damping_rate)
+    w_rev = reversal_frequency(H_d, D, stiffness.base, budget.steps * dt)
+    reversal = np.array([r["disturbance"].startswith(REVERSAL) for r in batch.describe], bool)
+    p["d_freq"] = np.where(reversal, w_rev, p["d_freq"])
     report_progress(progress, 1, 2, f"falsify: {len(batch)} scenarios")
     run = integrate_batch(
         dyn,

@@ -11,8 +11,13 @@ Stiffness ``K(t) = f(t) B`` (:mod:`.claim`):
   ``e^T B e`` passes a minimum, which pumps energy in as fast as the assumptions allow.
 
 Disturbances ``|d| <= d_bar``: none, constant, sign-switching (square wave) and sinusoidal at
-each natural frequency, and the energy-pumping feedback ``d = d_bar w / |w|``,
-``w = e' + eps e`` (the input term of the certificate's ``Vdot``).
+each natural frequency, the energy-pumping feedback ``d = d_bar w / |w|``,
+``w = e' + eps e`` (the input term of the certificate's ``Vdot``), and for each joint a
+reversal: ``d_bar`` on that joint until the spring has nearly balanced it, then ``-d_bar``,
+so spring and disturbance push together (a damped joint's fastest motion, about twice the
+``d_bar / D_i`` a constant push gives). The reversal time is set by the falsification from
+the slowest closed-loop mode and its horizon (:func:`reversal_frequency`); reversals start
+from rest only, where the per-joint bounds are tested.
 
 Initial states ``|x(0)| = x0_max``: zero, along the largest and smallest eigenvector of
 ``P(q_d)``, and each mode shape as a position or a velocity.
@@ -33,12 +38,17 @@ from vimcert.crosscheck.claim import StiffnessAssumption
 __all__ = [
     "DISTURBANCE_KINDS",
     "RATE_SAFETY",
+    "REVERSAL",
     "STIFFNESS_KINDS",
     "Modes",
     "ScenarioBatch",
     "closed_loop_modes",
     "parametric_amplitude",
+    "reversal_frequency",
 ]
+
+#: Name prefix of the per-joint reversal disturbances (their frequency is set per run).
+REVERSAL = "reversal on joint"
 
 #: Schedules use this fraction of the admissible rate, so the rate bound holds strictly.
 RATE_SAFETY = 1.0 - 1e-3
@@ -185,7 +195,30 @@ def disturbance_family(
         out.append((f"square at mode {i + 1}", 2, shape, float(w_n), d_bar))
         out.append((f"sine at mode {i + 1}", 3, shape, float(w_n), d_bar))
     out.append(("energy feedback", 4, zero, 0.0, d_bar))
+    for i in range(n):
+        # a square wave whose first half period is the reversal time (reversal_frequency)
+        out.append((f"{REVERSAL} {i + 1}", 2, np.eye(n)[i], 0.0, d_bar))
     return out
+
+
+def reversal_frequency(H: np.ndarray, D: np.ndarray, K: np.ndarray, horizon: float) -> float:
+    """Angular frequency [rad/s] of the reversal square wave: its sign flips at ``t_r``.
+
+    ``t_r = ln(10) / lambda_slow`` (the slowest closed-loop mode of ``H s^2 + D s + K`` at
+    the set point has settled to 10 %), at most half the horizon so that the reversed push
+    is seen; the wave is ``sign(sin(pi t / t_r))``.
+
+    Examples
+    --------
+    >>> one = np.eye(1)
+    >>> round(reversal_frequency(one, 3.0 * one, 2.0 * one, 100.0), 4)  # poles -1, -2
+    1.3644
+    """
+    n = H.shape[0]
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(H, K), -np.linalg.solve(H, D)]])
+    slow = float(np.min(np.abs(np.linalg.eigvals(a).real)))
+    t_r = math.log(10.0) / slow if slow > 0 else math.inf
+    return math.pi / min(t_r, 0.5 * horizon)
 
 
 def initial_family(x0_max: float, modes: Modes, P: np.ndarray) -> list[tuple[str, np.ndarray]]:
@@ -222,6 +255,8 @@ def build_batch(
     for (kn, kk, f0, a, w, cap), (dn, dk, ddir, dw, db), (xn, x0) in families:
         if dn == "d = 0" and xn == "x0 = 0":
             continue  # the equilibrium: nothing to measure
+        if dn.startswith(REVERSAL) and xn != "x0 = 0":
+            continue  # a reversal tests the per-joint bounds, which are stated from rest
         batch.names.append(f"{kn} | {dn} | {xn}")
         batch.k_kind.append(kk)
         batch.f0.append(f0)

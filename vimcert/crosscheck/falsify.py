@@ -41,6 +41,7 @@ from vimcert.crosscheck.divergence import DivergenceSearch, search_divergence
 from vimcert.crosscheck.families import (
     RATE_SAFETY,
     REVERSAL,
+    REVERSAL_TIMES,
     build_batch,
     closed_loop_modes,
     reversal_frequency,
@@ -388,9 +389,14 @@ def _scenario_sweep(
     # resolve the fastest mode and the fastest damping rate D/H (RK4: h D/H <= 1/2)
     damping_rate = float(np.max(np.linalg.eigvals(np.linalg.solve(H_d, D)).real))
     dt = min(2.0 * math.pi / w_top / budget.steps_per_period, 0.5 / damping_rate)
-    w_rev = reversal_frequency(H_d, D, stiffness.base, budget.steps * dt)
-    reversal = np.array([r["disturbance"].startswith(REVERSAL) for r in batch.describe], bool)
-    p["d_freq"] = np.where(reversal, w_rev, p["d_freq"])
+    for when, late in REVERSAL_TIMES:
+        w_rev = reversal_frequency(H_d, D, stiffness.base, budget.steps * dt, late)
+        tag = f"({when})"
+        rev = [
+            r["disturbance"].startswith(REVERSAL) and r["disturbance"].endswith(tag)
+            for r in batch.describe
+        ]
+        p["d_freq"] = np.where(rev, w_rev, p["d_freq"])
     report_progress(progress, 1, 2, f"falsify: {len(batch)} scenarios")
     run = integrate_batch(
         dyn,

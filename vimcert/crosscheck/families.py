@@ -16,7 +16,7 @@ each natural frequency, the energy-pumping feedback ``d = d_bar w / |w|``,
 reversal: ``d_bar`` on that joint until the spring has nearly balanced it, then ``-d_bar``,
 so spring and disturbance push together (a damped joint's fastest motion, about twice the
 ``d_bar / D_i`` a constant push gives). The reversal time is set by the falsification from
-the slowest closed-loop mode and its horizon (:func:`reversal_frequency`); reversals start
+the slowest closed-loop mode and its horizon (:func:`reversal_frequency`, two variants); reversals start
 from rest only, where the per-joint bounds are tested.
 
 Initial states ``|x(0)| = x0_max``: zero, along the largest and smallest eigenvector of
@@ -39,6 +39,7 @@ __all__ = [
     "DISTURBANCE_KINDS",
     "RATE_SAFETY",
     "REVERSAL",
+    "REVERSAL_TIMES",
     "STIFFNESS_KINDS",
     "Modes",
     "ScenarioBatch",
@@ -49,6 +50,10 @@ __all__ = [
 
 #: Name prefix of the per-joint reversal disturbances (their frequency is set per run).
 REVERSAL = "reversal on joint"
+#: When a reversal may come at the latest, as a fraction of the horizon: at half of it the
+#: reversed push has time to act on every mode; at 4/5 the spring has balanced more of the
+#: first push (a faster reversed motion, if the joint's fast mode settles in the rest).
+REVERSAL_TIMES = (("mid", 0.5), ("late", 0.8))
 
 #: Schedules use this fraction of the admissible rate, so the rate bound holds strictly.
 RATE_SAFETY = 1.0 - 1e-3
@@ -195,30 +200,34 @@ def disturbance_family(
         out.append((f"square at mode {i + 1}", 2, shape, float(w_n), d_bar))
         out.append((f"sine at mode {i + 1}", 3, shape, float(w_n), d_bar))
     out.append(("energy feedback", 4, zero, 0.0, d_bar))
-    for i in range(n):
+    for i, (when, _late) in itertools.product(range(n), REVERSAL_TIMES):
         # a square wave whose first half period is the reversal time (reversal_frequency)
-        out.append((f"{REVERSAL} {i + 1}", 2, np.eye(n)[i], 0.0, d_bar))
+        out.append((f"{REVERSAL} {i + 1} ({when})", 2, np.eye(n)[i], 0.0, d_bar))
     return out
 
 
-def reversal_frequency(H: np.ndarray, D: np.ndarray, K: np.ndarray, horizon: float) -> float:
+def reversal_frequency(
+    H: np.ndarray, D: np.ndarray, K: np.ndarray, horizon: float, late: float
+) -> float:
     """Angular frequency [rad/s] of the reversal square wave: its sign flips at ``t_r``.
 
     ``t_r = ln(10) / lambda_slow`` (the slowest closed-loop mode of ``H s^2 + D s + K`` at
-    the set point has settled to 10 %), at most half the horizon so that the reversed push
-    is seen; the wave is ``sign(sin(pi t / t_r))``.
+    the set point has settled to 10 %), at most the fraction ``late`` of the horizon so that
+    the reversed push is seen; the wave is ``sign(sin(pi t / t_r))``.
 
     Examples
     --------
     >>> one = np.eye(1)
-    >>> round(reversal_frequency(one, 3.0 * one, 2.0 * one, 100.0), 4)  # poles -1, -2
+    >>> round(reversal_frequency(one, 3.0 * one, 2.0 * one, 100.0, 0.5), 4)  # poles -1, -2
     1.3644
+    >>> round(reversal_frequency(one, 3.0 * one, 2.0 * one, 2.0, 0.5), 4)  # t_r = 1 s
+    3.1416
     """
     n = H.shape[0]
     a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(H, K), -np.linalg.solve(H, D)]])
     slow = float(np.min(np.abs(np.linalg.eigvals(a).real)))
     t_r = math.log(10.0) / slow if slow > 0 else math.inf
-    return math.pi / min(t_r, 0.5 * horizon)
+    return math.pi / min(t_r, late * horizon)
 
 
 def initial_family(x0_max: float, modes: Modes, P: np.ndarray) -> list[tuple[str, np.ndarray]]:

@@ -87,7 +87,7 @@ from vimcert.conditions.weighted_region import (
 )
 from vimcert.errors import GainsError
 
-__all__ = ["PREP_BOXES", "WeightedIss"]
+__all__ = ["PREP_BOXES", "PREP_ROUNDS", "WeightedIss", "prep_caps"]
 
 #: Fractions of the sampled lambda_min(S_v H S_v) tried as the certified sigma (it only
 #: enters the Euclidean conversion w and the fallback speed facets, so an easy one).
@@ -95,8 +95,13 @@ _SIGMA_TRIES = (0.5, 0.25)
 #: Fractions of the sampled effective inertias tried as the certified t_i (they set the
 #: region's speed facets; on the UR5 home box 0.9 fails after 30000 boxes, 0.5 needs 399).
 _T_TRIES = (0.8, 0.6, 0.4)
-#: Boxes one preparation try may bound.
+#: Boxes one preparation try may bound in the first round.
 PREP_BOXES = 6_000
+#: Rounds of the preparation: when no try of a bound is proved, its most lenient try is run
+#: again with four times the boxes (6000, 24000, 96000): an easy box costs what it did, and a
+#: wide one (the UR5 about its home pose +-0.5 rad needs 15417 boxes for sigma and 23985
+#: for the effective inertias) is not refused for a cap that only suits small boxes.
+PREP_ROUNDS = 3
 
 #: Boxes one workspace check may bound (a check that cannot prove its margin within this
 #: much work fails, and the design loop raises its slack: work, not time, decides).
@@ -142,6 +147,17 @@ def _inertia_member(
     return FamilyMember(
         member_function("inertia", dyn.q, expr), np.zeros(n), label, affine=affine_form(build, n)
     )
+
+
+def prep_caps() -> list[int]:
+    """The box cap of each preparation round: ``PREP_BOXES`` times 1, 4, 16, ...
+
+    Examples
+    --------
+    >>> prep_caps()
+    [6000, 24000, 96000]
+    """
+    return [PREP_BOXES * 4**k for k in range(PREP_ROUNDS)]
 
 
 class WeightedIss:
@@ -214,9 +230,10 @@ class WeightedIss:
         """Scale from ``K_lo`` and ``H(box centre)``; certify ``sigma`` and ``h_max``.
 
         Both bounds are decided, not optimised: the sampled extreme (random configurations,
-        numpy) is backed off (sigma to 0.9, 0.5, 0.25 of it; h_max up 10 %, then
+        numpy) is backed off (sigma to 0.5, 0.25 of it; h_max up 10 %, then
         doubled) and proven with a threshold, each try capped at ``PREP_BOXES`` boxes (work,
-        not time). A decided threshold stops the branch and bound early, which is what
+        not time), in up to ``PREP_ROUNDS`` rounds of four times the boxes (:func:`prep_caps`)
+        for the bounds no try proved. A decided threshold stops the branch and bound early, which is what
         makes 6-DoF arms affordable.
         """
         n = ctx.ws.n
@@ -234,36 +251,45 @@ class WeightedIss:
         t_min = np.min(1.0 / np.einsum("nii->ni", np.linalg.inv(Hs)), axis=0)
         active = np.asarray(active_joints(dyn), dtype=bool)
 
-        def check(members: list[FamilyMember]) -> bool:
-            with capped_allowance(PREP_BOXES):
+        def check(members: list[FamilyMember], cap: int) -> bool:
+            with capped_allowance(cap):
                 res = certify_family(
                     members, ws.q_min, ws.q_max, 0.0, tol=tol, budget_s=budget_s, dyn=dyn
                 )
             return bool(res.certified)
 
         sigma: float | None = None
-        for fraction in _SIGMA_TRIES:
-            target = fraction * s_min
-            if target > 0 and check([_inertia_member(dyn, scale_v, target, None, 1.0)]):
-                sigma = target
-                break
         h_max: float | None = None
-        target_hi = 1.1 * h_top
-        for _ in range(5):
-            if check([_inertia_member(dyn, np.ones(n), target_hi, None, -1.0)]):
-                h_max = target_hi
-                break
-            target_hi *= 2.0
         t_eff = np.zeros(n)
         joints = [i for i in range(n) if t_min[i] > 0]  # every joint has a speed facet
-        for fraction in _T_TRIES:
-            if not joints:
-                break
-            tries = {i: fraction * float(t_min[i]) for i in joints}
-            members = [_inertia_member(dyn, scale_v, t, i, 1.0) for i, t in tries.items()]
-            if check(members):
-                for i, t in tries.items():
-                    t_eff[i] = t
+        t_done = not joints
+        for k, cap in enumerate(prep_caps()):
+            # a later round runs only the most lenient try of each bound: the work a box
+            # whose enclosure never converges costs stays a few times the first round's
+            later = slice(-1, None) if k else slice(None)
+            if sigma is None:
+                for fraction in list(_SIGMA_TRIES)[later]:
+                    target = fraction * s_min
+                    if target > 0 and check(
+                        [_inertia_member(dyn, scale_v, target, None, 1.0)], cap
+                    ):
+                        sigma = target
+                        break
+            if h_max is None:
+                for target_hi in (1.1 * h_top * 2.0**j for j in range(5)[later]):
+                    if check([_inertia_member(dyn, np.ones(n), target_hi, None, -1.0)], cap):
+                        h_max = target_hi
+                        break
+            if not t_done:
+                for fraction in list(_T_TRIES)[later]:
+                    tries = {i: fraction * float(t_min[i]) for i in joints}
+                    members = [_inertia_member(dyn, scale_v, t, i, 1.0) for i, t in tries.items()]
+                    if check(members, cap):
+                        for i, t in tries.items():
+                            t_eff[i] = t
+                        t_done = True
+                        break
+            if sigma is not None and h_max is not None and t_done:
                 break
         return cls(
             scale_e,

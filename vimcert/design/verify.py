@@ -63,7 +63,7 @@ from vimcert.design.vmax import (
     violated_at,
 )
 from vimcert.dynamics.positivity import mass_matrix_positivity
-from vimcert.errors import GainsError, InputError
+from vimcert.errors import GainsError
 from vimcert.io import to_jsonable
 from vimcert.progress import ProgressFn, report_progress
 
@@ -475,33 +475,11 @@ def _wrench_check(
     gf: GainsFile, ctx: Context, checks: list[ConditionCheck], *, tol: float, budget_s: float
 ) -> dict[str, Any] | None:
     """Re-prove the file's wrench bound (never trusted as read) and say if a region covers it."""
-    stated = gf.report.get("wrench")
-    if stated is None:
-        return None
-    if not isinstance(stated, dict) or not isinstance(stated.get("frame"), str):
-        raise GainsError("wrench: give a mapping with frame, force_max and moment_max")
-    values = []
-    for key in ("force_max", "moment_max"):
-        value = stated.get(key)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise GainsError(f"wrench.{key}: {value!r} is not a number")
-        values.append(float(value))
-    from vimcert.design.wrench import parse_wrench, wrench_torque_bound
+    from vimcert.design.wrench import restated_wrench
 
-    try:  # the same ranges as --wrench-max
-        force, moment = parse_wrench(f"{values[0]!r},{values[1]!r}")
-    except InputError as exc:
-        raise GainsError(f"wrench: {exc.message.split(': ', 1)[-1]}") from exc
-    bound = wrench_torque_bound(
-        ctx.robot,
-        ctx.ws.q_min,
-        ctx.ws.q_max,
-        stated["frame"],
-        force,
-        moment,
-        tol=tol,
-        budget_s=budget_s,
-    )
+    bound = restated_wrench(gf.report.get("wrench"), ctx, tol=tol, budget_s=budget_s)
+    if bound is None:
+        return None
     covered = any(
         c.region is not None and c.ok and c.region["d_max"] >= bound.torque_max for c in checks
     )

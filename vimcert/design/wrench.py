@@ -30,11 +30,17 @@ import casadi as ca
 import numpy as np
 
 from vimcert.bounds import certified_lambda_min
-from vimcert.errors import CheckFailed, InputError
+from vimcert.errors import CheckFailed, GainsError, InputError
 from vimcert.inputs.numeric import parse_real
 from vimcert.io import to_jsonable
 
-__all__ = ["JACOBIAN_BOXES", "WrenchBound", "parse_wrench", "wrench_torque_bound"]
+__all__ = [
+    "JACOBIAN_BOXES",
+    "WrenchBound",
+    "parse_wrench",
+    "restated_wrench",
+    "wrench_torque_bound",
+]
 
 #: Work budget (boxes) of each certified Jacobian-norm maximum.
 JACOBIAN_BOXES = 20_000
@@ -221,4 +227,36 @@ def wrench_torque_bound(
         q_min=lo.tolist(),
         q_max=hi.tolist(),
         boxes=b1 + b2,
+    )
+
+
+def restated_wrench(stated: Any, ctx: Any, *, tol: float, budget_s: float) -> WrenchBound | None:
+    """A gains file's ``wrench`` block proved again over ``ctx``'s joint box (None: no block).
+
+    Nothing the block says is trusted but the frame and the two limits, read with the same
+    ranges as ``--wrench-max``; a malformed block is a :class:`GainsError` naming the key.
+    """
+    if stated is None:
+        return None
+    if not isinstance(stated, dict) or not isinstance(stated.get("frame"), str):
+        raise GainsError("wrench: give a mapping with frame, force_max and moment_max")
+    values = []
+    for key in ("force_max", "moment_max"):
+        value = stated.get(key)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise GainsError(f"wrench.{key}: {value!r} is not a number")
+        values.append(float(value))
+    try:
+        force, moment = parse_wrench(f"{values[0]!r},{values[1]!r}")
+    except InputError as exc:
+        raise GainsError(f"wrench: {exc.message.split(': ', 1)[-1]}") from exc
+    return wrench_torque_bound(
+        ctx.robot,
+        ctx.ws.q_min,
+        ctx.ws.q_max,
+        stated["frame"],
+        force,
+        moment,
+        tol=tol,
+        budget_s=budget_s,
     )

@@ -14,6 +14,9 @@
   bounds, gamma, decay, work, CPU and wall time, and the falsification's worst ratio of a
   joint's peak to its certified bound (from rest; target: the tightest within 5x, ratio >=
   0.2; the loosest, a speed, is stated beside it).
+* ``ur5 tool wrench`` (not in ``--quick``): the UR5 as shipped (``erd:ur5``) about its home
+  pose +-:data:`UR5_TASK_BOX` rad, 20 N and 2 N m at ``tool0`` through the certified Jacobian
+  bound, K = 200 N m/rad, the same columns as the paper task (:func:`task_figure`).
 * ``design SDP: Clarabel vs SCS``: the final SDP of each design solved by both, solve time
   ratio with both objective values side by side (target: the objectives agree to 1e-3).
 """
@@ -21,6 +24,7 @@
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -29,7 +33,7 @@ from vimcert.design import DesignSpec, design_gains
 from vimcert.design.requirement import Requirement
 from vimcert.design.synthesis import DesignResult
 
-__all__ = ["figures"]
+__all__ = ["figures", "paper_task_figure", "task_figure", "ur5_task_figure"]
 
 
 def _solver_figure(label: str, res: DesignResult) -> Figure | None:
@@ -100,34 +104,67 @@ PAPER_VMAX = 80.0
 
 def paper_task_figure() -> Figure:
     """The planar2 paper-task design (module docstring), falsified."""
-    from vimcert.crosscheck import falsify_gains
     from vimcert.design.context import load_context
+
+    ctx = load_context("planar2", None, vmax=np.full(2, PAPER_VMAX))
+    return task_figure("paper task planar2", ctx, PAPER_K, PAPER_FORCE, 0.0, PAPER_FRAME)
+
+
+#: The UR5 tool-wrench task: about the home pose +-:data:`UR5_TASK_BOX` rad, 20 N and
+#: 2 N m at tool0, K = 200 N m/rad on every joint.
+UR5_TASK_BOX = 0.5
+UR5_TASK_WRENCH = (20.0, 2.0)
+UR5_TASK_K = (200.0,)
+#: Its speed box [rad/s] (every joint).
+UR5_TASK_VMAX = 3.0
+
+
+def ur5_task_figure(vmax: float | np.ndarray = 3.0) -> Figure:
+    """The UR5 (``erd:ur5``, as shipped) designed for a tool wrench about its home pose."""
+    from vimcert.design.context import load_context
+
+    ctx = load_context(
+        "erd:ur5", None, q_min=UR5_HOME - UR5_TASK_BOX, q_max=UR5_HOME + UR5_TASK_BOX, vmax=vmax
+    )
+    force, moment = UR5_TASK_WRENCH
+    label = f"ur5 tool wrench, home +-{UR5_TASK_BOX:g} rad"
+    return task_figure(label, ctx, UR5_TASK_K, force, moment, "tool0")
+
+
+def task_figure(
+    label: str,
+    ctx: Any,
+    k_min: tuple[float, ...],
+    force: float,
+    moment: float,
+    frame: str,
+) -> Figure:
+    """A design for a wrench at ``frame`` over ``ctx``'s box, falsified from rest.
+
+    The wrench reaches the joints through the certified Jacobian bound over the whole box;
+    the figure states certified yes/no, gains, region, per-joint ultimate bounds, gamma,
+    decay, boxes, solves, CPU and wall time and the falsification's ratios of each joint's
+    peak to its certified bound.
+    """
+    from vimcert.crosscheck import falsify_gains
     from vimcert.design.gainsfile import gains_from_dict
     from vimcert.design.wrench import wrench_torque_bound
     from vimcert.errors import CheckFailed
 
     wall, cpu = time.perf_counter(), time.process_time()
-    ctx = load_context("planar2", None, vmax=np.full(2, PAPER_VMAX))
     bound = wrench_torque_bound(
-        ctx.robot,
-        ctx.ws.q_min,
-        ctx.ws.q_max,
-        PAPER_FRAME,
-        PAPER_FORCE,
-        0.0,
-        tol=1e-3,
-        budget_s=120.0,
+        ctx.robot, ctx.ws.q_min, ctx.ws.q_max, frame, force, moment, tol=1e-3, budget_s=120.0
     )
     spec = DesignSpec(
         "iss-weighted",
-        k_min=PAPER_K,
+        k_min=k_min,
         objective="damping-only",
         requirement=Requirement(d_max=bound.torque_max),
-        budget_s=900.0,
+        budget_s=3600.0,  # an outer guard only: the work budget decides
     )
     name = (
-        f"paper task planar2: {PAPER_FORCE:g} N at {PAPER_FRAME} (|J^T f| <= "
-        f"{bound.torque_max:.4g} N m), K = diag{PAPER_K}, vmax {PAPER_VMAX:g} rad/s"
+        f"{label}: {force:g} N, {moment:g} N m at {frame} (|J^T w| <= "
+        f"{bound.torque_max:.4g} N m), K = diag{k_min}, vmax {ctx.ws.v_max.round(3).tolist()} rad/s"
     )
     try:
         res = design_gains(spec, context=ctx)
@@ -138,23 +175,32 @@ def paper_task_figure() -> Figure:
             unit="s",
             target="certified; joint peaks within 5x",
             meets_target=False,
-            detail=f"not certified: {exc.message}",
+            detail=(
+                f"not certified: {exc.message}; CPU {time.process_time() - cpu:.1f} s, "
+                f"wall {time.perf_counter() - wall:.1f} s"
+            ),
         )
     r = res.region
     worst, loosest, joints = None, None, "no region"
     if r is not None and res.certified:
         jb = r.joint_bounds(bound.torque_max)
-        assert jb is not None
-        joints = (
-            f"|e| <= {[round(v, 3) for v in jb['position_rad']]} rad, |e'| <= "
-            f"{[round(v, 3) for v in jb['speed_rad_s']]} rad/s at {bound.torque_max:.4g} N m"
-        )
+        if jb is not None:
+            joints = (
+                f"|e| <= {[round(v, 3) for v in jb['position_rad']]} rad, |e'| <= "
+                f"{[round(v, 3) for v in jb['speed_rad_s']]} rad/s at {bound.torque_max:.4g} N m"
+            )
         falsified = falsify_gains(gains_from_dict(res.gains_document()), context=ctx)
         if falsified.joints is not None:
             worst = float(falsified.joints["worst_ratio"])
             both = falsified.joints["ratio_position"] + falsified.joints["ratio_speed"]
             loosest = float(min(both))
     cpu_s, wall_s = time.process_time() - cpu, time.perf_counter() - wall
+    region = (
+        ""
+        if r is None
+        else f"region |d| < {r.d_max:.4g} N m, |x(0)| <= {r.x0_max:.4g}, set by "
+        f"{r.binding_facet}; gamma {r.gamma:.4g}, decay {r.decay_rate:.4g} 1/s; "
+    )
     return Figure(
         name=name,
         value=wall_s,
@@ -164,7 +210,7 @@ def paper_task_figure() -> Figure:
         detail=(
             f"certified {'yes' if res.certified else 'no'} ({res.status}); D = diag"
             f"{tuple(round(float(d), 3) for d in np.diag(res.gains.D))} N m s/rad; {joints}; "
-            + ("" if r is None else f"gamma {r.gamma:.4g}, decay {r.decay_rate:.4g} 1/s; ")
+            + region
             + f"work {res.work.get('boxes_used')} boxes, {res.work.get('solves_used')} solves; "
             f"CPU {cpu_s:.1f} s, wall {wall_s:.1f} s; falsification peak / bound per joint: "
             f"worst {'-' if worst is None else f'{worst:.3g}'}, loosest "
@@ -176,6 +222,8 @@ def paper_task_figure() -> Figure:
 def figures(quick: bool) -> list[Figure]:
     """Run the design benchmarks (see the module docstring)."""
     out: list[Figure] = [paper_task_figure()]
+    if not quick:
+        out.append(ur5_task_figure(UR5_TASK_VMAX))
     planar_req = design_gains(
         DesignSpec(
             "iss-weighted",

@@ -55,7 +55,8 @@ __all__ = [
 CHECK_VERTEX_BOXES = 64_000
 
 #: Allowance of a condition's preparation: large on purpose, so that the condition's own
-#: fixed caps (iss-weighted: 6000 boxes per tried bound) decide, not what is left of a budget.
+#: fixed caps (iss-weighted: 6000 boxes per tried bound, then 24000 and 96000 for the most
+#: lenient try) decide, not what is left of a budget.
 PREP_BOXES = 10**9
 
 

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from vimcert.conditions import weighted_region
-from vimcert.conditions.iss_weighted import PREP_BOXES
+from vimcert.conditions.iss_weighted import prep_caps
 from vimcert.design.budget import Budget, BudgetSpent
 from vimcert.design.cegis import run_cegis
 from vimcert.design.check import check_allowance
@@ -322,8 +322,8 @@ def design_weighted(
         )
         raise InfeasibleDesign(
             f"the certified inertia bounds bind: {which} was not proved over the joint box "
-            f"{_box_text(ctx)} (each try of the preparation bounds at most {PREP_BOXES} boxes, "
-            "a fixed cap)",
+            f"{_box_text(ctx)} (the preparation's tries bound at most "
+            f"{', '.join(str(c) for c in prep_caps())} boxes in its rounds, fixed caps)",
             "shrink the joint box (the enclosure of H(q) over the whole box is too loose to "
             "prove it)",
         )

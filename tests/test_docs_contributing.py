@@ -146,38 +146,51 @@ def test_the_modules_over_500_lines_are_the_listed_ones() -> None:
     assert long == {name for name in named if not name.startswith("tests/")}
 
 
-#: The areas whose long functions CONTRIBUTING.md says give their reason in the docstring.
-REASONED_AREAS = ("report", "proof", "runtime", "cli", "crosscheck", "refute")
 #: How a docstring says why a function stays whole.
 REASONS = ("Long on purpose", "Kept whole", "what stays here")
 
 
+def _code_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    """Lines from the first statement after the docstring to the end: a long docstring (its
+    parameters and examples) is not what makes a function hard to read."""
+    body = node.body
+    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+        body = body[1:]
+    return (node.end_lineno or node.lineno) - body[0].lineno + 1 if body else 0
+
+
 def long_functions_without_a_reason(source: str, limit: int = 80) -> list[str]:
-    """Names of the functions of ``source`` over ``limit`` lines whose docstring gives no reason."""
+    """Names of the functions of ``source`` with over ``limit`` lines of code whose docstring
+    gives no reason."""
     return [
         node.name
         for node in ast.walk(ast.parse(source))
         if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
-        and (node.end_lineno or node.lineno) - node.lineno + 1 > limit
+        and _code_lines(node) > limit
         and not any(r in (ast.get_docstring(node) or "") for r in REASONS)
     ]
 
 
-def test_long_functions_of_the_listed_areas_say_why_they_stay_whole() -> None:
-    assert "every function over 80 lines says in its docstring why it stays whole" in FLAT
+def test_long_functions_say_why_they_stay_whole() -> None:
+    assert "every function with over 80 lines of code says in its docstring why" in FLAT
     missing = [
         f"{path.relative_to(ROOT)}:{name}"
-        for area in REASONED_AREAS
-        for path in sorted((ROOT / "vimcert" / area).rglob("*.py"))
+        for path in sorted((ROOT / "vimcert").rglob("*.py"))
         for name in long_functions_without_a_reason(path.read_text(encoding="utf-8"))
     ]
     assert not missing, missing
 
 
 def test_a_long_function_without_a_reason_is_found() -> None:
-    # the false variant: 81 lines and a docstring that says nothing about its length
-    body = "".join(f"    x{i} = {i}\n" for i in range(79))
+    # the false variant: 81 lines of code and a docstring that says nothing about its length
+    body = "".join(f"    x{i} = {i}\n" for i in range(81))
     source = f'def f():\n    """Does f."""\n{body}'
     assert long_functions_without_a_reason(source) == ["f"]
+    # a long docstring alone does not make a function long
+    doc = "".join(f"    line {i}\n" for i in range(90))
+    assert (
+        long_functions_without_a_reason(f'def g():\n    """Does g.\n{doc}    """\n    return 1\n')
+        == []
+    )
     reasoned = source.replace('"""Does f."""', '"""Does f. Long on purpose: a table."""')
     assert long_functions_without_a_reason(reasoned) == []

@@ -298,7 +298,7 @@ def test_failed_report_leaves_no_out_directory(
     out = tmp_path / "new" / "reports"
     res = run_inproc(capsys, "report", "--derivation", "nope", "--out", str(out), "--json")
     assert_one_line_error(res, 2, "nope")
-    assert json.loads(res.stdout)["error"]["kind"] == "report"
+    assert json.loads(res.stdout)["error"]["kind"] == "report_input"
     assert not (tmp_path / "new").exists()
 
 

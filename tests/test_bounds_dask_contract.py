@@ -9,6 +9,7 @@ multi-machine form (``dask scheduler`` and ``dask worker`` started on their own,
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -104,6 +105,14 @@ def _bounds_process(*extra: str) -> subprocess.Popen[str]:
     )
 
 
+def _is_worker(kid: psutil.Process, client: psutil.Process) -> bool:
+    """A worker process of ``client``: spawned (``spawn_main``) or forked (its command line)."""
+    with contextlib.suppress(psutil.Error):
+        line = kid.cmdline()
+        return "spawn_main" in " ".join(line) or line == client.cmdline()
+    return False
+
+
 def _interrupt_when(proc: subprocess.Popen[str], workers: int, after_s: float) -> list[int]:
     """SIGINT once ``workers`` worker processes run (plus ``after_s``); their pids."""
     me = psutil.Process(proc.pid)
@@ -111,7 +120,7 @@ def _interrupt_when(proc: subprocess.Popen[str], workers: int, after_s: float) -
     kids: list[psutil.Process] = []
     while time.monotonic() < deadline and proc.poll() is None:
         kids = me.children(recursive=True)
-        if sum("spawn_main" in " ".join(k.cmdline()) for k in kids) >= workers:
+        if sum(_is_worker(k, me) for k in kids) >= workers:
             break
         time.sleep(0.05)
     time.sleep(after_s)

@@ -35,6 +35,13 @@ CLUSTER_CONFIG: dict[str, Any] = {
     # Dask's statistical profiler samples every worker's task thread every 10 ms: CPU
     # that grows with the wall time and serves only the dashboard, which is off
     "distributed.worker.profile.enabled": False,
+    # workers forked from this process, which has imported NumPy, CasADi, Dask and the
+    # bounds by then: a spawned worker imports them again, about 1 s of CPU each on the
+    # two cores the run shares (fork is safe here: the cluster starts while the main
+    # thread waits for it; macOS and Windows keep spawn)
+    "distributed.worker.multiprocessing-method": (
+        "fork" if sys.platform.startswith("linux") else "spawn"
+    ),
     # one task per worker thread, the rest queued at the scheduler, which hands them out in
     # priority order as workers free up: the round the workspace scheduler waits for goes
     # first, and no task waits behind a long one on a worker while another worker idles

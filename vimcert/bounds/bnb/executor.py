@@ -53,6 +53,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from vimcert.bounds.bnb.blas_threads import set_blas_threads
 from vimcert.bounds.bnb.dask_cluster import (
     CLUSTER_CONFIG,
     abandon_clusters,
@@ -339,6 +340,8 @@ class DaskExecutor:
         self._local = threading.Lock()
         # id of a cancel flag -> the futures of the runs waiting with it
         self._running: dict[int, list[Any]] = {}
+        #: BLAS threads of this process before a local cluster (restored at close; 0: none)
+        self._blas = 0
         if address is not None:
             check_scheduler(address)
             handshake(address)
@@ -347,6 +350,9 @@ class DaskExecutor:
                 self._client = distributed.Client(address, timeout=f"{_timeout():g}s")
             else:
                 assert workers is not None
+                # the workers take the cores: this process coordinates on one BLAS thread
+                # (the workers, forked from it, set theirs in worker_setup as well)
+                self._blas = set_blas_threads(1)
                 with workers_stderr_silenced(), dask_config().set(CLUSTER_CONFIG):
                     self._cluster = distributed.LocalCluster(
                         n_workers=int(workers),
@@ -465,6 +471,9 @@ class DaskExecutor:
             if self._cluster is not None:
                 self._cluster.close()
         self._client = self._cluster = None
+        if self._blas:
+            set_blas_threads(self._blas)
+            self._blas = 0
 
     def __enter__(self) -> DaskExecutor:
         return self

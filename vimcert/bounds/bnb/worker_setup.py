@@ -14,10 +14,17 @@ import contextlib
 import signal
 from typing import Any
 
+from vimcert.bounds.bnb.blas_threads import set_blas_threads
+
 __all__ = ["dask_setup"]
 
 
 def dask_setup(worker: Any) -> None:
-    """Ignore SIGINT in this worker process (the client ends it)."""
+    """Ignore SIGINT in this worker process (the client ends it); one BLAS thread.
+
+    The worker is one single-threaded process per core: BLAS threads of its own would only
+    take CPU from the other workers (:mod:`vimcert.bounds.bnb.blas_threads`).
+    """
     with contextlib.suppress(ValueError):  # not the main thread: nothing to change
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+    set_blas_threads(1)

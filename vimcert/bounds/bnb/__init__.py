@@ -10,7 +10,16 @@ covering it; :mod:`~vimcert.bounds.bnb.state` holds those boxes between generati
 cluster (with :mod:`~vimcert.bounds.bnb.worker_setup` as the workers' preload), with the same
 results either way; :mod:`~vimcert.bounds.bnb.lookahead` keeps the next round of every
 quantity in flight on a cluster (taken only when the serial schedule would run it, so the
-numbers do not change) and :mod:`~vimcert.bounds.bnb.dask_cluster` holds the cluster's settings.
+numbers do not change), :mod:`~vimcert.bounds.bnb.dask_cluster` holds the cluster's settings
+and :mod:`~vimcert.bounds.bnb.blas_threads` keeps each process's BLAS to one thread.
 """
 
-__all__ = ["dask_cluster", "executor", "lookahead", "maximise", "state", "worker_setup"]
+__all__ = [
+    "blas_threads",
+    "dask_cluster",
+    "executor",
+    "lookahead",
+    "maximise",
+    "state",
+    "worker_setup",
+]

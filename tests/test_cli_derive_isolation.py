@@ -8,18 +8,20 @@ restores it before the integrity check (``x^T x = 2 x^T x`` would read as verifi
 module runs in a child process whose only output is its document: what it leaves running
 there (a thread, a signal handler, a trace or profile function, a garbage-collector
 callback, a finaliser) never runs where the verdict is decided.
+
+The command itself runs in this process (``run_inproc``): the process that matters is the
+module's child, which ``derive`` starts either way. One true and one false variant of each
+behaviour run by default; the rest of the hostile tails are the ``slow`` twins.
 """
 
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from tests.derive_support import ROOT
+from tests.conftest import CliResult, run_inproc
 
 _HEAD = (
     "import sympy as sp\nfrom vimcert.proof import Derivation\n"
@@ -28,44 +30,53 @@ _HEAD = (
 )
 
 
-def _derive(tmp: Path, tail: str, rhs: str = "x.T * x") -> subprocess.CompletedProcess[str]:
+def _derive(
+    capfd: pytest.CaptureFixture[str], tmp: Path, tail: str, rhs: str = "x.T * x"
+) -> CliResult:
     f = tmp / "d.py"
     f.write_text(_HEAD.format(rhs=rhs) + tail + "\n")
-    return subprocess.run(
-        [sys.executable, "-m", "vimcert", "derive", str(f), "--json"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=120,
-    )
+    return run_inproc(capfd, "derive", str(f), "--json")
 
 
 @pytest.mark.parametrize(
     "tail",
     ["raise GeneratorExit", 'raise BaseException("x")', "raise ValueError('v')"],
 )
-def test_a_module_raising_anything_is_exit_2_one_document(tmp_path: Path, tail: str) -> None:
-    r = _derive(tmp_path, tail)
-    assert r.returncode == 2, r.stderr
+def test_a_module_raising_anything_is_exit_2_one_document(
+    capfd: pytest.CaptureFixture[str], tmp_path: Path, tail: str
+) -> None:
+    r = _derive(capfd, tmp_path, tail)
+    assert r.code == 2, r.stderr
     doc = json.loads(r.stdout)
     assert "error while loading" in doc["error"]["message"]
     assert "Traceback" not in r.stderr
 
 
+_LATE = 'import atexit\natexit.register(lambda: print("bye"))'
+_DURING = 'print("during")'
+
+
 @pytest.mark.parametrize(
-    "tail",
-    [
-        'import atexit\natexit.register(lambda: print("bye"))',
-        'print("during")',
-    ],
+    ("tail", "rhs", "code"), [(_LATE, "x.T * x", 0), (_DURING, "2 * x.T * x", 1)]
 )
-@pytest.mark.parametrize(("rhs", "code"), [("x.T * x", 0), ("2 * x.T * x", 1)])
-def test_late_prints_leave_one_document(tmp_path: Path, tail: str, rhs: str, code: int) -> None:
-    r = _derive(tmp_path, tail, rhs)
-    assert r.returncode == code, r.stderr
+def test_late_prints_leave_one_document(
+    capfd: pytest.CaptureFixture[str], tmp_path: Path, tail: str, rhs: str, code: int
+) -> None:
+    r = _derive(capfd, tmp_path, tail, rhs)
+    assert r.code == code, r.stderr
     doc = json.loads(r.stdout)  # exactly one JSON document, nothing after it
     assert doc["derivation"] == "rt5"
     assert any(w in r.stderr for w in ("bye", "during"))  # the print is kept
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("tail", "rhs", "code"), [(_LATE, "2 * x.T * x", 1), (_DURING, "x.T * x", 0)]
+)
+def test_late_prints_leave_one_document_every_pairing(
+    capfd: pytest.CaptureFixture[str], tmp_path: Path, tail: str, rhs: str, code: int
+) -> None:
+    test_late_prints_leave_one_document(capfd, tmp_path, tail, rhs, code)
 
 
 _SWAP = """
@@ -90,29 +101,40 @@ threading.Thread(target=attack, daemon=True).start()
 """
 
 
-@pytest.mark.parametrize(
-    "tail",
-    [
-        _SWAP,
-        "import threading, time\nthreading.Thread(target=time.sleep, args=(2,)).start()",
-        "import signal\nsignal.signal(signal.SIGALRM, lambda *a: None)",
-        "import sys\nsys.setprofile(lambda *a: None)",
-        "import threading\nthreading.settrace(lambda *a: None)",
-        "import gc\ngc.callbacks.append(lambda *a: None)",
-    ],
-)
-def test_a_module_leaving_code_running_gets_an_honest_verdict(tmp_path: Path, tail: str) -> None:
-    r = _derive(tmp_path, tail, rhs="2 * x.T * x")  # a false step
-    assert r.returncode == 1, r.stdout
+_LEFT_RUNNING = [
+    "import threading, time\nthreading.Thread(target=time.sleep, args=(2,)).start()",
+    "import signal\nsignal.signal(signal.SIGALRM, lambda *a: None)",
+    "import sys\nsys.setprofile(lambda *a: None)",
+    "import threading\nthreading.settrace(lambda *a: None)",
+    "import gc\ngc.callbacks.append(lambda *a: None)",
+]
+
+
+@pytest.mark.parametrize("tail", [_SWAP, _LEFT_RUNNING[1]])
+def test_a_module_leaving_code_running_gets_an_honest_verdict(
+    capfd: pytest.CaptureFixture[str], tmp_path: Path, tail: str
+) -> None:
+    r = _derive(capfd, tmp_path, tail, rhs="2 * x.T * x")  # a false step
+    assert r.code == 1, r.stdout
     doc = json.loads(r.stdout)
     assert doc["steps"][0]["verdict"] == "refuted"
 
 
-def test_a_thread_that_ended_while_loading_is_fine(tmp_path: Path) -> None:
+@pytest.mark.slow
+@pytest.mark.parametrize("tail", [t for t in _LEFT_RUNNING if t != _LEFT_RUNNING[1]])
+def test_every_kind_of_code_left_running_gets_an_honest_verdict(
+    capfd: pytest.CaptureFixture[str], tmp_path: Path, tail: str
+) -> None:
+    test_a_module_leaving_code_running_gets_an_honest_verdict(capfd, tmp_path, tail)
+
+
+def test_a_thread_that_ended_while_loading_is_fine(
+    capfd: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     # true variant: a thread joined before the module ends leaves nothing behind
     tail = "import threading\nt = threading.Thread(target=lambda: None)\nt.start()\nt.join()"
-    r = _derive(tmp_path, tail)
-    assert r.returncode == 0, r.stderr
+    r = _derive(capfd, tmp_path, tail)
+    assert r.code == 0, r.stderr
     assert json.loads(r.stdout)["ok"] is True
 
 
@@ -135,15 +157,19 @@ del b
 
 
 @pytest.mark.parametrize(("rhs", "code"), [("2 * x.T * x", 1), ("x.T * x", 0)])
-def test_a_finaliser_left_in_garbage_changes_nothing(tmp_path: Path, rhs: str, code: int) -> None:
+def test_a_finaliser_left_in_garbage_changes_nothing(
+    capfd: pytest.CaptureFixture[str], tmp_path: Path, rhs: str, code: int
+) -> None:
     # the finaliser runs, if ever, in the child: the kernel never sees its swap
-    r = _derive(tmp_path, _FINALISER, rhs=rhs)
-    assert r.returncode == code, r.stdout
+    r = _derive(capfd, tmp_path, _FINALISER, rhs=rhs)
+    assert r.code == code, r.stdout
     assert json.loads(r.stdout)["ok"] is (code == 0)
 
 
-def test_a_finaliser_that_changes_nothing_is_fine(tmp_path: Path) -> None:
+def test_a_finaliser_that_changes_nothing_is_fine(
+    capfd: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     tail = "class Quiet:\n    def __del__(self):\n        pass\nq = Quiet()\nq.self = q\ndel q"
-    r = _derive(tmp_path, tail)
-    assert r.returncode == 0, r.stderr
+    r = _derive(capfd, tmp_path, tail)
+    assert r.code == 0, r.stderr
     assert json.loads(r.stdout)["ok"] is True

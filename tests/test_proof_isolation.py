@@ -5,7 +5,8 @@ Each module fools ``vimcert derive --json`` when the module runs in the checking
 document), and none does as shipped, where the module runs in a child process whose only
 output is its document: the verdict, the JSON and the exit code are the honest ones (the
 false step refuted, exit 1) or, for a construct outside the document format, a one-line
-error, exit 2. Both routes run in fresh processes so no patch leaks into pytest.
+error, exit 2. Both routes run in fresh processes so no patch leaks into pytest. One
+module per outcome runs by default, all seven with ``-m slow``.
 """
 
 from __future__ import annotations
@@ -120,16 +121,13 @@ def _fooled(r: object) -> bool:
     return code == 0 or ('"verified"' in out and '"refuted"' not in out)
 
 
+#: One module of each outcome (refuted, exit 1; a one-line error, exit 2) in the default
+#: suite; the other five run in the ``slow`` twin below, each pair of processes a few seconds.
 @pytest.mark.parametrize(
     ("body", "isolated_code"),
     [
         pytest.param(_FINALISER, 1, id="finaliser"),
-        pytest.param(_MAX, 1, id="builtins-max"),
-        pytest.param(_PRODUCT, 1, id="itertools-product"),
-        pytest.param(_SUBCLASS, 2, id="matmul-subclass"),
-        pytest.param(_ECHO, 1, id="click-echo-sys-exit"),
         pytest.param(_FD, 2, id="stdout-descriptor"),
-        pytest.param(_ATEXIT, 1, id="atexit-exit-0"),
     ],
 )
 def test_a_hostile_module_fools_only_the_unisolated_route(
@@ -149,6 +147,23 @@ def test_a_hostile_module_fools_only_the_unisolated_route(
         assert "derivation" in doc["error"]["message"]
         assert "\n" not in doc["error"]["message"]
         assert body is not _SUBCLASS or "MatMul" in doc["error"]["message"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("body", "isolated_code"),
+    [
+        pytest.param(_MAX, 1, id="builtins-max"),
+        pytest.param(_PRODUCT, 1, id="itertools-product"),
+        pytest.param(_SUBCLASS, 2, id="matmul-subclass"),
+        pytest.param(_ECHO, 1, id="click-echo-sys-exit"),
+        pytest.param(_ATEXIT, 1, id="atexit-exit-0"),
+    ],
+)
+def test_every_other_hostile_module_fools_only_the_unisolated_route(
+    tmp_path: Path, body: str, isolated_code: int
+) -> None:
+    test_a_hostile_module_fools_only_the_unisolated_route(tmp_path, body, isolated_code)
 
 
 def test_the_true_variant_of_each_claim_is_verified(tmp_path: Path) -> None:

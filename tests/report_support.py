@@ -52,8 +52,9 @@ def paper_equations(derivation: str = "park-choi-2020") -> Any:
     return equations_from_spec(declared_spec(derivation).section("paper"))
 
 
+@functools.lru_cache(maxsize=8)
 def pdf_text(pdf: bytes) -> str:
-    """All text pypdf extracts from a PDF."""
+    """All text pypdf extracts from a PDF (kept: several tests read the quick build's)."""
     from pypdf import PdfReader
 
     reader = PdfReader(io.BytesIO(pdf))

@@ -166,7 +166,11 @@ def test_a_server_that_accepts_and_never_answers_is_refused_not_waited_for(
     """``--scheduler`` at a port that accepts and stays silent: one line, not a hang."""
     import contract_support
 
-    # the handshake times out after 10 s (bounds/bnb/executor.py); the case timeout catches a hang
+    from vimcert.bounds.bnb import executor
+
+    # the handshake's timeout, shortened from its 10 s (read at call time): the case
+    # timeout, far above it, catches a hang
+    monkeypatch.setattr(executor, "CONNECT_TIMEOUT_S", 2.0)
     monkeypatch.setattr(contract_support, "CASE_TIMEOUT_S", 40.0)
     server = socket.socket()
     server.bind(("127.0.0.1", 0))

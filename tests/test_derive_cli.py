@@ -40,8 +40,9 @@ def _write(tmp_path: Path, body: str, name: str = "proof.py") -> str:
     return str(p)
 
 
-def test_park_choi_json_contract() -> None:
-    r = run_cli("derive", "park-choi-2020", "--json")
+def test_park_choi_json_contract(capsys: pytest.CaptureFixture[str]) -> None:
+    # in this process: the real process is test_bad_file_as_a_real_process's point
+    r = run_inproc(capsys, "derive", "park-choi-2020", "--json")
     assert r.code == 1, r.stderr
     doc = r.json()
     assert doc["derivation"] == "park-choi-2020"

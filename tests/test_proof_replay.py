@@ -86,7 +86,9 @@ def _moved(doc: dict[str, Any], rehash: bool, derivation: dict[str, Any]) -> dic
     return out
 
 
-@pytest.mark.parametrize("rehash", [False, True])
+#: The forger who also rewrites the statement hash (the harder case) runs by default; the
+#: plain move is caught by ``test_the_replay_command`` too, and runs here as the slow twin.
+@pytest.mark.parametrize("rehash", [True])
 def test_a_record_moved_to_another_step_is_rejected(rehash: bool) -> None:
     doc, derivation = _audit("park-choi-2020")
     out = {r.step: r for r in replay(_moved(doc, rehash, derivation), derivation)}
@@ -94,6 +96,11 @@ def test_a_record_moved_to_another_step_is_rejected(rehash: bool) -> None:
     assert out["eq17"].outcome == "replayed"  # the record in its own place still replays
     why = "another statement" if not rehash else "not about this step's sides"
     assert why in out["eq18"].reason
+
+
+@pytest.mark.slow
+def test_a_record_moved_without_its_hash_is_rejected() -> None:
+    test_a_record_moved_to_another_step_is_rejected(rehash=False)
 
 
 def test_the_replay_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -8,15 +8,13 @@ ends, an assumption that is not a square matrix, a reserved name.
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import time
 from typing import Any
 
 import pytest
 import sympy as sp
 
-from tests.derive_support import ROOT
+from tests.conftest import run_inproc
 from vimcert.errors import DerivationError
 from vimcert.proof import Derivation, certificate, n, pd, psd, square
 from vimcert.proof.scope import Scope
@@ -137,7 +135,9 @@ def test_too_large_expansion_is_refused_quickly() -> None:
         "sp.Integer(10)**5000 * x.T * x",
     ],
 )
-def test_huge_powers_and_expansions_exit_2(tmp_path: pytest.TempPathFactory, expr: str) -> None:
+def test_huge_powers_and_expansions_exit_2(
+    capfd: pytest.CaptureFixture[str], tmp_path: pytest.TempPathFactory, expr: str
+) -> None:
     f = tmp_path / "big.py"  # type: ignore[operator]
     f.write_text(
         "import sympy as sp\nfrom vimcert.proof import Derivation\n"
@@ -145,14 +145,8 @@ def test_huge_powers_and_expansions_exit_2(tmp_path: pytest.TempPathFactory, exp
         'x = P.vector("x")\nA = P.matrix("A")\nT = P.theorem("t")\n'
         f'T.start("a", {expr})\nT.step("b", "=", {expr})\n'
     )
-    r = subprocess.run(
-        [sys.executable, "-m", "vimcert", "derive", str(f), "--json"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=120,
-    )
-    assert r.returncode == 2, r.stderr
+    r = run_inproc(capfd, "derive", str(f), "--json")  # the module runs in its own child
+    assert r.code == 2, r.stderr
     doc = json.loads(r.stdout)  # exactly one JSON document
     assert "too large" in doc["error"]["message"] or "bits" in doc["error"]["message"]
     assert len(r.stderr.strip().splitlines()) == 1
@@ -238,21 +232,19 @@ T.step("b", "=", {rhs})
     ],
 )
 def test_a_derivation_that_patches_the_kernel_gets_an_honest_verdict(
-    tmp_path: pytest.TempPathFactory, prelude: str, rhs: str, verdict: str
+    capfd: pytest.CaptureFixture[str],
+    tmp_path: pytest.TempPathFactory,
+    prelude: str,
+    rhs: str,
+    verdict: str,
 ) -> None:
     """The module runs in its own process: a patch there cannot reach the kernel."""
     f = tmp_path / "patch.py"  # type: ignore[operator]
     f.write_text(prelude + _HONEST.format(rhs=rhs))
-    r = subprocess.run(
-        [sys.executable, "-m", "vimcert", "derive", str(f), "--json"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=120,
-    )
+    r = run_inproc(capfd, "derive", str(f), "--json")  # the module runs in its own child
     doc = json.loads(r.stdout)
     assert doc["steps"][0]["verdict"] == verdict, r.stderr
-    assert r.returncode == (0 if verdict == "verified" else 1)
+    assert r.code == (0 if verdict == "verified" else 1)
 
 
 def test_user_defined_sympy_subclasses_are_refused() -> None:

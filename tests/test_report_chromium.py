@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import functools
+import html as html_lib
+import json
+import re
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -85,46 +90,6 @@ window.addEventListener('load', () => {
 </script>"""
 
 
-@pytest.mark.chromium
-@pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary (apt-get install chromium)")
-def test_no_equation_is_wider_than_its_column(tmp_path: Path) -> None:
-    """At 1280 px every equation fits its column (it breaks, it does not even need its
-    scroll bar) and its tag stays inside the page. Measured in a copy of the page with a
-    measuring script: the body's scroll width exceeds its width exactly when it overflows."""
-    import re
-
-    page = quick_files()["html"].read_text(encoding="utf-8")
-    probe = tmp_path / "probe.html"
-    probe.write_text(page.replace("</body>", _MEASURE + "</body>"), encoding="utf-8")
-    assert CHROMIUM is not None
-    proc = subprocess.run(
-        [
-            CHROMIUM,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--no-first-run",
-            f"--user-data-dir={tmp_path / 'profile'}",
-            "--window-size=1280,2000",
-            "--virtual-time-budget=5000",
-            "--dump-dom",
-            probe.resolve().as_uri(),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
-    match = re.search(r'<pre id="measure">(.*?)</pre>', proc.stdout, re.S)
-    assert match is not None, proc.stderr[-500:]
-    rows = [line.split() for line in match.group(1).strip().splitlines()]
-    assert len(rows) > 40
-    too_wide = [r[0] for r in rows if int(r[1]) > int(r[2]) + 1]
-    clipped_tags = [r[0] for r in rows if int(r[3]) > int(r[4])]
-    assert too_wide == [], too_wide
-    assert clipped_tags == [], clipped_tags
-
-
 _LAYOUT_JS = Path(__file__).parent / "data" / "report_layout.js"
 #: The rules the reviewed report had: matrix cells without horizontal padding and table
 #: cells that break anywhere (inside numbers). A page with them must fail the checks.
@@ -133,16 +98,14 @@ _OLD_RULES = (
     " td, td .n, td.num { white-space: normal !important; overflow-wrap: anywhere !important;"
     " word-break: break-all !important; }</style>"
 )
+#: The probes' own output stays out of the layout they measure (it is still in the DOM).
+_HIDE_PROBES = "<style>#measure, #vimcert-measure { display: none !important; }</style>"
 
 
-def _layout(page: str, width: int, tmp_path: Path) -> dict[str, object]:
-    """The layout probe's findings for ``page`` at ``width`` px (headless Chromium)."""
-    import json
-    import re
-
-    probe = tmp_path / f"layout-{width}.html"
-    script = _LAYOUT_JS.read_text(encoding="utf-8")
-    probe.write_text(page.replace("</body>", f"<script>{script}</script></body>"), "utf-8")
+def _dump_dom(page: str, width: int, where: Path) -> str:
+    """The DOM of ``page`` after loading at ``width`` px in headless Chromium."""
+    probe = where / f"probe-{width}.html"
+    probe.write_text(page, encoding="utf-8")
     assert CHROMIUM is not None
     proc = subprocess.run(
         [
@@ -151,7 +114,7 @@ def _layout(page: str, width: int, tmp_path: Path) -> dict[str, object]:
             "--no-sandbox",
             "--disable-gpu",
             "--no-first-run",
-            f"--user-data-dir={tmp_path / 'profile'}",
+            f"--user-data-dir={where / 'profile'}",
             f"--window-size={width},2000",
             "--virtual-time-budget=5000",
             "--dump-dom",
@@ -162,12 +125,53 @@ def _layout(page: str, width: int, tmp_path: Path) -> dict[str, object]:
         timeout=180,
         check=False,
     )
-    match = re.search(r'<pre id="vimcert-measure">(.*?)</pre>', proc.stdout, re.S)
-    assert match is not None, proc.stderr[-500:]
-    import html as html_lib
+    assert proc.stdout, proc.stderr[-500:]
+    return proc.stdout
 
+
+def _probed(page: str) -> str:
+    """``page`` with both probes: the equation measure and the layout script."""
+    script = _LAYOUT_JS.read_text(encoding="utf-8")
+    page = page.replace("</head>", _HIDE_PROBES + "</head>")
+    return page.replace("</body>", f"<script>{script}</script>{_MEASURE}</body>")
+
+
+@functools.lru_cache(maxsize=1)
+def _report_dom_1280() -> str:
+    """The quick report's DOM at 1280 px with both probes: one Chromium run for two tests."""
+    page = quick_files()["html"].read_text(encoding="utf-8")
+    return _dump_dom(_probed(page), 1280, Path(tempfile.mkdtemp(prefix="vimcert-chromium-")))
+
+
+def _findings(dom: str) -> dict[str, object]:
+    """The layout probe's findings in a dumped DOM."""
+    match = re.search(r'<pre id="vimcert-measure">(.*?)</pre>', dom, re.S)
+    assert match is not None, dom[-500:]
     found: dict[str, object] = json.loads(html_lib.unescape(match.group(1)))
     return found
+
+
+@pytest.mark.chromium
+@pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary (apt-get install chromium)")
+def test_no_equation_is_wider_than_its_column() -> None:
+    """At 1280 px every equation fits its column (it breaks, it does not even need its
+    scroll bar) and its tag stays inside the page. Measured in a copy of the page with a
+    measuring script: the body's scroll width exceeds its width exactly when it overflows."""
+    match = re.search(r'<pre id="measure">(.*?)</pre>', _report_dom_1280(), re.S)
+    assert match is not None, _report_dom_1280()[-500:]
+    rows = [line.split() for line in match.group(1).strip().splitlines()]
+    assert len(rows) > 40
+    too_wide = [r[0] for r in rows if int(r[1]) > int(r[2]) + 1]
+    clipped_tags = [r[0] for r in rows if int(r[3]) > int(r[4])]
+    assert too_wide == [], too_wide
+    assert clipped_tags == [], clipped_tags
+
+
+def _layout(page: str, width: int, tmp_path: Path) -> dict[str, object]:
+    """The layout probe's findings for ``page`` at ``width`` px (headless Chromium)."""
+    if width == 1280 and page == quick_files()["html"].read_text(encoding="utf-8"):
+        return _findings(_report_dom_1280())
+    return _findings(_dump_dom(_probed(page), width, tmp_path))
 
 
 @pytest.mark.chromium

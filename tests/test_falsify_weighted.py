@@ -85,6 +85,7 @@ def test_cli_verify_simulate_reports_inside(
     assert sim["certified_bound"]["weight_floor"] > 0 and "|x|_W" in sim["assumptions"]["norm"]
 
 
+@pytest.mark.slow  # the 10x smaller claim below is caught by default, with the same checks
 def test_shrunken_claim_is_a_violation(gains_path: Path, tmp_path: Path) -> None:
     bad = falsify_gains(load_gains(_shrunk(gains_path, tmp_path, 100.0)))
     assert not bad.ok and bad.violations
@@ -98,7 +99,8 @@ def test_weighted_form_is_the_sharper_test(gains_path: Path, tmp_path: Path, res
     worst_w = max(r["ratio_W"] for r in result.scenarios)
     assert worst_e * 10 < 1.0 < worst_w * 10
     bad = falsify_gains(load_gains(_shrunk(gains_path, tmp_path, 10.0)))
-    assert not bad.ok
+    assert not bad.ok and bad.violations
+    assert "VIOLATION" in bad.verdict
     assert all(r["ratio_euclidean"] <= 1.0 for r in bad.scenarios)
     assert any(r["ratio_W"] > 1.0 for r in bad.violations)
 

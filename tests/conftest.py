@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -119,3 +120,38 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
         name = f"{item.path.name}::{item.originalname if isinstance(item, pytest.Function) else item.name}"
         if name in NEEDS_GCC:
             item.add_marker(pytest.mark.gcc)
+
+
+#: ``VIMCERT_TEST_CPU=FILE`` writes each test's CPU seconds (this process and the child
+#: processes it waited for, set-up and teardown included) to FILE, most expensive first: the
+#: suite's cost on a shared machine, where wall times measure the other processes too.
+_CPU: dict[str, float] = {}
+
+
+def _cpu_now() -> float:
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> Any:
+    """Count the CPU of each test when ``VIMCERT_TEST_CPU`` names a file."""
+    if not os.environ.get("VIMCERT_TEST_CPU"):
+        yield
+        return
+    start = _cpu_now()
+    yield
+    _CPU[item.nodeid] = _CPU.get(item.nodeid, 0.0) + _cpu_now() - start
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Write the per-test CPU table (see :data:`_CPU`)."""
+    target = os.environ.get("VIMCERT_TEST_CPU")
+    if not target or not _CPU:
+        return
+    rows = sorted(_CPU.items(), key=lambda kv: -kv[1])
+    total = sum(_CPU.values())
+    lines = [f"{total:9.2f} s CPU in {len(rows)} tests (collection and start-up not included)"]
+    lines += [f"{cpu:9.2f} {nodeid}" for nodeid, cpu in rows]
+    Path(target).write_text("\n".join(lines) + "\n", encoding="utf-8")

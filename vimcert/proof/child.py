@@ -1,6 +1,7 @@
 """The child process that runs a derivation module and prints its document.
 
-Started by :mod:`vimcert.proof.isolation` in a fresh interpreter; its only job is to
+Started by :mod:`vimcert.proof.isolation` in a fresh interpreter (or forked, after the
+same imports, by :mod:`vimcert.proof.forkserver`); its only job is to
 import the module and write the derivation's document (:mod:`vimcert.proof.document`), or
 an error record, as one JSON value to the descriptor it was handed. Whatever the module
 does here (rebinding kernel functions, builtins, ``sys.exit``, finalisers, threads, hooks)

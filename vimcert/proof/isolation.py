@@ -22,15 +22,25 @@ would print something else on a second run (it reads the clock, a random source 
 beside it) gets a verdict on one of its own documents, exactly as if that run had come
 first. Nothing the child did can reach this process either way; :func:`forget` empties the
 memo.
+
+On Linux the children are forked by a fork server (:mod:`vimcert.proof.forkserver`), one per
+checking process, started with the same flags, environment and session as a child and
+holding only what every child imports (SymPy): each child then costs a fork instead of an
+interpreter start and those imports. The child's session, descriptors, folder and limits
+are the same; a request the server never answered (it was killed) starts a fresh
+interpreter instead, as everywhere else.
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import hashlib
+import json
 import os
 import selectors
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -42,7 +52,7 @@ from typing import Any
 from vimcert import __version__
 from vimcert.errors import DerivationError
 
-__all__ = ["LIMITS", "Child", "collect", "forget", "spawn"]
+__all__ = ["LIMITS", "Child", "apply_limits", "collect", "forget", "spawn"]
 
 #: CPU seconds, address space (bytes), largest file the child may write (bytes), and the
 #: wall-clock timeout (seconds): outer guards, far above what a derivation needs.
@@ -58,9 +68,19 @@ _BOOT = (
     "import sys; sys.path.insert(0, sys.argv[1]); "
     "from vimcert.proof.child import main; main(sys.argv[2], sys.argv[3])"
 )
+#: The fork server's boot line: :func:`vimcert.proof.forkserver.serve` returns only in a
+#: child, which then runs the same ``main`` as :data:`_BOOT`.
+_SERVE = (
+    "import sys; sys.path.insert(0, sys.argv[1]); "
+    "from vimcert.proof.forkserver import serve; job = serve(int(sys.argv[2])); "
+    "from vimcert.proof.child import main; main(*job)"
+)
+#: This process's fork server: (owning pid, its process, this end of its socket).
+_SERVER: list[tuple[int, subprocess.Popen[bytes], socket.socket]] = []
 
 
-def _limits() -> None:  # runs in the child between fork and exec
+def apply_limits() -> None:
+    """Set :data:`LIMITS` on this process (a child, between fork and exec or the module)."""
     import resource
 
     for what, value in (
@@ -74,6 +94,147 @@ def _limits() -> None:  # runs in the child between fork and exec
         resource.setrlimit(what, (cap, cap))
 
 
+def _env() -> dict[str, str]:
+    """The children's whole environment."""
+    return {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "LC_ALL": "C.UTF-8"}
+
+
+class _Forked:
+    """A child forked by the fork server, with the part of ``Popen``'s interface
+    :func:`collect` uses; its pid and exit code arrive on its status socket."""
+
+    def __init__(self, status: socket.socket, stdout: int, stderr: int) -> None:
+        self.status = status
+        self.stdout = open(stdout, "rb", buffering=0)  # noqa: SIM115 (closed by collect)
+        self.stderr = open(stderr, "rb", buffering=0)  # noqa: SIM115
+        self.pid: int | None = None
+        self.returncode: int | None = None
+        self._lines: list[int] = []
+        self._buf = b""
+        self._closed = False
+
+    def _read(self, timeout: float | None) -> None:
+        """Read what the status socket has within ``timeout`` (None: until it ends)."""
+        if self._closed:
+            return
+        self.status.settimeout(timeout)
+        try:
+            chunk = self.status.recv(256)
+        except (TimeoutError, BlockingIOError):
+            return
+        except OSError:
+            chunk = b""
+        if not chunk:
+            self._closed = True
+            self.status.close()
+        self._buf += chunk
+        *done, self._buf = self._buf.split(b"\n")
+        self._lines += [int(line) for line in done if line.strip().lstrip(b"-").isdigit()]
+        if self.pid is None and self._lines:
+            self.pid = self._lines[0]
+        if self.returncode is None and len(self._lines) > 1:
+            self.returncode = self._lines[1]
+        elif self._closed and self.returncode is None and self.pid is not None:
+            self.returncode = -signal.SIGKILL  # its waiter ended without a code
+
+    def started(self, deadline: float) -> bool:
+        """Wait (until ``deadline``) for the child's pid; False when the server never forked it."""
+        while self.pid is None and not self._closed and time.monotonic() < deadline:
+            self._read(min(1.0, max(0.01, deadline - time.monotonic())))
+        return self.pid is not None
+
+    def poll(self) -> int | None:
+        self._read(0)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        end = None if timeout is None else time.monotonic() + timeout
+        while self.returncode is None and not self._closed:
+            left = None if end is None else end - time.monotonic()
+            if left is not None and left <= 0:
+                raise subprocess.TimeoutExpired("derivation child", timeout or 0.0)
+            self._read(left)
+        return self.returncode if self.returncode is not None else -signal.SIGKILL
+
+    def close(self) -> None:
+        """Drop the status socket and the pipes (a child that never started)."""
+        self.stdout.close()
+        self.stderr.close()
+        if not self._closed:
+            self._closed = True
+            self.status.close()
+
+
+def _server() -> socket.socket | None:
+    """This process's fork server's socket, started on first use (None: not on this system)."""
+    if sys.platform != "linux" or not hasattr(socket, "send_fds"):
+        return None
+    if _SERVER:
+        owner, proc, sock = _SERVER[0]
+        if owner == os.getpid() and proc.poll() is None:
+            return sock
+        if owner == os.getpid():  # it ended (it was killed): a new one
+            sock.close()
+        _SERVER.clear()  # a forked copy of this process keeps none of its parent's
+    mine, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-I", "-B", "-c", _SERVE, _ROOT, str(theirs.fileno())],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            pass_fds=(theirs.fileno(),),
+            start_new_session=True,
+            env=_env(),
+            cwd=_ROOT,
+        )
+    except OSError:
+        mine.close()
+        return None
+    finally:
+        theirs.close()
+    _SERVER.append((os.getpid(), proc, mine))
+    if len(_SERVER) == 1 and not _STOP_REGISTERED:
+        _STOP_REGISTERED.append(True)
+        atexit.register(_stop_server)
+    return mine
+
+
+_STOP_REGISTERED: list[bool] = []
+
+
+def _stop_server() -> None:
+    """At exit: close the server's socket and wait for it (so its CPU time is counted here)."""
+    if _SERVER and _SERVER[0][0] == os.getpid():
+        _, proc, sock = _SERVER.pop()
+        sock.close()
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            proc.wait(timeout=10.0)
+
+
+def _fork(path: Path, label: str) -> _Forked | None:
+    """Ask the fork server for a child loading ``path`` (None: no server here)."""
+    sock = _server()
+    if sock is None:
+        return None
+    out_r, out_w = os.pipe()
+    err_r, err_w = os.pipe()
+    status, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+    request = json.dumps([str(path.resolve()), label]).encode("utf-8")
+    try:
+        socket.send_fds(sock, [request], [out_w, err_w, theirs.fileno()])
+    except OSError:
+        for fd in (out_r, err_r):
+            os.close(fd)
+        status.close()
+        return None
+    finally:
+        os.close(out_w)
+        os.close(err_w)
+        theirs.close()
+    return _Forked(status, out_r, err_r)
+
+
 @dataclass
 class Child:
     """A running derivation child (or one replayed from the memo) and what it is loading.
@@ -84,7 +245,7 @@ class Child:
 
     label: str
     path: Path
-    proc: subprocess.Popen[bytes] | None
+    proc: subprocess.Popen[bytes] | _Forked | None
     started: float = field(default_factory=time.monotonic)
     key: tuple[str, ...] | None = None
     replay: tuple[bytes, bytes] | None = None
@@ -110,24 +271,31 @@ def spawn(path: Path, label: str) -> Child:
     if key is not None and key in _MEMO:
         _MEMO.move_to_end(key)
         return Child(label, path, None, key=key, replay=_MEMO[key])
-    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "LC_ALL": "C.UTF-8"}
-    proc = subprocess.Popen(
+    return Child(label, path, _fork(path, label) or _interpreter(path, label), key=key)
+
+
+def _interpreter(path: Path, label: str) -> subprocess.Popen[bytes]:
+    """The child as a fresh interpreter."""
+    return subprocess.Popen(
         [sys.executable, "-I", "-B", "-c", _BOOT, _ROOT, str(path.resolve()), label],
         stdin=subprocess.DEVNULL,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         close_fds=True,
         start_new_session=True,
-        preexec_fn=_limits,
-        env=env,
+        preexec_fn=apply_limits,
+        env=_env(),
         cwd=str(path.resolve().parent),
     )
-    return Child(label, path, proc, key=key)
 
 
-def _kill(proc: subprocess.Popen[bytes]) -> None:
-    with contextlib.suppress(ProcessLookupError, PermissionError):
-        os.killpg(proc.pid, signal.SIGKILL)
+def _kill(proc: subprocess.Popen[bytes] | _Forked) -> None:
+    if proc.pid is not None:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        if isinstance(proc, _Forked) and proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.kill(proc.pid, signal.SIGKILL)  # forked, not yet in its own session
     proc.wait()
 
 
@@ -143,6 +311,9 @@ def collect(child: Child) -> Any:
     if child.replay is not None:
         return _document(child.label, *child.replay)
     proc, label = child.proc, child.label
+    if isinstance(proc, _Forked) and not proc.started(child.started + LIMITS["wall"]):
+        proc.close()  # the server ended before it forked this child
+        proc = child.proc = _interpreter(child.path, label)
     assert proc is not None and proc.stdout is not None and proc.stderr is not None
     out, err = bytearray(), bytearray()
     sel = selectors.DefaultSelector()

@@ -13,15 +13,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def derive_json(path: Path) -> dict:
-    """The ``--json`` document of ``vimcert derive PATH`` in a fresh process."""
-    out = subprocess.run(
-        [sys.executable, "-m", "vimcert", "derive", str(path), "--json"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=600,
-    )
-    return json.loads(out.stdout)
+    """The ``--json`` document of ``vimcert derive PATH`` (the module runs in its child)."""
+    return json.loads(derive_isolated(path).stdout)
 
 
 def verdict_of(doc: dict, theorem: str) -> str:
@@ -67,11 +60,14 @@ def derive_unisolated(path: Path) -> subprocess.CompletedProcess[str]:
 
 
 def derive_isolated(path: Path) -> subprocess.CompletedProcess[str]:
-    """``vimcert derive PATH --json`` as shipped, in a fresh process."""
-    return subprocess.run(
-        [sys.executable, "-m", "vimcert", "derive", str(path), "--json"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=600,
-    )
+    """``vimcert derive PATH --json`` as shipped, the command in this process.
+
+    The module runs in its child process, as it does from the installed command, so this
+    process runs only the checking side: a second interpreter would add nothing but its
+    start-up (the unisolated route above needs one, the module running where it checks).
+    """
+    from conftest import run_main
+
+    args = ["derive", str(path), "--json"]
+    r = run_main(*args)
+    return subprocess.CompletedProcess(args, r.code, r.stdout, r.stderr)

@@ -5,8 +5,9 @@ Each module fools ``vimcert derive --json`` when the module runs in the checking
 document), and none does as shipped, where the module runs in a child process whose only
 output is its document: the verdict, the JSON and the exit code are the honest ones (the
 false step refuted, exit 1) or, for a construct outside the document format, a one-line
-error, exit 2. Both routes run in fresh processes so no patch leaks into pytest. One
-module per outcome runs by default, all seven with ``-m slow``.
+error, exit 2. The unisolated route runs in a fresh process so no patch leaks into
+pytest; the shipped one runs the command here, the module in its child. One module per
+outcome runs by default, all seven with ``-m slow``.
 """
 
 from __future__ import annotations

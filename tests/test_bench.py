@@ -7,7 +7,7 @@ import sys
 import types
 
 import pytest
-from conftest import assert_one_line_error, run_cli
+from conftest import assert_one_line_error, run_inproc
 
 import vimcert.bench as bench
 from vimcert.bench import Figure, run_figures
@@ -45,5 +45,6 @@ def test_a_missing_dependency_of_an_area_is_not_hidden(monkeypatch: pytest.Monke
         run_figures(["dynamics"])
 
 
-def test_cli_rejects_an_unknown_area_in_one_line() -> None:
-    assert_one_line_error(run_cli("bench", "--area", "speed"), 2, "unknown bench area")
+def test_cli_rejects_an_unknown_area_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    result = run_inproc(capsys, "bench", "--area", "speed")
+    assert_one_line_error(result, 2, "unknown bench area")

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import assert_one_line_error, run_cli
+from conftest import assert_one_line_error, run_inproc
 
 from tests.random_trees import crba, dH_pinocchio, random_revolute_tree
 from vimcert.bounds.bnb.executor import DaskExecutor
@@ -200,7 +200,9 @@ def test_budget_accounting_and_certified_sides_against_pinocchio(tree_run: Any) 
 
 
 @pytest.mark.parametrize("value", ["third", "", "FIRST"])
-def test_cli_order_bad_value_exits_2_with_one_line(value: str) -> None:
-    res = run_cli("bounds", "--robot", "planar2", f"--order={value}", "--json")
+def test_cli_order_bad_value_exits_2_with_one_line(
+    value: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    res = run_inproc(capsys, "bounds", "--robot", "planar2", f"--order={value}", "--json")
     assert_one_line_error(res, 2, "--order")
     assert json.loads(res.stdout)["error"]["kind"] == "usage"

@@ -22,7 +22,7 @@ from typing import Any
 
 import pytest
 import yaml
-from conftest import assert_one_line_error, run_cli
+from conftest import assert_one_line_error, run_inproc
 
 from tests.random_urdf import random_urdf
 from vimcert.design import verify_gains
@@ -48,10 +48,12 @@ def _file(tmp: Path, **changes: Any) -> Path:
     return path
 
 
-def test_set_point_outside_the_box_is_refused_inside_accepted(tmp_path: Path) -> None:
+def test_set_point_outside_the_box_is_refused_inside_accepted(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     with pytest.raises(GainsError, match="outside the joint box"):
         verify_gains(_file(tmp_path, q_d=[3.5, 0.0]), bisect=False)
-    res = run_cli("verify", str(_file(tmp_path, q_d=[5.0, 5.0])), "--no-bisect")
+    res = run_inproc(capsys, "verify", str(_file(tmp_path, q_d=[5.0, 5.0])), "--no-bisect")
     assert_one_line_error(res, 2, "q_d")
     res = verify_gains(_file(tmp_path, q_d=[0.5, 0.0]), bisect=False)
     assert res.checks[0].certificate.certified
@@ -60,7 +62,9 @@ def test_set_point_outside_the_box_is_refused_inside_accepted(tmp_path: Path) ->
 
 
 @pytest.mark.parametrize("theta", [0.0, GAINS["theta"]])
-def test_zero_theta_gives_no_disturbance_bound_not_a_crash(tmp_path: Path, theta: float) -> None:
+def test_zero_theta_gives_no_disturbance_bound_not_a_crash(
+    tmp_path: Path, theta: float, capsys: pytest.CaptureFixture[str]
+) -> None:
     res = verify_gains(_file(tmp_path, theta=theta), bisect=False)
     check = res.checks[0]
     assert check.certificate.certified and check.region is not None
@@ -68,7 +72,7 @@ def test_zero_theta_gives_no_disturbance_bound_not_a_crash(tmp_path: Path, theta
     if theta == 0.0:
         assert d_max == 0.0 and gamma == math.inf
         # the terminal table printed the JSON-safe "inf" with a float format: exit 3
-        out = run_cli("verify", str(_file(tmp_path, theta=theta)), "--no-bisect")
+        out = run_inproc(capsys, "verify", str(_file(tmp_path, theta=theta)), "--no-bisect")
         assert out.code == 0 and "gamma inf" in " ".join(out.stdout.split()), out.stderr
     else:
         assert d_max > 0.0 and math.isfinite(gamma)

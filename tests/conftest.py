@@ -124,7 +124,9 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 #: ``VIMCERT_TEST_CPU=FILE`` writes each test's CPU seconds (this process and the child
 #: processes it waited for, set-up and teardown included) to FILE, most expensive first: the
-#: suite's cost on a shared machine, where wall times measure the other processes too.
+#: suite's cost on a shared machine, where wall times measure the other processes too. The
+#: derivation children the fork server forks are not this process's children: their CPU is
+#: counted (by ``time``) when the server ends, at exit, not per test.
 _CPU: dict[str, float] = {}
 
 

@@ -109,3 +109,24 @@ def test_a_killed_server_is_replaced_and_the_verdicts_stay_honest(tmp_path: Path
     assert load(str(bad), (bad, child)).derivation.name == "forked"
     assert not audit(bad).ok
     assert audit(good).ok
+
+
+def test_a_forked_copy_sends_to_the_same_server_and_starts_none(tmp_path: Path) -> None:
+    forget()
+    assert audit(_module(tmp_path / "a", "warm", "x.T * x")).ok
+    server = _server_pid()
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # a report worker, say: the same server, and honest verdicts
+        try:
+            good = audit(_module(tmp_path / "b", "good", "x.T * x")).ok
+            bad = audit(_module(tmp_path / "c", "bad", "3 * x.T * x")).ok
+            mine = isolation._SERVER[0][1].pid
+            os.write(write, json.dumps([good, bad, mine]).encode())
+        finally:
+            os._exit(0)
+    os.close(write)
+    with os.fdopen(read) as answer:
+        good, bad, used = json.loads(answer.read())
+    os.waitpid(pid, 0)
+    assert (good, bad, used) == (True, False, server)

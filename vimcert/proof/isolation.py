@@ -75,6 +75,9 @@ _SERVE = (
     "from vimcert.proof.forkserver import serve; job = serve(int(sys.argv[2])); "
     "from vimcert.proof.child import main; main(*job)"
 )
+#: The process that imported this module: only it starts a fork server (a forked copy may
+#: end by ``os._exit``, without waiting for a server of its own).
+_HOME = os.getpid()
 #: This process's fork server: (owning pid, its process, this end of its socket).
 _SERVER: list[tuple[int, subprocess.Popen[bytes], socket.socket]] = []
 
@@ -171,11 +174,16 @@ def _server() -> socket.socket | None:
         return None
     if _SERVER:
         owner, proc, sock = _SERVER[0]
-        if owner == os.getpid() and proc.poll() is None:
+        if owner != os.getpid():
+            # A forked copy of the owner (a report worker) sends to the same server: a
+            # request is one message and is answered on its own socket. It starts none.
             return sock
-        if owner == os.getpid():  # it ended (it was killed): a new one
-            sock.close()
-        _SERVER.clear()  # a forked copy of this process keeps none of its parent's
+        if proc.poll() is None:
+            return sock
+        sock.close()  # it ended (it was killed): a new one
+        _SERVER.clear()
+    if os.getpid() != _HOME:
+        return None  # a forked copy without a server: fresh interpreters, as they exit early
     mine, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
     try:
         proc = subprocess.Popen(

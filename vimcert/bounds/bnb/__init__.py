@@ -11,13 +11,15 @@ cluster (with :mod:`~vimcert.bounds.bnb.worker_setup` as the workers' preload), 
 results either way; :mod:`~vimcert.bounds.bnb.lookahead` keeps the next round of every
 quantity in flight on a cluster (taken only when the serial schedule would run it, so the
 numbers do not change), :mod:`~vimcert.bounds.bnb.dask_cluster` holds the cluster's settings
-and :mod:`~vimcert.bounds.bnb.blas_threads` keeps each process's BLAS to one thread.
+and :mod:`~vimcert.bounds.bnb.blas_threads` keeps each process's BLAS to one thread;
+:mod:`~vimcert.bounds.bnb.heap` keeps glibc's heap between chunks (no page faults per temporary).
 """
 
 __all__ = [
     "blas_threads",
     "dask_cluster",
     "executor",
+    "heap",
     "lookahead",
     "maximise",
     "state",

@@ -61,6 +61,7 @@ from vimcert.bounds.bnb.dask_cluster import (
     quiet_dask_logging,
     workers_stderr_silenced,
 )
+from vimcert.bounds.bnb.heap import keep_heap
 from vimcert.errors import InputError, SolverError
 
 __all__ = [
@@ -353,6 +354,7 @@ class DaskExecutor:
                 # the workers take the cores: this process coordinates on one BLAS thread
                 # (the workers, forked from it, set theirs in worker_setup as well)
                 self._blas = set_blas_threads(1)
+                keep_heap()  # inherited by the forked workers (vimcert.bounds.bnb.heap)
                 with workers_stderr_silenced(), dask_config().set(CLUSTER_CONFIG):
                     self._cluster = distributed.LocalCluster(
                         n_workers=int(workers),

@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds.bnb.executor import BoxExecutor, SerialExecutor
+from vimcert.bounds.bnb.heap import keep_heap
 from vimcert.bounds.bnb.state import (
     BoxTask,
     SearchState,
@@ -128,6 +129,7 @@ def _ascend(task: BoxTask, x0: Arr, lo: Arr, hi: Arr) -> Any:
 def _sample_start(task: BoxTask, lo: Arr, hi: Arr, samples: int) -> Any:
     """The sampled side's start: :func:`~vimcert.bounds.search.sample_and_polish` of the
     task's value function (module level, so a Dask worker can run it)."""
+    keep_heap()  # often a worker's first task
     return sample_and_polish(task.value, lo, hi, samples=samples)
 
 
@@ -204,6 +206,7 @@ class Maximiser:
         executor: BoxExecutor | None = None,
     ) -> None:
         require_nearest_rounding()
+        keep_heap()  # before the first chunk's temporaries (and before workers fork)
         t0 = time.perf_counter()
         self.tol, self.atol, self.batch, self.label = tol, atol, batch, label
         self.threshold, self.point_check, self.value = threshold, point_check, value

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vimcert.bounds.bnb.executor import BoxExecutor
+from vimcert.bounds.bnb.heap import keep_heap
 from vimcert.bounds.interval.arith import require_nearest_rounding
 
 __all__ = [
@@ -199,7 +200,9 @@ class BoxTask:
         self.bound, self.value = bound, value
 
     def __call__(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
-        # checked per chunk and in the process that bounds it (a Dask worker too)
+        # checked per chunk and in the process that bounds it (a Dask worker too), where
+        # the heap is also kept for the chunk's temporaries (no page fault per array)
         require_nearest_rounding()
+        keep_heap()
         ub, sc = self.bound(lo, hi)
         return ub, sc, self.value(lo + 0.5 * (hi - lo))

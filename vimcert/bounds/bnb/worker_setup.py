@@ -15,12 +15,14 @@ import signal
 from typing import Any
 
 from vimcert.bounds.bnb.blas_threads import set_blas_threads
+from vimcert.bounds.bnb.heap import keep_heap
 
 __all__ = ["dask_setup"]
 
 
 def dask_setup(worker: Any) -> None:
-    """Ignore SIGINT in this worker process (the client ends it); one BLAS thread.
+    """Ignore SIGINT in this worker process (the client ends it); one BLAS thread; the
+    heap kept (:mod:`vimcert.bounds.bnb.heap`).
 
     The worker is one single-threaded process per core: BLAS threads of its own would only
     take CPU from the other workers (:mod:`vimcert.bounds.bnb.blas_threads`).
@@ -28,3 +30,4 @@ def dask_setup(worker: Any) -> None:
     with contextlib.suppress(ValueError):  # not the main thread: nothing to change
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     set_blas_threads(1)
+    keep_heap()

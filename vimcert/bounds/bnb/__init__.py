@@ -7,7 +7,8 @@ box with the largest bound along its highest-scoring variable and retires boxes 
 hold the maximum, so the certified side is the maximum of the bounds of the boxes still
 covering it; :mod:`~vimcert.bounds.bnb.state` holds those boxes between generations.
 :mod:`~vimcert.bounds.bnb.executor` evaluates each generation in this process or on a Dask
-cluster (with :mod:`~vimcert.bounds.bnb.worker_setup` as the workers' preload), with the same
+cluster (with :mod:`~vimcert.bounds.bnb.worker_setup` as the workers' preload, and
+:mod:`~vimcert.bounds.bnb.dispatch`'s actors and queue carrying the chunks), with the same
 results either way; :mod:`~vimcert.bounds.bnb.lookahead` keeps the next round of every
 quantity in flight on a cluster (taken only when the serial schedule would run it, so the
 numbers do not change), :mod:`~vimcert.bounds.bnb.dask_cluster` holds the cluster's settings
@@ -18,6 +19,7 @@ and :mod:`~vimcert.bounds.bnb.blas_threads` keeps each process's BLAS to one thr
 __all__ = [
     "blas_threads",
     "dask_cluster",
+    "dispatch",
     "executor",
     "heap",
     "lookahead",

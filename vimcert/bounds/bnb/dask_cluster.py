@@ -21,6 +21,7 @@ __all__ = [
     "abandon_clusters",
     "dask_config",
     "quiet_dask_logging",
+    "silent_dask_logging",
     "workers_stderr_silenced",
 ]
 
@@ -102,10 +103,32 @@ def abandon_clusters() -> None:
         SpecCluster._instances.clear()
 
 
+_LOGGERS = ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler")
+
+
+@contextlib.contextmanager
+def silent_dask_logging() -> Iterator[None]:
+    """Dask's logging off while a cluster closes (levels restored after).
+
+    A cluster closed while a worker's call is in flight (Ctrl-C) makes the scheduler log
+    failed broadcasts to the workers it is ending: errors of the shutdown itself, not the
+    user's, which would break the one line an interrupt prints.
+    """
+    loggers = [logging.getLogger(name) for name in _LOGGERS]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
+
+
 def quiet_dask_logging() -> None:
     """Dask's own logging at errors only, here and in the workers it starts."""
     os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
-    for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler"):
+    for name in _LOGGERS:
         logging.getLogger(name).setLevel(logging.ERROR)
     # a worker killed while it starts leaves a never-retrieved task exception in the loop
     logging.getLogger("asyncio").setLevel(logging.CRITICAL)

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import itertools
 import math
 import re
 import socket
@@ -59,8 +60,10 @@ from vimcert.bounds.bnb.dask_cluster import (
     abandon_clusters,
     dask_config,
     quiet_dask_logging,
+    silent_dask_logging,
     workers_stderr_silenced,
 )
+from vimcert.bounds.bnb.dispatch import KEEP_TASKS, SUBMIT_PRIORITY, ChunkRunner, Dispatcher
 from vimcert.bounds.bnb.heap import keep_heap
 from vimcert.errors import InputError, SolverError
 
@@ -106,8 +109,6 @@ _ADDRESS = re.compile(r"(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([
 Arr = NDArray[np.float64]
 #: ``task(lo, hi) -> (upper bounds, split scores, values at the box centres)``.
 ChunkTask = Callable[[Arr, Arr], tuple[Arr, Arr, Arr]]
-#: Chunk tasks a :class:`DaskExecutor` keeps scattered on its workers.
-_KEEP_TASKS = 8
 
 
 class BoxExecutor(Protocol):
@@ -168,10 +169,6 @@ def _import(modules: Sequence[str]) -> int:
     for name in modules:
         importlib.import_module(name)
     return len(modules)
-
-
-def _call_many(task: ChunkTask, chunks: list[tuple[Arr, Arr]]) -> list[tuple[Arr, Arr, Arr]]:
-    return [task(lo, hi) for lo, hi in chunks]
 
 
 def group_chunks(sizes: Sequence[int], cost_us: float, workers: int) -> list[range]:
@@ -335,12 +332,12 @@ class DaskExecutor:
         quiet_dask_logging()
         self._cluster: Any = None
         self._client: Any = None
-        # id -> (task, its future on the workers); the task is held so its id stays unique
-        self._shared: dict[int, tuple[Any, Any]] = {}
+        # id -> (task, its key on the actors); the task is held so its id stays unique
+        self._shared: dict[int, tuple[Any, int]] = {}
+        self._keys = itertools.count(1)
         self._lock = threading.Lock()
         self._local = threading.Lock()
-        # id of a cancel flag -> the futures of the runs waiting with it
-        self._running: dict[int, list[Any]] = {}
+        self._dispatch: Any = None
         #: BLAS threads of this process before a local cluster (restored at close; 0: none)
         self._blas = 0
         if address is not None:
@@ -389,19 +386,26 @@ class DaskExecutor:
         #: With two workers or more, the workspace scheduler keeps the next round of
         #: every quantity in flight (:mod:`vimcert.bounds.bnb.lookahead`).
         self.lookahead = self.workers >= 2
-        # each worker imports the bounds now, while this process builds the model
+        # each worker imports the bounds now, while this process builds the model, and
+        # holds the actor that evaluates its chunks (vimcert.bounds.bnb.dispatch)
         self._warm = [
             self._client.submit(_import, WARM_MODULES, workers=[addr], pure=False) for addr in info
         ]
+        actors = [
+            self._client.submit(ChunkRunner, actor=True, workers=[addr], pure=False)
+            for addr in info
+        ]
+        self._dispatch = Dispatcher(actors, Cancelled)
 
-    def _share(self, task: Any) -> Any:
-        """The task's future on the workers, scattered the first time (the model travels once)."""
+    def _key(self, task: Any) -> int:
+        """The task's key on the actors (each loads it the first time it runs it)."""
         with self._lock:  # rounds computed ahead call this from several threads
             if id(task) not in self._shared:
-                if len(self._shared) >= _KEEP_TASKS:
+                if len(self._shared) >= KEEP_TASKS:
                     self._shared.clear()
-                future = self._client.scatter(task, broadcast=True, hash=False)
-                self._shared[id(task)] = (task, future)
+                # a fresh key, never an id: a task freed and another at its address must
+                # not find the first one's model on an actor
+                self._shared[id(task)] = (task, next(self._keys))
             return self._shared[id(task)][1]
 
     def run(
@@ -414,64 +418,61 @@ class DaskExecutor:
         remote: bool = False,
         cancel: threading.Event | None = None,
     ) -> list[tuple[Arr, Arr, Arr]]:
-        """Submit the chunks in groups (:func:`group_chunks`), gather the results in order.
+        """Send the chunks in groups (:func:`group_chunks`) to the workers, results in order.
 
         A single chunk is evaluated here unless ``remote`` (then this process only
         coordinates, :mod:`vimcert.bounds.bnb.lookahead`) and its static cost is
-        :data:`LOCAL_US` or more; ``priority`` is Dask's (higher first). Neither changes a
-        result. When ``cancel`` is set (and :meth:`cancel` called with it) while the tasks
-        run, they are cancelled and :class:`Cancelled` is raised.
+        :data:`LOCAL_US` or more; ``priority`` orders the queue (higher first). Neither
+        changes a result. When ``cancel`` is set (and :meth:`cancel` called with it)
+        while the groups wait, they are dropped and :class:`Cancelled` is raised.
         """
         if len(chunks) == 0 or (
             len(chunks) == 1 and (not remote or chunks[0][0].shape[0] * cost_us < LOCAL_US)
         ):
             with self._local:  # one chunk at a time here (the compiled kernels are shared)
                 return [task(lo, hi) for lo, hi in chunks]
-        shared = self._share(task)
+        key = self._key(task)
         groups = group_chunks([lo.shape[0] for lo, _ in chunks], cost_us, self.workers)
         futures = [
-            self._client.submit(
-                _call_many, shared, [chunks[i] for i in g], pure=False, priority=priority
-            )
+            self._dispatch.put(priority, key, task, "run", [chunks[i] for i in g], cancel)
             for g in groups
         ]
-        if cancel is not None:
-            with self._lock:
-                self._running.setdefault(id(cancel), []).extend(futures)
-            if cancel.is_set():  # set before they were registered: cancel them here
-                self.cancel(cancel)
+        if cancel is not None and cancel.is_set():  # set before they were queued
+            self.cancel(cancel)
         try:
-            parts: list[list[tuple[Arr, Arr, Arr]]] = self._client.gather(futures)
-        except Exception as exc:  # a worker died, the task failed remotely, or cancelled
+            parts: list[list[tuple[Arr, Arr, Arr]]] = [f.result() for f in futures]
+        except Cancelled:
+            raise
+        except Exception as exc:  # a worker died or the task failed remotely
             if cancel is not None and cancel.is_set():
                 raise Cancelled from exc
             raise SolverError("dask", f"{type(exc).__name__}: {exc}", "evaluating boxes") from exc
-        finally:
-            if cancel is not None:
-                with self._lock:
-                    self._running.pop(id(cancel), None)
         return [r for part in parts for r in part]
 
     def cancel(self, flag: threading.Event) -> None:
-        """Cancel the tasks of the :meth:`run` calls waiting with ``cancel=flag`` (set)."""
-        with self._lock:
-            futures = self._running.pop(id(flag), [])
-        if futures:
-            with contextlib.suppress(Exception):
-                self._client.cancel(futures)
+        """Drop the queued groups of the :meth:`run` calls waiting with ``cancel=flag``."""
+        self._dispatch.drop(flag)
+
+    def raise_priority(self, flag: threading.Event, priority: int) -> None:
+        """Give the queued groups of the runs with ``cancel=flag`` at least ``priority``."""
+        self._dispatch.raise_priority(flag, priority)
 
     def submit(self, fn: Callable[..., Any], task: Any, *args: Any) -> Any:
-        """Start ``fn(task, *args)`` on a worker (``task`` scattered once); a future."""
-        return _Remote(self._client.submit(fn, self._share(task), *args, pure=False))
+        """Start ``fn(task, *args)`` on a worker (``task`` sent once); a future."""
+        future = self._dispatch.put(SUBMIT_PRIORITY, self._key(task), task, "call", (fn, args))
+        return _Remote(future)
 
     def close(self) -> None:
         """Close the client and any cluster this executor started."""
-        with contextlib.suppress(Exception):
-            if self._client is not None:
-                self._client.close()
-        with contextlib.suppress(Exception):
-            if self._cluster is not None:
-                self._cluster.close()
+        if self._dispatch is not None:
+            self._dispatch.close()
+        with silent_dask_logging():
+            with contextlib.suppress(Exception):
+                if self._client is not None:
+                    self._client.close()
+            with contextlib.suppress(Exception):
+                if self._cluster is not None:
+                    self._cluster.close()
         self._client = self._cluster = None
         if self._blas:
             set_blas_threads(self._blas)

@@ -173,6 +173,9 @@ class Lookahead:
         else:
             self.taken_ahead += 1
         ahead.priority = NEEDED_PRIORITY  # its next generations go first
+        raise_priority = getattr(ahead.inner, "raise_priority", None)
+        if raise_priority is not None:  # and its groups already queued
+            raise_priority(ahead.cancelled, NEEDED_PRIORITY)
         stopped = ahead.future.result()
         commit(search, ahead.twin)
         return stopped

@@ -43,9 +43,8 @@ CLUSTER_CONFIG: dict[str, Any] = {
     "distributed.worker.multiprocessing-method": (
         "fork" if sys.platform.startswith("linux") else "spawn"
     ),
-    # one task per worker thread, the rest queued at the scheduler, which hands them out in
-    # priority order as workers free up: the round the workspace scheduler waits for goes
-    # first, and no task waits behind a long one on a worker while another worker idles
+    # one task per worker thread, the rest queued at the scheduler (the chunks themselves go
+    # to the workers' actors through vimcert's own queue, vimcert.bounds.bnb.dispatch)
     "distributed.scheduler.worker-saturation": 1.0,
     # the periodic checks of an idle cluster took 12 % of a core (client and workers,
     # measured); slower ticks and monitors cost a fraction of that

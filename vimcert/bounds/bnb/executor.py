@@ -7,19 +7,21 @@ arrays and the branch and bound takes the same decisions: results are bit-identi
 between :class:`SerialExecutor` and :class:`DaskExecutor` for the same box budget.
 
 :class:`DaskExecutor` either starts a ``dask.distributed.LocalCluster`` with ``workers``
-single-threaded worker processes or joins the scheduler at ``address``; the chunk task
-(the bound and value functions, with their enclosures) is scattered to the workers the
-first time it is run and kept there (the workspace scheduler alternates four tasks), so
-the model travels once; each call then ships only the boxes. The chunks of one call are
-grouped into tasks of about :data:`TASK_US` reference microseconds (the per-box cost of
-:mod:`vimcert.bounds.workspace.cost_model`), at least one per worker, so the scheduler's overhead
-per task stays small against the work; each chunk is still evaluated on its own, so the
-grouping does not change a bit. :meth:`DaskExecutor.submit` runs one-off work (the
-sampled side's local searches) on the cluster while the caller goes on. With two workers
-or more it asks for look-ahead (:mod:`vimcert.bounds.bnb.lookahead`): several rounds call
-:meth:`DaskExecutor.run` from threads at once, with a Dask priority (the round the
-scheduler waits for first) and a flag that cancels their tasks; the tasks wait at the
-scheduler, one per worker thread, and are handed out in priority order.
+single-threaded worker processes or joins the scheduler at ``address``, and places one
+actor on each worker (:mod:`vimcert.bounds.bnb.dispatch`). The chunk task (the bound and
+value functions, with their enclosures) is sent to each actor the first time it runs
+it and kept there (the workspace scheduler alternates four tasks), so the model travels
+once per worker; each call then ships only the boxes, as a direct call to the actor (one
+message each way) rather than a Dask task (a dozen messages through the scheduler). The
+chunks of one call are grouped into calls of about :data:`TASK_US` reference
+microseconds (the per-box cost of :mod:`vimcert.bounds.workspace.cost_model`), at least one per
+worker, so the overhead per call stays small against the work; each chunk is still
+evaluated on its own, so the grouping does not change a bit. :meth:`DaskExecutor.submit`
+runs one-off work (the sampled side's searches) on a worker while the caller goes on.
+With two workers or more it asks for look-ahead (:mod:`vimcert.bounds.bnb.lookahead`):
+several rounds call :meth:`DaskExecutor.run` from threads at once, with a priority (the
+round the scheduler waits for first) and a flag that drops their queued calls; the calls
+wait in this process's queue, one per worker at a time, handed out in priority order.
 
 Dask is optional (``pip install 'vimcert[dask]'``): :func:`require_dask` names the extra
 in one line when it is missing. Joining a scheduler is bounded by

@@ -17,8 +17,9 @@ scheduler chose (the last round, cut by the box budget) is discarded and the rou
 again with the right limit. The results are therefore bit-identical to the serial
 schedule's with any number of workers; only the idle time changes. What a look-ahead
 costs is at most one round per quantity that the schedule never takes (at the end of
-the budget), and the round the scheduler waits for has its chunks sent first (Dask
-priority), so rounds computed ahead take only the workers' idle time.
+the budget), and the round the scheduler waits for has its chunks sent first (a priority,
+raised for its chunks already queued when it is taken), so rounds computed ahead take
+only the workers' idle time.
 
 Examples
 --------
@@ -47,7 +48,7 @@ from vimcert.bounds.bnb.maximise import Maximiser
 
 __all__ = ["AHEAD_PRIORITY", "NEEDED_PRIORITY", "Lookahead", "commit", "fork", "parallel"]
 
-#: Dask priority of the chunks of a round the scheduler waits for, and of a round
+#: Priority of the chunks of a round the scheduler waits for, and of a round
 #: computed ahead (higher runs first on the cluster).
 NEEDED_PRIORITY = 1
 AHEAD_PRIORITY = 0

@@ -113,8 +113,8 @@ def dask_figures(boxes: int, repeat: int = 1, workers: Sequence[int] = (1, 2)) -
     for count in workers:
         wall, cpu, _ = min(runs[count])
         target = SPEED_UP_TARGET if count == 2 else None
-        walls = ", ".join(f"{w:.1f}" for w, _, _ in runs[count])
-        serial_walls = ", ".join(f"{w:.1f}" for w, _, _ in runs[None])
+        walls = ", ".join(f"{w:.1f}/{c:.1f}" for w, c, _ in runs[count])
+        serial_walls = ", ".join(f"{w:.1f}/{c:.1f}" for w, c, _ in runs[None])
         loads = ", ".join(f"{ld:.1f}" for _, _, ld in runs[None] + runs[count])
         out.append(
             Figure(
@@ -132,7 +132,7 @@ def dask_figures(boxes: int, repeat: int = 1, workers: Sequence[int] = (1, 2)) -
                 meets_target=bool(same[count] and (target is None or wall_s / wall >= target)),
                 detail=(
                     f"best wall {wall:.1f} s (serial {wall_s:.1f} s), CPU {cpu:.1f} s (serial "
-                    f"{cpu_s:.1f} s); walls {walls} (serial {serial_walls}); JSON identical "
+                    f"{cpu_s:.1f} s); every run's wall/CPU s {walls} (serial {serial_walls}); JSON identical "
                     f"but for time_s: {same[count] and same[None]}; load average at the "
                     f"starts {loads}"
                 ),

@@ -91,3 +91,21 @@ def test_calls_go_first_and_closed_queue_cancels() -> None:
     disp.close()
     with pytest.raises(Cancelled):
         disp.put(0, 7, _task, "run", _chunks(0.0))
+
+
+def test_a_dropped_round_in_flight_is_not_waited_for() -> None:
+    actor = _Gate()
+    disp = Dispatcher([Done(actor)], Cancelled)
+    try:
+        flag = threading.Event()
+        busy = disp.put(0, 1, _task, "run", _chunks(0.0), flag)  # in flight, at the gate
+        while not _idle(disp):
+            pass
+        after = disp.put(0, 1, _task, "run", _chunks(1.0))
+        disp.drop(flag)
+        with pytest.raises(Cancelled):
+            busy.result(1.0)  # at once, although its call has not returned
+        actor.gate.set()
+        assert after.result(10.0)[0][2].tolist() == [2.0]  # the worker goes on
+    finally:
+        disp.close()

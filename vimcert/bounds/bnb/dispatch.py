@@ -28,10 +28,11 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import threading
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future
+from concurrent.futures import Future, InvalidStateError
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,6 +49,15 @@ SUBMIT_PRIORITY = 2
 
 def _run_chunks(task: Any, chunks: Sequence[tuple[Any, Any]]) -> list[Any]:
     return [task(lo, hi) for lo, hi in chunks]
+
+
+def _settle(future: Future[Any], result: Any = None, exc: BaseException | None = None) -> None:
+    """Give ``future`` its result or exception unless it has one (a dropped job's)."""
+    with contextlib.suppress(InvalidStateError):
+        if exc is not None:
+            future.set_exception(exc)
+        else:
+            future.set_result(result)
 
 
 class ChunkRunner:
@@ -101,6 +111,7 @@ class Dispatcher:
     def __init__(self, actors: Sequence[Any], cancelled: type[BaseException]) -> None:
         self._cv = threading.Condition()
         self._jobs: list[Job] = []
+        self._inflight: list[Job] = []
         self._seq = itertools.count()
         self._closed = False
         self._cancelled = cancelled
@@ -139,12 +150,15 @@ class Dispatcher:
                     job.priority = max(job.priority, priority)
 
     def drop(self, cancel: threading.Event) -> None:
-        """Drop the queued jobs of the round with flag ``cancel`` (their futures: cancelled)."""
+        """Drop the jobs of the round with flag ``cancel``: the queued ones never run, and
+        the futures of those in flight are cancelled now (their results, when they come,
+        are discarded), so nothing waits for work no longer wanted."""
         with self._cv:
             dropped = [j for j in self._jobs if j.cancel is cancel]
             self._jobs = [j for j in self._jobs if j.cancel is not cancel]
+            dropped += [j for j in self._inflight if j.cancel is cancel]
         for job in dropped:
-            job.future.set_exception(self._cancelled())
+            _settle(job.future, exc=self._cancelled())
 
     def _next(self) -> Job | None:
         with self._cv:
@@ -154,6 +168,7 @@ class Dispatcher:
                 return None
             best = max(self._jobs, key=lambda j: (j.priority, -j.seq))
             self._jobs.remove(best)
+            self._inflight.append(best)
             return best
 
     def _serve(self, actor_future: Any) -> None:
@@ -164,7 +179,7 @@ class Dispatcher:
             if job is None:
                 return
             if job.cancel is not None and job.cancel.is_set():
-                job.future.set_exception(self._cancelled())
+                self._done(job, exc=self._cancelled())
                 continue
             try:
                 if actor is None:
@@ -180,9 +195,14 @@ class Dispatcher:
                     fn, args = job.payload
                     result = actor.call(job.key, fn, args).result()
             except BaseException as exc:  # a worker failed or the cluster closed
-                job.future.set_exception(exc)
+                self._done(job, exc=exc)
             else:
-                job.future.set_result(result)
+                self._done(job, result)
+
+    def _done(self, job: Job, result: Any = None, exc: BaseException | None = None) -> None:
+        with self._cv:
+            self._inflight.remove(job)
+        _settle(job.future, result, exc)
 
     def close(self) -> None:
         """Stop the threads (a job in flight ends with the cluster); queued jobs cancelled."""
@@ -191,6 +211,6 @@ class Dispatcher:
             jobs, self._jobs = self._jobs, []
             self._cv.notify_all()
         for job in jobs:
-            job.future.set_exception(self._cancelled())
+            _settle(job.future, exc=self._cancelled())
         for t in self._threads:
             t.join(timeout=0.2)

@@ -370,7 +370,10 @@ class DaskExecutor:
         except BaseException as exc:
             self.close()
             if address is None and self._cluster is None:
-                abandon_clusters()
+                # under the cluster's settings (its nannies may still be starting workers,
+                # by fork) and without Dask's logging (their failures are the interrupt's)
+                with silent_dask_logging(), dask_config().set(CLUSTER_CONFIG):
+                    abandon_clusters()
             if address is None:
                 if isinstance(exc, ValueError):
                     raise SolverError("dask", f"ValueError: {exc}", "starting a cluster") from exc

@@ -237,3 +237,15 @@ def test_busy_dashboard_port_keeps_stderr_clean() -> None:
     assert res.code == 0, res.stderr
     assert not res.stderr.strip(), res.stderr
     json.loads(res.stdout)
+
+
+def test_scheduler_without_workers_is_one_error_not_a_hang() -> None:
+    import distributed
+
+    with distributed.LocalCluster(
+        n_workers=0, processes=False, dashboard_address=":0", protocol="tcp", host="127.0.0.1"
+    ) as cluster:
+        t0 = time.perf_counter()
+        with pytest.raises(SolverError, match="has no workers"):
+            ex.DaskExecutor(address=cluster.scheduler_address)
+        assert time.perf_counter() - t0 < 10.0

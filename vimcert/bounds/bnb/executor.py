@@ -387,6 +387,12 @@ class DaskExecutor:
                 "connecting",
             ) from exc
         info = self._client.scheduler_info().get("workers", {})
+        if not info:  # the chunks go to the actors of the workers present now
+            where = address if address is not None else "the local cluster"
+            self.close()
+            raise SolverError(
+                "dask", f"{where} has no workers (start dask worker processes first)", "connecting"
+            )
         self.workers = max(len(info), 1)
         #: With two workers or more, the workspace scheduler keeps the next round of
         #: every quantity in flight (:mod:`vimcert.bounds.bnb.lookahead`).

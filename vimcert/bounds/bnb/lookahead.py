@@ -177,7 +177,11 @@ class Lookahead:
         raise_priority = getattr(ahead.inner, "raise_priority", None)
         if raise_priority is not None:  # and its groups already queued
             raise_priority(ahead.cancelled, NEEDED_PRIORITY)
-        stopped = ahead.future.result()
+        try:
+            stopped = ahead.future.result()
+        except BaseException:  # interrupted (Ctrl-C) or failed: stop this round's work too
+            ahead.cancel()
+            raise
         commit(search, ahead.twin)
         return stopped
 

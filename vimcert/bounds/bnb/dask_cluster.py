@@ -21,6 +21,7 @@ __all__ = [
     "abandon_clusters",
     "dask_config",
     "quiet_dask_logging",
+    "silent_dask_logging",
     "workers_stderr_silenced",
 ]
 
@@ -42,9 +43,8 @@ CLUSTER_CONFIG: dict[str, Any] = {
     "distributed.worker.multiprocessing-method": (
         "fork" if sys.platform.startswith("linux") else "spawn"
     ),
-    # one task per worker thread, the rest queued at the scheduler, which hands them out in
-    # priority order as workers free up: the round the workspace scheduler waits for goes
-    # first, and no task waits behind a long one on a worker while another worker idles
+    # one task per worker thread, the rest queued at the scheduler (the chunks themselves go
+    # to the workers' actors through vimcert's own queue, vimcert.bounds.bnb.dispatch)
     "distributed.scheduler.worker-saturation": 1.0,
     # the periodic checks of an idle cluster took 12 % of a core (client and workers,
     # measured); slower ticks and monitors cost a fraction of that
@@ -102,10 +102,32 @@ def abandon_clusters() -> None:
         SpecCluster._instances.clear()
 
 
+_LOGGERS = ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler")
+
+
+@contextlib.contextmanager
+def silent_dask_logging() -> Iterator[None]:
+    """Dask's logging off while a cluster closes (levels restored after).
+
+    A cluster closed while a worker's call is in flight (Ctrl-C) makes the scheduler log
+    failed broadcasts to the workers it is ending: errors of the shutdown itself, not the
+    user's, which would break the one line an interrupt prints.
+    """
+    loggers = [logging.getLogger(name) for name in _LOGGERS]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
+
+
 def quiet_dask_logging() -> None:
     """Dask's own logging at errors only, here and in the workers it starts."""
     os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
-    for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler"):
+    for name in _LOGGERS:
         logging.getLogger(name).setLevel(logging.ERROR)
     # a worker killed while it starts leaves a never-retrieved task exception in the loop
     logging.getLogger("asyncio").setLevel(logging.CRITICAL)

@@ -10,7 +10,8 @@ models with third-order remainders (:mod:`~vimcert.bounds.trig.quadratise`,
 (:mod:`~vimcert.bounds.trig.trie`) and, where gcc is available, a compiled interval kernel
 (:mod:`~vimcert.bounds.trig.kernel`, C source in :mod:`~vimcert.bounds.trig.kernel_src`).
 :mod:`~vimcert.bounds.trig.enclosure` offers the result as a stack enclosure of ``H`` and
-``dH/dq_i``; :mod:`~vimcert.bounds.trig.stacking` joins several polynomials into one.
+``dH/dq_i``, on wide boxes intersected with the nested (Horner) form of
+:mod:`~vimcert.bounds.trig.nested`; :mod:`~vimcert.bounds.trig.stacking` joins several polynomials into one.
 :mod:`~vimcert.bounds.trig.symmetry` decides on the polynomial's monomials which joint
 reflections and half-period shifts map H to S H S, and folds the search box by them.
 """
@@ -21,6 +22,7 @@ __all__ = [
     "grid",
     "kernel",
     "kernel_src",
+    "nested",
     "poly",
     "quadratise",
     "stacking",

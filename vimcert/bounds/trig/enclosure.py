@@ -42,6 +42,7 @@ from vimcert.bounds.taylor.quadratic import SymQuadratisation
 from vimcert.bounds.trig import kernel as trig_kernel
 from vimcert.bounds.trig import symmetry as trig_symmetry
 from vimcert.bounds.trig.kernel import PolyKernel
+from vimcert.bounds.trig.nested import NestedForm
 from vimcert.bounds.trig.poly import TrigPoly, fit_trig_poly
 from vimcert.bounds.trig.quadratise import QuadPolys, quadratise, upper_sum
 from vimcert.bounds.trig.stacking import stack_polys
@@ -56,6 +57,9 @@ from vimcert.bounds.trig.symmetry import (
 __all__ = ["HybridStackEnclosure", "TrigStackEnclosure"]
 
 Arr = NDArray[np.float64]
+#: Half-width (rad, over the relevant variables) above which :meth:`TrigStackEnclosure.enclose`
+#: also takes the nested form's enclosure; infinity: never.
+NESTED_HALF = 0.0
 _PERIOD_UP = float(iv.rup(np.array(2.0 * np.pi * (1.0 + 2.0**-50))))
 
 
@@ -116,6 +120,7 @@ class TrigStackEnclosure:
         self._quad: QuadPolys | None = None
         self.compiled = trig_kernel.available() if compiled is None else bool(compiled)
         self._kernels: tuple[PolyKernel, PolyKernel] | None = None
+        self._nest: NestedForm | None = None
 
     @property
     def kernel(self) -> str:
@@ -130,7 +135,7 @@ class TrigStackEnclosure:
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickled without the kernels (ctypes objects); a worker loads its own."""
-        return {**self.__dict__, "_kernels": None}
+        return {**self.__dict__, "_kernels": None, "_nest": None}
 
     @staticmethod
     def fit_upper(H: ca.SX, q: ca.SX, max_monomials: int = 200_000) -> TrigPoly | None:
@@ -241,9 +246,14 @@ class TrigStackEnclosure:
         return jl, jh
 
     def enclose(self, lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr]:
-        """Interval matrices ``(N, m, k, k)`` over each box and split scores ``(N, n)``."""
+        """Interval matrices ``(N, m, k, k)`` over each box and split scores ``(N, n)``.
+
+        On boxes wider than :data:`NESTED_HALF` the mean-value and natural enclosure is
+        intersected with the nested form's (:mod:`vimcert.bounds.trig.nested`).
+        """
         if self.compiled:
             flo, fhi, score = self._compiled()[0].stack_enclose(self._e, self._vars, lo, hi)
+            flo, fhi = self._nested(lo, hi, flo, fhi)
             return self._shape(flo), self._shape(fhi), score
         c, cl, ch, _, nat_l, nat_h, jb = self._parts(lo, hi)
         jl, jh = self._jac(jb, c.shape[0])
@@ -252,10 +262,30 @@ class TrigStackEnclosure:
         pl, ph = iv.mul(jl, jh, dl, dh)
         sl, sh = iv.sum_last(pl, ph)
         mvl, mvh = iv.add(cl, ch, sl, sh)
-        flo = np.maximum(mvl, nat_l)
-        fhi = np.minimum(mvh, nat_h)
+        flo, fhi = self._nested(lo, hi, np.maximum(mvl, nat_l), np.minimum(mvh, nat_h))
         score = _score(jl, jh, np.asarray(hi) - np.asarray(lo))
         return self._shape(flo), self._shape(fhi), score
+
+    def _nested(self, lo: Arr, hi: Arr, flo: Arr, fhi: Arr) -> tuple[Arr, Arr]:
+        """``[flo, fhi]`` (``(N, E)``) intersected with the nested form's enclosure on the
+        boxes wider than :data:`NESTED_HALF` (both enclose ``f``, so their intersection does)."""
+        if not np.isfinite(NESTED_HALF):
+            return flo, fhi
+        lo = np.asarray(lo, dtype=np.float64)
+        hi = np.asarray(hi, dtype=np.float64)
+        width = (hi - lo)[:, self.relevant]
+        wide = (
+            np.max(width, axis=1) if width.shape[1] else np.zeros(lo.shape[0])
+        ) > 2.0 * NESTED_HALF
+        if not np.any(wide):
+            return flo, fhi
+        if self._nest is None:
+            self._nest = NestedForm.of(self.poly)
+        nlo, nhi = self._nest.enclose(lo[wide], hi[wide])
+        flo, fhi = np.array(flo, dtype=np.float64), np.array(fhi, dtype=np.float64)
+        flo[wide] = np.maximum(flo[wide], nlo)
+        fhi[wide] = np.minimum(fhi[wide], nhi)
+        return flo, fhi
 
     def linearise(self, lo: Arr, hi: Arr) -> SymLinearisation:
         """First-order Taylor forms with rigorous entrywise remainders, per box."""

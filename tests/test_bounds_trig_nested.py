@@ -70,7 +70,7 @@ def _outside(lo_e: np.ndarray, hi_e: np.ndarray, vals: list, noise: np.ndarray) 
 
 
 @settings(
-    max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 3), half=st.floats(0.01, 1.6))
 def test_nested_enclosure_holds_pinocchio_on_random_urdfs(

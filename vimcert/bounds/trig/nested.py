@@ -170,7 +170,7 @@ class NestedForm:
         n_pairs = int(self.flat_col.size)
         out_lo = np.empty((n_box, n_out))
         out_hi = np.empty((n_box, n_out))
-        work = np.empty(2 * (n_pairs + n_out))
+        work = np.empty(2 * (n_pairs + n_out) * _BLOCK)
         eps = np.ascontiguousarray(self.poly.eps, np.float64)
         coef = np.ascontiguousarray(self.coef, np.float64)
         lib.vn_nested(
@@ -180,6 +180,9 @@ class NestedForm:
         )  # fmt: skip
         return out_lo, out_hi
 
+
+#: Boxes per block of the compiled loop (``BLOCK`` in its source).
+_BLOCK = 16
 
 _SOURCE = r"""
 #include <stdint.h>
@@ -196,32 +199,56 @@ static inline double np_fmin(double a, double b) { return (a <= b || b != b) ? a
 static inline double rup(double x) { return np_max(np_max(x * UP, x * DOWN) + TINY, -DBL_MAX); }
 static inline double rdown(double x) { return np_min(np_min(x * UP, x * DOWN) - TINY, DBL_MAX); }
 
-/* The nested form, box by box: pair g's value (its coefficient for the innermost pairs,
-   else the sum of its children) times its basis range is added to pair parent[g]
-   (always later in the sequence); the outputs are the last n_out slots. */
+/* The nested form, in blocks of BLOCK boxes (each pair's tables read once per block, the
+   boxes innermost): pair g's value (its coefficient for the innermost pairs, else the sum
+   of its children) times its basis range is added to pair parent[g] (always later in
+   the sequence); the outputs are the last n_out slots. Per box the operations are the
+   same as one box at a time, in the same order. */
+#define BLOCK 16
 void vn_nested(int64_t n_box, int64_t n_basis, const double* blo, const double* bhi,
                int64_t n_pairs, int64_t n_inner, const int64_t* col, const int64_t* parent,
                const double* coef, int64_t n_out, const double* eps, double* work,
                double* out_lo, double* out_hi) {
     double* wl = work;
-    double* wh = work + (n_pairs + n_out);
-    for (int64_t b = 0; b < n_box; ++b) {
-        const double* bl = blo + b * n_basis;
-        const double* bh = bhi + b * n_basis;
-        for (int64_t g = 0; g < n_inner; ++g) { wl[g] = coef[g]; wh[g] = coef[g]; }
-        for (int64_t g = n_inner; g < n_pairs + n_out; ++g) { wl[g] = 0.0; wh[g] = 0.0; }
-        for (int64_t g = 0; g < n_pairs; ++g) {
-            double al = bl[col[g]], ah = bh[col[g]];
-            double p1 = al * wl[g], p2 = al * wh[g], p3 = ah * wl[g], p4 = ah * wh[g];
-            double pl = rdown(np_fmin(np_fmin(p1, p2), np_fmin(p3, p4)));
-            double ph = rup(np_fmax(np_fmax(p1, p2), np_fmax(p3, p4)));
-            int64_t p = parent[g];
-            wl[p] = rdown(wl[p] + pl);
-            wh[p] = rup(wh[p] + ph);
+    double* wh = work + (n_pairs + n_out) * BLOCK;
+    for (int64_t b0 = 0; b0 < n_box; b0 += BLOCK) {
+        int64_t nb = n_box - b0 < BLOCK ? n_box - b0 : BLOCK;
+        for (int64_t g = n_inner * BLOCK; g < (n_pairs + n_out) * BLOCK; ++g) {
+            wl[g] = 0.0; wh[g] = 0.0;
+        }
+        /* the innermost pairs hold a point (their coefficient): of the four products
+           two pairs are equal, so this is the general step below, bit for bit */
+        for (int64_t g = 0; g < n_inner; ++g) {
+            const double c = coef[g];
+            double* tl = wl + parent[g] * BLOCK;
+            double* th = wh + parent[g] * BLOCK;
+            for (int64_t l = 0; l < nb; ++l) {
+                const int64_t at = (b0 + l) * n_basis + col[g];
+                double p1 = blo[at] * c, p3 = bhi[at] * c;
+                tl[l] = rdown(tl[l] + rdown(np_fmin(p1, p3)));
+                th[l] = rup(th[l] + rup(np_fmax(p1, p3)));
+            }
+        }
+        for (int64_t g = n_inner; g < n_pairs; ++g) {
+            const double* vl = wl + g * BLOCK;
+            const double* vh = wh + g * BLOCK;
+            double* tl = wl + parent[g] * BLOCK;
+            double* th = wh + parent[g] * BLOCK;
+            for (int64_t l = 0; l < nb; ++l) {
+                const int64_t at = (b0 + l) * n_basis + col[g];
+                double al = blo[at], ah = bhi[at];
+                double p1 = al * vl[l], p2 = al * vh[l], p3 = ah * vl[l], p4 = ah * vh[l];
+                double pl = rdown(np_fmin(np_fmin(p1, p2), np_fmin(p3, p4)));
+                double ph = rup(np_fmax(np_fmax(p1, p2), np_fmax(p3, p4)));
+                tl[l] = rdown(tl[l] + pl);
+                th[l] = rup(th[l] + ph);
+            }
         }
         for (int64_t e = 0; e < n_out; ++e) {
-            out_lo[b * n_out + e] = rdown(wl[n_pairs + e] - eps[e]);
-            out_hi[b * n_out + e] = rup(wh[n_pairs + e] + eps[e]);
+            for (int64_t l = 0; l < nb; ++l) {
+                out_lo[(b0 + l) * n_out + e] = rdown(wl[(n_pairs + e) * BLOCK + l] - eps[e]);
+                out_hi[(b0 + l) * n_out + e] = rup(wh[(n_pairs + e) * BLOCK + l] + eps[e]);
+            }
         }
     }
 }

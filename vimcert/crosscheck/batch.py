@@ -78,7 +78,14 @@ def _disturbance(
     w = v + eps * e
     norm = np.linalg.norm(w, axis=1, keepdims=True)
     push = np.divide(w, norm, out=np.zeros_like(w), where=norm > 0)
-    return np.where((kind == 4)[:, None], bar * push, d)
+    d = np.where((kind == 4)[:, None], bar * push, d)
+    table = p.get("d_table")
+    if table is not None and table.shape[0]:
+        # unit inputs sampled at the RK4 stage times (half steps); rows by "d_row"
+        j = min(round(t / float(p["d_step"])), table.shape[1] - 1)
+        row = p["d_row"]
+        d = np.where((kind == 5)[:, None], bar * table[np.maximum(row, 0), j], d)
+    return d
 
 
 def integrate_batch(

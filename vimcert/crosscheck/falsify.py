@@ -42,9 +42,11 @@ from vimcert.crosscheck.families import (
     RATE_SAFETY,
     REVERSAL,
     REVERSAL_TIMES,
+    WORST_CASE_LATE,
     build_batch,
     closed_loop_modes,
     reversal_frequency,
+    worst_case_table,
 )
 from vimcert.design.context import Context, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
@@ -68,6 +70,10 @@ class FalsifyBudget:
         Scenarios in the batch (the family product is strided down to this).
     steps
         RK4 steps of every scenario.
+    worst_case_steps
+        At most this many RK4 steps for the worst-case inputs (their own batch, over a
+        horizon in which the slowest mode settles); None: three times ``steps``; 0 skips
+        them. They run only for a file that states per-joint bounds (what they test).
     steps_per_period
         Steps per period of the fastest linearised mode (sets dt).
     divergence_steps
@@ -78,13 +84,19 @@ class FalsifyBudget:
 
     max_scenarios: int = 256
     steps: int = 4000
+    worst_case_steps: int | None = None
     steps_per_period: int = 40
     divergence_steps: int = 60_000
     target_growth: float = 2.0
 
+    @property
+    def worst_case_cap(self) -> int:
+        """The step cap of the worst-case batch (``worst_case_steps``, default ``3 steps``)."""
+        return 3 * self.steps if self.worst_case_steps is None else self.worst_case_steps
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe form."""
-        return dict(self.__dict__)
+        return {**self.__dict__, "worst_case_steps": self.worst_case_cap}
 
 
 @dataclass(frozen=True)
@@ -379,15 +391,25 @@ def _scenario_sweep(
     budget: FalsifyBudget,
     progress: ProgressFn | None,
 ) -> _ScenarioSweep:
-    """Run every scenario family on the full closed loop and compare with the bound."""
+    """Run every scenario family on the full closed loop and compare with the bound.
+
+    The worst-case inputs (:func:`worst_case_table`) run as a second batch over a horizon
+    long enough for the slowest mode to settle (:func:`worst_case_steps`), the others over
+    ``budget.steps``; only when the file states per-joint bounds, the peaks they target.
+    """
     ws, dyn, g = ctx.ws, ctx.dyn, gf.gains
     d_bar = D_SAFETY * bound.d_max
     eps = float(g.eps or 0.0)
     zero = np.zeros_like(H_d)
     P = iss_matrices(stiffness.base, stiffness.base, D, H_d, zero, eps, NUMPY)[0]
-    batch = build_batch(stiffness, modes, d_bar, bound.x0_max, P, budget.max_scenarios)
+    full = build_batch(stiffness, modes, d_bar, bound.x0_max, P, budget.max_scenarios)
+    is_table = np.asarray(full.d_target, dtype=int) >= 0
+    batch, table_batch = (
+        full.subset(np.flatnonzero(~is_table)),
+        full.subset(np.flatnonzero(is_table)),
+    )
     p = batch.arrays()
-    f_top = float(np.max(p["f_cap"]))
+    f_top = float(np.max(full.arrays()["f_cap"]))
     w_top = float(modes.frequencies.max()) * math.sqrt(f_top)
     # resolve the fastest mode and the fastest damping rate D/H (RK4: h D/H <= 1/2)
     damping_rate = float(np.max(np.linalg.eigvals(np.linalg.solve(H_d, D)).real))
@@ -400,31 +422,128 @@ def _scenario_sweep(
             for r in batch.describe
         ]
         p["d_freq"] = np.where(rev, w_rev, p["d_freq"])
-    report_progress(progress, 1, 2, f"falsify: {len(batch)} scenarios")
-    run = integrate_batch(
-        dyn,
-        q_d,
-        D,
-        stiffness.base,
-        RATE_SAFETY * stiffness.rate,
-        p,
-        eps=eps,
-        dt=dt,
-        steps=budget.steps,
-        v_max=ws.v_max,
-        q_min=ws.q_min,
-        q_max=ws.q_max,
-        energy_weight=None if bound.weight_floor is None else stiffness.base,
-    )
+    report_progress(progress, 1, 2, f"falsify: {len(full)} scenarios")
+
+    def run_batch(params: dict[str, np.ndarray], steps: int) -> BatchRun:
+        return integrate_batch(
+            dyn,
+            q_d,
+            D,
+            stiffness.base,
+            RATE_SAFETY * stiffness.rate,
+            params,
+            eps=eps,
+            dt=dt,
+            steps=steps,
+            v_max=ws.v_max,
+            q_min=ws.q_min,
+            q_max=ws.q_max,
+            energy_weight=None if bound.weight_floor is None else stiffness.base,
+        )
+
+    run = run_batch(p, budget.steps)
     rows = _scenario_verdicts(batch, run, bound, np.linalg.norm(p["x0"], axis=1), p["d_bar"])
-    work = {
+    joints = joint_check(gf, batch, run, p)
+    work: dict[str, Any] = {
         "q_d": q_d.tolist(),
         "scenarios": len(batch),
         "steps": budget.steps,
         "dt_s": dt,
         "horizon_s": budget.steps * dt,
     }
-    return _ScenarioSweep(rows, joint_check(gf, batch, run, p), run, work, d_bar)
+    if len(table_batch) and budget.worst_case_cap > 0 and joints is not None:
+        steps = worst_case_steps(H_d, D, stiffness.base, dt, budget)
+        pt = table_batch.arrays()
+        _worst_case_tables(table_batch, pt, H_d, D, stiffness.base, dt, steps)
+        run_t = run_batch(pt, steps)
+        rows += _scenario_verdicts(
+            table_batch, run_t, bound, np.linalg.norm(pt["x0"], axis=1), pt["d_bar"]
+        )
+        joints = _merge_joints(joints, joint_check(gf, table_batch, run_t, pt))
+        work["scenarios"] += len(table_batch)
+        work["worst_case"] = {
+            "scenarios": len(table_batch),
+            "steps": steps,
+            "horizon_s": steps * dt,
+        }
+    return _ScenarioSweep(rows, joints, run, work, d_bar)
+
+
+def worst_case_steps(
+    H: np.ndarray, D: np.ndarray, K: np.ndarray, dt: float, budget: FalsifyBudget
+) -> int:
+    """RK4 steps of the worst-case batch: the slowest mode settled to 0.1 %, within budget.
+
+    The worst case's peak is at :data:`WORST_CASE_LATE` of the horizon at the latest, so the
+    horizon is ``ln(1000) / lambda_slow / WORST_CASE_LATE``: at least ``budget.steps``, at
+    most :attr:`FalsifyBudget.worst_case_cap` steps.
+    """
+    n = H.shape[0]
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(H, K), -np.linalg.solve(H, D)]])
+    slow = float(np.min(np.abs(np.linalg.eigvals(a).real)))
+    want = math.log(1000.0) / slow / WORST_CASE_LATE if slow > 0 else math.inf
+    cap = budget.worst_case_cap
+    need = cap if not math.isfinite(want) else math.ceil(want / dt)
+    return int(min(max(need, budget.steps), cap))
+
+
+def _merge_joints(a: dict[str, Any] | None, b: dict[str, Any] | None) -> dict[str, Any] | None:
+    """Two per-joint checks (:func:`joint_check`) of disjoint scenario sets as one.
+
+    Each ratio is already per its scenario's ``sup|d|``, so the merged ratio of a joint is
+    the larger; the stated bounds are those at the larger ``sup|d|`` (linear in it).
+    """
+    if a is None or b is None:
+        return a if b is None else b
+    ra = [*a["ratio_position"], *a["ratio_speed"]]
+    rb = [*b["ratio_position"], *b["ratio_speed"]]
+    worst = [max(x, y) for x, y in zip(ra, rb, strict=True)]
+    at = [
+        wa if x >= y else wb
+        for x, y, wa, wb in zip(ra, rb, a["worst_scenario"], b["worst_scenario"], strict=True)
+    ]
+    n = len(a["ratio_position"])
+    top = a if a["d_sup_Nm"] >= b["d_sup_Nm"] else b
+    return {
+        **a,
+        "scenarios": a["scenarios"] + b["scenarios"],
+        "d_sup_Nm": top["d_sup_Nm"],
+        "bound_position_rad": top["bound_position_rad"],
+        "bound_speed_rad_s": top["bound_speed_rad_s"],
+        "ratio_position": worst[:n],
+        "ratio_speed": worst[n:],
+        "worst_ratio": max(worst),
+        "worst_scenario": at,
+        "violations": [*a["violations"], *b["violations"]],
+    }
+
+
+def _worst_case_tables(
+    batch: Any,
+    p: dict[str, np.ndarray],
+    H_d: np.ndarray,
+    D: np.ndarray,
+    base: np.ndarray,
+    dt: float,
+    steps: int,
+) -> None:
+    """Fill the worst-case inputs of the batch's table scenarios (:func:`worst_case_table`).
+
+    Each is the linear loop's worst case at the set point with that scenario's constant
+    stiffness ``f0 K_lo``; its predicted linear peak is recorded beside the scenario.
+    """
+    rows = [m for m, code in enumerate(p["d_target"]) if code >= 0]
+    n = H_d.shape[0]
+    tables = np.zeros((len(rows), 2 * steps + 1, n))
+    p["d_row"] = np.full(len(batch.names), -1, dtype=int)
+    for r, m in enumerate(rows):
+        K = float(p["f0"][m]) * base
+        tables[r], t_peak, gain = worst_case_table(H_d, D, K, int(p["d_target"][m]), dt, steps)
+        p["d_row"][m] = r
+        batch.describe[m]["t_peak_s"] = t_peak
+        batch.describe[m]["linear_peak"] = gain * float(p["d_bar"][m])
+    p["d_table"] = tables
+    p["d_step"] = np.asarray(0.5 * dt)
 
 
 def joint_check(

@@ -19,6 +19,16 @@ so spring and disturbance push together (a damped joint's fastest motion, about 
 the slowest closed-loop mode and its horizon (:func:`reversal_frequency`, two variants); reversals start
 from rest only, where the per-joint bounds are tested.
 
+For each joint's position and speed, both signs, and each constant stiffness schedule: the
+**worst-case disturbance** of the closed loop linearised at the set point
+(:func:`worst_case_table`). For ``x' = A x + B d`` from rest, ``c^T x(T) = int_0^T
+g(T - s)^T d(s) ds`` with ``g(tau) = B^T exp(A^T tau) c``, so over ``|d(s)| <= d_bar`` the
+largest value is ``d_bar int_0^T |g|``, reached exactly by ``d(s) = d_bar g(T - s) / |g(T -
+s)|`` (Pontryagin's maximum principle for a linear system; its supremum over ``T`` is the
+peak-to-peak gain of that output). It is computed, not searched: no seed, and its work is
+one matrix exponential and one step per table entry. On the full nonlinear loop it is a
+strong candidate, not the worst case (the inertia moves with ``e``).
+
 Initial states ``|x(0)| = x0_max``: zero, along the largest and smallest eigenvector of
 ``P(q_d)``, and each mode shape as a position or a velocity.
 """
@@ -41,15 +51,26 @@ __all__ = [
     "REVERSAL",
     "REVERSAL_TIMES",
     "STIFFNESS_KINDS",
+    "WORST_CASE",
+    "WORST_CASE_LATE",
     "Modes",
     "ScenarioBatch",
     "closed_loop_modes",
     "parametric_amplitude",
     "reversal_frequency",
+    "worst_case_table",
 ]
 
 #: Name prefix of the per-joint reversal disturbances (their frequency is set per run).
 REVERSAL = "reversal on joint"
+#: Name prefix of the linear worst-case disturbances (their table is computed per run).
+WORST_CASE = "worst case for"
+#: The worst case is built for the peak at this fraction of the horizon at the latest (the
+#: rest of the run shows the peak is not an edge effect).
+WORST_CASE_LATE = 0.8
+#: ... and no later than the time at which ``int_0^T |g|`` is within this fraction of its
+#: supremum (the closed loop's memory is over).
+WORST_CASE_TAIL = 1e-4
 #: When a reversal may come at the latest, as a fraction of the horizon: at half of it the
 #: reversed push has time to act on every mode; at 4/5 the spring has balanced more of the
 #: first push (a faster reversed motion, if the joint's fast mode settles in the rest).
@@ -59,8 +80,9 @@ REVERSAL_TIMES = (("mid", 0.5), ("late", 0.8))
 RATE_SAFETY = 1.0 - 1e-3
 #: Stiffness codes in :class:`ScenarioBatch`: closed-form ``f(t)`` or the switching law.
 STIFFNESS_KINDS = ("closed-form", "switching")
-#: Disturbance codes in :class:`ScenarioBatch`.
-DISTURBANCE_KINDS = ("none", "constant", "square", "sine", "feedback")
+#: Disturbance codes in :class:`ScenarioBatch` (``table``: sampled at half steps, the
+#: worst-case inputs of :func:`worst_case_table`).
+DISTURBANCE_KINDS = ("none", "constant", "square", "sine", "feedback", "table")
 
 
 def parametric_amplitude(rate: float, w: float, f0: float, f_hi: float) -> float:
@@ -132,6 +154,7 @@ class ScenarioBatch:
     d_freq: list[float] = field(default_factory=list)
     d_bar: list[float] = field(default_factory=list)
     x0: list[np.ndarray] = field(default_factory=list)
+    d_target: list[int] = field(default_factory=list)
     describe: list[dict[str, Any]] = field(default_factory=list)
 
     def __len__(self) -> int:
@@ -150,6 +173,7 @@ class ScenarioBatch:
             "d_freq": np.asarray(self.d_freq, dtype=float),
             "d_bar": np.asarray(self.d_bar, dtype=float),
             "x0": np.asarray(self.x0, dtype=float),
+            "d_target": np.asarray(self.d_target, dtype=int),
         }
 
     def subset(self, keep: np.ndarray) -> ScenarioBatch:
@@ -277,10 +301,113 @@ def build_batch(
         batch.d_freq.append(dw)
         batch.d_bar.append(db)
         batch.x0.append(x0)
+        batch.d_target.append(-1)
         batch.describe.append(
             {"stiffness": kn, "disturbance": dn, "initial_state": xn, "a": a, "w_rad_s": w}
         )
     if len(batch) > max_scenarios:
         keep = np.unique(np.linspace(0, len(batch) - 1, max_scenarios).round().astype(int))
         batch = batch.subset(keep)
+    if d_bar > 0:
+        _add_worst_cases(batch, stiffness_family(stiffness, modes), d_bar, modes.shapes.shape[0])
     return batch
+
+
+def _add_worst_cases(
+    batch: ScenarioBatch,
+    schedules: list[tuple[str, int, float, float, float, float]],
+    d_bar: float,
+    n: int,
+) -> None:
+    """Append the worst-case scenarios (module docstring), from rest, outside the stride.
+
+    One per constant stiffness schedule, state component and sign (``4 n`` per schedule):
+    they test the per-joint bounds, so none is strided away. ``d_target`` codes the output
+    ``c = +-e_k`` as ``2 k`` (plus) or ``2 k + 1`` (minus), ``k < n`` a position.
+    """
+    for kn, kk, f0, a, w, cap in schedules:
+        if kk != 0 or a != 0.0:
+            continue  # the table is the worst case of a time-invariant loop only
+        for k, sign in itertools.product(range(2 * n), (0, 1)):
+            what = "position" if k < n else "speed"
+            label = f"{WORST_CASE} {'-+'[sign == 0]}{what} of joint {k % n + 1}"
+            batch.names.append(f"{kn} | {label} | x0 = 0")
+            batch.k_kind.append(kk)
+            batch.f0.append(f0)
+            batch.amp.append(a)
+            batch.w.append(w)
+            batch.f_cap.append(cap)
+            batch.d_kind.append(DISTURBANCE_KINDS.index("table"))
+            batch.d_dir.append(np.zeros(n))
+            batch.d_freq.append(0.0)
+            batch.d_bar.append(d_bar)
+            batch.x0.append(np.zeros(2 * n))
+            batch.d_target.append(2 * k + sign)
+            batch.describe.append(
+                {
+                    "stiffness": kn,
+                    "disturbance": label,
+                    "initial_state": "x0 = 0",
+                    "a": a,
+                    "w_rad_s": w,
+                }
+            )
+
+
+def worst_case_table(
+    H: np.ndarray, D: np.ndarray, K: np.ndarray, target: int, dt: float, steps: int
+) -> tuple[np.ndarray, float, float]:
+    """The unit worst-case input of one output, sampled every ``dt / 2`` (module docstring).
+
+    The loop ``H e'' + D e' + K e = d`` at the set point, ``x = (e, e')``; the output is
+    ``c^T x`` with ``c = +-e_k`` (``target = 2 k`` or ``2 k + 1``). The peak time ``T`` is
+    where ``int_0^T |g|`` is within :data:`WORST_CASE_TAIL` of its value over
+    :data:`WORST_CASE_LATE` of the horizon, at the latest there. Entry ``j`` is ``d(j dt/2)``
+    per unit ``d_bar``: ``g(T - s) / |g(T - s)|`` up to ``T``, then held (the peak is at
+    ``T``; what follows only shows it).
+
+    Returns
+    -------
+    table, t_peak, gain
+        ``(2 steps + 1, n)`` unit directions, ``T`` [s], and ``int_0^T |g|``: the linear
+        loop's ``c^T x(T)`` per unit ``d_bar`` [rad or rad/s per N m].
+
+    Examples
+    --------
+    One joint with ``H = 1``, ``D = 2``, ``K = 1`` (a double pole at -1): the speed's
+    impulse response ``(1 - t) exp(-t)`` changes sign once, and the worst case reverses
+    there; its gain ``int |g| = 2/e`` is twice the step response's peak ``1/e``.
+
+    >>> one = np.eye(1)
+    >>> table, t_peak, gain = worst_case_table(one, 2.0 * one, one, 2, 1e-3, 40000)
+    >>> round(gain, 3), round(2 / math.e, 3)
+    (0.736, 0.736)
+    >>> float(table[0, 0]), float(table[int(2 * (t_peak - 0.5) / 1e-3), 0])
+    (-1.0, 1.0)
+    """
+    n = H.shape[0]
+    Hi = np.linalg.inv(0.5 * (H + H.T))
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Hi @ K, -Hi @ D]])
+    B = np.vstack([np.zeros((n, n)), Hi])
+    k, sign = divmod(int(target), 2)
+    c = np.zeros(2 * n)
+    c[k] = -1.0 if sign else 1.0
+    h = 0.5 * dt
+    last = int(2 * WORST_CASE_LATE * steps)
+    step = scipy.linalg.expm(A.T * h)
+    lam = np.empty((last + 1, 2 * n))
+    lam[0] = c
+    for j in range(last):
+        lam[j + 1] = step @ lam[j]
+    g = lam @ B  # g(j h), (last + 1, n)
+    mag = np.linalg.norm(g, axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (mag[1:] + mag[:-1]) * h)])
+    m_peak = int(np.searchsorted(cum, (1.0 - WORST_CASE_TAIL) * cum[-1]))
+    m_peak = min(max(m_peak, 1), last)
+    unit = np.divide(g, mag[:, None], out=np.zeros_like(g), where=mag[:, None] > 0)
+    if not mag[0] > 0:
+        unit[0] = unit[1]  # a position has no direct response: keep pushing as just before
+    table = np.empty((2 * steps + 1, n))
+    table[: m_peak + 1] = unit[m_peak::-1]  # d(j h) = g((m_peak - j) h) / |g|
+    table[m_peak + 1 :] = unit[0]
+    return table, m_peak * h, float(cum[m_peak])

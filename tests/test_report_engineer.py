@@ -116,6 +116,9 @@ def test_the_constant_stiffness_design_is_certified_with_its_region_and_checked(
     assert command.startswith("vimcert design --robot planar2 --k-min 30 --vmax 16 --d-max 5 ")
     assert command in html
     assert "vimcert verify constant.yaml --simulate" in html
+    # each joint's ultimate bound, and beside it the largest peak the falsification found
+    assert "ultimate |e&#x27;_i| per joint" in html or "ultimate |e'_i| per joint" in html
+    assert "worst found (sampled)" in html and "bound / worst" in html
 
 
 def test_falsification_plots_are_in_the_section() -> None:
@@ -138,3 +141,20 @@ def test_the_family_plot_has_labelled_axes_with_units(monkeypatch: pytest.Monkey
     engineer_falsify.family_svg("t", [row])
     assert seen and all(x and y for x, y in seen)
     assert "[-]" in seen[0][0]
+
+
+def test_the_joint_table_states_bound_peak_and_their_ratio() -> None:
+    joints = {
+        "scenarios": 4,
+        "d_sup_Nm": 10.0,
+        "bound_position_rad": [0.5, 0.2],
+        "bound_speed_rad_s": [3.0, 8.0],
+        "ratio_position": [0.5, 0.25],
+        "ratio_speed": [0.2, 0.1],
+    }
+    (table,) = engineer_falsify.joint_blocks("d", joints)
+    rows = {row[0]: row[1:] for row in table.rows}
+    # bound, peak = ratio * bound, bound / peak = 1 / ratio: joint 2's speed 8 against 0.8
+    assert rows["joint 2 speed [rad/s]"] == ("8", "0.8", "10")
+    assert rows["joint 1 position [rad]"] == ("0.5", "0.25", "2")
+    assert engineer_falsify.joint_blocks("d", None) == []

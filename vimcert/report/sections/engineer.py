@@ -227,9 +227,26 @@ def _region_rows(doc: dict[str, Any]) -> list[tuple[Any, ...]]:
         ("|d| certified", f"< {fmt(r['d_max'])}", "N m (joint torque, any time)"),
         ("|x(0)| certified", f"<= {fmt(r['x0_max'])}", "rad, rad/s (x = (e, e'))"),
         ("ISS gain gamma", fmt(r["gamma"]), "(rad, rad/s) per N m"),
+        *_joint_rows(r),
         ("decay rate", fmt(r["decay_rate"]), "1/s"),
         ("overshoot", fmt(r["overshoot"]), "-"),
         ("region set by", str(r.get("binding_facet", "-")), ""),
+    ]
+
+
+def _joint_rows(region: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """The per-joint ultimate bounds at the certified ``|d|`` (none in an older file)."""
+    gp, gs = region.get("gamma_position"), region.get("gamma_speed")
+    if not isinstance(gp, list) or not isinstance(gs, list):
+        return []
+    d = float(region["d_max"])
+    return [
+        ("ultimate |e_i| per joint", ", ".join(fmt(g * d) for g in gp), "rad at the certified |d|"),
+        (
+            "ultimate |e'_i| per joint",
+            ", ".join(fmt(g * d) for g in gs),
+            "rad/s at the certified |d|",
+        ),
     ]
 
 

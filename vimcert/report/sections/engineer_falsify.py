@@ -19,7 +19,13 @@ from vimcert.report.model import Block, Code, Plot, Strong, Table, Verdict, para
 from vimcert.report.sections.formatting import fmt
 from vimcert.report.svg import figure_svg, new_figure
 
-__all__ = ["falsification", "falsification_blocks", "family_svg", "worst_by_family"]
+__all__ = [
+    "falsification",
+    "falsification_blocks",
+    "family_svg",
+    "joint_blocks",
+    "worst_by_family",
+]
 
 
 def worst_by_family(scenarios: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -88,6 +94,7 @@ def falsification(path: Path, label: str) -> dict[str, Any]:
         "work": doc.get("work"),
         "divergence": res.divergence.to_dict(),
         "families": worst_by_family(res.scenarios),
+        "joints": res.joints,
         "traces_svg": "",
         "families_svg": "",
     }
@@ -157,6 +164,7 @@ def falsification_blocks(name: str, f: dict[str, Any], command: str) -> list[Blo
                 "bound at the same instant (a ratio above 1 would contradict the certificate)",
             )
         )
+    blocks.extend(joint_blocks(name, f.get("joints")))
     if f["families_svg"]:
         blocks.append(Plot(f"falsify-{name}-families", f["families_svg"], f"{name}: per family"))
     if f["traces_svg"]:
@@ -169,3 +177,39 @@ def falsification_blocks(name: str, f: dict[str, Any], command: str) -> list[Blo
             )
         )
     return blocks
+
+
+def joint_blocks(name: str, joints: dict[str, Any] | None) -> list[Block]:
+    """Each joint's certified ultimate bound beside the largest peak the search found.
+
+    From rest, at the search's ``sup|d|``: the bound (rad, rad/s), the peak over every
+    scenario from rest (sampled), and the bound over the peak (how conservative the bound
+    is; the target is at most 5). Nothing when the file states no per-joint bound.
+    """
+    if not joints:
+        return []
+    n = len(joints["ratio_position"])
+    rows = []
+    for kind, unit, bounds, ratios in (
+        ("position", "rad", joints["bound_position_rad"], joints["ratio_position"]),
+        ("speed", "rad/s", joints["bound_speed_rad_s"], joints["ratio_speed"]),
+    ):
+        for i in range(n):
+            ratio = float(ratios[i])
+            rows.append(
+                (
+                    f"joint {i + 1} {kind} [{unit}]",
+                    fmt(bounds[i]),
+                    fmt(ratio * float(bounds[i])),
+                    fmt(1.0 / ratio) if ratio > 0 else "-",
+                )
+            )
+    return [
+        Table(
+            ("joint", "certified bound", "worst found (sampled)", "bound / worst"),
+            tuple(rows),
+            caption=f"{name}: each joint's certified ultimate bound from rest at sup|d| = "
+            f"{fmt(joints['d_sup_Nm'])} N m against the largest peak of {joints['scenarios']} "
+            "scenarios from rest (the worst-case inputs of the linearised loop among them)",
+        )
+    ]

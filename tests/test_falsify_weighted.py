@@ -18,7 +18,7 @@ import pytest
 import yaml
 from conftest import run_inproc, run_main
 
-from vimcert.crosscheck import falsify_gains
+from vimcert.crosscheck import FalsifyBudget, falsify_gains
 from vimcert.design.gainsfile import load_gains
 
 #: The user's command (issue 11): planar2, |d| <= 5 N m, |x(0)| <= 0.2.
@@ -37,6 +37,11 @@ def gains_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def result(gains_path: Path):
     return falsify_gains(gains_path)
+
+
+#: Without the worst-case batch: for checks of the norm bound, or of a claim the ordinary
+#: scenarios already contradict (the worst-case inputs are tested where they are the point).
+_NO_WORST_CASE = FalsifyBudget(worst_case_steps=0)
 
 
 def _shrunk(gains_path: Path, tmp_path: Path, factor: float) -> Path:
@@ -98,7 +103,7 @@ def test_weighted_form_is_the_sharper_test(gains_path: Path, tmp_path: Path, res
     worst_e = max(r["ratio_euclidean"] for r in result.scenarios)
     worst_w = max(r["ratio_W"] for r in result.scenarios)
     assert worst_e * 10 < 1.0 < worst_w * 10
-    bad = falsify_gains(load_gains(_shrunk(gains_path, tmp_path, 10.0)))
+    bad = falsify_gains(load_gains(_shrunk(gains_path, tmp_path, 10.0)), budget=_NO_WORST_CASE)
     assert not bad.ok and bad.violations
     assert "VIOLATION" in bad.verdict
     assert all(r["ratio_euclidean"] <= 1.0 for r in bad.scenarios)
@@ -133,7 +138,7 @@ def test_variable_stiffness_envelope_inside_the_bound(
         *_OBJECTIVE, "-o", str(path),
     )  # fmt: skip
     assert r.code == 0, r.stderr
-    res = falsify_gains(path)
+    res = falsify_gains(path, budget=_NO_WORST_CASE)
     assert res.stiffness.f_hi == pytest.approx(1.5) and res.stiffness.rate == pytest.approx(1.0)
     families: dict[str, float] = defaultdict(float)
     for row in res.scenarios:
@@ -200,6 +205,6 @@ def test_joint_bounds_hold_and_a_shrunken_one_is_caught(
     doc["region"]["gamma_position"][0] *= 0.5 * joints["ratio_position"][0]
     bad_path = tmp_path / "joint.yaml"
     bad_path.write_text(yaml.safe_dump(doc))
-    bad = falsify_gains(load_gains(bad_path))
+    bad = falsify_gains(load_gains(bad_path), budget=_NO_WORST_CASE)
     assert bad.joints is not None and bad.joints["violations"] and not bad.ok
     assert bad.joints["ratio_position"][0] > 1.0

@@ -79,6 +79,7 @@ from vimcert.conditions.iss import worst_top_block
 from vimcert.conditions.linalg import lambda_min
 from vimcert.conditions.paper_eq34 import family_certificate, hdot_at
 from vimcert.conditions.rounding import constant_error_bound, exact
+from vimcert.conditions.speed_inertia import SpeedInertia, certify_speed_inertia
 from vimcert.conditions.weighted_region import (
     C_P,
     WeightedRegion,
@@ -177,6 +178,8 @@ class WeightedIss:
         or None: the region's speed facets (:func:`.weighted_region.facet_radius`).
     active
         Joints ``H`` depends on (the velocity vertices of the check; every joint has facets).
+    speed_inertia
+        The sharper inertia bounds of the per-joint speed bounds (:mod:`.speed_inertia`).
 
     Examples
     --------
@@ -214,6 +217,7 @@ class WeightedIss:
         prep_certified: bool = False,
         t_eff: np.ndarray | None = None,
         active: np.ndarray | None = None,
+        speed_inertia: SpeedInertia | None = None,
     ) -> None:
         self.scale_e = None if scale_e is None else np.asarray(scale_e, dtype=float)
         self.scale_v = None if scale_v is None else np.asarray(scale_v, dtype=float)
@@ -222,6 +226,7 @@ class WeightedIss:
         self.prep_certified = prep_certified
         self.t_eff = None if t_eff is None else np.asarray(t_eff, dtype=float)
         self.active = None if active is None else np.asarray(active, dtype=bool)
+        self.speed_inertia = speed_inertia
 
     @classmethod
     def prepare(
@@ -291,6 +296,10 @@ class WeightedIss:
                         break
             if sigma is not None and h_max is not None and t_done:
                 break
+        # the speed bounds' sharper inertia bounds: one try each, a third of a round's cap
+        speed = certify_speed_inertia(
+            dyn, Hs, scale_v, lambda members: check(members, PREP_BOXES // 3)
+        )
         return cls(
             scale_e,
             scale_v,
@@ -299,6 +308,7 @@ class WeightedIss:
             prep_certified=sigma is not None and h_max is not None,
             t_eff=t_eff,
             active=active,
+            speed_inertia=speed,
         )
 
     def region(self, gains: Gains, ws: Any, q_d: np.ndarray | None = None) -> WeightedRegion:

@@ -310,7 +310,12 @@ def sublevel_gains(
 
 
 def kinetic_speed_gains(
-    gains: Gains, h_max: float, hinv: np.ndarray, c_gain: float, g_w: float
+    gains: Gains,
+    h_max: float,
+    hinv: np.ndarray,
+    c_gain: float,
+    g_w: float,
+    h_upper: np.ndarray | None = None,
 ) -> list[float] | None:
     """Per-joint speed gains from the kinetic energy, with the spring force bounded.
 
@@ -329,6 +334,13 @@ def kinetic_speed_gains(
     |d|^2`` (:func:`sublevel_gains`) and ``e^T K_lo e <= g_w^2 |d|^2`` (the energy ball),
     each giving ``|D_s^{-1/2} K_lo e| <= r ||D_s^{-1/2} K_lo M^{-1/2}||`` exactly, and
     ``K(t) - K_lo <= K_hi - K_lo`` the rest. None when ``D_s`` is not positive definite.
+
+    With a certified ``H(q) <= h_upper`` (:mod:`.speed_inertia`) the level is also bounded
+    through the set's shape: ``Tdot >= 0`` means ``|y - c/2| <= |c|/2`` for ``y = D_s^{1/2}
+    e'``, ``c = D_s^{-1/2} f``, and ``2T <= y^T M y`` with ``M = D_s^{-1/2} h_upper
+    D_s^{-1/2}``, so ``2T <= (|M^{1/2} c| / 2 + ||M^{1/2}|| |c| / 2)^2``, with ``|M^{1/2} c|``
+    bounded like ``|c|`` (disturbance plus spring) through ``M^{1/2} D_s^{-1/2}``. Each
+    joint takes the smaller level.
 
     Examples
     --------
@@ -360,7 +372,36 @@ def kinetic_speed_gains(
         spring = min(spring, (lo + rest) * _UP)
     phi = (1.0 / math.sqrt(lam_d) + spring) * _UP
     t_max = phi**2 * h_max / lam_d * _UP  # twice the kinetic energy per |d|^2
+    if h_upper is not None:
+        t_max = min(t_max, _shaped_level(d_half, k_lo, np.asarray(h_upper), radii, spread, phi))
     return [float(math.sqrt(t_max * h) * _UP) for h in np.asarray(hinv, dtype=float)]
+
+
+def _shaped_level(
+    d_half: np.ndarray,
+    k_lo: np.ndarray,
+    h_upper: np.ndarray,
+    radii: list[tuple[np.ndarray, float]],
+    spread: float,
+    phi: float,
+) -> float:
+    """``2T`` per ``|d|^2`` from ``H <= h_upper`` (:func:`kinetic_speed_gains`), or inf."""
+    m = d_half @ (0.5 * (h_upper + h_upper.T)) @ d_half
+    lam = np.linalg.eigvalsh(0.5 * (m + m.T))
+    if not lam[0] > 0:
+        return math.inf
+    m_sqrt = _inv_sqrt(np.linalg.inv(0.5 * (m + m.T)))  # M^{1/2}
+    top = math.sqrt(float(lam[-1])) * _UP  # ||M^{1/2}||
+    md = m_sqrt @ d_half
+    md_norm = float(np.linalg.norm(md, 2))
+    best = math.inf
+    for mat, r in radii:
+        m_half = _inv_sqrt(mat)
+        lo = float(np.linalg.norm(md @ k_lo @ m_half, 2)) * r
+        rest = spread * r * float(np.linalg.norm(m_half, 2)) * md_norm
+        shaped = (md_norm + lo + rest) * _UP  # |M^{1/2} c| per |d|
+        best = min(best, (0.5 * shaped + 0.5 * top * phi) ** 2 * _UP**2)
+    return best
 
 
 def _inv_sqrt(m: np.ndarray) -> np.ndarray:
@@ -444,7 +485,11 @@ def _joint_fields(
     if tight is not None:
         pos = [min(a, b) for a, b in zip(pos, tight[0], strict=True)]
         vel = [min(a, b) for a, b in zip(vel, tight[1], strict=True)]
-    kinetic = kinetic_speed_gains(gains, prep.h_max, hinv, g_w * math.sqrt(C_P), g_w)
+    # the sharper inertia bounds of the speeds, when the preparation proved them
+    speed = getattr(prep, "speed_inertia", None)
+    h_upper = None if speed is None else speed.h_upper
+    hinv_k = hinv if speed is None or speed.hinv is None else np.minimum(hinv, speed.hinv)
+    kinetic = kinetic_speed_gains(gains, prep.h_max, hinv_k, g_w * math.sqrt(C_P), g_w, h_upper)
     if kinetic is not None:
         vel = [min(a, b) for a, b in zip(vel, kinetic, strict=True)]
     return {"gamma_position": pos, "gamma_speed": vel}

@@ -296,9 +296,13 @@ class WeightedIss:
                         break
             if sigma is not None and h_max is not None and t_done:
                 break
-        # the speed bounds' sharper inertia bounds: one try each, a third of a round's cap
-        speed = certify_speed_inertia(
-            dyn, Hs, scale_v, lambda members: check(members, PREP_BOXES // 3)
+        # the speed bounds' sharper inertia bounds: one try each, a third of a round's cap,
+        # and only where the region's bounds took one round (a box whose enclosure needed
+        # more would spend the cap on bounds that are not proved)
+        speed = (
+            certify_speed_inertia(dyn, Hs, scale_v, lambda members: check(members, PREP_BOXES // 3))
+            if k == 0 and sigma is not None and h_max is not None
+            else None
         )
         return cls(
             scale_e,

@@ -195,9 +195,10 @@ def test_joint_bounds_hold_and_a_shrunken_one_is_caught(
     assert joints is not None and joints["violations"] == [] and joints["scenarios"] > 0
     assert 0.0 < joints["worst_ratio"] <= 1.0
     assert joints["ratio_position"][0] >= 0.2, joints
-    # the speeds: the kinetic-energy bound against the linear worst-case inputs (measured
-    # 0.142 and 0.094), which beat the reversed pushes (0.104 and 0.080) on every joint
-    assert min(joints["ratio_speed"]) >= 0.085, joints["ratio_speed"]
+    # the speeds: the kinetic-energy bound (with the certified H <= H_up) against the linear
+    # worst-case inputs (measured 0.216 and 0.144), which beat the reversed pushes on every
+    # joint
+    assert min(joints["ratio_speed"]) >= 0.13, joints["ratio_speed"]
     n = len(joints["ratio_position"])
     assert all("worst case for" in name for name in joints["worst_scenario"][n:]), joints
     # a claim twice too small for joint 1's position is a violation (the other joints kept)

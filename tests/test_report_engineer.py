@@ -33,7 +33,7 @@ class _Stop(Exception):
     """Ends a design run once the CLI has built what it would design."""
 
 
-@pytest.mark.parametrize("name", ["constant", "variable", "paper-eq37"])
+@pytest.mark.parametrize("name", ["constant", "variable", "paper-eq37", "paper-task"])
 def test_the_printed_command_builds_the_spec_the_section_designs(
     name: str,
     capsys: pytest.CaptureFixture[str],
@@ -158,3 +158,38 @@ def test_the_joint_table_states_bound_peak_and_their_ratio() -> None:
     assert rows["joint 2 speed [rad/s]"] == ("8", "0.8", "10")
     assert rows["joint 1 position [rad]"] == ("0.5", "0.25", "2")
     assert engineer_falsify.joint_blocks("d", None) == []
+
+
+def test_the_region_table_states_the_joint_bounds_and_the_wrench() -> None:
+    region = {
+        "d_max": 10.0,
+        "x0_max": 0.5,
+        "gamma": 2.0,
+        "decay_rate": 0.2,
+        "overshoot": 9.0,
+        "gamma_position": [0.01, 0.02],
+        "gamma_speed": [0.1, 0.3],
+    }
+    wrench = {"frame": "tool0", "force_max": 50.0, "moment_max": 0.0, "torque_max": 55.92}
+    doc = {"region": region, "eps": 0.75, "mu": 0.0, "wrench": {**wrench, "jv_norm": 1.118}}
+    rows = {row[0]: row[1:] for row in engineer._region_rows(doc)}
+    # gamma_i times the certified |d|, each joint separately
+    assert rows["ultimate |e_i| per joint"][0] == "0.1, 0.2"
+    assert rows["ultimate |e'_i| per joint"][0] == "1, 3"
+    assert "|J^T w| <= 55.92" in rows["wrench at tool0"][0]
+    # an older file without per-joint bounds or wrench: no such rows
+    bare = {
+        "region": {k: region[k] for k in ("d_max", "x0_max", "gamma", "decay_rate", "overshoot")},
+        "eps": 0.75,
+    }
+    assert not any("per joint" in r[0] or "wrench" in r[0] for r in engineer._region_rows(bare))
+
+
+@pytest.mark.slow  # a full design of the paper task (about 30 s)
+def test_the_paper_task_is_designed_with_its_wrench_and_joint_bounds(tmp_path: Path) -> None:
+    request = engineer.requests(_ctx())["paper-task"]
+    doc = engineer._design(request, tmp_path / "paper-task.yaml", "paper-task")
+    assert doc["certified"] and doc["wrench"]["torque_max"] == pytest.approx(55.92, abs=0.01)
+    assert doc["region"]["d_max"] >= doc["wrench"]["torque_max"]
+    rows = {row[0]: row[1:] for row in engineer._region_rows(doc)}
+    assert "ultimate |e'_i| per joint" in rows and "wrench at tool0" in rows

@@ -10,7 +10,7 @@ own option parser and compares the specs it builds with :meth:`DesignRequest.spe
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from vimcert.errors import ReportInputError
@@ -29,6 +29,7 @@ FLAGS: dict[str, str] = {
     "alpha": "--alpha",
     "objective": "--objective",
     "budget_s": "--budget",
+    "wrench_max": "--wrench-max",
 }
 _WORDS = ("condition", "objective")
 _VECTORS = ("k_min", "k_max", "vmax")
@@ -94,12 +95,18 @@ class DesignRequest:
         return None if value is None else [_number(v) for v in _vector(value)]
 
     def spec(self) -> Any:
-        """The :class:`vimcert.design.DesignSpec` the printed command builds."""
+        """The :class:`vimcert.design.DesignSpec` the printed command builds.
+
+        A ``wrench_max`` (force [N], moment [N m] at the robot's end-effector frame) is
+        mapped into the disturbance requirement through the certified Jacobian bound over
+        the joint box, added to any ``disturbance``, as ``vimcert design --wrench-max`` does.
+        """
         from vimcert.design import DesignSpec
         from vimcert.design.requirement import Requirement
 
         given = dict(self.settings)
         given.pop("vmax", None)
+        given.pop("wrench_max", None)
         requirement = Requirement(
             d_max=_optional(given.pop("disturbance", None)),
             x0_max=_optional(given.pop("x0_max", None)),
@@ -113,7 +120,35 @@ class DesignRequest:
                 options[key] = tuple(_number(v) for v in _vector(value))
             else:
                 options[key] = _number(value)
-        return DesignSpec(condition, requirement=requirement, **options)
+        spec = DesignSpec(condition, requirement=requirement, **options)
+        bound = self.wrench_bound(spec)
+        if bound is None:
+            return spec
+        d_max = bound.torque_max + (requirement.d_max or 0.0)
+        return replace(spec, requirement=replace(requirement, d_max=d_max))
+
+    def wrench_bound(self, spec: Any) -> Any:
+        """The wrench's certified joint-torque bound (:func:`vimcert.design.wrench.wrench_torque_bound`)
+        over the robot's joint box, with ``spec``'s tolerance and budget; None without one."""
+        value = dict(self.settings).get("wrench_max")
+        if value is None:
+            return None
+        from vimcert.design.context import load_context
+        from vimcert.design.wrench import wrench_torque_bound
+
+        force, moment = (_number(v) for v in _vector(value))
+        ctx = load_context(self.robot, None, vmax=self.vmax())
+        robot = ctx.robot
+        return wrench_torque_bound(
+            robot,
+            ctx.ws.q_min,
+            ctx.ws.q_max,
+            robot.ee_frame,
+            force,
+            moment,
+            tol=spec.tol,
+            budget_s=spec.budget_s,
+        )
 
     def command(self, name: str) -> str:
         """``vimcert design --robot R ... -o NAME.yaml``: the command that runs this request."""

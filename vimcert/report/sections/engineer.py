@@ -21,6 +21,7 @@ import functools
 import json
 import tempfile
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -49,7 +50,7 @@ from vimcert.report.sections.formatting import fmt, fmt_matrix
 from vimcert.report.svg import figure_svg
 from vimcert.simulate.certified import SAFE_SCENARIO
 
-__all__ = ["COMMON", "DESIGNS", "build_engineer", "engineer_jobs", "requests"]
+__all__ = ["COMMON", "DESIGNS", "PAPER_TASK", "build_engineer", "engineer_jobs", "requests"]
 
 DEPENDS: list[str] = ["design", "conditions", "crosscheck", "simulate", "bounds", "dynamics"]
 
@@ -72,6 +73,20 @@ DESIGNS: tuple[tuple[str, str, Mapping[str, Any]], ...] = (
 #: Shared by every requirement: the initial-error radius [rad, rad/s], the objective, the
 #: wall-clock guard [s].
 COMMON: Mapping[str, Any] = {"x0_max": 0.2, "objective": "damping-only", "budget_s": 900.0}
+#: The paper's own task (full profile): its Fig. 3 stiffness and 50 N at the tip, mapped to
+#: the joints through the certified Jacobian bound over the whole joint box; the speed box
+#: the light second link's facet needs for that load (README, "The paper's task").
+PAPER_TASK: tuple[str, str, Mapping[str, Any]] = (
+    "paper-task",
+    "the paper's Fig. 3 load, 50 N at the tip, K = diag(180, 120) N m/rad",
+    {
+        "k_min": (180.0, 120.0),
+        "vmax": 80.0,
+        "wrench_max": (50.0, 0.0),
+        "objective": "damping-only",
+        "budget_s": 900.0,
+    },
+)
 FIG3_COMMAND = (
     'python -c "from vimcert.simulate.certified import compare_fig3; '
     'print(compare_fig3(budget_s=900).summary())"'
@@ -91,7 +106,11 @@ def _design(request: DesignRequest, out: Path, name: str) -> dict[str, Any]:
     """
     from vimcert.design import design_gains, save_gains
 
-    result = design_gains(request.spec(), robot=request.robot, vmax=request.vmax())
+    spec = request.spec()
+    result = design_gains(spec, robot=request.robot, vmax=request.vmax())
+    bound = request.wrench_bound(spec)
+    if bound is not None:
+        result = replace(result, wrench=bound)  # the gains file records it, as the CLI's
     doc = result.gains_document(robot_key="robot", robot_value=request.robot)
     save_gains(out, doc)
     if not result.certified:
@@ -142,6 +161,7 @@ def requests(ctx: BuildContext) -> dict[str, DesignRequest]:
     """Every design the section runs, by name (``paper-eq37`` when the entry declares one)."""
     robot, paper, _ = _declared(ctx)
     out = {key: DesignRequest.of(robot, settings, COMMON) for key, _, settings in DESIGNS}
+    out[PAPER_TASK[0]] = DesignRequest.of(robot, PAPER_TASK[2])
     if paper:
         out["paper-eq37"] = DesignRequest.of(robot, paper)
     return out
@@ -188,6 +208,18 @@ def engineer_jobs(ctx: BuildContext) -> list[Job]:
         )
         for key, _, _ in DESIGNS
     ]
+    if full:
+        key = PAPER_TASK[0]
+        jobs.append(
+            Job(
+                "engineer",
+                f"engineer-{key}",
+                {**base, "request": designs[key].to_dict()},
+                deps,
+                functools.partial(_requirement, ctx, key),
+                weight=8.0,
+            )
+        )
     if full and "paper-eq37" in designs:
         jobs.append(
             Job(
@@ -228,6 +260,7 @@ def _region_rows(doc: dict[str, Any]) -> list[tuple[Any, ...]]:
         ("|x(0)| certified", f"<= {fmt(r['x0_max'])}", "rad, rad/s (x = (e, e'))"),
         ("ISS gain gamma", fmt(r["gamma"]), "(rad, rad/s) per N m"),
         *_joint_rows(r),
+        *_wrench_rows(doc),
         ("decay rate", fmt(r["decay_rate"]), "1/s"),
         ("overshoot", fmt(r["overshoot"]), "-"),
         ("region set by", str(r.get("binding_facet", "-")), ""),
@@ -247,6 +280,21 @@ def _joint_rows(region: dict[str, Any]) -> list[tuple[str, str, str]]:
             ", ".join(fmt(g * d) for g in gs),
             "rad/s at the certified |d|",
         ),
+    ]
+
+
+def _wrench_rows(doc: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """The tool wrench a design was asked to carry, as the joint torque it maps to."""
+    w = doc.get("wrench")
+    if not isinstance(w, dict):
+        return []
+    return [
+        (
+            f"wrench at {w['frame']}",
+            f"|f| <= {fmt(w['force_max'])} N, |m| <= {fmt(w['moment_max'])} N m -> "
+            f"|J^T w| <= {fmt(w['torque_max'])}",
+            f"N m (through ||J_v^T|| <= {fmt(w['jv_norm'])} m over the joint box)",
+        )
     ]
 
 
@@ -409,7 +457,9 @@ def _section_content(ctx: BuildContext) -> tuple[tuple[Block, ...], dict[str, An
         )
     ]
     facts: dict[str, Any] = {"designs": {}}
-    for key, title, _ in DESIGNS:
+    for key, title, _ in (*DESIGNS, PAPER_TASK):
+        if key not in data["designs"]:
+            continue  # the paper task runs in the full profile only
         shown, facts["designs"][key] = _requirement_blocks(ctx, key, title, data["designs"][key])
         blocks.extend(shown)
     if data.get("paper") is not None:

@@ -460,6 +460,7 @@ def _scenario_sweep(
             table_batch, run_t, bound, np.linalg.norm(pt["x0"], axis=1), pt["d_bar"]
         )
         joints = _merge_joints(joints, joint_check(gf, table_batch, run_t, pt))
+        run = _concat_runs(run, run_t)  # one row per scenario, as the rows are ordered
         work["scenarios"] += len(table_batch)
         work["worst_case"] = {
             "scenarios": len(table_batch),
@@ -485,6 +486,41 @@ def worst_case_steps(
     cap = budget.worst_case_cap
     need = cap if not math.isfinite(want) else math.ceil(want / dt)
     return int(min(max(need, budget.steps), cap))
+
+
+def _concat_runs(a: BatchRun, b: BatchRun) -> BatchRun:
+    """Two batches on the same step as one (``b``'s rows after ``a``'s; the shorter padded
+    with NaN, which the plots leave out)."""
+    steps = max(a.t.size, b.t.size)
+
+    def pad(x: np.ndarray | None) -> np.ndarray | None:
+        if x is None:
+            return None
+        out = np.full((x.shape[0], steps, *x.shape[2:]), np.nan)
+        out[:, : x.shape[1]] = x
+        return out
+
+    def both(x: np.ndarray | None, y: np.ndarray | None) -> np.ndarray | None:
+        if x is None or y is None:
+            return None
+        return np.concatenate([x, y], axis=0)
+
+    def padded(x: np.ndarray | None, y: np.ndarray | None) -> np.ndarray | None:
+        return both(pad(x), pad(y))
+
+    x_norm = padded(a.x_norm, b.x_norm)
+    factors = padded(a.factors, b.factors)
+    assert x_norm is not None and factors is not None
+    return BatchRun(
+        t=a.t if a.t.size >= b.t.size else b.t,
+        x_norm=x_norm,
+        speed_ratio=np.concatenate([a.speed_ratio, b.speed_ratio]),
+        box_exit=np.concatenate([a.box_exit, b.box_exit]),
+        states=padded(a.states, b.states),
+        factors=factors,
+        w_norm=padded(a.w_norm, b.w_norm),
+        joint_peak=both(a.joint_peak, b.joint_peak),
+    )
 
 
 def _merge_joints(a: dict[str, Any] | None, b: dict[str, Any] | None) -> dict[str, Any] | None:

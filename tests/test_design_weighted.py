@@ -104,3 +104,62 @@ def test_cli_choices_come_from_the_registry() -> None:
 
     choice = next(p for p in design.params if p.name == "condition")
     assert tuple(choice.type.choices) == names(designable=True)  # type: ignore[attr-defined]
+
+
+def test_enclosure_slack_named_when_the_check_binds(ctx: object, design: object) -> None:
+    """A check of one box cannot prove what the samples support: the check binds, not |d|.
+
+    The same requirement certifies with the default check (the ``design`` fixture), so the
+    requirement is not what binds; the diagnosis names the check and a box inside the joint
+    box, and the requirement diagnosis (with a lower |d| advised) must not appear.
+    """
+    assert design.certified  # type: ignore[attr-defined]
+    spec = DesignSpec(
+        "iss-weighted",
+        k_min=(30.0,),
+        objective="damping-only",
+        requirement=REQ,
+        check_boxes=1,
+    )
+    with pytest.raises(InfeasibleDesign) as info:
+        design_gains(spec, context=ctx)  # type: ignore[arg-type]
+    text = str(info.value)
+    assert "the certified check's enclosure slack binds" in info.value.binding
+    assert "disturbance requirement binds" not in text
+    assert "|d| <= 5 N m" in info.value.binding and "raise --check-boxes (now 1)" in text
+    box = text.split("binding box (the branch and bound's worst at the end): ")[1].split(" rad")[0]
+    ws = ctx.ws  # type: ignore[attr-defined]
+    for part, lo, hi in zip(box.split(" x "), ws.q_min, ws.q_max, strict=True):
+        a, b = (float(v) for v in part.strip("[]").split(", "))
+        assert lo - 1e-3 <= a < b <= hi + 1e-3
+
+
+def _outcome(actions: list[str], gains: object, certified: bool) -> object:
+    from vimcert.conditions import Certificate
+    from vimcert.design.cegis import CegisOutcome
+    from vimcert.design.sdp import SDPSolution
+
+    cert = Certificate("iss-weighted", certified, certified, -0.1 if not certified else 0.0, 0.0)
+    history = [
+        {"iteration": i + 1, "slack": 0.01 * 4**i, "action": a} for i, a in enumerate(actions)
+    ]
+    sol = SDPSolution((0.5, 0.1), None, gains)  # type: ignore[arg-type]
+    return CegisOutcome(sol, cert, len(actions) + 1, None, 0.04, history, None)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("actions", "gains", "certified", "expected"),
+    [
+        (["raised slack"], None, False, True),
+        (["added counterexample", "raised slack"], None, False, True),
+        (["raised slack", "added counterexample"], None, False, False),  # samples may bind
+        (["raised slack"], object(), False, False),  # gains left: not infeasible
+        ([], None, False, False),
+    ],
+)
+def test_slack_ran_out_only_after_a_slack_raise(
+    actions: list[str], gains: object, certified: bool, expected: bool
+) -> None:
+    from vimcert.design.slack_binds import slack_ran_out
+
+    assert slack_ran_out(_outcome(actions, gains, certified)) is expected  # type: ignore[arg-type]

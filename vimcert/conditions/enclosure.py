@@ -152,6 +152,11 @@ class FamilyResult:
         How many members were checked.
     elapsed_s
         Wall time.
+    worst_box
+        ``(lo, hi)`` of the box whose certified bound is the smallest at the end: where the
+        enclosure's slack binds when the family is not proved (None when not known).
+    boxes
+        Boxes the branch and bound bounded.
     """
 
     holds: bool
@@ -162,6 +167,8 @@ class FamilyResult:
     worst_value: float | None
     checked: int
     elapsed_s: float
+    worst_box: tuple[np.ndarray, np.ndarray] | None = None
+    boxes: int = 0
 
 
 def member_function(name: str, q: ca.SX, expr: ca.SX) -> ca.Function:
@@ -384,4 +391,9 @@ def certify_family(
         worst_value=float(values[j]),
         checked=len(members),
         elapsed_s=time.perf_counter() - start,
+        worst_box=(
+            np.asarray(res.worst_lo, dtype=float).reshape(-1),
+            np.asarray(res.worst_hi, dtype=float).reshape(-1),
+        ),
+        boxes=int(res.boxes),
     )

@@ -478,4 +478,9 @@ class WeightedIss:
             c_p=C_P,
             kappa=gains.margin,
             theta=gains.theta,
+            boxes=result.boxes,
+            # where the enclosure's slack is largest: what a failed check names as binding
+            worst_box=None
+            if result.worst_box is None
+            else {"q_min": result.worst_box[0].tolist(), "q_max": result.worst_box[1].tolist()},
         )

@@ -23,6 +23,7 @@ from vimcert.design.check import check_allowance
 from vimcert.design.context import Context
 from vimcert.design.phases import compare_solvers, design_status, prepare
 from vimcert.design.result import DesignResult, search_table
+from vimcert.design.slack_binds import enclosure_binds, slack_ran_out
 from vimcert.design.spec import DesignSpec
 from vimcert.design.weighted import WeightedSDP, best_region, weighted_search, x0_precheck
 from vimcert.errors import InfeasibleDesign
@@ -69,13 +70,7 @@ def _infeasible(
                 "raise --damping-max (the requirement is feasible without the cap)",
             )
     best_d, region, best_gains = best_region(spec, condition, ctx, sdp, budget)
-    what = []
-    if req.d_max is not None:
-        what.append(f"|d| <= {req.d_max:g} N m")
-    if req.gamma_max is not None:
-        what.append(f"gamma <= {req.gamma_max:g}")
-    if req.decay_min is not None:
-        what.append(f"decay >= {req.decay_min:g} 1/s")
+    what = _requirement_words(req)
     best = "no disturbance bound is achievable on the sampled states"
     if region is not None and best_gains is not None:
         damping = ", ".join(f"{v:.4g}" for v in np.diag(best_gains.D))
@@ -91,6 +86,18 @@ def _infeasible(
         "and no damping satisfies it on the sampled states",
         best + "; lower the requirement, raise --vmax (a larger region) or allow more damping",
     )
+
+
+def _requirement_words(req: Any) -> list[str]:
+    """The requirement's parts in words, with units."""
+    what = []
+    if req.d_max is not None:
+        what.append(f"|d| <= {req.d_max:g} N m")
+    if req.gamma_max is not None:
+        what.append(f"gamma <= {req.gamma_max:g}")
+    if req.decay_min is not None:
+        what.append(f"decay >= {req.decay_min:g} 1/s")
+    return what
 
 
 def _reason(region: Any, d_req: float | None, best_d: float) -> str:
@@ -344,6 +351,10 @@ def design_weighted(
         )
     if (outcome.solution.gains is None or outcome.certificate is None) and budget.spent:
         raise BudgetSpent("the counterexample-guided certification", budget)
+    if slack_ran_out(outcome):
+        # the samples met the requirement at a smaller slack: the certified check binds
+        words = ", ".join(_requirement_words(spec.requirement)) or "the requirement"
+        raise enclosure_binds(outcome, words, check_allowance(spec.check_boxes, ctx))
     if outcome.solution.gains is None or outcome.certificate is None:
         raise _infeasible(spec, ctx, condition, _sdp_final, budget)
     gains, cert = outcome.solution.gains, outcome.certificate

@@ -163,3 +163,25 @@ def test_slack_ran_out_only_after_a_slack_raise(
     from vimcert.design.slack_binds import slack_ran_out
 
     assert slack_ran_out(_outcome(actions, gains, certified)) is expected  # type: ignore[arg-type]
+
+
+def test_unproved_inertia_bound_says_how_far_and_where(
+    ctx: object, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One box per try cannot prove sigma over planar2's +-pi box (19 boxes do, by default):
+    the diagnosis states the last try's certified bound and its binding box inside the box."""
+    import vimcert.conditions.iss_weighted as iw
+
+    monkeypatch.setattr(iw, "PREP_BOXES", 1)
+    monkeypatch.setattr(iw, "PREP_ROUNDS", 1)
+    with pytest.raises(InfeasibleDesign) as info:
+        design_gains(_spec(REQ), context=ctx)  # type: ignore[arg-type]
+    text = info.value.binding
+    assert "the certified inertia bounds bind" in text and "rounds, fixed caps" in text
+    lower = float(text.split("lambda_min(S_v H S_v) - ")[1].split(" >= ")[1].split(" ")[0])
+    assert lower < 0.0  # not proved: the bound reached is below what is needed
+    box = text.split("; binding box ")[1].split(" rad")[0]
+    ws = ctx.ws  # type: ignore[attr-defined]
+    for part, lo, hi in zip(box.split(" x "), ws.q_min, ws.q_max, strict=True):
+        a, b = (float(v) for v in part.strip("[]").split(", "))
+        assert lo - 1e-3 <= a < b <= hi + 1e-3

@@ -320,6 +320,7 @@ def certify_family(
     budget_s: float,
     seed: int = 0,
     dyn: Any = None,
+    engine: str = "graph",
 ) -> FamilyResult:
     """Certify ``lambda_min(M_j(q)) >= threshold`` for every member over the joint box.
 
@@ -342,6 +343,10 @@ def certify_family(
         The dynamics, when every member has an ``affine`` form: then the family is
         bounded on the affine path (one basis enclosure per box, second-order bounds;
         :mod:`vimcert.conditions.affine_family`), else member by member on its graph.
+    engine
+        The basis enclosure of the affine path (:func:`.affine_family.basis_enclosure`):
+        ``"graph"`` or ``"trig"`` (H's certified trigonometric polynomial, tighter on wide
+        boxes; the graph where H is not one).
 
     Returns
     -------
@@ -349,7 +354,7 @@ def certify_family(
     """
     start = time.perf_counter()
     affine = dyn is not None and all(m.affine is not None for m in members)
-    basis = basis_enclosure(dyn) if affine else None
+    basis = basis_enclosure(dyn, engine) if affine else None
     if basis is not None and not np.any(basis.relevant):
         affine = False  # H constant: the affine path has no joint to expand in; the graph's
     rounding = 0.0 if affine else max((float(m.rounding) for m in members), default=0.0)

@@ -87,7 +87,14 @@ from vimcert.conditions.weighted_region import (
 )
 from vimcert.errors import GainsError
 
-__all__ = ["PREP_BOXES", "PREP_ROUNDS", "WeightedIss", "prep_caps"]
+__all__ = [
+    "PREP_BOXES",
+    "PREP_ENGINE",
+    "PREP_GRAPH_ROUNDS",
+    "PREP_ROUNDS",
+    "WeightedIss",
+    "prep_caps",
+]
 
 #: Fractions of the sampled lambda_min(S_v H S_v) tried as the certified sigma (it only
 #: enters the Euclidean conversion w and the fallback speed facets, so an easy one).
@@ -98,10 +105,21 @@ _T_TRIES = (0.8, 0.6, 0.4)
 #: Boxes one preparation try may bound in the first round.
 PREP_BOXES = 6_000
 #: Rounds of the preparation: when no try of a bound is proved, its most lenient try is run
-#: again with four times the boxes (6000, 24000, 96000): an easy box costs what it did, and a
-#: wide one (the UR5 about its home pose +-0.5 rad needs 15417 boxes for sigma and 23985
-#: for the effective inertias) is not refused for a cap that only suits small boxes.
-PREP_ROUNDS = 3
+#: again with four times the boxes (6000, 24000, 96000, 384000, 1536000): an easy box costs
+#: what it did, and a wide one (the UR5 about its home pose +-0.5 rad needs 15417 boxes for
+#: sigma and 23985 for the effective inertias; over +-pi the bounds of H need hundreds of
+#: thousands) is not refused for a cap that only suits small boxes.
+PREP_ROUNDS = 5
+#: Basis enclosure of the rounds after the first ``PREP_GRAPH_ROUNDS``
+#: (:func:`.affine_family.basis_enclosure`): H's certified trigonometric polynomial where H
+#: is one (the graph otherwise). The late rounds are for wide boxes, where it is the tighter
+#: and cheaper one: on ur5_robot.urdf over +-pi, 6000 boxes bound lambda_min(S_v H S_v)
+#: >= -2.33 with it (4.0 s CPU) against -3.84 on the graph (5.6 s), whose split scores
+#: leave four joints pi wide.
+PREP_ENGINE = "trig"
+#: Rounds bounded on the CRBA graph's enclosure first (a bound proved there is what every
+#: design about a pose has used; the UR5 home box proves all three by the third round).
+PREP_GRAPH_ROUNDS = 3
 
 #: Boxes one workspace check may bound (a check that cannot prove its margin within this
 #: much work fails, and the design loop raises its slack: work, not time, decides).
@@ -155,7 +173,7 @@ def prep_caps() -> list[int]:
     Examples
     --------
     >>> prep_caps()
-    [6000, 24000, 96000]
+    [6000, 24000, 96000, 384000, 1536000]
     """
     return [PREP_BOXES * 4**k for k in range(PREP_ROUNDS)]
 
@@ -177,6 +195,10 @@ class WeightedIss:
         or None: the region's speed facets (:func:`.weighted_region.facet_radius`).
     active
         Joints ``H`` depends on (the velocity vertices of the check; every joint has facets).
+    prep_report
+        Per bound (``sigma``, ``h_max``, ``t_eff``), its last try: the ``target``, the
+        certified ``lower`` bound of the family's lambda_min reached, the ``boxes`` bounded
+        and the branch and bound's ``worst_box`` (how far a bound not proved got, and where).
 
     Examples
     --------
@@ -214,6 +236,7 @@ class WeightedIss:
         prep_certified: bool = False,
         t_eff: np.ndarray | None = None,
         active: np.ndarray | None = None,
+        prep_report: dict[str, dict[str, Any]] | None = None,
     ) -> None:
         self.scale_e = None if scale_e is None else np.asarray(scale_e, dtype=float)
         self.scale_v = None if scale_v is None else np.asarray(scale_v, dtype=float)
@@ -222,6 +245,7 @@ class WeightedIss:
         self.prep_certified = prep_certified
         self.t_eff = None if t_eff is None else np.asarray(t_eff, dtype=float)
         self.active = None if active is None else np.asarray(active, dtype=bool)
+        self.prep_report = prep_report or {}
 
     @classmethod
     def prepare(
@@ -251,11 +275,28 @@ class WeightedIss:
         t_min = np.min(1.0 / np.einsum("nii->ni", np.linalg.inv(Hs)), axis=0)
         active = np.asarray(active_joints(dyn), dtype=bool)
 
-        def check(members: list[FamilyMember], cap: int) -> bool:
+        reports: dict[str, dict[str, Any]] = {}
+        round_engine = ["graph"]  # the basis enclosure of the round being run
+
+        def check(members: list[FamilyMember], cap: int, name: str, target: float) -> bool:
             with capped_allowance(cap):
                 res = certify_family(
-                    members, ws.q_min, ws.q_max, 0.0, tol=tol, budget_s=budget_s, dyn=dyn
+                    members,
+                    ws.q_min,
+                    ws.q_max,
+                    0.0,
+                    tol=tol,
+                    budget_s=budget_s,
+                    dyn=dyn,
+                    engine=round_engine[0],
                 )
+            box = res.worst_box
+            reports[name] = {
+                "target": target,
+                "lower": res.lower,
+                "boxes": res.boxes,
+                "worst_box": None if box is None else [box[0].tolist(), box[1].tolist()],
+            }
             return bool(res.certified)
 
         sigma: float | None = None
@@ -267,24 +308,26 @@ class WeightedIss:
             # a later round runs only the most lenient try of each bound: the work a box
             # whose enclosure never converges costs stays a few times the first round's
             later = slice(-1, None) if k else slice(None)
+            round_engine[0] = "graph" if k < PREP_GRAPH_ROUNDS else PREP_ENGINE
             if sigma is None:
                 for fraction in list(_SIGMA_TRIES)[later]:
                     target = fraction * s_min
                     if target > 0 and check(
-                        [_inertia_member(dyn, scale_v, target, None, 1.0)], cap
+                        [_inertia_member(dyn, scale_v, target, None, 1.0)], cap, "sigma", target
                     ):
                         sigma = target
                         break
             if h_max is None:
                 for target_hi in (1.1 * h_top * 2.0**j for j in range(5)[later]):
-                    if check([_inertia_member(dyn, np.ones(n), target_hi, None, -1.0)], cap):
+                    members = [_inertia_member(dyn, np.ones(n), target_hi, None, -1.0)]
+                    if check(members, cap, "h_max", target_hi):
                         h_max = target_hi
                         break
             if not t_done:
                 for fraction in list(_T_TRIES)[later]:
                     tries = {i: fraction * float(t_min[i]) for i in joints}
                     members = [_inertia_member(dyn, scale_v, t, i, 1.0) for i, t in tries.items()]
-                    if check(members, cap):
+                    if check(members, cap, "t_eff", fraction):
                         for i, t in tries.items():
                             t_eff[i] = t
                         t_done = True
@@ -299,6 +342,7 @@ class WeightedIss:
             prep_certified=sigma is not None and h_max is not None,
             t_eff=t_eff,
             active=active,
+            prep_report=reports,
         )
 
     def region(self, gains: Gains, ws: Any, q_d: np.ndarray | None = None) -> WeightedRegion:

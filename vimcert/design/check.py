@@ -55,8 +55,9 @@ __all__ = [
 CHECK_VERTEX_BOXES = 64_000
 
 #: Allowance of a condition's preparation: large on purpose, so that the condition's own
-#: fixed caps (iss-weighted: 6000 boxes per tried bound, then 24000 and 96000 for the most
-#: lenient try) decide, not what is left of a budget.
+#: fixed caps (iss-weighted: 6000 boxes per tried bound, then four times more per round for
+#: the most lenient try, :func:`vimcert.conditions.iss_weighted.prep_caps`) decide, not what
+#: is left of a budget.
 PREP_BOXES = 10**9
 
 

@@ -116,6 +116,30 @@ def _reason(region: Any, d_req: float | None, best_d: float) -> str:
     return text
 
 
+def _prep_how_far(report: dict[str, Any] | None, key: str) -> str:
+    """How far the preparation's last try of a bound got, and the box that bound it."""
+    if not report:
+        return ""
+    target = report["target"]
+    member = (
+        f"lambda_min(S_v H S_v) - {target:.4g}"
+        if key == "sigma"
+        else f"lambda_min({target:.4g} I - H) (h_max {target:.4g} kg m^2)"
+    )
+    box = report.get("worst_box")
+    where = ""
+    if box:
+        where = (
+            "; binding box "
+            + " x ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(box[0], box[1], strict=True))
+            + " rad"
+        )
+    return (
+        f"; its last try proved only {member} >= {report['lower']:.4g} (0 needed) after "
+        f"{report['boxes']} boxes{where}"
+    )
+
+
 def _box_text(ctx: Context) -> str:
     """The joint box in one line [rad]."""
     return (
@@ -327,10 +351,12 @@ def design_weighted(
             if condition.sigma is None
             else "the upper bound h_max of lambda_max H(q)"
         )
+        key = "sigma" if condition.sigma is None else "h_max"
         raise InfeasibleDesign(
             f"the certified inertia bounds bind: {which} was not proved over the joint box "
             f"{_box_text(ctx)} (the preparation's tries bound at most "
-            f"{', '.join(str(c) for c in prep_caps())} boxes in its rounds, fixed caps)",
+            f"{', '.join(str(c) for c in prep_caps())} boxes in its rounds, fixed caps)"
+            + _prep_how_far(condition.prep_report.get(key), key),
             "shrink the joint box (the enclosure of H(q) over the whole box is too loose to "
             "prove it)",
         )

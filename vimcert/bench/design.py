@@ -16,7 +16,9 @@
   0.2; the loosest, a speed, is stated beside it).
 * ``ur5 tool wrench`` (not in ``--quick``): the UR5 as shipped (``erd:ur5``) about its home
   pose +-:data:`UR5_TASK_BOX` rad, 20 N and 2 N m at ``tool0`` through the certified Jacobian
-  bound, K = 200 N m/rad, the same columns as the paper task (:func:`task_figure`).
+  bound, K = 200 N m/rad, checks of :data:`UR5_TASK_CHECK_BOXES` boxes, the same columns as
+  the paper task (:func:`task_figure`); then the same task over the full box (+-pi on every
+  joint, which covers the URDF's +-2 pi by periodicity).
 * ``design SDP: Clarabel vs SCS``: the final SDP of each design solved by both, solve time
   ratio with both objective values side by side (target: the objectives agree to 1e-3).
 """
@@ -122,16 +124,30 @@ UR5_TASK_K = (200.0,)
 UR5_TASK_VMAX = np.array([11.0, 7.0, 13.0, 18.0, 17.0, 55.0])
 
 
-def ur5_task_figure(vmax: float | np.ndarray = 3.0) -> Figure:
-    """The UR5 (``erd:ur5``, as shipped) designed for a tool wrench about its home pose."""
+#: Each certified check of the UR5 task, in boxes (``--check-boxes``): four times the default
+#: 2000 (64000 over its 32 velocity vertices), so the check's enclosure needs less design slack.
+UR5_TASK_CHECK_BOXES = 8000
+
+
+def ur5_task_figure(vmax: float | np.ndarray = 3.0, full: bool = False) -> Figure:
+    """The UR5 (``erd:ur5``, as shipped) designed for a tool wrench about its home pose.
+
+    ``full``: over +-pi on every joint instead, which covers the URDF's +-2 pi box (+-pi on
+    joint 3): every member of the check depends on q only through H(q) and dH/dq, which are
+    2 pi-periodic in each revolute angle; the region's position facets then promise the
+    smaller +-pi box.
+    """
     from vimcert.design.context import load_context
 
-    ctx = load_context(
-        "erd:ur5", None, q_min=UR5_HOME - UR5_TASK_BOX, q_max=UR5_HOME + UR5_TASK_BOX, vmax=vmax
-    )
-    force, moment = UR5_TASK_WRENCH
+    lo, hi = UR5_HOME - UR5_TASK_BOX, UR5_HOME + UR5_TASK_BOX
     label = f"ur5 tool wrench, home +-{UR5_TASK_BOX:g} rad"
-    return task_figure(label, ctx, UR5_TASK_K, force, moment, "tool0")
+    if full:
+        lo, hi, label = np.full(6, -np.pi), np.full(6, np.pi), "ur5 tool wrench, full box +-pi"
+    ctx = load_context("erd:ur5", None, q_min=lo, q_max=hi, vmax=vmax)
+    force, moment = UR5_TASK_WRENCH
+    return task_figure(
+        label, ctx, UR5_TASK_K, force, moment, "tool0", check_boxes=UR5_TASK_CHECK_BOXES
+    )
 
 
 def task_figure(
@@ -141,6 +157,7 @@ def task_figure(
     force: float,
     moment: float,
     frame: str,
+    check_boxes: int | None = None,
 ) -> Figure:
     """A design for a wrench at ``frame`` over ``ctx``'s box, falsified from rest.
 
@@ -164,6 +181,7 @@ def task_figure(
         objective="damping-only",
         requirement=Requirement(d_max=bound.torque_max),
         budget_s=3600.0,  # an outer guard only: the work budget decides
+        check_boxes=check_boxes,
     )
     name = (
         f"{label}: {force:g} N, {moment:g} N m at {frame} (|J^T w| <= "
@@ -227,6 +245,7 @@ def figures(quick: bool) -> list[Figure]:
     out: list[Figure] = [paper_task_figure()]
     if not quick:
         out.append(ur5_task_figure(UR5_TASK_VMAX))
+        out.append(ur5_task_figure(UR5_TASK_VMAX, full=True))
     planar_req = design_gains(
         DesignSpec(
             "iss-weighted",

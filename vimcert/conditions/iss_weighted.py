@@ -105,11 +105,14 @@ _T_TRIES = (0.8, 0.6, 0.4)
 #: Boxes one preparation try may bound in the first round.
 PREP_BOXES = 6_000
 #: Rounds of the preparation: when no try of a bound is proved, its most lenient try is run
-#: again with four times the boxes (6000, 24000, 96000, 384000, 1536000): an easy box costs
-#: what it did, and a wide one (the UR5 about its home pose +-0.5 rad needs 15417 boxes for
-#: sigma and 23985 for the effective inertias; over +-pi the bounds of H need hundreds of
-#: thousands) is not refused for a cap that only suits small boxes.
-PREP_ROUNDS = 5
+#: again with four times the boxes (6000, 24000, 96000, 384000): an easy box costs what it
+#: did, and a wide one (the UR5 about its home pose +-0.5 rad needs 15417 boxes for sigma
+#: and 23985 for the effective inertias) is not refused for a cap that only suits small
+#: boxes. The fourth round bounds ur5_robot.urdf's +-pi box on the trig basis (its sigma
+#: reached -1.58 after 96000 boxes there, against the 0.0265 needed: the affine bound of
+#: boxes a few tenths of a radian wide, not the count, is what binds; a fifth round would
+#: cost four times the fourth for that).
+PREP_ROUNDS = 4
 #: Basis enclosure of the rounds after the first ``PREP_GRAPH_ROUNDS``
 #: (:func:`.affine_family.basis_enclosure`): H's certified trigonometric polynomial where H
 #: is one (the graph otherwise). The late rounds are for wide boxes, where it is the tighter
@@ -173,7 +176,7 @@ def prep_caps() -> list[int]:
     Examples
     --------
     >>> prep_caps()
-    [6000, 24000, 96000, 384000, 1536000]
+    [6000, 24000, 96000, 384000]
     """
     return [PREP_BOXES * 4**k for k in range(PREP_ROUNDS)]
 

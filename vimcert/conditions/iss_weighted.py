@@ -75,6 +75,7 @@ from vimcert.conditions.enclosure import (
     certify_family,
     member_function,
 )
+from vimcert.conditions.inertia_search import engine_lambda_min_holds
 from vimcert.conditions.iss import worst_top_block
 from vimcert.conditions.linalg import lambda_min
 from vimcert.conditions.paper_eq34 import family_certificate, hdot_at
@@ -113,13 +114,15 @@ PREP_BOXES = 6_000
 #: boxes a few tenths of a radian wide, not the count, is what binds; a fifth round would
 #: cost four times the fourth for that).
 PREP_ROUNDS = 4
-#: Basis enclosure of the rounds after the first ``PREP_GRAPH_ROUNDS``
-#: (:func:`.affine_family.basis_enclosure`): H's certified trigonometric polynomial where H
-#: is one (the graph otherwise). The late rounds are for wide boxes, where it is the tighter
-#: and cheaper one: on ur5_robot.urdf over +-pi, 6000 boxes bound lambda_min(S_v H S_v)
-#: >= -2.33 with it (4.0 s CPU) against -3.84 on the graph (5.6 s), whose split scores
-#: leave four joints pi wide.
-PREP_ENGINE = "trig"
+#: How the rounds after the first ``PREP_GRAPH_ROUNDS`` prove each bound: ``"workspace"``,
+#: the engine of ``vimcert bounds`` (:mod:`vimcert.conditions.inertia_search`: H's trig
+#: polynomial, its congruence bound, periodic reduction and symmetry folds), or ``"trig"``
+#: / ``"graph"``, the affine family path on that basis. The late rounds are for wide boxes:
+#: on ur5_robot.urdf over +-pi, lambda_min(S_v H S_v) >= 0.0265 is proved by the workspace
+#: engine in 101591 boxes (121 s CPU), where the affine path reached -1.58 after 96000 on
+#: the trig basis and -3.84 after 6000 on the graph, whose split scores leave four joints
+#: pi wide.
+PREP_ENGINE = "workspace"
 #: Rounds bounded on the CRBA graph's enclosure first (a bound proved there is what every
 #: design about a pose has used; the UR5 home box proves all three by the third round).
 PREP_GRAPH_ROUNDS = 3
@@ -130,6 +133,22 @@ CHECK_BOXES = 20_000
 
 #: Relative safety factor on float-computed scalar bounds (a few ulps would do).
 _UP = 1.0 + 1e-9
+
+
+#: An inertia bound: (congruence scale, threshold t, joint or None, sign), as
+#: :func:`_inertia_member` takes them.
+_Bound = tuple[np.ndarray, float, int | None, float]
+
+
+def _inertia_expr(dyn: Any, scale: np.ndarray, t: float, joint: int | None, sign: float) -> Any:
+    """The SX matrix of :func:`_inertia_member` (``lambda_min >= 0`` proves the bound)."""
+    unit = np.eye(dyn.n) if joint is None else np.diag(np.eye(dyn.n)[joint])
+    ss = np.outer(scale, scale)
+    if sign < 0:
+        return t * ca.DM(unit) - dyn.H_expr
+    if joint is None:
+        return ca.times(dyn.H_expr, ca.DM(ss)) - t * ca.DM(unit)
+    return ca.times(dyn.H_expr - t * ca.DM(unit), ca.DM(ss))
 
 
 def _inertia_member(
@@ -156,12 +175,7 @@ def _inertia_member(
             return ss_x * H - t_x * unit_x
         return ss_x * (H - t_x * unit_x)
 
-    if sign < 0:
-        expr = t * ca.DM(unit) - dyn.H_expr
-    elif joint is None:
-        expr = ca.times(dyn.H_expr, ca.DM(ss)) - t * ca.DM(unit)
-    else:
-        expr = ca.times(dyn.H_expr - t * ca.DM(unit), ca.DM(ss))
+    expr = _inertia_expr(dyn, scale, t, joint, sign)
     label = "S H S" if joint is None else f"S (H - t e_{joint + 1} e_{joint + 1}^T) S"
     if sign < 0:
         label = "-H"
@@ -281,7 +295,10 @@ class WeightedIss:
         reports: dict[str, dict[str, Any]] = {}
         round_engine = ["graph"]  # the basis enclosure of the round being run
 
-        def check(members: list[FamilyMember], cap: int, name: str, target: float) -> bool:
+        def check(specs: list[_Bound], cap: int, name: str, target: float) -> bool:
+            if round_engine[0] == "workspace":
+                return engine_check(specs, cap, name, target)
+            members = [_inertia_member(dyn, *spec) for spec in specs]
             with capped_allowance(cap):
                 res = certify_family(
                     members,
@@ -302,6 +319,25 @@ class WeightedIss:
             }
             return bool(res.certified)
 
+        def engine_check(specs: list[_Bound], cap: int, name: str, target: float) -> bool:
+            # one search per bound, each within the round's cap, all charged
+            with capped_allowance(cap * len(specs)) as counter:
+                for spec in specs:
+                    expr = _inertia_expr(dyn, *spec)
+                    out = engine_lambda_min_holds(
+                        dyn, expr, ws.q_min, ws.q_max, max_boxes=cap, tol=tol
+                    )
+                    counter.charge(out.boxes)
+                    reports[name] = {
+                        "target": target,
+                        "lower": out.lower,
+                        "boxes": out.boxes,
+                        "worst_box": [out.worst_lo.tolist(), out.worst_hi.tolist()],
+                    }
+                    if not out.holds:
+                        return False
+            return True
+
         sigma: float | None = None
         h_max: float | None = None
         t_eff = np.zeros(n)
@@ -315,22 +351,19 @@ class WeightedIss:
             if sigma is None:
                 for fraction in list(_SIGMA_TRIES)[later]:
                     target = fraction * s_min
-                    if target > 0 and check(
-                        [_inertia_member(dyn, scale_v, target, None, 1.0)], cap, "sigma", target
-                    ):
+                    if target > 0 and check([(scale_v, target, None, 1.0)], cap, "sigma", target):
                         sigma = target
                         break
             if h_max is None:
                 for target_hi in (1.1 * h_top * 2.0**j for j in range(5)[later]):
-                    members = [_inertia_member(dyn, np.ones(n), target_hi, None, -1.0)]
-                    if check(members, cap, "h_max", target_hi):
+                    if check([(np.ones(n), target_hi, None, -1.0)], cap, "h_max", target_hi):
                         h_max = target_hi
                         break
             if not t_done:
                 for fraction in list(_T_TRIES)[later]:
                     tries = {i: fraction * float(t_min[i]) for i in joints}
-                    members = [_inertia_member(dyn, scale_v, t, i, 1.0) for i, t in tries.items()]
-                    if check(members, cap, "t_eff", fraction):
+                    specs: list[_Bound] = [(scale_v, t, i, 1.0) for i, t in tries.items()]
+                    if check(specs, cap, "t_eff", fraction):
                         for i, t in tries.items():
                             t_eff[i] = t
                         t_done = True

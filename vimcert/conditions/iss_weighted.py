@@ -75,7 +75,7 @@ from vimcert.conditions.enclosure import (
     certify_family,
     member_function,
 )
-from vimcert.conditions.inertia_search import engine_lambda_min_holds
+from vimcert.conditions.inertia_search import InertiaBound, InertiaProver
 from vimcert.conditions.iss import worst_top_block
 from vimcert.conditions.linalg import lambda_min
 from vimcert.conditions.paper_eq34 import family_certificate, hdot_at
@@ -109,10 +109,8 @@ PREP_BOXES = 6_000
 #: again with four times the boxes (6000, 24000, 96000, 384000): an easy box costs what it
 #: did, and a wide one (the UR5 about its home pose +-0.5 rad needs 15417 boxes for sigma
 #: and 23985 for the effective inertias) is not refused for a cap that only suits small
-#: boxes. The fourth round bounds ur5_robot.urdf's +-pi box on the trig basis (its sigma
-#: reached -1.58 after 96000 boxes there, against the 0.0265 needed: the affine bound of
-#: boxes a few tenths of a radian wide, not the count, is what binds; a fifth round would
-#: cost four times the fourth for that).
+#: boxes. The fourth round is the first with ``PREP_ENGINE``, which proves sigma over
+#: ur5_robot.urdf's +-pi box in 101591 boxes.
 PREP_ROUNDS = 4
 #: How the rounds after the first ``PREP_GRAPH_ROUNDS`` prove each bound: ``"workspace"``,
 #: the engine of ``vimcert bounds`` (:mod:`vimcert.conditions.inertia_search`: H's trig
@@ -133,55 +131,6 @@ CHECK_BOXES = 20_000
 
 #: Relative safety factor on float-computed scalar bounds (a few ulps would do).
 _UP = 1.0 + 1e-9
-
-
-#: An inertia bound: (congruence scale, threshold t, joint or None, sign), as
-#: :func:`_inertia_member` takes them.
-_Bound = tuple[np.ndarray, float, int | None, float]
-
-
-def _inertia_expr(dyn: Any, scale: np.ndarray, t: float, joint: int | None, sign: float) -> Any:
-    """The SX matrix of :func:`_inertia_member` (``lambda_min >= 0`` proves the bound)."""
-    unit = np.eye(dyn.n) if joint is None else np.diag(np.eye(dyn.n)[joint])
-    ss = np.outer(scale, scale)
-    if sign < 0:
-        return t * ca.DM(unit) - dyn.H_expr
-    if joint is None:
-        return ca.times(dyn.H_expr, ca.DM(ss)) - t * ca.DM(unit)
-    return ca.times(dyn.H_expr - t * ca.DM(unit), ca.DM(ss))
-
-
-def _inertia_member(
-    dyn: Any, scale: np.ndarray, t: float, joint: int | None, sign: float
-) -> FamilyMember:
-    """An inertia bound as a family member: ``lambda_min >= 0`` proves it over the box.
-
-    ``sign = 1, joint = None``: ``S H S - t I`` (``lambda_min(S H S) >= t``);
-    ``sign = 1, joint = i``: ``S (H - t e_i e_i^T) S`` (``H >= t e_i e_i^T`` by congruence,
-    i.e. ``t <= 1 / (H^-1)_ii``, the effective inertia of joint ``i``);
-    ``sign = -1``: ``t I - H`` (``lambda_max H <= t``). Each with its exact affine form.
-    """
-    n = dyn.n
-    eye = np.eye(n)
-    ss = np.outer(scale, scale)
-    ss_x, t_x = exact(ss), exact(t)
-    unit = eye if joint is None else np.diag(eye[joint])
-    unit_x = exact(unit)
-
-    def build(H: Any, _Hdot: Any) -> Any:
-        if sign < 0:
-            return t_x * unit_x - H
-        if joint is None:
-            return ss_x * H - t_x * unit_x
-        return ss_x * (H - t_x * unit_x)
-
-    expr = _inertia_expr(dyn, scale, t, joint, sign)
-    label = "S H S" if joint is None else f"S (H - t e_{joint + 1} e_{joint + 1}^T) S"
-    if sign < 0:
-        label = "-H"
-    return FamilyMember(
-        member_function("inertia", dyn.q, expr), np.zeros(n), label, affine=affine_form(build, n)
-    )
 
 
 def prep_caps() -> list[int]:
@@ -292,52 +241,8 @@ class WeightedIss:
         t_min = np.min(1.0 / np.einsum("nii->ni", np.linalg.inv(Hs)), axis=0)
         active = np.asarray(active_joints(dyn), dtype=bool)
 
-        reports: dict[str, dict[str, Any]] = {}
-        round_engine = ["graph"]  # the basis enclosure of the round being run
-
-        def check(specs: list[_Bound], cap: int, name: str, target: float) -> bool:
-            if round_engine[0] == "workspace":
-                return engine_check(specs, cap, name, target)
-            members = [_inertia_member(dyn, *spec) for spec in specs]
-            with capped_allowance(cap):
-                res = certify_family(
-                    members,
-                    ws.q_min,
-                    ws.q_max,
-                    0.0,
-                    tol=tol,
-                    budget_s=budget_s,
-                    dyn=dyn,
-                    engine=round_engine[0],
-                )
-            box = res.worst_box
-            reports[name] = {
-                "target": target,
-                "lower": res.lower,
-                "boxes": res.boxes,
-                "worst_box": None if box is None else [box[0].tolist(), box[1].tolist()],
-            }
-            return bool(res.certified)
-
-        def engine_check(specs: list[_Bound], cap: int, name: str, target: float) -> bool:
-            # one search per bound, each within the round's cap, all charged
-            with capped_allowance(cap * len(specs)) as counter:
-                for spec in specs:
-                    expr = _inertia_expr(dyn, *spec)
-                    out = engine_lambda_min_holds(
-                        dyn, expr, ws.q_min, ws.q_max, max_boxes=cap, tol=tol
-                    )
-                    counter.charge(out.boxes)
-                    reports[name] = {
-                        "target": target,
-                        "lower": out.lower,
-                        "boxes": out.boxes,
-                        "worst_box": [out.worst_lo.tolist(), out.worst_hi.tolist()],
-                    }
-                    if not out.holds:
-                        return False
-            return True
-
+        prover = InertiaProver(dyn, ws, tol=tol, budget_s=budget_s)
+        check = prover.check
         sigma: float | None = None
         h_max: float | None = None
         t_eff = np.zeros(n)
@@ -347,7 +252,7 @@ class WeightedIss:
             # a later round runs only the most lenient try of each bound: the work a box
             # whose enclosure never converges costs stays a few times the first round's
             later = slice(-1, None) if k else slice(None)
-            round_engine[0] = "graph" if k < PREP_GRAPH_ROUNDS else PREP_ENGINE
+            prover.engine = "graph" if k < PREP_GRAPH_ROUNDS else PREP_ENGINE
             if sigma is None:
                 for fraction in list(_SIGMA_TRIES)[later]:
                     target = fraction * s_min
@@ -362,7 +267,7 @@ class WeightedIss:
             if not t_done:
                 for fraction in list(_T_TRIES)[later]:
                     tries = {i: fraction * float(t_min[i]) for i in joints}
-                    specs: list[_Bound] = [(scale_v, t, i, 1.0) for i, t in tries.items()]
+                    specs: list[InertiaBound] = [(scale_v, t, i, 1.0) for i, t in tries.items()]
                     if check(specs, cap, "t_eff", fraction):
                         for i, t in tries.items():
                             t_eff[i] = t
@@ -378,7 +283,7 @@ class WeightedIss:
             prep_certified=sigma is not None and h_max is not None,
             t_eff=t_eff,
             active=active,
-            prep_report=reports,
+            prep_report=prover.reports,
         )
 
     def region(self, gains: Gains, ws: Any, q_d: np.ndarray | None = None) -> WeightedRegion:

@@ -64,7 +64,11 @@ def enclosure_binds(outcome: CegisOutcome, requirement: str, boxes: int) -> Infe
         The allowance of each certified check [boxes].
     """
     cert = outcome.certificate
-    assert cert is not None  # slack_ran_out
+    if cert is None:  # not a slack_ran_out outcome: nothing was checked to name
+        return InfeasibleDesign(
+            f"the sampled SDP does not meet {requirement} at the loop's slack",
+            "lower the requirement",
+        )
     worst = cert.worst_state or {}
     q = ", ".join(f"{v:.4g}" for v in worst.get("q", []))
     sampled = (

@@ -75,6 +75,7 @@ from vimcert.conditions.enclosure import (
     certify_family,
     member_function,
 )
+from vimcert.conditions.inertia_search import InertiaBound, InertiaProver
 from vimcert.conditions.iss import worst_top_block
 from vimcert.conditions.linalg import lambda_min
 from vimcert.conditions.paper_eq34 import family_certificate, hdot_at
@@ -88,7 +89,14 @@ from vimcert.conditions.weighted_region import (
 )
 from vimcert.errors import GainsError
 
-__all__ = ["PREP_BOXES", "PREP_ROUNDS", "WeightedIss", "prep_caps"]
+__all__ = [
+    "PREP_BOXES",
+    "PREP_ENGINE",
+    "PREP_GRAPH_ROUNDS",
+    "PREP_ROUNDS",
+    "WeightedIss",
+    "prep_caps",
+]
 
 #: Fractions of the sampled lambda_min(S_v H S_v) tried as the certified sigma (it only
 #: enters the Euclidean conversion w and the fallback speed facets, so an easy one).
@@ -99,10 +107,24 @@ _T_TRIES = (0.8, 0.6, 0.4)
 #: Boxes one preparation try may bound in the first round.
 PREP_BOXES = 6_000
 #: Rounds of the preparation: when no try of a bound is proved, its most lenient try is run
-#: again with four times the boxes (6000, 24000, 96000): an easy box costs what it did, and a
-#: wide one (the UR5 about its home pose +-0.5 rad needs 15417 boxes for sigma and 23985
-#: for the effective inertias) is not refused for a cap that only suits small boxes.
-PREP_ROUNDS = 3
+#: again with four times the boxes (6000, 24000, 96000, 384000): an easy box costs what it
+#: did, and a wide one (the UR5 about its home pose +-0.5 rad needs 15417 boxes for sigma
+#: and 23985 for the effective inertias) is not refused for a cap that only suits small
+#: boxes. The fourth round is the first with ``PREP_ENGINE``, which proves sigma over
+#: ur5_robot.urdf's +-pi box in 101591 boxes.
+PREP_ROUNDS = 4
+#: How the rounds after the first ``PREP_GRAPH_ROUNDS`` prove each bound: ``"workspace"``,
+#: the engine of ``vimcert bounds`` (:mod:`vimcert.conditions.inertia_search`: H's trig
+#: polynomial, its congruence bound, periodic reduction and symmetry folds), or ``"trig"``
+#: / ``"graph"``, the affine family path on that basis. The late rounds are for wide boxes:
+#: on ur5_robot.urdf over +-pi, lambda_min(S_v H S_v) >= 0.0265 is proved by the workspace
+#: engine in 101591 boxes (121 s CPU), where the affine path reached -1.58 after 96000 on
+#: the trig basis and -3.84 after 6000 on the graph, whose split scores leave four joints
+#: pi wide.
+PREP_ENGINE = "workspace"
+#: Rounds bounded on the CRBA graph's enclosure first (a bound proved there is what every
+#: design about a pose has used; the UR5 home box proves all three by the third round).
+PREP_GRAPH_ROUNDS = 3
 
 #: Boxes one workspace check may bound (a check that cannot prove its margin within this
 #: much work fails, and the design loop raises its slack: work, not time, decides).
@@ -112,51 +134,13 @@ CHECK_BOXES = 20_000
 _UP = 1.0 + 1e-9
 
 
-def _inertia_member(
-    dyn: Any, scale: np.ndarray, t: float, joint: int | None, sign: float
-) -> FamilyMember:
-    """An inertia bound as a family member: ``lambda_min >= 0`` proves it over the box.
-
-    ``sign = 1, joint = None``: ``S H S - t I`` (``lambda_min(S H S) >= t``);
-    ``sign = 1, joint = i``: ``S (H - t e_i e_i^T) S`` (``H >= t e_i e_i^T`` by congruence,
-    i.e. ``t <= 1 / (H^-1)_ii``, the effective inertia of joint ``i``);
-    ``sign = -1``: ``t I - H`` (``lambda_max H <= t``). Each with its exact affine form.
-    """
-    n = dyn.n
-    eye = np.eye(n)
-    ss = np.outer(scale, scale)
-    ss_x, t_x = exact(ss), exact(t)
-    unit = eye if joint is None else np.diag(eye[joint])
-    unit_x = exact(unit)
-
-    def build(H: Any, _Hdot: Any) -> Any:
-        if sign < 0:
-            return t_x * unit_x - H
-        if joint is None:
-            return ss_x * H - t_x * unit_x
-        return ss_x * (H - t_x * unit_x)
-
-    if sign < 0:
-        expr = t * ca.DM(unit) - dyn.H_expr
-    elif joint is None:
-        expr = ca.times(dyn.H_expr, ca.DM(ss)) - t * ca.DM(unit)
-    else:
-        expr = ca.times(dyn.H_expr - t * ca.DM(unit), ca.DM(ss))
-    label = "S H S" if joint is None else f"S (H - t e_{joint + 1} e_{joint + 1}^T) S"
-    if sign < 0:
-        label = "-H"
-    return FamilyMember(
-        member_function("inertia", dyn.q, expr), np.zeros(n), label, affine=affine_form(build, n)
-    )
-
-
 def prep_caps() -> list[int]:
     """The box cap of each preparation round: ``PREP_BOXES`` times 1, 4, 16, ...
 
     Examples
     --------
     >>> prep_caps()
-    [6000, 24000, 96000]
+    [6000, 24000, 96000, 384000]
     """
     return [PREP_BOXES * 4**k for k in range(PREP_ROUNDS)]
 
@@ -180,6 +164,10 @@ class WeightedIss:
         Joints ``H`` depends on (the velocity vertices of the check; every joint has facets).
     speed_inertia
         The sharper inertia bounds of the per-joint speed bounds (:mod:`.speed_inertia`).
+    prep_report
+        Per bound (``sigma``, ``h_max``, ``t_eff``), its last try: the ``target``, the
+        certified ``lower`` bound of the family's lambda_min reached, the ``boxes`` bounded
+        and the branch and bound's ``worst_box`` (how far a bound not proved got, and where).
 
     Examples
     --------
@@ -218,6 +206,7 @@ class WeightedIss:
         t_eff: np.ndarray | None = None,
         active: np.ndarray | None = None,
         speed_inertia: SpeedInertia | None = None,
+        prep_report: dict[str, dict[str, Any]] | None = None,
     ) -> None:
         self.scale_e = None if scale_e is None else np.asarray(scale_e, dtype=float)
         self.scale_v = None if scale_v is None else np.asarray(scale_v, dtype=float)
@@ -227,6 +216,7 @@ class WeightedIss:
         self.t_eff = None if t_eff is None else np.asarray(t_eff, dtype=float)
         self.active = None if active is None else np.asarray(active, dtype=bool)
         self.speed_inertia = speed_inertia
+        self.prep_report = prep_report or {}
 
     @classmethod
     def prepare(
@@ -256,13 +246,8 @@ class WeightedIss:
         t_min = np.min(1.0 / np.einsum("nii->ni", np.linalg.inv(Hs)), axis=0)
         active = np.asarray(active_joints(dyn), dtype=bool)
 
-        def check(members: list[FamilyMember], cap: int) -> bool:
-            with capped_allowance(cap):
-                res = certify_family(
-                    members, ws.q_min, ws.q_max, 0.0, tol=tol, budget_s=budget_s, dyn=dyn
-                )
-            return bool(res.certified)
-
+        prover = InertiaProver(dyn, ws, tol=tol, budget_s=budget_s)
+        check = prover.check
         sigma: float | None = None
         h_max: float | None = None
         t_eff = np.zeros(n)
@@ -272,24 +257,23 @@ class WeightedIss:
             # a later round runs only the most lenient try of each bound: the work a box
             # whose enclosure never converges costs stays a few times the first round's
             later = slice(-1, None) if k else slice(None)
+            prover.engine = "graph" if k < PREP_GRAPH_ROUNDS else PREP_ENGINE
             if sigma is None:
                 for fraction in list(_SIGMA_TRIES)[later]:
                     target = fraction * s_min
-                    if target > 0 and check(
-                        [_inertia_member(dyn, scale_v, target, None, 1.0)], cap
-                    ):
+                    if target > 0 and check([(scale_v, target, None, 1.0)], cap, "sigma", target):
                         sigma = target
                         break
             if h_max is None:
                 for target_hi in (1.1 * h_top * 2.0**j for j in range(5)[later]):
-                    if check([_inertia_member(dyn, np.ones(n), target_hi, None, -1.0)], cap):
+                    if check([(np.ones(n), target_hi, None, -1.0)], cap, "h_max", target_hi):
                         h_max = target_hi
                         break
             if not t_done:
                 for fraction in list(_T_TRIES)[later]:
                     tries = {i: fraction * float(t_min[i]) for i in joints}
-                    members = [_inertia_member(dyn, scale_v, t, i, 1.0) for i, t in tries.items()]
-                    if check(members, cap):
+                    specs: list[InertiaBound] = [(scale_v, t, i, 1.0) for i, t in tries.items()]
+                    if check(specs, cap, "t_eff", fraction):
                         for i, t in tries.items():
                             t_eff[i] = t
                         t_done = True
@@ -300,7 +284,9 @@ class WeightedIss:
         # and only where the region's bounds took one round (a box whose enclosure needed
         # more would spend the cap on bounds that are not proved)
         speed = (
-            certify_speed_inertia(dyn, Hs, scale_v, lambda members: check(members, PREP_BOXES // 3))
+            certify_speed_inertia(
+                dyn, Hs, scale_v, lambda members: prover.check_members(members, PREP_BOXES // 3)
+            )
             if k == 0 and sigma is not None and h_max is not None
             else None
         )
@@ -313,6 +299,7 @@ class WeightedIss:
             t_eff=t_eff,
             active=active,
             speed_inertia=speed,
+            prep_report=prover.reports,
         )
 
     def region(self, gains: Gains, ws: Any, q_d: np.ndarray | None = None) -> WeightedRegion:
@@ -492,4 +479,9 @@ class WeightedIss:
             c_p=C_P,
             kappa=gains.margin,
             theta=gains.theta,
+            boxes=result.boxes,
+            # where the enclosure's slack is largest: what a failed check names as binding
+            worst_box=None
+            if result.worst_box is None
+            else {"q_min": result.worst_box[0].tolist(), "q_max": result.worst_box[1].tolist()},
         )

@@ -23,6 +23,7 @@ from vimcert.design.check import check_allowance
 from vimcert.design.context import Context
 from vimcert.design.phases import compare_solvers, design_status, prepare
 from vimcert.design.result import DesignResult, search_table
+from vimcert.design.slack_binds import enclosure_binds, slack_ran_out
 from vimcert.design.spec import DesignSpec
 from vimcert.design.weighted import WeightedSDP, best_region, weighted_search, x0_precheck
 from vimcert.errors import InfeasibleDesign
@@ -69,13 +70,7 @@ def _infeasible(
                 "raise --damping-max (the requirement is feasible without the cap)",
             )
     best_d, region, best_gains = best_region(spec, condition, ctx, sdp, budget)
-    what = []
-    if req.d_max is not None:
-        what.append(f"|d| <= {req.d_max:g} N m")
-    if req.gamma_max is not None:
-        what.append(f"gamma <= {req.gamma_max:g}")
-    if req.decay_min is not None:
-        what.append(f"decay >= {req.decay_min:g} 1/s")
+    what = _requirement_words(req)
     best = "no disturbance bound is achievable on the sampled states"
     if region is not None and best_gains is not None:
         damping = ", ".join(f"{v:.4g}" for v in np.diag(best_gains.D))
@@ -93,6 +88,18 @@ def _infeasible(
     )
 
 
+def _requirement_words(req: Any) -> list[str]:
+    """The requirement's parts in words, with units."""
+    what = []
+    if req.d_max is not None:
+        what.append(f"|d| <= {req.d_max:g} N m")
+    if req.gamma_max is not None:
+        what.append(f"gamma <= {req.gamma_max:g}")
+    if req.decay_min is not None:
+        what.append(f"decay >= {req.decay_min:g} 1/s")
+    return what
+
+
 def _reason(region: Any, d_req: float | None, best_d: float) -> str:
     """Why the load does not fit, in physical terms: the facet of the region that binds."""
     text = (
@@ -107,6 +114,30 @@ def _reason(region: Any, d_req: float | None, best_d: float) -> str:
             f"{factor:.3g}x that vmax would carry the load, unless another facet binds first)"
         )
     return text
+
+
+def _prep_how_far(report: dict[str, Any] | None, key: str) -> str:
+    """How far the preparation's last try of a bound got, and the box that bound it."""
+    if not report:
+        return ""
+    target = report["target"]
+    member = (
+        f"lambda_min(S_v H S_v) - {target:.4g}"
+        if key == "sigma"
+        else f"lambda_min({target:.4g} I - H) (h_max {target:.4g} kg m^2)"
+    )
+    box = report.get("worst_box")
+    where = ""
+    if box:
+        where = (
+            "; binding box "
+            + " x ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(box[0], box[1], strict=True))
+            + " rad"
+        )
+    return (
+        f"; its last try proved only {member} >= {report['lower']:.4g} (0 needed) after "
+        f"{report['boxes']} boxes{where}"
+    )
 
 
 def _box_text(ctx: Context) -> str:
@@ -320,10 +351,12 @@ def design_weighted(
             if condition.sigma is None
             else "the upper bound h_max of lambda_max H(q)"
         )
+        key = "sigma" if condition.sigma is None else "h_max"
         raise InfeasibleDesign(
             f"the certified inertia bounds bind: {which} was not proved over the joint box "
             f"{_box_text(ctx)} (the preparation's tries bound at most "
-            f"{', '.join(str(c) for c in prep_caps())} boxes in its rounds, fixed caps)",
+            f"{', '.join(str(c) for c in prep_caps())} boxes in its rounds, fixed caps)"
+            + _prep_how_far(condition.prep_report.get(key), key),
             "shrink the joint box (the enclosure of H(q) over the whole box is too loose to "
             "prove it)",
         )
@@ -344,6 +377,10 @@ def design_weighted(
         )
     if (outcome.solution.gains is None or outcome.certificate is None) and budget.spent:
         raise BudgetSpent("the counterexample-guided certification", budget)
+    if slack_ran_out(outcome):
+        # the samples met the requirement at a smaller slack: the certified check binds
+        words = ", ".join(_requirement_words(spec.requirement)) or "the requirement"
+        raise enclosure_binds(outcome, words, check_allowance(spec.check_boxes, ctx))
     if outcome.solution.gains is None or outcome.certificate is None:
         raise _infeasible(spec, ctx, condition, _sdp_final, budget)
     gains, cert = outcome.solution.gains, outcome.certificate

@@ -28,7 +28,7 @@ import numpy as np
 
 from vimcert.conditions.blocks import NUMPY, iss_matrices
 from vimcert.conditions.registry import condition_class, missing_gains, names
-from vimcert.crosscheck.batch import BatchRun, integrate_batch
+from vimcert.crosscheck.batch import BatchRun, integrate_batch, plan_integration
 from vimcert.crosscheck.claim import (
     D_SAFETY,
     IssBound,
@@ -389,11 +389,12 @@ def _scenario_sweep(
     p = batch.arrays()
     f_top = float(np.max(p["f_cap"]))
     w_top = float(modes.frequencies.max()) * math.sqrt(f_top)
-    # resolve the fastest mode and the fastest damping rate D/H (RK4: h D/H <= 1/2)
-    damping_rate = float(np.max(np.linalg.eigvals(np.linalg.solve(H_d, D)).real))
-    dt = min(2.0 * math.pi / w_top / budget.steps_per_period, 0.5 / damping_rate)
+    # resolve the fastest mode; RK4 also needs h D/H <= 1/2, which a stiff wrist makes tiny
+    plan = plan_integration(
+        H_d, D, stiffness.base, 2.0 * math.pi / w_top / budget.steps_per_period, budget.steps
+    )
     for when, late in REVERSAL_TIMES:
-        w_rev = reversal_frequency(H_d, D, stiffness.base, budget.steps * dt, late)
+        w_rev = reversal_frequency(H_d, D, stiffness.base, plan.horizon_s, late)
         tag = f"({when})"
         rev = [
             r["disturbance"].startswith(REVERSAL) and r["disturbance"].endswith(tag)
@@ -409,20 +410,22 @@ def _scenario_sweep(
         RATE_SAFETY * stiffness.rate,
         p,
         eps=eps,
-        dt=dt,
-        steps=budget.steps,
+        dt=plan.dt,
+        steps=plan.steps,
         v_max=ws.v_max,
         q_min=ws.q_min,
         q_max=ws.q_max,
         energy_weight=None if bound.weight_floor is None else stiffness.base,
+        plan=plan,
     )
     rows = _scenario_verdicts(batch, run, bound, np.linalg.norm(p["x0"], axis=1), p["d_bar"])
     work = {
         "q_d": q_d.tolist(),
         "scenarios": len(batch),
-        "steps": budget.steps,
-        "dt_s": dt,
-        "horizon_s": budget.steps * dt,
+        "steps": run.work["steps"],
+        "dt_s": plan.dt,
+        "horizon_s": float(run.t[-1]),
+        "integrator": {**plan.to_dict(), **run.work},
     }
     return _ScenarioSweep(rows, joint_check(gf, batch, run, p), run, work, d_bar)
 

@@ -50,7 +50,7 @@ DECAYS = 3.0
 #: ... but never longer than this [s] (a barely damped mode decays for hours).
 MAX_HORIZON_S = 60.0
 #: Local error tolerance of the stiff integrator, relative per component.
-STIFF_RTOL = 1e-7
+STIFF_RTOL = 1e-5
 #: Samples of a stiff run at least (its largest step is the horizon over this).
 MIN_SAMPLES = 1000
 #: A scenario whose state grows this many times past the batch's scale has blown up.

@@ -356,8 +356,10 @@ class RadauBatch:
             err = np.einsum("mab,mb->ma", self._error_inv, self._f0 + ZE)
             scale = self._scale(self.y, y_new)
             err_norm = float(np.max(self._norm(err, scale)))
-            if err_norm > 1.0 and (self._rejected_last or self.work.steps == 0):
-                # the estimate's refinement for stiff components (Hairer & Wanner IV.8)
+            if err_norm > 1.0:
+                # the estimate's refinement for stiff components (Hairer & Wanner IV.8, there
+                # after a rejection or at the first step): every step here may follow a jump
+                # of a held input or a reset, which is a first step for the fast modes
                 f = self._eval(self._after(self.t), self.y + err)
                 err = np.einsum("mab,mb->ma", self._error_inv, f + ZE)
                 err_norm = float(np.max(self._norm(err, scale)))

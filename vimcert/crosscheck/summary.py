@@ -59,6 +59,9 @@ def render_falsification(result: FalsificationResult, console: Console) -> None:
                 f"(sqrt(J)): |x(t)|_W <= sqrt(w) times that bound, w = {b.weight_floor:.4g} "
                 "(measured with the true H(q(t)))"
             )
+    integ = result.work.get("integrator")
+    if integ is not None:
+        console.print(_integrator_line(integ))
     j = result.joints
     if j is not None:
         vec = lambda v: "[" + ", ".join(f"{x:.3g}" for x in v) + "]"  # noqa: E731
@@ -75,6 +78,24 @@ def render_falsification(result: FalsificationResult, console: Console) -> None:
         + (f"DIVERGES: {d.reason}" if d.found else d.reason)
     )
     console.print(f"simulation verdict: {result.verdict}")
+
+
+def _integrator_line(w: dict[str, Any]) -> str:
+    """How the scenarios were integrated, why, and the work it took."""
+    if w["method"] == "rk4":
+        return (
+            f"integrator: RK4, {w['steps']} steps of {w['dt']:.3g} s ({w['reason']}; "
+            f"max eig(H^-1 D) = {w['damping_rate']:.4g} 1/s)"
+        )
+    reached, wanted = w["horizon_reached_s"], w["horizon_s"]
+    short = "" if reached >= wanted else f" (step budget spent: {wanted:.3g} s wanted)"
+    return (
+        f"integrator: Radau IIA, {w['reason']}; rtol {w['rtol']:g} per component; "
+        f"{w['steps']} steps ({w['rejected']} rejected, {w['step_min_s']:.2g}-"
+        f"{w['step_max_s']:.2g} s), {w['newton_iterations']} Newton iterations, "
+        f"{w['jacobians']} Jacobians, {w['rhs_evaluations']} right-hand sides; "
+        f"horizon {reached:.3g} s{short}"
+    )
 
 
 def with_simulation(

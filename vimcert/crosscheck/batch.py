@@ -51,6 +51,11 @@ DECAYS = 3.0
 MAX_HORIZON_S = 60.0
 #: Local error tolerance of the stiff integrator, relative per component.
 STIFF_RTOL = 1e-5
+#: Steps the stiff integrator may take per RK4 step of the budget: each input jump (a square
+#: wave's switch, a held feedback's update, a reset) restarts the wrist's fast transient,
+#: which an accurate step must resolve; about 8 right-hand sides a step, so 5 x 4000 Radau
+#: steps are still less work than the 4 x 2 x stiffness-ratio RK4 needs for the horizon.
+STIFF_STEPS_PER_RK4_STEP = 5
 #: Samples of a stiff run at least (its largest step is the horizon over this).
 MIN_SAMPLES = 1000
 #: A scenario whose state grows this many times past the batch's scale has blown up.
@@ -114,7 +119,7 @@ def plan_integration(
     RK4 runs ``steps`` steps of ``min(dt_accuracy, 0.5 / damping_rate)``. When the stability
     limit is the smaller and ``steps`` of it do not reach the wanted horizon (the stiffness
     ratio ``damping_rate * horizon`` is above ``steps / 2``), the batch is stiff: Radau IIA
-    runs the wanted horizon on at most ``steps`` adaptive steps.
+    runs the wanted horizon on at most ``STIFF_STEPS_PER_RK4_STEP * steps`` adaptive steps.
 
     Parameters
     ----------
@@ -152,7 +157,7 @@ def plan_integration(
     return IntegrationPlan(
         "radau-iia",
         wanted / MIN_SAMPLES,
-        steps,
+        STIFF_STEPS_PER_RK4_STEP * steps,
         wanted,
         **common,
         reason=(

@@ -425,7 +425,7 @@ def _scenario_sweep(
         "steps": run.work["steps"],
         "dt_s": plan.dt,
         "horizon_s": float(run.t[-1]),
-        "integrator": {**plan.to_dict(), **run.work},
+        "integrator": {**plan.to_dict(), "step_budget": plan.steps, **run.work},
     }
     return _ScenarioSweep(rows, joint_check(gf, batch, run, p), run, work, d_bar)
 

@@ -51,6 +51,9 @@ DECAYS = 3.0
 MAX_HORIZON_S = 60.0
 #: Local error tolerance of the stiff integrator, relative per component.
 STIFF_RTOL = 1e-5
+#: RK4 stays while its stability limit reaches this fraction of the wanted horizon (1 / 4):
+#: a mildly stiff batch is cheaper in RK4's short horizon than in Radau's implicit steps.
+RK4_REACH = 4.0
 #: Steps the stiff integrator may take per RK4 step of the budget: each input jump (a square
 #: wave's switch, a held feedback's update, a reset) restarts the wrist's fast transient,
 #: which an accurate step must resolve; about 8 right-hand sides a step, so 5 x 4000 Radau
@@ -117,8 +120,9 @@ def plan_integration(
     """Choose the integrator: RK4 unless its stability limit keeps it short of the horizon.
 
     RK4 runs ``steps`` steps of ``min(dt_accuracy, 0.5 / damping_rate)``. When the stability
-    limit is the smaller and ``steps`` of it do not reach the wanted horizon (the stiffness
-    ratio ``damping_rate * horizon`` is above ``steps / 2``), the batch is stiff: Radau IIA
+    limit is the smaller and ``steps`` of it do not reach a quarter of the wanted horizon
+    (the stiffness ratio ``damping_rate * horizon`` is above ``2 steps``), the batch is
+    stiff: Radau IIA
     runs the wanted horizon on at most ``STIFF_STEPS_PER_RK4_STEP * steps`` adaptive steps.
 
     Parameters
@@ -147,11 +151,11 @@ def plan_integration(
     ratio = rate * wanted
     dt = min(dt_accuracy, dt_stable)
     common = {"damping_rate": rate, "stiffness_ratio": ratio, "wanted_horizon_s": wanted}
-    if dt_stable >= dt_accuracy or steps * dt_stable >= wanted:
+    if dt_stable >= dt_accuracy or RK4_REACH * steps * dt_stable >= wanted:
         why = (
             "RK4: the accuracy step binds"
             if dt_stable >= dt_accuracy
-            else f"RK4: stiffness ratio {ratio:.3g} within the step budget"
+            else f"RK4: stiffness ratio {ratio:.3g}, its step budget reaches {steps * dt:.3g} s"
         )
         return IntegrationPlan("rk4", dt, steps, steps * dt, **common, reason=why)
     return IntegrationPlan(

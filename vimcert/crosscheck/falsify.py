@@ -21,14 +21,14 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from vimcert.conditions.blocks import NUMPY, iss_matrices
 from vimcert.conditions.registry import condition_class, missing_gains, names
-from vimcert.crosscheck.batch import BatchRun, integrate_batch
+from vimcert.crosscheck.batch import BatchRun, IntegrationPlan, integrate_batch, plan_integration
 from vimcert.crosscheck.claim import (
     D_SAFETY,
     IssBound,
@@ -411,11 +411,12 @@ def _scenario_sweep(
     p = batch.arrays()
     f_top = float(np.max(full.arrays()["f_cap"]))
     w_top = float(modes.frequencies.max()) * math.sqrt(f_top)
-    # resolve the fastest mode and the fastest damping rate D/H (RK4: h D/H <= 1/2)
-    damping_rate = float(np.max(np.linalg.eigvals(np.linalg.solve(H_d, D)).real))
-    dt = min(2.0 * math.pi / w_top / budget.steps_per_period, 0.5 / damping_rate)
+    # resolve the fastest mode; RK4 also needs h D/H <= 1/2, which a stiff wrist makes tiny
+    plan = plan_integration(
+        H_d, D, stiffness.base, 2.0 * math.pi / w_top / budget.steps_per_period, budget.steps
+    )
     for when, late in REVERSAL_TIMES:
-        w_rev = reversal_frequency(H_d, D, stiffness.base, budget.steps * dt, late)
+        w_rev = reversal_frequency(H_d, D, stiffness.base, plan.horizon_s, late)
         tag = f"({when})"
         rev = [
             r["disturbance"].startswith(REVERSAL) and r["disturbance"].endswith(tag)
@@ -424,7 +425,7 @@ def _scenario_sweep(
         p["d_freq"] = np.where(rev, w_rev, p["d_freq"])
     report_progress(progress, 1, 2, f"falsify: {len(full)} scenarios")
 
-    def run_batch(params: dict[str, np.ndarray], steps: int) -> BatchRun:
+    def run_batch(params: dict[str, np.ndarray], how: IntegrationPlan) -> BatchRun:
         return integrate_batch(
             dyn,
             q_d,
@@ -433,29 +434,36 @@ def _scenario_sweep(
             RATE_SAFETY * stiffness.rate,
             params,
             eps=eps,
-            dt=dt,
-            steps=steps,
+            dt=how.dt,
+            steps=how.steps,
             v_max=ws.v_max,
             q_min=ws.q_min,
             q_max=ws.q_max,
             energy_weight=None if bound.weight_floor is None else stiffness.base,
+            plan=how,
         )
 
-    run = run_batch(p, budget.steps)
+    run = run_batch(p, plan)
     rows = _scenario_verdicts(batch, run, bound, np.linalg.norm(p["x0"], axis=1), p["d_bar"])
     joints = joint_check(gf, batch, run, p)
     work: dict[str, Any] = {
         "q_d": q_d.tolist(),
         "scenarios": len(batch),
-        "steps": budget.steps,
-        "dt_s": dt,
-        "horizon_s": budget.steps * dt,
+        "steps": run.work["steps"],
+        "dt_s": plan.dt,
+        "horizon_s": float(run.t[-1]),
+        "integrator": {**plan.to_dict(), "step_budget": plan.steps, **run.work},
     }
-    if len(table_batch) and budget.worst_case_cap > 0 and joints is not None:
+    # the worst-case inputs are tables on RK4's fixed grid; a stiff batch (Radau's adaptive
+    # steps) runs the families only, and its work record says so
+    if plan.method != "rk4" and len(table_batch):
+        work["worst_case"] = {"scenarios": 0, "skipped": "stiff batch: no fixed step grid"}
+    elif len(table_batch) and budget.worst_case_cap > 0 and joints is not None:
+        dt = plan.dt
         steps = worst_case_steps(H_d, D, stiffness.base, dt, budget)
         pt = table_batch.arrays()
         _worst_case_tables(table_batch, pt, H_d, D, stiffness.base, dt, steps)
-        run_t = run_batch(pt, steps)
+        run_t = run_batch(pt, replace(plan, steps=steps, horizon_s=steps * dt))
         rows += _scenario_verdicts(
             table_batch, run_t, bound, np.linalg.norm(pt["x0"], axis=1), pt["d_bar"]
         )
@@ -520,6 +528,7 @@ def _concat_runs(a: BatchRun, b: BatchRun) -> BatchRun:
         factors=factors,
         w_norm=padded(a.w_norm, b.w_norm),
         joint_peak=both(a.joint_peak, b.joint_peak),
+        work=a.work,
     )
 
 

@@ -20,7 +20,8 @@ from vimcert.conditions import Gains
 from vimcert.conditions.affine_family import AffineFamily, affine_form, basis_enclosure
 from vimcert.conditions.base import active_joints, velocity_vertices
 from vimcert.conditions.enclosure import certify_family
-from vimcert.conditions.iss_weighted import WeightedIss, _inertia_member
+from vimcert.conditions.inertia_search import inertia_member
+from vimcert.conditions.iss_weighted import WeightedIss
 from vimcert.conditions.weighted_region import facet_radius
 from vimcert.design.context import load_context
 
@@ -131,8 +132,8 @@ def test_family_true_and_false_variants(planar: object) -> None:
     H = _pin_H(ctx, q)
     t_true = float(np.min(np.linalg.eigvalsh(H)[:, 0]))
     ones = np.ones(2)
-    good = _inertia_member(ctx.dyn, ones, 0.9 * t_true, None, 1.0)  # type: ignore[attr-defined]
-    bad = _inertia_member(ctx.dyn, ones, 1.02 * t_true, None, 1.0)  # type: ignore[attr-defined]
+    good = inertia_member(ctx.dyn, ones, 0.9 * t_true, None, 1.0)
+    bad = inertia_member(ctx.dyn, ones, 1.02 * t_true, None, 1.0)
     lo, hi = ctx.ws.q_min, ctx.ws.q_max  # type: ignore[attr-defined]
     ok = certify_family([good], lo, hi, 0.0, tol=1e-3, budget_s=60, dyn=ctx.dyn)  # type: ignore[attr-defined]
     no = certify_family([bad], lo, hi, 0.0, tol=1e-3, budget_s=60, dyn=ctx.dyn)  # type: ignore[attr-defined]

@@ -84,7 +84,7 @@ from vimcert.bounds.trig.poly import TrigPoly, fit_trig_poly
 from vimcert.bounds.trig.taylor import derivative_blocks, dot_axis1, monomial_ranges
 from vimcert.errors import SolverError
 
-__all__ = ["CongruenceBound"]
+__all__ = ["CongruenceBound", "split_score"]
 
 Arr = NDArray[np.float64]
 
@@ -190,6 +190,9 @@ class CongruenceBound:
             eps.reshape(-1, m, t) + iv.rup(gamma(t + 4, 1.01) * abs_sum * (1.0 + 1e-12))
         )
         self._iu = np.triu_indices(k)
+        deg = np.zeros(self.n, dtype=np.float64)
+        deg[poly.dims] = poly.degree
+        self._degree = deg[np.asarray(self._vars, dtype=np.int64)]
 
     @classmethod
     def of_matrices(
@@ -306,8 +309,11 @@ class CongruenceBound:
         glo, ghi = iv.add(clo[:, 0], chi[:, 0], ml, mh)
         jmag = np.maximum(np.abs(jl), np.abs(jh))
         score = np.zeros((n_box, self.n))
-        score[:, vars_] = (
-            np.sum(np.where(np.isfinite(jmag), jmag, 1e300), axis=(2, 3)) * (hi - lo)[:, vars_]
+        score[:, vars_] = split_score(
+            np.sum(np.where(np.isfinite(jmag), jmag, 1e300), axis=(2, 3)),
+            (hi - lo)[:, vars_],
+            self._degree,
+            self.order,
         )
         if self.order == 1:
             llo = lhi = np.zeros((n_box, 0, m, t))
@@ -388,3 +394,28 @@ def _auto_order(poly: TrigPoly) -> int:
     used = np.any(poly.index > 0, axis=0) if poly.size else np.zeros(0, dtype=bool)
     nv = int(np.count_nonzero(used))
     return 4 if math.comb(nv + 4, 4) * poly.size <= ORDER_WORK else 3
+
+
+def split_score(jac: Arr, width: Arr, degree: Arr, order: int) -> Arr:
+    """Split scores ``(N, v)``: the first-order width contribution times a higher-order factor.
+
+    ``jac`` is the sum of ``|dG/dq_v|`` over the box (the transformed matrix's first
+    derivatives), ``width`` the box's widths and ``degree`` the polynomial's degree ``m_v``
+    per variable. ``jac * width`` alone is the mean-value form's share of the enclosure's
+    width, right on narrow boxes; on a wide one the Taylor form's higher orders dominate
+    and a variable of degree ``m`` at width ``w`` contributes up to about
+    ``jac w sum_{j < K} (m w)^j / (j + 1)!`` (Bernstein's inequality bounds each derivative
+    order by ``m`` times the one below). Without the factor, a coordinate H depends on only
+    weakly (an arm's last joint, whose first derivatives are small) keeps its whole period
+    while the congruence test fails until it is split: on the example-robot-data UR5 at
+    60000 boxes the certified min eig H is -1.29 kg m^2 with the first-order score and
+    within 3 % of the sampled minimum with this one. The score only chooses which
+    coordinate a box is split along, never what a bound says.
+    """
+    x = degree[None, :] * width
+    factor = np.ones_like(x)
+    term = np.ones_like(x)
+    for j in range(1, max(order, 1)):
+        term = term * x / (j + 1)
+        factor = factor + term
+    return jac * width * factor

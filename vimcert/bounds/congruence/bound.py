@@ -407,9 +407,9 @@ def split_score(jac: Arr, width: Arr, degree: Arr, order: int) -> Arr:
     ``jac w sum_{j < K} (m w)^j / (j + 1)!`` (Bernstein's inequality bounds each derivative
     order by ``m`` times the one below). Without the factor, a coordinate H depends on only
     weakly (an arm's last joint, whose first derivatives are small) keeps its whole period
-    while the congruence test fails until it is split: on the example-robot-data UR5 at
-    60000 boxes the certified min eig H is -1.29 kg m^2 with the first-order score and
-    within 3 % of the sampled minimum with this one. The score only chooses which
+    while the congruence test fails until it is split: on the example-robot-data UR5's
+    min eig H alone at 60000 boxes the certified side is 8.0 % below the sampled minimum
+    with the first-order score and 3.0 % below it with this one. The score only chooses which
     coordinate a box is split along, never what a bound says.
     """
     x = degree[None, :] * width

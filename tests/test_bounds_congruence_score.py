@@ -9,6 +9,7 @@ Pinocchio's ``lambda_min`` at sampled points, on random revolute trees.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -17,7 +18,10 @@ from vimcert.bounds.congruence.bound import split_score
 from vimcert.bounds.congruence.enclosure import CongruenceEnclosure
 from vimcert.bounds.lambda_min import certified_lambda_min
 from vimcert.bounds.workspace.engines import H_enclosure
+from vimcert.bounds.workspace.quantity import bound_H_eig
 from vimcert.dynamics import build_dynamics
+from vimcert.errors import InputError
+from vimcert.robot import Workspace, load_robot
 
 
 def test_narrow_boxes_keep_the_first_order_score() -> None:
@@ -59,3 +63,21 @@ def test_min_eig_search_stays_below_pinocchio(seed: int, n: int) -> None:
     # the false variant, a bound raised by 5 % of the minimum, is caught where it converged
     if res.converged and lam > 0.0:
         assert res.lower + 0.05 * lam > lam
+
+
+@pytest.mark.slow
+def test_erd_ur5_min_eig_is_certified_positive_at_60000_boxes() -> None:
+    """The example-robot-data UR5 over its full URDF box: min eig H alone, 60000 boxes."""
+    try:
+        robot = load_robot("erd:ur5")
+    except InputError:
+        pytest.skip("example-robot-data is not installed")
+    dyn = build_dynamics(robot)
+    ws = Workspace.from_robot(robot)
+    s = bound_H_eig(dyn, ws, which="min", tol=0.02, budget_s=3600.0, max_boxes=60000)
+    lo, hi = np.asarray(ws.q_min), np.asarray(ws.q_max)
+    rng = np.random.default_rng(0)
+    pts = np.vstack([lo + (hi - lo) * rng.uniform(size=(2000, dyn.n)), s.argmax[None, :]])
+    lam = min(float(np.linalg.eigvalsh(crba(robot, x))[0]) for x in pts)
+    assert 0.0 < s.lower <= lam
+    assert s.lower >= 0.95 * lam  # within 5 % of Pinocchio's smallest sampled value

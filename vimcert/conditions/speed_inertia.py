@@ -1,4 +1,4 @@
-"""Certified inertia bounds for the per-joint speed bounds (:func:`.weighted_region.kinetic_speed_gains`).
+"""Certified inertia bounds for the per-joint speed bounds (:func:`.kinetic_speed.kinetic_speed_gains`).
 
 The speed bound of joint ``i`` goes through the kinetic energy: ``2T = e'^T H(q) e'`` is
 bounded over the set where ``Tdot >= 0`` is possible, then ``|e'_i|^2 <= 2T (H(q)^-1)_ii``.

@@ -42,12 +42,12 @@ from vimcert.crosscheck.families import (
     RATE_SAFETY,
     REVERSAL,
     REVERSAL_TIMES,
-    WORST_CASE_LATE,
     build_batch,
     closed_loop_modes,
     reversal_frequency,
-    worst_case_table,
 )
+from vimcert.crosscheck.joint_check import joint_check, merge_joints
+from vimcert.crosscheck.worst_case import concat_runs, worst_case_steps, worst_case_tables
 from vimcert.design.context import Context, gains_context
 from vimcert.design.gainsfile import GainsFile, load_gains
 from vimcert.errors import GainsError
@@ -445,7 +445,7 @@ def _scenario_sweep(
 
     run = run_batch(p, plan)
     rows = _scenario_verdicts(batch, run, bound, np.linalg.norm(p["x0"], axis=1), p["d_bar"])
-    joints = joint_check(gf, batch, run, p)
+    joints = joint_check(gf, batch, run, p, BOUND_TOLERANCE)
     work: dict[str, Any] = {
         "q_d": q_d.tolist(),
         "scenarios": len(batch),
@@ -460,15 +460,15 @@ def _scenario_sweep(
         work["worst_case"] = {"scenarios": 0, "skipped": "stiff batch: no fixed step grid"}
     elif len(table_batch) and budget.worst_case_cap > 0 and joints is not None:
         dt = plan.dt
-        steps = worst_case_steps(H_d, D, stiffness.base, dt, budget)
+        steps = worst_case_steps(H_d, D, stiffness.base, dt, budget.steps, budget.worst_case_cap)
         pt = table_batch.arrays()
-        _worst_case_tables(table_batch, pt, H_d, D, stiffness.base, dt, steps)
+        worst_case_tables(table_batch, pt, H_d, D, stiffness.base, dt, steps)
         run_t = run_batch(pt, replace(plan, steps=steps, horizon_s=steps * dt))
         rows += _scenario_verdicts(
             table_batch, run_t, bound, np.linalg.norm(pt["x0"], axis=1), pt["d_bar"]
         )
-        joints = _merge_joints(joints, joint_check(gf, table_batch, run_t, pt))
-        run = _concat_runs(run, run_t)  # one row per scenario, as the rows are ordered
+        joints = merge_joints(joints, joint_check(gf, table_batch, run_t, pt, BOUND_TOLERANCE))
+        run = concat_runs(run, run_t)  # one row per scenario, as the rows are ordered
         work["scenarios"] += len(table_batch)
         work["worst_case"] = {
             "scenarios": len(table_batch),
@@ -476,167 +476,3 @@ def _scenario_sweep(
             "horizon_s": steps * dt,
         }
     return _ScenarioSweep(rows, joints, run, work, d_bar)
-
-
-def worst_case_steps(
-    H: np.ndarray, D: np.ndarray, K: np.ndarray, dt: float, budget: FalsifyBudget
-) -> int:
-    """RK4 steps of the worst-case batch: the slowest mode settled to 0.1 %, within budget.
-
-    The worst case's peak is at :data:`WORST_CASE_LATE` of the horizon at the latest, so the
-    horizon is ``ln(1000) / lambda_slow / WORST_CASE_LATE``: at least ``budget.steps``, at
-    most :attr:`FalsifyBudget.worst_case_cap` steps.
-    """
-    n = H.shape[0]
-    a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(H, K), -np.linalg.solve(H, D)]])
-    slow = float(np.min(np.abs(np.linalg.eigvals(a).real)))
-    want = math.log(1000.0) / slow / WORST_CASE_LATE if slow > 0 else math.inf
-    cap = budget.worst_case_cap
-    need = cap if not math.isfinite(want) else math.ceil(want / dt)
-    return int(min(max(need, budget.steps), cap))
-
-
-def _concat_runs(a: BatchRun, b: BatchRun) -> BatchRun:
-    """Two batches on the same step as one (``b``'s rows after ``a``'s; the shorter padded
-    with NaN, which the plots leave out)."""
-    steps = max(a.t.size, b.t.size)
-
-    def pad(x: np.ndarray | None) -> np.ndarray | None:
-        if x is None:
-            return None
-        out = np.full((x.shape[0], steps, *x.shape[2:]), np.nan)
-        out[:, : x.shape[1]] = x
-        return out
-
-    def both(x: np.ndarray | None, y: np.ndarray | None) -> np.ndarray | None:
-        if x is None or y is None:
-            return None
-        return np.concatenate([x, y], axis=0)
-
-    def padded(x: np.ndarray | None, y: np.ndarray | None) -> np.ndarray | None:
-        return both(pad(x), pad(y))
-
-    x_norm = padded(a.x_norm, b.x_norm)
-    factors = padded(a.factors, b.factors)
-    assert x_norm is not None and factors is not None
-    return BatchRun(
-        t=a.t if a.t.size >= b.t.size else b.t,
-        x_norm=x_norm,
-        speed_ratio=np.concatenate([a.speed_ratio, b.speed_ratio]),
-        box_exit=np.concatenate([a.box_exit, b.box_exit]),
-        states=padded(a.states, b.states),
-        factors=factors,
-        w_norm=padded(a.w_norm, b.w_norm),
-        joint_peak=both(a.joint_peak, b.joint_peak),
-        work=a.work,
-    )
-
-
-def _merge_joints(a: dict[str, Any] | None, b: dict[str, Any] | None) -> dict[str, Any] | None:
-    """Two per-joint checks (:func:`joint_check`) of disjoint scenario sets as one.
-
-    Each ratio is already per its scenario's ``sup|d|``, so the merged ratio of a joint is
-    the larger; the stated bounds are those at the larger ``sup|d|`` (linear in it).
-    """
-    if a is None or b is None:
-        return a if b is None else b
-    ra = [*a["ratio_position"], *a["ratio_speed"]]
-    rb = [*b["ratio_position"], *b["ratio_speed"]]
-    worst = [max(x, y) for x, y in zip(ra, rb, strict=True)]
-    at = [
-        wa if x >= y else wb
-        for x, y, wa, wb in zip(ra, rb, a["worst_scenario"], b["worst_scenario"], strict=True)
-    ]
-    n = len(a["ratio_position"])
-    top = a if a["d_sup_Nm"] >= b["d_sup_Nm"] else b
-    return {
-        **a,
-        "scenarios": a["scenarios"] + b["scenarios"],
-        "d_sup_Nm": top["d_sup_Nm"],
-        "bound_position_rad": top["bound_position_rad"],
-        "bound_speed_rad_s": top["bound_speed_rad_s"],
-        "ratio_position": worst[:n],
-        "ratio_speed": worst[n:],
-        "worst_ratio": max(worst),
-        "worst_scenario": at,
-        "violations": [*a["violations"], *b["violations"]],
-    }
-
-
-def _worst_case_tables(
-    batch: Any,
-    p: dict[str, np.ndarray],
-    H_d: np.ndarray,
-    D: np.ndarray,
-    base: np.ndarray,
-    dt: float,
-    steps: int,
-) -> None:
-    """Fill the worst-case inputs of the batch's table scenarios (:func:`worst_case_table`).
-
-    Each is the linear loop's worst case at the set point with that scenario's constant
-    stiffness ``f0 K_lo``; its predicted linear peak is recorded beside the scenario.
-    """
-    rows = [m for m, code in enumerate(p["d_target"]) if code >= 0]
-    n = H_d.shape[0]
-    tables = np.zeros((len(rows), 2 * steps + 1, n))
-    p["d_row"] = np.full(len(batch.names), -1, dtype=int)
-    for r, m in enumerate(rows):
-        K = float(p["f0"][m]) * base
-        tables[r], t_peak, gain = worst_case_table(H_d, D, K, int(p["d_target"][m]), dt, steps)
-        p["d_row"][m] = r
-        batch.describe[m]["t_peak_s"] = t_peak
-        batch.describe[m]["linear_peak"] = gain * float(p["d_bar"][m])
-    p["d_table"] = tables
-    p["d_step"] = np.asarray(0.5 * dt)
-
-
-def joint_check(
-    gf: GainsFile, batch: Any, run: BatchRun, p: dict[str, np.ndarray]
-) -> dict[str, Any] | None:
-    """Each joint's peak against the file's per-joint ultimate bound, from ``x(0) = 0``.
-
-    From rest the state never leaves the ultimate set (the sublevel set of V that contains
-    it is invariant), so ``|e_i(t)| <= gamma_position_i sup|d|`` and ``|e'_i(t)| <=
-    gamma_speed_i sup|d|`` at every time: the peak over the run is the test. None when the
-    file states no per-joint bound (a file written before it was stated).
-    """
-    region = gf.report.get("region")
-    if not isinstance(region, dict) or run.joint_peak is None:
-        return None
-    gp, gs = region.get("gamma_position"), region.get("gamma_speed")
-    if not isinstance(gp, list) or not isinstance(gs, list):
-        return None
-    gains = np.asarray([*gp, *gs], dtype=float)
-    n = len(gp)
-    rest = [
-        m
-        for m in range(len(batch.names))
-        if float(np.linalg.norm(p["x0"][m])) == 0.0 and float(p["d_bar"][m]) > 0.0
-    ]
-    if not rest:
-        return None
-    ratios = np.vstack([run.joint_peak[m] / (gains * float(p["d_bar"][m])) for m in rest])
-    ratios = np.where(np.isfinite(ratios), ratios, np.inf)
-    worst = np.max(ratios, axis=0)
-    at = [batch.names[rest[int(i)]] for i in np.argmax(ratios, axis=0)]
-    violations = [
-        {"scenario": batch.names[m], "joint_ratio": float(np.max(ratios[k])), "ok": False}
-        for k, m in enumerate(rest)
-        if np.max(ratios[k]) > 1.0 + BOUND_TOLERANCE
-    ]
-    d = float(max(p["d_bar"][m] for m in rest))
-    return to_jsonable(
-        {
-            "scenarios": len(rest),
-            "d_sup_Nm": d,
-            "bound_position_rad": (gains[:n] * d).tolist(),
-            "bound_speed_rad_s": (gains[n:] * d).tolist(),
-            "ratio_position": worst[:n].tolist(),
-            "ratio_speed": worst[n:].tolist(),
-            "worst_ratio": float(np.max(worst)),
-            "worst_scenario": at,
-            "violations": violations,
-            "evidence": "sampled",
-        }
-    )

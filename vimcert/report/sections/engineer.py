@@ -197,29 +197,20 @@ def engineer_jobs(ctx: BuildContext) -> list[Job]:
     base = {"profile": ctx.profile.to_dict(), "robot": robot}
     deps = tuple(DEPENDS)
     designs = requests(ctx)
-    jobs = [
-        Job(
+
+    def design_job(key: str, weight: float) -> Job:
+        return Job(
             "engineer",
             f"engineer-{key}",
             {**base, "request": designs[key].to_dict()},
             deps,
             functools.partial(_requirement, ctx, key),
-            weight=6.0,
+            weight=weight,
         )
-        for key, _, _ in DESIGNS
-    ]
+
+    jobs = [design_job(key, 6.0) for key, _, _ in DESIGNS]
     if full:
-        key = PAPER_TASK[0]
-        jobs.append(
-            Job(
-                "engineer",
-                f"engineer-{key}",
-                {**base, "request": designs[key].to_dict()},
-                deps,
-                functools.partial(_requirement, ctx, key),
-                weight=8.0,
-            )
-        )
+        jobs.append(design_job(PAPER_TASK[0], 8.0))
     if full and "paper-eq37" in designs:
         jobs.append(
             Job(

@@ -12,8 +12,8 @@
   through the certified Jacobian bound over the whole joint box (:data:`PAPER_FORCE` at :data:`PAPER_FRAME`), with
   the paper's stiffness K = diag(180, 120) N m/rad: certified or not, per-joint ultimate
   bounds, gamma, decay, work, CPU and wall time, and the falsification's worst ratio of a
-  joint's peak to its certified bound (from rest; target: the tightest within 5x, ratio >=
-  0.2; the loosest, a speed, is stated beside it).
+  joint's peak to its certified bound (from rest; target: every joint's position and speed
+  bound within 5x of its peak, so the loosest ratio >= 0.2; the tightest is stated beside it).
 * ``ur5 tool wrench`` (not in ``--quick``): the UR5 as shipped (``erd:ur5``) about its home
   pose +-:data:`UR5_TASK_BOX` rad, 20 N and 2 N m at ``tool0`` through the certified Jacobian
   bound, K = 200 N m/rad, checks of :data:`UR5_TASK_CHECK_BOXES` boxes, the same columns as
@@ -226,8 +226,8 @@ def task_figure(
         name=name,
         value=wall_s,
         unit="s",
-        target="certified; the tightest joint bound within 5x of the peak (ratio >= 0.2)",
-        meets_target=bool(res.certified and worst is not None and worst >= 0.2),
+        target="certified; every joint bound within 5x of its peak (loosest ratio >= 0.2)",
+        meets_target=bool(res.certified and loosest is not None and loosest >= 0.2),
         detail=(
             f"certified {'yes' if res.certified else 'no'} ({res.status}); D = diag"
             f"{tuple(round(float(d), 3) for d in np.diag(res.gains.D))} N m s/rad; {joints}; "

@@ -80,6 +80,45 @@ def run_main(*args: str) -> CliResult:
     return CliResult(int(code) if code is not None else 0, out.getvalue(), err.getvalue())
 
 
+def run_verify_simulate(path: Path, *args: str) -> tuple[CliResult, Any]:
+    """``verify PATH --simulate --json ARGS`` in this process, and the falsification it ran.
+
+    The falsification is the CLI's own (:func:`vimcert.crosscheck.falsify_gains` with its
+    default budget, watched, not replaced): a module fixture shares one run between the CLI
+    test and the tests of the result's arrays, which the JSON does not carry.
+    """
+    import vimcert.crosscheck.summary as summary
+
+    seen: list[Any] = []
+    real = summary.falsify_gains
+
+    def watched(*a: Any, **kw: Any) -> Any:
+        seen.append(real(*a, **kw))
+        return seen[-1]
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(summary, "falsify_gains", watched)
+        result = run_main("verify", str(path), "--simulate", "--json", *args)
+    assert len(seen) == 1, (result.code, result.stderr)
+    return result, seen[0]
+
+
+@pytest.fixture(scope="session")
+def planar2_iss_design() -> Any:
+    """The certified planar2 ``iss`` design (K >= diag(180, 120), damping-only, margin 0.01).
+
+    Designed once for the tests that only read it; take ``gains_document()`` (a new dict).
+    """
+    from vimcert.design import DesignSpec, design_gains
+
+    res = design_gains(
+        DesignSpec("iss", k_min=(180.0, 120.0), objective="damping-only", margin=0.01),
+        robot="planar2",
+    )
+    assert res.certified
+    return res
+
+
 def assert_one_line_error(result: CliResult, code: int = 2, contains: str = "") -> None:
     """Assert a CLI failure is exactly one line on stderr, no traceback, with ``code``."""
     from vimcert.cli._common import STAGE_PREFIX

@@ -254,15 +254,13 @@ def _oracle_min(model: pin.Model, names: tuple[str, ...], doc: dict[str, Any], r
 
 
 @pytest.fixture(scope="module")
-def planar_design(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+def planar_design(
+    tmp_path_factory: pytest.TempPathFactory, planar2_iss_design: Any
+) -> tuple[Path, dict[str, Any]]:
     """A certified planar2 iss design, saved (the API: a module fixture has no capsys)."""
-    from vimcert.design import DesignSpec, design_gains, save_gains
+    from vimcert.design import save_gains
 
-    res = design_gains(
-        DesignSpec("iss", k_min=(180.0, 120.0), objective="damping-only", margin=0.01),
-        robot="planar2",
-    )
-    assert res.certified
+    res = planar2_iss_design  # PLANAR_ISS through the API, designed once for the session
     path = tmp_path_factory.mktemp("design") / "g.yaml"
     save_gains(path, res.gains_document())
     return path, res.gains_document()

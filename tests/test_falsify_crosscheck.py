@@ -11,10 +11,11 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pytest
-from conftest import run_inproc
+from conftest import CliResult, run_inproc, run_verify_simulate
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -39,13 +40,24 @@ def _design(condition: str) -> dict:
 
 
 @pytest.fixture(scope="module")
-def iss_doc() -> dict:
-    return _design("iss")
+def iss_doc(planar2_iss_design: Any) -> dict:
+    # the spec of _design("iss"), designed once for the session
+    return planar2_iss_design.gains_document(robot_key="robot", robot_value="planar2")
 
 
 @pytest.fixture(scope="module")
-def iss_result(iss_doc: dict):
-    return falsify_gains(gains_from_dict(iss_doc))
+def iss_verify_simulate(
+    tmp_path_factory: pytest.TempPathFactory, iss_doc: dict
+) -> tuple[CliResult, Any]:
+    """``verify --simulate --no-bisect --json`` on the saved design, and its falsification."""
+    path = tmp_path_factory.mktemp("iss") / "iss.yaml"
+    save_gains(path, iss_doc)
+    return run_verify_simulate(path, "--no-bisect")
+
+
+@pytest.fixture(scope="module")
+def iss_result(iss_verify_simulate: tuple[CliResult, Any]):
+    return iss_verify_simulate[1]
 
 
 def test_iss_design_stays_inside_its_certified_bound(iss_result) -> None:
@@ -193,16 +205,18 @@ def test_batch_integrator_matches_scipy_on_pinocchio_inertia() -> None:
 
 
 def test_verify_simulate_cli_json_and_violation_exit(
-    capsys: pytest.CaptureFixture[str], tmp_path, iss_doc: dict
+    capsys: pytest.CaptureFixture[str],
+    tmp_path,
+    iss_doc: dict,
+    iss_verify_simulate: tuple[CliResult, Any],
 ) -> None:
-    path = tmp_path / "iss.yaml"
-    save_gains(path, iss_doc)
-    out = run_inproc(capsys, "verify", str(path), "--simulate", "--no-bisect", "--json")
+    out = iss_verify_simulate[0]
     assert out.code == 0, out.stderr
     doc = json.loads(out.stdout)
     assert doc["simulation"]["ok"] and doc["simulation"]["verdict"] == "inside the certified bound"
     # a file whose stated bound is far too tight: the simulation contradicts it
     bad = {**iss_doc, "iss": {**iss_doc["iss"], "gamma": 1e-3, "p2": iss_doc["iss"]["p1"]}}
+    path = tmp_path / "iss.yaml"
     save_gains(path, bad)
     out = run_inproc(capsys, "verify", str(path), "--simulate", "--no-bisect", "--json")
     assert out.code == 1, out.stderr

@@ -12,11 +12,12 @@ from __future__ import annotations
 import json
 from collections import defaultdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 import yaml
-from conftest import run_inproc, run_main
+from conftest import CliResult, run_inproc, run_main, run_verify_simulate
 
 from vimcert.crosscheck import FalsifyBudget, falsify_gains
 from vimcert.design.gainsfile import load_gains
@@ -35,8 +36,14 @@ def gains_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def result(gains_path: Path):
-    return falsify_gains(gains_path)
+def verify_simulate(gains_path: Path) -> tuple[CliResult, Any]:
+    """``verify --simulate --json`` on the design, and the falsification it ran (one run)."""
+    return run_verify_simulate(gains_path)
+
+
+@pytest.fixture(scope="module")
+def result(verify_simulate: tuple[CliResult, Any]):
+    return verify_simulate[1]
 
 
 #: Without the worst-case batch: for checks of the norm bound, or of a claim the ordinary
@@ -80,10 +87,8 @@ def test_every_scenario_inside_the_weighted_bound(result) -> None:
     assert np.all(run.w_norm[finite] ** 2 >= bound.weight_floor * run.x_norm[finite] ** 2)
 
 
-def test_cli_verify_simulate_reports_inside(
-    capsys: pytest.CaptureFixture[str], gains_path: Path
-) -> None:
-    r = run_inproc(capsys, "verify", str(gains_path), "--simulate", "--json")
+def test_cli_verify_simulate_reports_inside(verify_simulate: tuple[CliResult, Any]) -> None:
+    r = verify_simulate[0]
     assert r.code == 0, r.stderr
     sim = json.loads(r.stdout)["simulation"]
     assert sim["ok"] and sim["violations"] == 0

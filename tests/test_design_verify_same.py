@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from conftest import run_inproc
+from conftest import run_inproc, run_main
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -104,12 +104,25 @@ def test_planar2_paper_design_verifies_with_its_companion(
     _assert_reproduced(d_code, design, v_code, ver)
 
 
-def test_planar2_weighted_design_verifies_with_the_same_region(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    out = tmp_path / "g.yaml"
+@pytest.fixture(scope="module")
+def planar_weighted(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, Any]:
+    """The planar2 iss-weighted design of issue 11 (|d| <= 5 N m, |x(0)| <= 0.2), saved.
+
+    ``design -o --json`` once (a module fixture has no capsys) for the tests that only read
+    the file and the design's document.
+    """
+    out = tmp_path_factory.mktemp("weighted") / "g.yaml"
     args = ("--robot", "planar2", "--k-min", "30", "--vmax", "16", "--d-max", "5")
-    d_code, design = _design(capsys, out, *args, "--x0-max", "0.2", "--objective", "damping-only")
+    res = run_main(
+        "design", *args, "--x0-max", "0.2", "--objective", "damping-only", "-o", str(out), "--json"
+    )
+    return out, res.code, json.loads(res.stdout)
+
+
+def test_planar2_weighted_design_verifies_with_the_same_region(
+    planar_weighted: tuple[Path, int, Any], capsys: pytest.CaptureFixture[str]
+) -> None:
+    out, d_code, design = planar_weighted
     assert d_code == 0 and design["certified"] and design["region"]["d_max"] >= 5.0
     v_code, ver = _verify(capsys, out)
     _assert_reproduced(d_code, design, v_code, ver)
@@ -395,11 +408,9 @@ def test_the_documents_carry_their_units(
 
 
 def test_verify_judges_the_files_requirement_as_design_does(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], planar_weighted: tuple[Path, int, Any]
 ) -> None:
-    out = tmp_path / "g.yaml"
-    args = ("--robot", "planar2", "--k-min", "30", "--vmax", "16", "--d-max", "5")
-    d_code, design = _design(capsys, out, *args, "--objective", "damping-only")
+    out, d_code, design = planar_weighted  # the file requires |d| <= 5 N m and |x(0)| <= 0.2
     assert d_code == 0 and design["region"]["d_max"] >= 5.0
     v_code, ver = _verify(capsys, out)
     assert v_code == 0 and ver["ok"] and "requirement_missed" not in ver["checks"][0]

@@ -119,6 +119,21 @@ def planar2_iss_design() -> Any:
     return res
 
 
+@pytest.fixture(scope="session")
+def planar2_weighted_design(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, Any]:
+    """``design`` of issue 11's planar2 iss-weighted requirement, saved: (file, exit, JSON).
+
+    |d| <= 5 N m, |x(0)| <= 0.2, K >= 30 N m/rad, |qdot| <= 16 rad/s, damping-only; designed
+    once for the tests that only read the file and the design's document.
+    """
+    out = tmp_path_factory.mktemp("weighted") / "g.yaml"
+    args = ("--robot", "planar2", "--k-min", "30", "--vmax", "16", "--d-max", "5")
+    res = run_main(
+        "design", *args, "--x0-max", "0.2", "--objective", "damping-only", "-o", str(out), "--json"
+    )
+    return out, res.code, json.loads(res.stdout)
+
+
 def assert_one_line_error(result: CliResult, code: int = 2, contains: str = "") -> None:
     """Assert a CLI failure is exactly one line on stderr, no traceback, with ``code``."""
     from vimcert.cli._common import STAGE_PREFIX

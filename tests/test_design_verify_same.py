@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from conftest import run_inproc, run_main
+from conftest import run_inproc
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -105,18 +105,9 @@ def test_planar2_paper_design_verifies_with_its_companion(
 
 
 @pytest.fixture(scope="module")
-def planar_weighted(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, Any]:
-    """The planar2 iss-weighted design of issue 11 (|d| <= 5 N m, |x(0)| <= 0.2), saved.
-
-    ``design -o --json`` once (a module fixture has no capsys) for the tests that only read
-    the file and the design's document.
-    """
-    out = tmp_path_factory.mktemp("weighted") / "g.yaml"
-    args = ("--robot", "planar2", "--k-min", "30", "--vmax", "16", "--d-max", "5")
-    res = run_main(
-        "design", *args, "--x0-max", "0.2", "--objective", "damping-only", "-o", str(out), "--json"
-    )
-    return out, res.code, json.loads(res.stdout)
+def planar_weighted(planar2_weighted_design: tuple[Path, int, Any]) -> tuple[Path, int, Any]:
+    """The planar2 iss-weighted design of issue 11 (|d| <= 5 N m, |x(0)| <= 0.2), saved."""
+    return planar2_weighted_design
 
 
 def test_planar2_weighted_design_verifies_with_the_same_region(
@@ -309,16 +300,13 @@ def test_weakened_gains_are_refused_whatever_the_file_claims(
     assert _planar_oracle(doc) >= ver["checks"][0]["margin_lower"] - 1e-9
 
 
-@settings(
-    max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
-@given(d_scale=st.floats(0.02, 1.5), seed=st.integers(0, 100))
-def test_verify_agrees_with_the_oracle_on_rescaled_damping(
+def _agrees_with_the_oracle(
     planar_design: tuple[Path, dict[str, Any]],
     capsys: pytest.CaptureFixture[str],
     d_scale: float,
     seed: int,
 ) -> None:
+    """verify on damping scaled by ``d_scale`` against the sampled Pinocchio oracle."""
     path, doc = planar_design
     bad = _tampered(path, doc, d_scale)
     sampled = _planar_oracle(yaml.safe_load(bad.read_text()), seed)
@@ -328,6 +316,34 @@ def test_verify_agrees_with_the_oracle_on_rescaled_damping(
         assert code == 0 and sampled >= check["margin_lower"] - 1e-9
     if sampled < 0.01:  # a sampled violation is never certified
         assert code == 1 and not check["certified"]
+
+
+_SCALES = {"d_scale": st.floats(0.02, 1.5), "seed": st.integers(0, 100)}
+_FIXTURES = [HealthCheck.function_scoped_fixture]
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=_FIXTURES)
+@given(**_SCALES)
+def test_verify_agrees_with_the_oracle_on_rescaled_damping(
+    planar_design: tuple[Path, dict[str, Any]],
+    capsys: pytest.CaptureFixture[str],
+    d_scale: float,
+    seed: int,
+) -> None:
+    # the fixed true and false variants are test_weakened_gains_are_refused_whatever_...
+    _agrees_with_the_oracle(planar_design, capsys, d_scale, seed)
+
+
+@pytest.mark.slow  # the same property on more scales
+@settings(max_examples=16, deadline=None, suppress_health_check=_FIXTURES)
+@given(**_SCALES)
+def test_verify_agrees_with_the_oracle_on_many_rescaled_dampings(
+    planar_design: tuple[Path, dict[str, Any]],
+    capsys: pytest.CaptureFixture[str],
+    d_scale: float,
+    seed: int,
+) -> None:
+    _agrees_with_the_oracle(planar_design, capsys, d_scale, seed)
 
 
 @pytest.mark.parametrize(

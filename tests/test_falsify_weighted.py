@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
-from conftest import CliResult, run_inproc, run_main, run_verify_simulate
+from conftest import CliResult, run_inproc, run_verify_simulate
 
 from vimcert.crosscheck import FalsifyBudget, falsify_gains
 from vimcert.design.gainsfile import load_gains
@@ -28,10 +28,10 @@ _OBJECTIVE = ("--objective", "damping-only")
 
 
 @pytest.fixture(scope="module")
-def gains_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    path = tmp_path_factory.mktemp("weighted") / "g.yaml"
-    r = run_main(*_DESIGN, "--d-max", "5", "--x0-max", "0.2", *_OBJECTIVE, "-o", str(path))
-    assert r.code == 0, r.stderr
+def gains_path(planar2_weighted_design: tuple[Path, int, Any]) -> Path:
+    # _DESIGN with --d-max 5 --x0-max 0.2 and _OBJECTIVE, designed once for the session
+    path, code, _ = planar2_weighted_design
+    assert code == 0
     return path
 
 

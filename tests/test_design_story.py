@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -35,14 +36,10 @@ README_DESIGN = (
 
 
 @pytest.fixture(scope="module")
-def readme_design(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
-    """The README's planar2 design, saved (module scope: one design for the module)."""
-    from vimcert.cli import main
-
-    out = tmp_path_factory.mktemp("story") / "g.yaml"
-    with pytest.raises(SystemExit) as stop:
-        main([*README_DESIGN, "-o", str(out), "--json", "--budget", "60"])
-    assert stop.value.code == 0
+def readme_design(planar2_weighted_design: tuple[Path, int, Any]) -> tuple[dict, Path]:
+    """The README's planar2 design, saved (README_DESIGN, designed once for the session)."""
+    out, code, _ = planar2_weighted_design
+    assert code == 0
     return yaml.safe_load(out.read_text()), out
 
 

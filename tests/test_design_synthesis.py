@@ -50,11 +50,10 @@ def _iss_min(g: Gains, H: np.ndarray, Hd: np.ndarray) -> float:
 
 
 @pytest.fixture(scope="module")
-def iss_design(ctx: object) -> object:
-    spec = DesignSpec(
-        "iss", k_min=(180.0, 120.0), objective="damping-only", margin=0.01, budget_s=30
-    )
-    return design_gains(spec, context=ctx)  # type: ignore[arg-type]
+def iss_design(planar2_iss_design: object) -> object:
+    # DesignSpec("iss", k_min=(180, 120), objective="damping-only", margin=0.01) on
+    # planar2, designed once for the session
+    return planar2_iss_design
 
 
 @pytest.fixture(scope="module")

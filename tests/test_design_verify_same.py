@@ -104,12 +104,16 @@ def test_planar2_paper_design_verifies_with_its_companion(
     _assert_reproduced(d_code, design, v_code, ver)
 
 
+@pytest.fixture(scope="module")
+def planar_weighted(planar2_weighted_design: tuple[Path, int, Any]) -> tuple[Path, int, Any]:
+    """The planar2 iss-weighted design of issue 11 (|d| <= 5 N m, |x(0)| <= 0.2), saved."""
+    return planar2_weighted_design
+
+
 def test_planar2_weighted_design_verifies_with_the_same_region(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    planar_weighted: tuple[Path, int, Any], capsys: pytest.CaptureFixture[str]
 ) -> None:
-    out = tmp_path / "g.yaml"
-    args = ("--robot", "planar2", "--k-min", "30", "--vmax", "16", "--d-max", "5")
-    d_code, design = _design(capsys, out, *args, "--x0-max", "0.2", "--objective", "damping-only")
+    out, d_code, design = planar_weighted
     assert d_code == 0 and design["certified"] and design["region"]["d_max"] >= 5.0
     v_code, ver = _verify(capsys, out)
     _assert_reproduced(d_code, design, v_code, ver)
@@ -254,15 +258,13 @@ def _oracle_min(model: pin.Model, names: tuple[str, ...], doc: dict[str, Any], r
 
 
 @pytest.fixture(scope="module")
-def planar_design(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+def planar_design(
+    tmp_path_factory: pytest.TempPathFactory, planar2_iss_design: Any
+) -> tuple[Path, dict[str, Any]]:
     """A certified planar2 iss design, saved (the API: a module fixture has no capsys)."""
-    from vimcert.design import DesignSpec, design_gains, save_gains
+    from vimcert.design import save_gains
 
-    res = design_gains(
-        DesignSpec("iss", k_min=(180.0, 120.0), objective="damping-only", margin=0.01),
-        robot="planar2",
-    )
-    assert res.certified
+    res = planar2_iss_design  # PLANAR_ISS through the API, designed once for the session
     path = tmp_path_factory.mktemp("design") / "g.yaml"
     save_gains(path, res.gains_document())
     return path, res.gains_document()
@@ -298,16 +300,13 @@ def test_weakened_gains_are_refused_whatever_the_file_claims(
     assert _planar_oracle(doc) >= ver["checks"][0]["margin_lower"] - 1e-9
 
 
-@settings(
-    max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
-@given(d_scale=st.floats(0.02, 1.5), seed=st.integers(0, 100))
-def test_verify_agrees_with_the_oracle_on_rescaled_damping(
+def _agrees_with_the_oracle(
     planar_design: tuple[Path, dict[str, Any]],
     capsys: pytest.CaptureFixture[str],
     d_scale: float,
     seed: int,
 ) -> None:
+    """verify on damping scaled by ``d_scale`` against the sampled Pinocchio oracle."""
     path, doc = planar_design
     bad = _tampered(path, doc, d_scale)
     sampled = _planar_oracle(yaml.safe_load(bad.read_text()), seed)
@@ -317,6 +316,34 @@ def test_verify_agrees_with_the_oracle_on_rescaled_damping(
         assert code == 0 and sampled >= check["margin_lower"] - 1e-9
     if sampled < 0.01:  # a sampled violation is never certified
         assert code == 1 and not check["certified"]
+
+
+_SCALES = {"d_scale": st.floats(0.02, 1.5), "seed": st.integers(0, 100)}
+_FIXTURES = [HealthCheck.function_scoped_fixture]
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=_FIXTURES)
+@given(**_SCALES)
+def test_verify_agrees_with_the_oracle_on_rescaled_damping(
+    planar_design: tuple[Path, dict[str, Any]],
+    capsys: pytest.CaptureFixture[str],
+    d_scale: float,
+    seed: int,
+) -> None:
+    # the fixed true and false variants are test_weakened_gains_are_refused_whatever_...
+    _agrees_with_the_oracle(planar_design, capsys, d_scale, seed)
+
+
+@pytest.mark.slow  # the same property on more scales
+@settings(max_examples=16, deadline=None, suppress_health_check=_FIXTURES)
+@given(**_SCALES)
+def test_verify_agrees_with_the_oracle_on_many_rescaled_dampings(
+    planar_design: tuple[Path, dict[str, Any]],
+    capsys: pytest.CaptureFixture[str],
+    d_scale: float,
+    seed: int,
+) -> None:
+    _agrees_with_the_oracle(planar_design, capsys, d_scale, seed)
 
 
 @pytest.mark.parametrize(
@@ -397,11 +424,9 @@ def test_the_documents_carry_their_units(
 
 
 def test_verify_judges_the_files_requirement_as_design_does(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], planar_weighted: tuple[Path, int, Any]
 ) -> None:
-    out = tmp_path / "g.yaml"
-    args = ("--robot", "planar2", "--k-min", "30", "--vmax", "16", "--d-max", "5")
-    d_code, design = _design(capsys, out, *args, "--objective", "damping-only")
+    out, d_code, design = planar_weighted  # the file requires |d| <= 5 N m and |x(0)| <= 0.2
     assert d_code == 0 and design["region"]["d_max"] >= 5.0
     v_code, ver = _verify(capsys, out)
     assert v_code == 0 and ver["ok"] and "requirement_missed" not in ver["checks"][0]

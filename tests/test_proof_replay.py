@@ -37,14 +37,32 @@ def _audit(name: str) -> tuple[dict[str, Any], dict[str, Any]]:
         return r.json(), json.loads(saved.read_text())
 
 
+@functools.cache
+def _replayed(name: str) -> tuple[int, dict[str, Any]]:
+    """``vimcert replay --json`` of :func:`_audit`'s two documents: its exit code and its
+    JSON (one run per derivation, shared by the API and the command tests)."""
+    import tempfile
+
+    doc, derivation = _audit(name)
+    with tempfile.TemporaryDirectory() as tmp:
+        recs, der = Path(tmp) / "records.json", Path(tmp) / "derivation.json"
+        recs.write_text(json.dumps(doc))
+        der.write_text(json.dumps(derivation))
+        r = run_main("replay", str(recs), str(der), "--json")
+        return r.code, r.json()
+
+
 @pytest.mark.parametrize("name", ["park-choi-2020", "corrected-iss"])
 def test_every_verified_step_replays(name: str) -> None:
-    doc, derivation = _audit(name)
-    results = replay(doc, derivation)
-    assert [r.step for r in results] == [s["id"] for s in doc["steps"]]
-    assert all(r.outcome != "rejected" for r in results), [r for r in results if r.reason]
-    replayed = [r for r in results if r.outcome == "replayed"]
+    doc, _ = _audit(name)
+    code, out = _replayed(name)
+    results = out["steps"]
+    assert [r["step"] for r in results] == [s["id"] for s in doc["steps"]]
+    assert all(r["outcome"] != "rejected" for r in results), [r for r in results if r["reason"]]
+    assert code == 0 and out["ok"] and out["rejected"] == 0
+    replayed = [r for r in results if r["outcome"] == "replayed"]
     assert len(replayed) == sum(s["verdict"] == "verified" for s in doc["steps"]) > 3
+    assert out["replayed"] == len(replayed)
 
 
 def test_the_checker_rejects_a_tampered_record() -> None:
@@ -67,8 +85,15 @@ def test_the_checker_rejects_a_tampered_record() -> None:
         )
     bad = copy.deepcopy(doc)
     next(s for s in bad["steps"] if s["id"] == "eq28")["record"]["dimension"] = 1
-    out = {r.step: r for r in replay(bad, derivation)}
+    out = {r.step: r for r in replay(_only(bad, "eq27", "eq28"), derivation)}
     assert out["eq28"].outcome == "rejected" and out["eq27"].outcome == "replayed"
+
+
+def _only(doc: dict[str, Any], *ids: str) -> dict[str, Any]:
+    """``doc`` with only the step records ``ids``: :func:`replay` judges each record on its
+    own, so a test about some records replays those (the full document replays in
+    :func:`test_every_verified_step_replays` and the replay command's first run)."""
+    return {**doc, "steps": [s for s in doc["steps"] if s["id"] in ids]}
 
 
 def _moved(doc: dict[str, Any], rehash: bool, derivation: dict[str, Any]) -> dict[str, Any]:
@@ -91,7 +116,8 @@ def _moved(doc: dict[str, Any], rehash: bool, derivation: dict[str, Any]) -> dic
 @pytest.mark.parametrize("rehash", [True])
 def test_a_record_moved_to_another_step_is_rejected(rehash: bool) -> None:
     doc, derivation = _audit("park-choi-2020")
-    out = {r.step: r for r in replay(_moved(doc, rehash, derivation), derivation)}
+    moved = _only(_moved(doc, rehash, derivation), "eq17", "eq18")
+    out = {r.step: r for r in replay(moved, derivation)}
     assert out["eq18"].outcome == "rejected", out["eq18"]
     assert out["eq17"].outcome == "replayed"  # the record in its own place still replays
     why = "another statement" if not rehash else "not about this step's sides"
@@ -105,15 +131,15 @@ def test_a_record_moved_without_its_hash_is_rejected() -> None:
 
 def test_the_replay_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     doc, derivation = _audit("park-choi-2020")
+    code, out = _replayed("park-choi-2020")  # the whole document, as the command's true case
+    assert code == 0
+    assert out["rejected"] == 0 and out["replayed"] > 10
     recs, der = tmp_path / "records.json", tmp_path / "derivation.json"
-    recs.write_text(json.dumps(doc))
     der.write_text(json.dumps(derivation))
+    recs.write_text(json.dumps(_only(_moved(doc, False, derivation), "eq17", "eq18")))
     r = run_inproc(capsys, "replay", str(recs), str(der), "--json")
-    assert r.code == 0, r.stderr
-    assert r.json()["rejected"] == 0 and r.json()["replayed"] > 10
+    assert r.code == 1 and r.json()["rejected"] == 1 and r.json()["replayed"] == 1
     recs.write_text(json.dumps(_moved(doc, False, derivation)))
-    r = run_inproc(capsys, "replay", str(recs), str(der), "--json")
-    assert r.code == 1 and r.json()["rejected"] == 1
     # another derivation's document: every record is rejected
     other = copy.deepcopy(derivation)
     other["title"] = "edited"

@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
-import functools
 import html as html_lib
 import json
 import re
 import shutil
-import subprocess
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+from chromium_support import Browser
 from report_support import quick_files
 
 CHROMIUM = next(
@@ -20,37 +20,23 @@ CHROMIUM = next(
 )
 
 
-def screenshot(html: Path, png: Path, profile: Path, height: int = 3000) -> None:
-    """Headless Chromium screenshot of ``html`` (no network, no first-run chatter)."""
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Browser]:
+    """One headless Chromium for every test of this file (closed, and waited for, by the
+    last one's teardown)."""
     assert CHROMIUM is not None
-    subprocess.run(
-        [
-            CHROMIUM,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--no-first-run",
-            "--disable-sync",
-            f"--user-data-dir={profile}",
-            f"--screenshot={png}",
-            f"--window-size=1200,{height}",
-            html.resolve().as_uri(),
-        ],
-        capture_output=True,
-        timeout=120,
-        check=False,
-    )
+    session = Browser(CHROMIUM, Path(tempfile.mkdtemp(prefix="vimcert-chromium-profile-")))
+    yield session
+    session.close()
 
 
 @pytest.mark.chromium
 @pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary (apt-get install chromium)")
-def test_screenshot_is_not_blank(tmp_path: Path) -> None:
+def test_screenshot_is_not_blank(tmp_path: Path, browser: Browser) -> None:
     import matplotlib.image
 
     png = tmp_path / "report.png"
-    screenshot(quick_files()["html"], png, tmp_path / "profile")
+    browser.screenshot(quick_files()["html"], png, 1200, 3000)
     assert png.is_file(), "chromium wrote no screenshot"
     pixels = matplotlib.image.imread(str(png))[..., :3]
     ink = np.mean(np.any(pixels < 0.6, axis=-1))  # dark pixels: text, rules, plots
@@ -61,13 +47,13 @@ def test_screenshot_is_not_blank(tmp_path: Path) -> None:
 
 @pytest.mark.chromium
 @pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary (apt-get install chromium)")
-def test_blank_page_fails_the_same_check(tmp_path: Path) -> None:
+def test_blank_page_fails_the_same_check(tmp_path: Path, browser: Browser) -> None:
     import matplotlib.image
 
     blank = tmp_path / "blank.html"
     blank.write_text("<!DOCTYPE html><html><body></body></html>")
     png = tmp_path / "blank.png"
-    screenshot(blank, png, tmp_path / "profile", height=600)
+    browser.screenshot(blank, png, 1200, 600)
     pixels = matplotlib.image.imread(str(png))[..., :3]
     assert np.mean(np.any(pixels < 0.6, axis=-1)) <= 0.01
 
@@ -102,31 +88,13 @@ _OLD_RULES = (
 _HIDE_PROBES = "<style>#measure, #vimcert-measure { display: none !important; }</style>"
 
 
-def _dump_dom(page: str, width: int, where: Path) -> str:
-    """The DOM of ``page`` after loading at ``width`` px in headless Chromium."""
+def _dump_dom(browser: Browser, page: str, width: int, where: Path) -> str:
+    """The DOM of ``page`` after loading at ``width`` px in headless Chromium, once both
+    probes have written their findings."""
     probe = where / f"probe-{width}.html"
     probe.write_text(page, encoding="utf-8")
-    assert CHROMIUM is not None
-    proc = subprocess.run(
-        [
-            CHROMIUM,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--no-first-run",
-            f"--user-data-dir={where / 'profile'}",
-            f"--window-size={width},2000",
-            "--virtual-time-budget=5000",
-            "--dump-dom",
-            probe.resolve().as_uri(),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=180,
-        check=False,
-    )
-    assert proc.stdout, proc.stderr[-500:]
-    return proc.stdout
+    ready = "document.getElementById('measure') && document.getElementById('vimcert-measure')"
+    return browser.dom(probe, width, 2000, ready)
 
 
 def _probed(page: str) -> str:
@@ -136,11 +104,16 @@ def _probed(page: str) -> str:
     return page.replace("</body>", f"<script>{script}</script>{_MEASURE}</body>")
 
 
-@functools.lru_cache(maxsize=1)
-def _report_dom_1280() -> str:
-    """The quick report's DOM at 1280 px with both probes: one Chromium run for two tests."""
-    page = quick_files()["html"].read_text(encoding="utf-8")
-    return _dump_dom(_probed(page), 1280, Path(tempfile.mkdtemp(prefix="vimcert-chromium-")))
+_DOMS: dict[int, str] = {}
+
+
+def _report_dom_1280(browser: Browser) -> str:
+    """The quick report's DOM at 1280 px with both probes: one page load for two tests."""
+    if 1280 not in _DOMS:
+        page = quick_files()["html"].read_text(encoding="utf-8")
+        where = Path(tempfile.mkdtemp(prefix="vimcert-chromium-"))
+        _DOMS[1280] = _dump_dom(browser, _probed(page), 1280, where)
+    return _DOMS[1280]
 
 
 def _findings(dom: str) -> dict[str, object]:
@@ -153,12 +126,13 @@ def _findings(dom: str) -> dict[str, object]:
 
 @pytest.mark.chromium
 @pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary (apt-get install chromium)")
-def test_no_equation_is_wider_than_its_column() -> None:
+def test_no_equation_is_wider_than_its_column(browser: Browser) -> None:
     """At 1280 px every equation fits its column (it breaks, it does not even need its
     scroll bar) and its tag stays inside the page. Measured in a copy of the page with a
     measuring script: the body's scroll width exceeds its width exactly when it overflows."""
-    match = re.search(r'<pre id="measure">(.*?)</pre>', _report_dom_1280(), re.S)
-    assert match is not None, _report_dom_1280()[-500:]
+    dom = _report_dom_1280(browser)
+    match = re.search(r'<pre id="measure">(.*?)</pre>', dom, re.S)
+    assert match is not None, dom[-500:]
     rows = [line.split() for line in match.group(1).strip().splitlines()]
     assert len(rows) > 40
     too_wide = [r[0] for r in rows if int(r[1]) > int(r[2]) + 1]
@@ -167,21 +141,23 @@ def test_no_equation_is_wider_than_its_column() -> None:
     assert clipped_tags == [], clipped_tags
 
 
-def _layout(page: str, width: int, tmp_path: Path) -> dict[str, object]:
+def _layout(browser: Browser, page: str, width: int, tmp_path: Path) -> dict[str, object]:
     """The layout probe's findings for ``page`` at ``width`` px (headless Chromium)."""
     if width == 1280 and page == quick_files()["html"].read_text(encoding="utf-8"):
-        return _findings(_report_dom_1280())
-    return _findings(_dump_dom(_probed(page), width, tmp_path))
+        return _findings(_report_dom_1280(browser))
+    return _findings(_dump_dom(browser, _probed(page), width, tmp_path))
 
 
 @pytest.mark.chromium
 @pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary (apt-get install chromium)")
 @pytest.mark.parametrize("width", [1280, 800])
-def test_matrices_equations_and_numbers_lay_out(tmp_path: Path, width: int) -> None:
+def test_matrices_equations_and_numbers_lay_out(
+    tmp_path: Path, width: int, browser: Browser
+) -> None:
     """Every matrix keeps a gap between its columns, no equation needs its scroll bar at
     800 px, the page never scrolls sideways, and no number in a table cell is split across
     two lines."""
-    found = _layout(quick_files()["html"].read_text(encoding="utf-8"), width, tmp_path)
+    found = _layout(browser, quick_files()["html"].read_text(encoding="utf-8"), width, tmp_path)
     assert found["collapsed"] == [], found["collapsed"]
     assert found["broken"] == [], found["broken"]
     assert found["overflow"] == [], found["overflow"]
@@ -190,8 +166,8 @@ def test_matrices_equations_and_numbers_lay_out(tmp_path: Path, width: int) -> N
 
 @pytest.mark.chromium
 @pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary (apt-get install chromium)")
-def test_the_layout_probe_catches_the_old_rules(tmp_path: Path) -> None:
+def test_the_layout_probe_catches_the_old_rules(tmp_path: Path, browser: Browser) -> None:
     page = quick_files()["html"].read_text(encoding="utf-8")
-    found = _layout(page.replace("</head>", _OLD_RULES + "</head>"), 800, tmp_path)
+    found = _layout(browser, page.replace("</head>", _OLD_RULES + "</head>"), 800, tmp_path)
     assert found["collapsed"], "collapsed matrix columns not detected"
     assert found["broken"], "numbers broken across lines not detected"

@@ -29,6 +29,30 @@ def quick_files() -> dict[str, Path]:
 
 
 @functools.lru_cache(maxsize=1)
+def quick_cli_run() -> tuple[Any, Path]:
+    """``vimcert report --quick --json --out DIR`` in this process, after :func:`quick_build`
+    and on its cache: the command's result and DIR. A second, independent build (a new
+    context; the cached sections are re-read from disk), shared by the command's test and
+    the reproducibility test."""
+    from conftest import run_main
+
+    quick_build()  # the first build fills the cache the command then reads
+    out = Path(tempfile.mkdtemp(prefix="vimcert-report-test-cli-"))
+    saved = {k: os.environ.get(k) for k in ("VIMCERT_CACHE_DIR", "VIMCERT_DEBUG")}
+    os.environ["VIMCERT_CACHE_DIR"] = str(CACHE_DIR)
+    os.environ.pop("VIMCERT_DEBUG", None)
+    try:
+        result = run_main("report", "--out", str(out), "--quick", "--json")
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+    return result, out
+
+
+@functools.lru_cache(maxsize=1)
 def engine_audit() -> Any:
     """The proof kernel's audit of park-choi-2020, computed once per test process."""
     from vimcert.proof import audit

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 from conftest import ROOT, CliResult, assert_one_line_error
-from report_support import CACHE_DIR, cli_env
+from report_support import CACHE_DIR, cli_env, quick_cli_run
 
 from vimcert.cli import main
 
@@ -79,10 +79,8 @@ def test_missing_derivation_file_exits_2(
     assert list(tmp_path.iterdir()) == []
 
 
-def test_json_run_writes_the_three_files(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
-) -> None:
-    result = _inproc(capsys, monkeypatch, "--out", str(tmp_path), "--quick", "--json")
+def test_json_run_writes_the_three_files() -> None:
+    result, tmp_path = quick_cli_run()  # one run, shared with test_report_pdf
     assert result.code == 0, result.stderr
     doc = json.loads(result.stdout)
     assert set(doc["paths"]) == {"html", "pdf", "json"}

@@ -6,9 +6,8 @@ import io
 import re
 
 import pytest
-from report_support import CACHE_DIR, engine_audit, pdf_text, quick_build
+from report_support import engine_audit, pdf_text, quick_build, quick_cli_run
 
-from vimcert.report import ReportOptions, build_report
 from vimcert.report.model import Paragraph, Report, Section, Table
 from vimcert.report.typst_doc import compile_pdf
 
@@ -26,11 +25,13 @@ def test_pdf_opens_with_pypdf() -> None:
 
 def test_two_builds_give_identical_pdf_bytes() -> None:
     first = quick_build()
-    # A second, independent build (new context; cached sections are re-read from disk).
-    second = build_report(ReportOptions(profile="quick", cache_dir=CACHE_DIR))
-    assert second.cache_hits >= 1
-    assert second.pdf == first.pdf
-    assert second.html == first.html
+    # A second, independent build: `vimcert report --quick` (a new context; the cached
+    # sections are re-read from disk), which writes what it built.
+    result, out = quick_cli_run()
+    assert result.code == 0, result.stderr
+    assert result.json()["cache"]["hits"] >= 1
+    assert (out / "park-choi-2020.pdf").read_bytes() == first.pdf
+    assert (out / "park-choi-2020.html").read_text(encoding="utf-8") == first.html
 
 
 def test_pdf_text_has_the_engines_verdict_for_eq18() -> None:

@@ -86,11 +86,13 @@ def report(out_dir: Path, derivation: str, no_cache: bool, quick: bool, as_json:
     the report itself fails (typst cannot typeset it, or a bug).
     """
     from vimcert.io import check_writable_dir, removed_on_failure
-    from vimcert.report import ReportOptions, check_output_dir
-    from vimcert.report.build import write_report
 
     started = time.perf_counter()
     check_writable_dir(out_dir, "--out")  # before any work, nothing created
+    # the report package imports every engine (seconds): a bad --out is refused before it
+    from vimcert.report import ReportOptions, check_output_dir
+    from vimcert.report.build import write_report
+
     with removed_on_failure(out_dir):  # a failed report leaves no --out directory behind
         check_output_dir(out_dir)  # fail fast, before minutes of computation
         options = ReportOptions(

@@ -188,20 +188,24 @@ class InertiaProver:
                     if not out.holds:
                         return False
             return True
-        members = [inertia_member(dyn, *spec) for spec in specs]
+        res = self._family([inertia_member(dyn, *spec) for spec in specs], cap, self.engine)
+        self._report(name, target, res.lower, res.boxes, res.worst_box)
+        return bool(res.certified)
+
+    def _family(self, members: list[FamilyMember], cap: int, engine: str) -> Any:
+        """:func:`certify_family` of ``members`` over the joint box, within ``cap`` boxes."""
+        ws = self.ws
         with capped_allowance(cap):
-            res = certify_family(
+            return certify_family(
                 members,
                 ws.q_min,
                 ws.q_max,
                 0.0,
                 tol=self.tol,
                 budget_s=self.budget_s,
-                dyn=dyn,
-                engine=self.engine,
+                dyn=self.dyn,
+                engine=engine,
             )
-        self._report(name, target, res.lower, res.boxes, res.worst_box)
-        return bool(res.certified)
 
     def check_members(self, members: list[FamilyMember], cap: int) -> bool:
         """Whether every member's ``lambda_min >= 0`` is proved on the graph path within ``cap``.
@@ -210,9 +214,4 @@ class InertiaProver:
         in the first round, on the affine family path; they are not reported (a bound not
         proved only leaves the region's bound in place).
         """
-        ws = self.ws
-        with capped_allowance(cap):
-            res = certify_family(
-                members, ws.q_min, ws.q_max, 0.0, tol=self.tol, budget_s=self.budget_s, dyn=self.dyn
-            )
-        return bool(res.certified)
+        return bool(self._family(members, cap, "graph").certified)
